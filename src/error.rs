@@ -1,0 +1,94 @@
+//! One error type for the library. Input errors name the field, the value and what was
+//! expected; the CLI maps them to exit status 2 (NOTES-independent project rule).
+
+use std::path::PathBuf;
+
+/// Errors raised by blurlab.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter is out of its domain (NaN, negative, zero, inconsistent).
+    #[error("invalid `{field}` = {value}: expected {expected}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `motion.period`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// What the field accepts.
+        expected: String,
+    },
+    /// A spec string could not be parsed (syntax, unknown kind or key).
+    #[error("cannot parse spec `{spec}`: {message}")]
+    Parse {
+        /// The spec as given.
+        spec: String,
+        /// What went wrong, naming the key where known.
+        message: String,
+    },
+    /// The PSF's bounding box is larger than the configured cap.
+    #[error("PSF extent {extent} px along {axis} exceeds the cap `max-extent` = {cap} px")]
+    TooLarge {
+        /// Extent in grid cells.
+        extent: usize,
+        /// "x" or "y".
+        axis: &'static str,
+        /// The cap in force.
+        cap: usize,
+    },
+    /// An operation was asked of a model that has no closed form for it.
+    #[error("{0}")]
+    Unsupported(String),
+    /// Reading or writing a file failed.
+    #[error("cannot write {path}: {message}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying error.
+        message: String,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
+        Error::Invalid {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// Whether the error is the caller's input (exit status 2) rather than the environment's.
+    pub fn is_input_error(&self) -> bool {
+        !matches!(self, Error::Io { .. })
+    }
+}
+
+/// Result alias.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that `value` is finite, naming `field` otherwise.
+pub fn finite(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number"))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub fn positive(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number > 0"))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub fn non_negative(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number >= 0"))
+    }
+}

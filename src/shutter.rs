@@ -1,0 +1,380 @@
+//! Shutter transmittance `s(t) ∈ [0, 1]` over the exposure (NOTES §4, paper §3.2).
+//!
+//! Every shutter compiles to pieces on which `s` is a polynomial of degree ≤ 2 (box, trapezoid,
+//! multiple exposure and tabulated curves are piecewise linear; the between-the-lens shutter's
+//! transmittance is the open area, `∝ c(t)²` with `c` piecewise linear). Integrals of `s` are
+//! therefore exact closed forms, which is what makes motion PSFs exact (see `psf::motion`).
+//! The focal-plane shutter is not a transmittance in time; it is the PSF component
+//! `psf::focal_plane` and the transfer function `transfer::Transfer::FocalPlane`.
+
+use crate::error::{non_negative, positive, Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// A shutter as written in a spec. Times are in the exposure's units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ShutterSpec {
+    /// Fully open on `[start, start + length]`.
+    Box {
+        /// Opening time (default 0).
+        start: Option<f64>,
+        /// Exposure length (default 1).
+        length: Option<f64>,
+    },
+    /// Linear opening ramp `open`, fully open, linear closing ramp `close` (`ramp` sets both).
+    Trapezoid {
+        /// Start of the opening ramp (default 0).
+        start: Option<f64>,
+        /// Total length including ramps (default 1).
+        length: Option<f64>,
+        /// Both ramps' length.
+        ramp: Option<f64>,
+        /// Opening ramp length.
+        open: Option<f64>,
+        /// Closing ramp length.
+        close: Option<f64>,
+    },
+    /// `count` openings of length `open`, one every `period`, the first at `start`
+    /// (paper figure 7d: `count = 5, period = 0.4, open = 0.2` within an exposure of 2).
+    Multi {
+        /// First opening (default 0).
+        start: Option<f64>,
+        /// Number of openings `K ≥ 1`.
+        count: u32,
+        /// Time between openings `Δ`.
+        period: f64,
+        /// Length of each opening `τ ≤ Δ`.
+        open: f64,
+    },
+    /// Piecewise-linear curve through `points = [[t, s], …]`, `t` strictly increasing, `s ∈ [0, 1]`
+    /// (as Cycles' and Arnold's shutter curves); 0 outside.
+    Table {
+        /// Samples `[t, s]`.
+        points: Vec<[f64; 2]>,
+    },
+    /// Between-the-lens shutter: blades open a circular aperture linearly over `open`, hold it,
+    /// close it over `close`. Transmittance is the open area, `(c(t)/c_max)²`; a defocus disc in the
+    /// same PSF scales its radius by `c(t)/c_max`.
+    BetweenLens {
+        /// Start of opening (default 0).
+        start: Option<f64>,
+        /// Total length (default 1).
+        length: Option<f64>,
+        /// Opening time.
+        open: f64,
+        /// Closing time.
+        close: f64,
+    },
+}
+
+impl Default for ShutterSpec {
+    fn default() -> Self {
+        ShutterSpec::Box {
+            start: None,
+            length: None,
+        }
+    }
+}
+
+/// One piece of a compiled shutter on `[t0, t1]`: `s(t) = c0 + c1 τ + c2 τ²`, `τ = t − t0`, and the
+/// relative aperture radius `c(t) = a0 + a1 τ` (1 for shutters without blades).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Piece {
+    /// Start time.
+    pub t0: f64,
+    /// End time.
+    pub t1: f64,
+    /// Polynomial coefficients of `s` in `τ`.
+    pub c: [f64; 3],
+    /// Linear coefficients of the relative aperture radius in `τ`.
+    pub aperture: [f64; 2],
+}
+
+impl Piece {
+    fn linear(t0: f64, t1: f64, s0: f64, s1: f64) -> Piece {
+        let slope = if t1 > t0 { (s1 - s0) / (t1 - t0) } else { 0.0 };
+        Piece {
+            t0,
+            t1,
+            c: [s0, slope, 0.0],
+            aperture: [1.0, 0.0],
+        }
+    }
+
+    fn blades(t0: f64, t1: f64, r0: f64, r1: f64) -> Piece {
+        let slope = if t1 > t0 { (r1 - r0) / (t1 - t0) } else { 0.0 };
+        Piece {
+            t0,
+            t1,
+            c: [r0 * r0, 2.0 * r0 * slope, slope * slope],
+            aperture: [r0, slope],
+        }
+    }
+
+    /// `∫_{t0}^{t} s` for `t` in the piece.
+    fn primitive(&self, t: f64) -> f64 {
+        let x = t - self.t0;
+        x * (self.c[0] + x * (self.c[1] / 2.0 + x * self.c[2] / 3.0))
+    }
+
+    /// Transmittance at `t` (inside the piece).
+    pub fn value(&self, t: f64) -> f64 {
+        let x = t - self.t0;
+        self.c[0] + x * (self.c[1] + x * self.c[2])
+    }
+
+    /// Relative aperture radius at `t` (inside the piece).
+    pub fn aperture_at(&self, t: f64) -> f64 {
+        self.aperture[0] + (t - self.t0) * self.aperture[1]
+    }
+}
+
+/// A validated shutter: sorted, non-overlapping pieces where `s > 0` somewhere.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shutter {
+    pieces: Vec<Piece>,
+    window: (f64, f64),
+    total: f64,
+    has_blades: bool,
+}
+
+fn opt(field: String, v: Option<f64>, default: f64) -> Result<f64> {
+    match v {
+        None => Ok(default),
+        Some(x) if x.is_finite() => Ok(x),
+        Some(x) => Err(Error::invalid(field, x, "a finite number")),
+    }
+}
+
+impl ShutterSpec {
+    /// Validates and compiles. `field` prefixes error names (e.g. `shutter`).
+    pub fn compile(&self, field: &str) -> Result<Shutter> {
+        let f = |k: &str| format!("{field}.{k}");
+        let mut has_blades = false;
+        let (pieces, window) = match self {
+            ShutterSpec::Box { start, length } => {
+                let t0 = opt(f("start"), *start, 0.0)?;
+                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                (vec![Piece::linear(t0, t0 + len, 1.0, 1.0)], (t0, t0 + len))
+            }
+            ShutterSpec::Trapezoid {
+                start,
+                length,
+                ramp,
+                open,
+                close,
+            } => {
+                let t0 = opt(f("start"), *start, 0.0)?;
+                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                let (o, c) = match (ramp, open, close) {
+                    (Some(r), None, None) => (*r, *r),
+                    (None, Some(o), Some(c)) => (*o, *c),
+                    (Some(_), _, _) => {
+                        return Err(Error::invalid(
+                            f("ramp"),
+                            "given with `open`/`close`",
+                            "either `ramp` or both `open` and `close`",
+                        ))
+                    }
+                    _ => {
+                        return Err(Error::invalid(
+                            f("ramp"),
+                            "missing",
+                            "`ramp`, or both `open` and `close`",
+                        ))
+                    }
+                };
+                let o = non_negative(&f("open"), o)?;
+                let c = non_negative(&f("close"), c)?;
+                if o + c > len * (1.0 + 1e-12) {
+                    return Err(Error::invalid(
+                        f("open"),
+                        o + c,
+                        format!("open + close ≤ length = {len}"),
+                    ));
+                }
+                let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
+                let mut p = vec![];
+                if o > 0.0 {
+                    p.push(Piece::linear(t0, a, 0.0, 1.0));
+                }
+                if b > a {
+                    p.push(Piece::linear(a, b, 1.0, 1.0));
+                }
+                if c > 0.0 {
+                    p.push(Piece::linear(b, t0 + len, 1.0, 0.0));
+                }
+                (p, (t0, t0 + len))
+            }
+            ShutterSpec::Multi {
+                start,
+                count,
+                period,
+                open,
+            } => {
+                let t0 = opt(f("start"), *start, 0.0)?;
+                if *count == 0 {
+                    return Err(Error::invalid(f("count"), 0, "at least 1 opening"));
+                }
+                let period = positive(&f("period"), *period)?;
+                let open = positive(&f("open"), *open)?;
+                if open > period {
+                    return Err(Error::invalid(
+                        f("open"),
+                        open,
+                        format!("an opening no longer than period = {period}"),
+                    ));
+                }
+                let p: Vec<Piece> = (0..*count)
+                    .map(|i| {
+                        let a = t0 + i as f64 * period;
+                        Piece::linear(a, a + open, 1.0, 1.0)
+                    })
+                    .collect();
+                let end = t0 + (*count - 1) as f64 * period + open;
+                (p, (t0, end))
+            }
+            ShutterSpec::Table { points } => {
+                if points.len() < 2 {
+                    return Err(Error::invalid(f("points"), points.len(), "at least two samples [t, s]"));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    if !p[0].is_finite() {
+                        return Err(Error::invalid(format!("{field}.points[{i}].t"), p[0], "a finite time"));
+                    }
+                    if !(p[1].is_finite() && (0.0..=1.0).contains(&p[1])) {
+                        return Err(Error::invalid(
+                            format!("{field}.points[{i}].s"),
+                            p[1],
+                            "a transmittance in [0, 1]",
+                        ));
+                    }
+                    if i > 0 && p[0] <= points[i - 1][0] {
+                        return Err(Error::invalid(
+                            format!("{field}.points[{i}].t"),
+                            p[0],
+                            format!("times strictly increasing (previous is {})", points[i - 1][0]),
+                        ));
+                    }
+                }
+                let p = points
+                    .windows(2)
+                    .map(|w| Piece::linear(w[0][0], w[1][0], w[0][1], w[1][1]))
+                    .collect();
+                (p, (points[0][0], points[points.len() - 1][0]))
+            }
+            ShutterSpec::BetweenLens {
+                start,
+                length,
+                open,
+                close,
+            } => {
+                has_blades = true;
+                let t0 = opt(f("start"), *start, 0.0)?;
+                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                let o = non_negative(&f("open"), *open)?;
+                let c = non_negative(&f("close"), *close)?;
+                if o + c > len * (1.0 + 1e-12) {
+                    return Err(Error::invalid(
+                        f("open"),
+                        o + c,
+                        format!("open + close ≤ length = {len}"),
+                    ));
+                }
+                let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
+                let mut p = vec![];
+                if o > 0.0 {
+                    p.push(Piece::blades(t0, a, 0.0, 1.0));
+                }
+                if b > a {
+                    p.push(Piece::blades(a, b, 1.0, 1.0));
+                }
+                if c > 0.0 {
+                    p.push(Piece::blades(b, t0 + len, 1.0, 0.0));
+                }
+                (p, (t0, t0 + len))
+            }
+        };
+        let pieces: Vec<Piece> = pieces.into_iter().filter(|p| p.t1 > p.t0).collect();
+        let total: f64 = pieces.iter().map(|p| p.primitive(p.t1)).sum();
+        if !(total > 0.0) {
+            return Err(Error::invalid(
+                field.to_string(),
+                format!("{self:?}"),
+                "a shutter that opens (∫ s dt > 0)",
+            ));
+        }
+        Ok(Shutter {
+            pieces,
+            window,
+            total,
+            has_blades,
+        })
+    }
+}
+
+impl Shutter {
+    /// The pieces, sorted by time.
+    pub fn pieces(&self) -> &[Piece] {
+        &self.pieces
+    }
+
+    /// `E = ∫ s(t) dt`, exact.
+    pub fn total(&self) -> f64 {
+        self.total
+    }
+
+    /// The exposure window `(start, end)`.
+    pub fn window(&self) -> (f64, f64) {
+        self.window
+    }
+
+    /// Whether the shutter has blades whose aperture scales a defocus disc.
+    pub fn has_blades(&self) -> bool {
+        self.has_blades
+    }
+
+    /// `∫_a^b s(t) dt`, exact (closed form per piece).
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        if b <= a {
+            return 0.0;
+        }
+        let first = self.pieces.partition_point(|p| p.t1 <= a);
+        let mut sum = 0.0;
+        for p in &self.pieces[first..] {
+            if p.t0 >= b {
+                break;
+            }
+            let lo = a.max(p.t0);
+            let hi = b.min(p.t1);
+            if hi > lo {
+                sum += p.primitive(hi) - p.primitive(lo);
+            }
+        }
+        sum
+    }
+
+    /// Transmittance `s(t)` (0 outside the pieces).
+    pub fn value(&self, t: f64) -> f64 {
+        let i = self.pieces.partition_point(|p| p.t1 < t);
+        match self.pieces.get(i) {
+            Some(p) if p.t0 <= t => p.value(t),
+            _ => 0.0,
+        }
+    }
+
+    /// The time intervals where the shutter may be open, merged where pieces touch.
+    pub fn open_intervals(&self) -> Vec<(f64, f64)> {
+        let mut out: Vec<(f64, f64)> = vec![];
+        for p in &self.pieces {
+            if p.c == [0.0; 3] {
+                continue;
+            }
+            match out.last_mut() {
+                Some(last) if last.1 >= p.t0 => last.1 = last.1.max(p.t1),
+                _ => out.push((p.t0, p.t1)),
+            }
+        }
+        out
+    }
+}

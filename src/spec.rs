@@ -1,0 +1,252 @@
+//! The spec language shared by the CLI and (later) scene files.
+//!
+//! A PSF model is a list of components: at most one motion path, one shutter, one defocus disc
+//! and one focal-plane shutter. Each component is written either as TOML inline-table syntax,
+//! `{kind = "uniform", length = 10, angle = 30}`, or in the shorthand `uniform:length=10,angle=30`
+//! whose values are TOML values (`points=[[0,0,0],[1,5,0]]`, `paths=[{kind="still"}]`). Both parse
+//! into the same serde types ([`PathSpec`], [`ShutterSpec`], [`DiscSpec`], [`FocalPlaneSpec`]),
+//! which reject unknown keys and name the key in their errors.
+
+use crate::error::{Error, Result};
+use crate::motion::PathSpec;
+use crate::psf::{DiscSpec, FocalPlaneSpec};
+use crate::shutter::ShutterSpec;
+use serde::{Deserialize, Serialize};
+
+/// Component kinds that are motion paths.
+pub const PATH_KINDS: &[&str] = &[
+    "still",
+    "uniform",
+    "accel",
+    "harmonic",
+    "keyframes",
+    "spline",
+    "arc",
+    "sum",
+];
+/// Component kinds that are shutters.
+pub const SHUTTER_KINDS: &[&str] = &["box", "trapezoid", "multi", "table", "between-lens"];
+
+/// A complete PSF model: motion ⊛ defocus ⊛ focal-plane shutter, over a shutter's exposure.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Model {
+    /// Image-plane motion (none: no motion blur).
+    pub motion: Option<PathSpec>,
+    /// Shutter (default: box over `[0, 1]`).
+    pub shutter: Option<ShutterSpec>,
+    /// Defocus disc.
+    pub disc: Option<DiscSpec>,
+    /// Focal-plane shutter transfer function.
+    pub focal_plane: Option<FocalPlaneSpec>,
+    /// The instant the stationary image shows; displacement is measured from `p(reference)`
+    /// (default: the exposure's start).
+    pub reference: Option<f64>,
+}
+
+/// Splits `s` at commas outside brackets, braces and quotes.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut depth, mut quote, mut start) = (0i32, None::<char>, 0usize);
+    let mut parts = vec![];
+    for (i, ch) in s.char_indices() {
+        match (quote, ch) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"') | (None, '\'') => quote = Some(ch),
+            (None, '[') | (None, '{') => depth += 1,
+            (None, ']') | (None, '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                parts.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&s[start..]);
+    parts.into_iter().map(str::trim).filter(|p| !p.is_empty()).collect()
+}
+
+/// Parses one component spec into a TOML table with a `kind` key.
+pub fn parse_table(spec: &str) -> Result<toml::Table> {
+    let err = |message: String| Error::Parse {
+        spec: spec.to_string(),
+        message,
+    };
+    let trimmed = spec.trim();
+    if trimmed.starts_with('{') {
+        let doc = format!("v = {trimmed}");
+        let t: toml::Table = toml::from_str(&doc).map_err(|e| err(e.message().to_string()))?;
+        return match t.get("v") {
+            Some(toml::Value::Table(t)) => Ok(t.clone()),
+            _ => Err(err("expected an inline table".into())),
+        };
+    }
+    let (kind, rest) = match trimmed.split_once(':') {
+        Some((k, r)) => (k.trim(), r),
+        None => (trimmed, ""),
+    };
+    if kind.is_empty() || !kind.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return Err(err(format!("`{kind}` is not a component kind")));
+    }
+    let mut table = toml::Table::new();
+    table.insert("kind".into(), toml::Value::String(kind.to_string()));
+    for part in split_top_level(rest) {
+        let (key, value) = part
+            .split_once('=')
+            .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
+        let key = key.trim();
+        let doc = format!("v = {}", value.trim());
+        let v: toml::Table = toml::from_str(&doc).map_err(|e| err(format!("value of `{key}`: {}", e.message())))?;
+        if table.insert(key.to_string(), v["v"].clone()).is_some() {
+            return Err(err(format!("key `{key}` given twice")));
+        }
+    }
+    Ok(table)
+}
+
+fn from_table<T: serde::de::DeserializeOwned>(spec: &str, table: toml::Table) -> Result<T> {
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::Parse {
+            spec: spec.to_string(),
+            message: e.message().to_string(),
+        })
+}
+
+impl Model {
+    /// Builds a model from component specs (each at most once).
+    pub fn from_specs<S: AsRef<str>>(specs: &[S]) -> Result<Model> {
+        let mut m = Model::default();
+        for spec in specs {
+            let spec = spec.as_ref();
+            let table = parse_table(spec)?;
+            let kind = match table.get("kind") {
+                Some(toml::Value::String(k)) => k.clone(),
+                _ => {
+                    return Err(Error::Parse {
+                        spec: spec.into(),
+                        message: "missing `kind`".into(),
+                    })
+                }
+            };
+            let twice = |what: &str| Error::Parse {
+                spec: spec.into(),
+                message: format!("a second {what} (give at most one)"),
+            };
+            if PATH_KINDS.contains(&kind.as_str()) {
+                if m.motion.is_some() {
+                    return Err(twice("motion path"));
+                }
+                m.motion = Some(from_table(spec, table)?);
+            } else if SHUTTER_KINDS.contains(&kind.as_str()) {
+                if m.shutter.is_some() {
+                    return Err(twice("shutter"));
+                }
+                m.shutter = Some(from_table(spec, table)?);
+            } else if kind == "disc" {
+                if m.disc.is_some() {
+                    return Err(twice("disc"));
+                }
+                let mut t = table;
+                t.remove("kind");
+                m.disc = Some(from_table(spec, t)?);
+            } else if kind == "focal-plane" {
+                if m.focal_plane.is_some() {
+                    return Err(twice("focal-plane shutter"));
+                }
+                let mut t = table;
+                t.remove("kind");
+                m.focal_plane = Some(from_table(spec, t)?);
+            } else {
+                return Err(Error::Parse {
+                    spec: spec.into(),
+                    message: format!(
+                        "unknown kind `{kind}`; expected a path ({}), a shutter ({}), `disc` or `focal-plane`",
+                        PATH_KINDS.join(", "),
+                        SHUTTER_KINDS.join(", ")
+                    ),
+                });
+            }
+        }
+        Ok(m)
+    }
+
+    /// A short human-readable name of the model, for plot titles.
+    pub fn describe(&self) -> String {
+        let mut parts = vec![];
+        if let Some(p) = &self.motion {
+            parts.push(format!(
+                "{}",
+                toml::Value::try_from(p).map(|v| inline(&v)).unwrap_or_default()
+            ));
+        }
+        if let Some(s) = &self.shutter {
+            parts.push(toml::Value::try_from(s).map(|v| inline(&v)).unwrap_or_default());
+        }
+        if let Some(d) = &self.disc {
+            parts.push(format!("disc r={}", d.radius));
+        }
+        if let Some(f) = &self.focal_plane {
+            parts.push(format!("focal-plane d={}", f.cutoff));
+        }
+        if parts.is_empty() {
+            "delta".into()
+        } else {
+            parts.join(" ⊛ ")
+        }
+    }
+}
+
+/// Renders a TOML value in the shorthand `kind:key=value,…` form.
+fn inline(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Table(t) => {
+            let kind = t.get("kind").and_then(|k| k.as_str()).unwrap_or("?");
+            let rest: Vec<String> = t
+                .iter()
+                .filter(|(k, _)| *k != "kind")
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect();
+            if rest.is_empty() {
+                kind.to_string()
+            } else {
+                format!("{kind}:{}", rest.join(","))
+            }
+        }
+        other => other.to_string(),
+    }
+}
+
+impl Model {
+    /// The model split into the factors that `psf::build` rasterises separately and cascades:
+    /// motion over the shutter (with the disc when the shutter has blades), disc, focal plane.
+    pub fn components(&self) -> Vec<Model> {
+        let blades = matches!(self.shutter, Some(ShutterSpec::BetweenLens { .. }));
+        let mut out = vec![];
+        if self.motion.is_some() || (blades && self.disc.is_some()) {
+            out.push(Model {
+                motion: self.motion.clone(),
+                shutter: self.shutter.clone(),
+                disc: if blades { self.disc.clone() } else { None },
+                focal_plane: None,
+                reference: self.reference,
+            });
+        }
+        if let (Some(d), false) = (&self.disc, blades) {
+            out.push(Model {
+                disc: Some(d.clone()),
+                ..Model::default()
+            });
+        }
+        if let Some(f) = &self.focal_plane {
+            out.push(Model {
+                focal_plane: Some(f.clone()),
+                ..Model::default()
+            });
+        }
+        if out.is_empty() {
+            out.push(self.clone());
+        }
+        out
+    }
+}

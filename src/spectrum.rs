@@ -1,0 +1,170 @@
+//! Numeric transfer functions: the zero-padded real FFT of a [`Psf`] (NOTES §6). Padding past the
+//! PSF's support means the DFT samples the PSF's DTFT exactly (no wrap-around), so the only error
+//! is the FFT's rounding, bounded by [`Spectrum::rounding_bound`].
+
+use crate::psf::Psf;
+use num_complex::Complex64;
+use realfft::RealFftPlanner;
+use rustfft::FftPlanner;
+
+/// Smallest `n ≥ min` whose prime factors are 2, 3, 5 and 7 (fast sizes for rustfft).
+pub fn fast_size(min: usize) -> usize {
+    let mut n = min.max(1);
+    loop {
+        let mut m = n;
+        for p in [2, 3, 5, 7] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        if m == 1 {
+            return n;
+        }
+        n += 1;
+    }
+}
+
+/// The DFT of a zero-padded PSF: `nx × ny` grid, stored as the `nx/2 + 1` non-negative `kx`
+/// columns (the rest follow by conjugate symmetry).
+#[derive(Debug, Clone)]
+pub struct Spectrum {
+    /// `[ky][kx]` for `kx ≤ nx/2`.
+    data: ndarray::Array2<Complex64>,
+    nx: usize,
+    ny: usize,
+    pitch: f64,
+    l2: f64,
+}
+
+impl Spectrum {
+    /// FFT of `psf` padded to fast sizes of at least `pad ×` its extent (and at least 16).
+    pub fn of(psf: &Psf, pad: usize) -> Spectrum {
+        let (w, h) = psf.size();
+        let nx = fast_size((w * pad.max(1)).max(16));
+        let ny = fast_size((h * pad.max(1)).max(16));
+        Self::with_size(psf, nx, ny)
+    }
+
+    /// FFT of `psf` zero-padded to exactly `nx × ny` (each at least the PSF's size).
+    pub fn with_size(psf: &Psf, nx: usize, ny: usize) -> Spectrum {
+        let (w, h) = psf.size();
+        assert!(nx >= w && ny >= h, "padding smaller than the PSF");
+        let half = nx / 2 + 1;
+        let mut rows = ndarray::Array2::<Complex64>::zeros((ny, half));
+        let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(nx);
+        let mut input = r2c.make_input_vec();
+        let mut output = r2c.make_output_vec();
+        for (j, row) in psf.weights().outer_iter().enumerate() {
+            input.iter_mut().for_each(|x| *x = 0.0);
+            for (i, &x) in row.iter().enumerate() {
+                input[i] = x;
+            }
+            r2c.process(&mut input, &mut output)
+                .expect("buffer sizes match the plan");
+            for (k, v) in output.iter().enumerate() {
+                rows[[j, k]] = *v;
+            }
+        }
+        let col_fft = FftPlanner::<f64>::new().plan_fft_forward(ny);
+        let mut col = vec![Complex64::new(0.0, 0.0); ny];
+        for k in 0..half {
+            for j in 0..ny {
+                col[j] = rows[[j, k]];
+            }
+            col_fft.process(&mut col);
+            for j in 0..ny {
+                rows[[j, k]] = col[j];
+            }
+        }
+        let l2 = psf.weights().iter().map(|x| x * x).sum::<f64>().sqrt();
+        Spectrum {
+            data: rows,
+            nx,
+            ny,
+            pitch: psf.pitch(),
+            l2,
+        }
+    }
+
+    /// Grid size `(nx, ny)`.
+    pub fn size(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// The value at integer frequency `(kx, ky)`, any `kx < nx`, `ky < ny`.
+    pub fn at(&self, kx: usize, ky: usize) -> Complex64 {
+        if kx <= self.nx / 2 {
+            self.data[[ky, kx]]
+        } else {
+            self.data[[(self.ny - ky) % self.ny, self.nx - kx]].conj()
+        }
+    }
+
+    /// Signed frequency in cycles per grid cell of index `k` on an `n`-point axis, in `[−½, ½)`.
+    pub fn cell_frequency(k: usize, n: usize) -> f64 {
+        let k = k as f64;
+        let n = n as f64;
+        if k >= n / 2.0 {
+            (k - n) / n
+        } else {
+            k / n
+        }
+    }
+
+    /// `(u, v)` in cycles per pixel of index `(kx, ky)`.
+    pub fn frequency(&self, kx: usize, ky: usize) -> (f64, f64) {
+        (
+            Self::cell_frequency(kx, self.nx) / self.pitch,
+            Self::cell_frequency(ky, self.ny) / self.pitch,
+        )
+    }
+
+    /// A priori bound on any entry's rounding error (Higham, *Accuracy and Stability*, Thm 24.2,
+    /// applied to the row and column passes): `‖ŷ − y‖₂ ≤ (log₂n · η / (1 − log₂n · η)) ‖y‖₂` with
+    /// `η = μ + γ₄(√2 + μ)`, twiddle error `μ ≤ 2ε` (rustfft computes them directly), and
+    /// `‖y‖₂ = √n ‖w‖₂`; an entry is at most the 2-norm.
+    pub fn rounding_bound(&self) -> f64 {
+        let eps = f64::EPSILON / 2.0;
+        let mu = 2.0 * eps;
+        let gamma4 = 4.0 * eps / (1.0 - 4.0 * eps);
+        let eta = mu + gamma4 * (2f64.sqrt() + mu);
+        let n = (self.nx * self.ny) as f64;
+        let lg = n.log2().ceil();
+        lg * eta / (1.0 - lg * eta) * n.sqrt() * self.l2
+    }
+
+    /// MTF `|P|` and phase `arg P` at `(kx, ky)`.
+    pub fn mtf_ptf(&self, kx: usize, ky: usize) -> (f64, f64) {
+        let p = self.at(kx, ky);
+        (p.norm(), p.arg())
+    }
+}
+
+/// The exact DTFT of `psf` at `(u, v)` cycles per pixel (any frequency, not only the FFT grid):
+/// used for 1D sections along arbitrary directions.
+pub fn dtft(psf: &Psf, u: f64, v: f64) -> Complex64 {
+    let (f, g) = (u * psf.pitch(), v * psf.pitch());
+    let mut sum = Complex64::new(0.0, 0.0);
+    for ((j, i), &w) in psf.weights().indexed_iter() {
+        if w != 0.0 {
+            let ph = 2.0 * (f * i as f64 + g * j as f64);
+            sum += Complex64::new(crate::numeric::cospi(ph), -crate::numeric::sinpi(ph)) * w;
+        }
+    }
+    sum
+}
+
+/// A 1D section through the origin along `angle_deg`: `n` points from 0 to `rho_max` cycles per
+/// pixel, as `(ρ, P(ρ cos θ, ρ sin θ))` from the exact DTFT.
+pub fn section(psf: &Psf, angle_deg: f64, rho_max: f64, n: usize) -> Vec<(f64, Complex64)> {
+    let (c, s) = (
+        crate::numeric::cospi(angle_deg / 180.0),
+        crate::numeric::sinpi(angle_deg / 180.0),
+    );
+    (0..n)
+        .map(|i| {
+            let rho = rho_max * i as f64 / (n.max(2) - 1) as f64;
+            (rho, dtft(psf, rho * c, rho * s))
+        })
+        .collect()
+}
