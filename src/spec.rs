@@ -250,3 +250,34 @@ impl Model {
         out
     }
 }
+
+/// The spec language's reference, printed by `blurlab specs`.
+pub const HELP: &str = r#"Component specs: KIND[:key=value,...] (values are TOML) or a TOML inline table {kind = "...", ...}.
+Times are in the exposure's units, lengths in pixels, angles in degrees from +x toward +y (y down).
+
+Motion paths (at most one):
+  still
+  uniform:length=L[,angle=A]          L px per time unit along A (or vector=[vx,vy])
+  accel:length=L[,velocity=V,angle=A] p = dir (V t + L t^2)  (or acceleration=a: p = dir (V t + a t^2/2))
+  harmonic:amplitude=A,period=P[,phase=DEG,angle=A]   p = dir A sin(2 pi t/P + phase)
+  keyframes:points=[[t,x,y],...]      piecewise linear, t strictly increasing
+  spline:points=[[t,x,y],...]         monotone C1 cubic (stop-and-go safe)
+  arc:radius=R,sweep=DEG[,start=DEG]  circle, sweep degrees per time unit
+  sum:paths=[{kind="uniform",length=5},{kind="harmonic",amplitude=1,period=0.1}]
+
+Shutters (at most one; default box over [0, 1]):
+  box[:start=T0,length=T]
+  trapezoid:ramp=R[,start=T0,length=T]        or open=Ro,close=Rc
+  multi:count=K,period=D,open=TAU[,start=T0]  K openings of TAU every D
+  table:points=[[t,s],...]                    piecewise-linear transmittance in [0, 1]
+  between-lens:open=Ro,close=Rc[,start=T0,length=T]   blades: s = c(t)^2, disc radius scales with c(t)
+
+Optics (at most one each):
+  disc:radius=R                         defocus disc, exact overlap areas
+  focal-plane:cutoff=D[,half-width=W]   H(u) = max(0, 1-|u|/D), D in cycles per pixel; PSF D sinc^2(D x) truncated at |x| <= W px (default 256)
+
+Examples:
+  blurlab psf uniform:length=20,angle=30 --out psf.npy
+  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.png
+  blurlab mtf harmonic:amplitude=8,period=0.25 --out mtf.png --csv mtf.csv
+"#;

@@ -1,8 +1,10 @@
 //! Motion PSFs by integrating time into pixels (NOTES §3): `w[cell] = ∫_{t: x(t) ∈ cell} s(t) dt / E`.
 //!
-//! The exposure is cut at the shutter's openings and the path's breakpoints, then each piece is
-//! halved until every axis is provably monotone on it (`|v(mid)| > M h / 2` with `M` the path's
-//! bound on `|p''|`, so `v` keeps its sign). On a monotone piece the times at which the path
+//! The exposure is cut at the shutter's openings, the path's breakpoints and its velocity zeros
+//! (closed form per path kind, so every piece is monotone per axis). Sums of paths have no
+//! closed-form zeros: their sign changes are bracketed on a grid and bisected, and each piece is
+//! halved until every axis is provably monotone on it (Taylor bounds with the path's bounds on
+//! `|p''|` and `|p'''|`, see `Splitter::split`). On a monotone piece the times at which the path
 //! crosses grid lines are found exactly (in closed form for linear axes, by bisection to one ulp
 //! otherwise); between consecutive crossings the path stays in one cell, which receives the
 //! shutter's exact integral over that time. Nothing divides by the speed, so speed 0 is exact.
@@ -26,26 +28,76 @@ struct Piece {
 struct Splitter<'a> {
     path: &'a Path,
     min_width: f64,
+    /// Splits left before every unproven piece is accepted as it is (guards double zeros).
+    budget: usize,
     pieces: Vec<Piece>,
     unresolved: Vec<(f64, f64)>,
 }
 
+fn linear_axes(path: &Path, t0: f64, t1: f64) -> [bool; 2] {
+    let m = path.accel_bound(t0, t1);
+    [m[0] == 0.0, m[1] == 0.0]
+}
+
+/// Appends the velocity zeros with a sign change in `(a, b)` found on a 1024-interval grid.
+fn sign_changes(path: &Path, a: f64, b: f64, out: &mut Vec<f64>) {
+    const N: usize = 1024;
+    let at = |i: usize| a + (b - a) * i as f64 / N as f64;
+    for k in 0..2 {
+        let mut prev = path.velocity(at(0))[k];
+        for i in 1..=N {
+            let (t0, t1) = (at(i - 1), at(i));
+            let v = path.velocity(t1)[k];
+            if prev * v < 0.0 {
+                let sign0 = prev > 0.0;
+                out.push(monotone_root(
+                    |t| if (path.velocity(t)[k] > 0.0) == sign0 { 0.0 } else { 1.0 },
+                    t0,
+                    t1,
+                    0.5,
+                ));
+            }
+            prev = v;
+        }
+    }
+}
+
+/// Depth limit of the monotonicity proof: past `min_width`, which stops first for any exposure below 2¹⁴ time units.
+const MAX_DEPTH: u32 = 60;
+
 impl Splitter<'_> {
-    fn split(&mut self, t0: f64, t1: f64) {
+    fn split(&mut self, t0: f64, t1: f64, depth: u32) {
         let h = t1 - t0;
         let m = self.path.accel_bound(t0, t1);
         let mid = 0.5 * (t0 + t1);
         let v = self.path.velocity(mid);
-        let mono = [0, 1].map(|k| m[k] == 0.0 || v[k].abs() > 0.5 * m[k] * h);
+        let j = self.path.jerk_bound(t0, t1);
+        let am = self.path.acceleration(mid);
+        let (v0, a0) = (self.path.velocity(t0), self.path.acceleration(t0));
+        let (v1, a1) = (self.path.velocity(t1), self.path.acceleration(t1));
+        // Sufficient conditions for v_k to keep its sign on (t0, t1), with |v'| ≤ M, |v''| ≤ J:
+        // first order at the midpoint; second order at the midpoint (double zeros nearby); and
+        // second order from an end where v is 0 or has the sign of the way it is heading (the
+        // zeros found by bisection sit at piece ends).
+        let mono = [0, 1].map(|k| {
+            let from_left = (v0[k] == 0.0 || v0[k] * a0[k] > 0.0) && a0[k].abs() > 0.5 * j[k] * h;
+            let from_right = (v1[k] == 0.0 || v1[k] * a1[k] < 0.0) && a1[k].abs() > 0.5 * j[k] * h;
+            m[k] == 0.0
+                || v[k].abs() > 0.5 * m[k] * h
+                || v[k].abs() > 0.5 * am[k].abs() * h + 0.125 * j[k] * h * h
+                || from_left
+                || from_right
+        });
         let linear = [m[0] == 0.0, m[1] == 0.0];
         if mono[0] && mono[1] {
             self.pieces.push(Piece { t0, t1, linear });
-        } else if h <= self.min_width || mid <= t0 || mid >= t1 {
+        } else if h <= self.min_width || depth >= MAX_DEPTH || self.budget == 0 || mid <= t0 || mid >= t1 {
             self.pieces.push(Piece { t0, t1, linear });
             self.unresolved.push((t0, t1));
         } else {
-            self.split(t0, mid);
-            self.split(mid, t1);
+            self.budget -= 1;
+            self.split(t0, mid, depth + 1);
+            self.split(mid, t1, depth + 1);
         }
     }
 }
@@ -56,6 +108,7 @@ pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &O
     let mut sp = Splitter {
         path,
         min_width: 1e-14 * (w1 - w0).max(f64::MIN_POSITIVE),
+        budget: 100_000,
         pieces: vec![],
         unresolved: vec![],
     };
@@ -65,9 +118,32 @@ pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &O
         cuts.push(a);
         path.breakpoints(a, b, &mut cuts);
         cuts.push(b);
-        for w in cuts.windows(2) {
-            if w[1] > w[0] {
-                sp.split(w[0], w[1]);
+        let n = cuts.len();
+        let closed_form = path.critical_times(a, b, &mut cuts);
+        cuts.sort_by(f64::total_cmp);
+        if closed_form {
+            for w in cuts.windows(2) {
+                if w[1] > w[0] {
+                    sp.pieces.push(Piece {
+                        t0: w[0],
+                        t1: w[1],
+                        linear: linear_axes(path, w[0], w[1]),
+                    });
+                }
+            }
+        } else {
+            // Sums: bracket the velocity's sign changes on a fine grid, cut at the zeros found by
+            // bisection, then prove monotonicity with the acceleration bound.
+            let mut extra = vec![];
+            for w in cuts[..n.min(cuts.len())].windows(2) {
+                sign_changes(path, w[0], w[1], &mut extra);
+            }
+            cuts.extend(extra);
+            cuts.sort_by(f64::total_cmp);
+            for w in cuts.windows(2) {
+                if w[1] > w[0] {
+                    sp.split(w[0], w[1], 0);
+                }
             }
         }
     }
