@@ -11,6 +11,8 @@
 //! assert!((p.centroid()[0] - 5.0).abs() < 1e-12);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod error;
 pub mod io;
 pub mod motion;

@@ -297,10 +297,10 @@ impl ShutterSpec {
         };
         let pieces: Vec<Piece> = pieces.into_iter().filter(|p| p.t1 > p.t0).collect();
         let total: f64 = pieces.iter().map(|p| p.primitive(p.t1)).sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return Err(Error::invalid(
                 field.to_string(),
-                format!("{self:?}"),
+                format!("∫ s dt = {total}"),
                 "a shutter that opens (∫ s dt > 0)",
             ));
         }

@@ -175,10 +175,7 @@ impl Model {
     pub fn describe(&self) -> String {
         let mut parts = vec![];
         if let Some(p) = &self.motion {
-            parts.push(format!(
-                "{}",
-                toml::Value::try_from(p).map(|v| inline(&v)).unwrap_or_default()
-            ));
+            parts.push(toml::Value::try_from(p).map(|v| inline(&v)).unwrap_or_default());
         }
         if let Some(s) = &self.shutter {
             parts.push(toml::Value::try_from(s).map(|v| inline(&v)).unwrap_or_default());
@@ -192,7 +189,7 @@ impl Model {
         if parts.is_empty() {
             "delta".into()
         } else {
-            parts.join(" ⊛ ")
+            parts.join(" * ")
         }
     }
 }

@@ -106,7 +106,7 @@ pub fn cases() -> Vec<Case> {
         c("disc-30", "defocus disc, radius 30 px", &["disc:radius=30"], 0.0),
         c(
             "cascade",
-            "cascade: motion 12 px ⊛ disc 3 px ⊛ focal plane d = 0.3",
+            "cascade: motion 12 px * disc 3 px * focal plane d = 0.3",
             &[
                 "uniform:length=12",
                 "disc:radius=3",
