@@ -13,6 +13,7 @@
 
 #![warn(missing_docs)]
 
+pub mod convolve;
 pub mod error;
 pub mod io;
 pub mod motion;

@@ -1,0 +1,415 @@
+//! Predicts each engine's time and error for a problem and picks the cheapest engine whose
+//! predicted error meets the tolerance.
+//!
+//! **Time model** (seconds, constants in [`Costs`], measured by `blurlab calibrate`):
+//! `direct: c·B·O·K`, `sparse: c·B·O·nnz`, `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
+//! `running: c·B·O·runs`, `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
+//! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
+//! `T` tiles; every engine also pays `overhead`.
+//!
+//! **Error model** (max absolute error per output, relative to the source's peak `X`):
+//! direct and sparse `γ_K` (K terms summed, `ε = 2⁻⁵³`); separable `(kw + kh) ε` plus the rank-1
+//! residual; running `4 ε` per run plus the interior-weight deviation; FFT `2 ε log₂(nm)` (f64) and
+//! `(2 log₂(nm) + 1) ε₃₂` (f32, `ε₃₂ = 2⁻²⁴`, the extra term for rounding the input) — the
+//! constant 2 covers the forward and inverse transforms' error growth of about one unit roundoff
+//! per butterfly stage; `tests/convolve.rs` checks the f32 model on a 4096² image.
+
+use super::fft::Precision;
+use super::running::decompose;
+use super::separable::rank1;
+use super::{EngineKind, Kernel, OverlapAdd};
+use crate::error::{Error, Result};
+use crate::spectrum::fast_size;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Per-engine time constants (seconds per unit of the time model).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Costs {
+    /// Fixed cost of any engine.
+    pub overhead: f64,
+    /// Per output cell and kernel cell.
+    pub direct: f64,
+    /// Per output cell and non-zero weight.
+    pub sparse: f64,
+    /// Per cell of each 1D pass.
+    pub separable: f64,
+    /// Per output cell and run.
+    pub running: f64,
+    /// Per `nm log₂(nm)` of an f64 transform.
+    pub fft: f64,
+    /// Per `nm log₂(nm)` of an f32 transform.
+    pub fft32: f64,
+    /// Per `nm log₂(nm)` of an overlap-add tile transform.
+    pub overlap_add: f64,
+}
+
+impl Default for Costs {
+    /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12).
+    fn default() -> Self {
+        Costs {
+            overhead: 2e-5,
+            direct: 2.6e-10,
+            sparse: 3.2e-10,
+            separable: 4.0e-10,
+            running: 2.2e-9,
+            fft: 1.2e-9,
+            fft32: 7.5e-10,
+            overlap_add: 1.5e-9,
+        }
+    }
+}
+
+impl Costs {
+    /// Default location of the calibration file: `$BLURLAB_CALIBRATION`, else
+    /// `$XDG_CONFIG_HOME/blurlab/calibration.toml`, else `~/.config/blurlab/calibration.toml`.
+    pub fn default_path() -> Option<PathBuf> {
+        if let Some(p) = std::env::var_os("BLURLAB_CALIBRATION") {
+            return Some(PathBuf::from(p));
+        }
+        let base = std::env::var_os("XDG_CONFIG_HOME")
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))?;
+        Some(base.join("blurlab").join("calibration.toml"))
+    }
+
+    /// Reads a calibration file; unknown keys or non-positive constants are errors.
+    pub fn load(path: &Path) -> Result<Costs> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        let c: Costs = toml::from_str(&text).map_err(|e| Error::Parse {
+            spec: path.display().to_string(),
+            message: e.message().to_string(),
+        })?;
+        for (k, v) in [
+            ("overhead", c.overhead),
+            ("direct", c.direct),
+            ("sparse", c.sparse),
+            ("separable", c.separable),
+            ("running", c.running),
+            ("fft", c.fft),
+            ("fft32", c.fft32),
+            ("overlap-add", c.overlap_add),
+        ] {
+            crate::error::positive(k, v)?;
+        }
+        Ok(c)
+    }
+
+    /// The stored calibration if there is one, else the defaults.
+    pub fn load_or_default() -> Costs {
+        Costs::default_path()
+            .filter(|p| p.exists())
+            .and_then(|p| Costs::load(&p).ok())
+            .unwrap_or_default()
+    }
+}
+
+/// What the planner knows of a problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    /// Output window `(w, h)`.
+    pub out: (usize, usize),
+    /// Bands.
+    pub bands: usize,
+}
+
+/// Kernel facts the models need (computed once).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KernelFacts {
+    /// `(kw, kh)`.
+    pub size: (usize, usize),
+    /// Non-zero weights.
+    pub nonzeros: usize,
+    /// Rank-1 factors' non-zeros `(row, column)` and L1 residual, if rank 1.
+    pub rank1: Option<(usize, usize, f64)>,
+    /// Runs and interior deviation, if made of constant runs.
+    pub runs: Option<(usize, f64)>,
+    /// `Σ|w|`.
+    pub l1: f64,
+}
+
+impl KernelFacts {
+    /// Analyses a kernel.
+    pub fn of(k: &Kernel) -> KernelFacts {
+        let l1 = k.l1();
+        let (c, r, res) = rank1(k);
+        let rank = (res <= 1e-12 * l1.max(f64::MIN_POSITIVE)).then(|| {
+            (
+                r.iter().filter(|x| **x != 0.0).count(),
+                c.iter().filter(|x| **x != 0.0).count(),
+                res,
+            )
+        });
+        let runs = decompose(k).map(|(runs, _, dev)| (runs.len(), dev));
+        KernelFacts {
+            size: k.size(),
+            nonzeros: k.nonzeros(),
+            rank1: rank,
+            runs,
+            l1,
+        }
+    }
+}
+
+/// One engine's prediction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// The engine.
+    pub engine: EngineKind,
+    /// Whether it can run this kernel.
+    pub supported: bool,
+    /// Predicted seconds.
+    pub time: f64,
+    /// Predicted max error relative to the source's peak.
+    pub error: f64,
+}
+
+/// The planner's decision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Every engine's prediction.
+    pub estimates: Vec<Estimate>,
+    /// The engine chosen.
+    pub choice: EngineKind,
+    /// Why.
+    pub reason: String,
+}
+
+const EPS64: f64 = f64::EPSILON / 2.0;
+const EPS32: f64 = f32::EPSILON as f64 / 2.0;
+
+/// Predicted max error of an FFT convolution on `n × m`, relative to the source's peak.
+pub fn fft_error(precision: Precision, n: usize, m: usize) -> f64 {
+    let lg = ((n * m) as f64).log2().max(1.0);
+    match precision {
+        Precision::F64 => 2.0 * EPS64 * lg,
+        Precision::F32 => (2.0 * lg + 1.0) * EPS32,
+    }
+}
+
+/// Predicts every engine for `shape` and `kernel` and picks the cheapest within `tolerance`.
+pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) -> Plan {
+    let (ow, oh) = shape.out;
+    let (kw, kh) = facts.size;
+    let (pw, ph) = (ow + kw - 1, oh + kh - 1);
+    let o = (ow * oh) as f64;
+    let b = shape.bands as f64;
+    let nlogn = |n: usize, m: usize| (n * m) as f64 * ((n * m) as f64).log2().max(1.0);
+    let (n, m) = (fast_size(ph), fast_size(pw));
+    let block = OverlapAdd::default().block_for(kw, kh);
+    let (bn, bm) = (fast_size(block + kh - 1), fast_size(block + kw - 1));
+    let tiles = (ph.div_ceil(block) * pw.div_ceil(block)) as f64;
+    let k = (kw * kh) as f64;
+    let gamma = |terms: f64| terms * EPS64 / (1.0 - terms * EPS64);
+    let mut estimates = vec![];
+    for engine in EngineKind::all() {
+        let (supported, time, error) = match engine {
+            EngineKind::Direct => (true, costs.direct * b * o * k, gamma(k) * facts.l1),
+            EngineKind::Sparse => (
+                true,
+                costs.sparse * b * o * facts.nonzeros as f64,
+                gamma(facts.nonzeros as f64) * facts.l1,
+            ),
+            EngineKind::Separable => match facts.rank1 {
+                Some((nr, nc, res)) => (
+                    true,
+                    costs.separable * b * ((ph * ow) as f64 * nr as f64 + o * nc as f64),
+                    gamma((kw + kh) as f64) * facts.l1 + res,
+                ),
+                None => (false, f64::INFINITY, f64::INFINITY),
+            },
+            EngineKind::Running => match facts.runs {
+                Some((runs, dev)) => (
+                    true,
+                    costs.running * b * o * runs as f64,
+                    4.0 * EPS64 * runs as f64 * facts.l1 + dev,
+                ),
+                None => (false, f64::INFINITY, f64::INFINITY),
+            },
+            EngineKind::Fft => (
+                true,
+                costs.fft * (2.0 * b + 1.0) * nlogn(n, m),
+                fft_error(Precision::F64, n, m) * facts.l1,
+            ),
+            EngineKind::Fft32 => (
+                true,
+                costs.fft32 * (2.0 * b + 1.0) * nlogn(n, m),
+                fft_error(Precision::F32, n, m) * facts.l1,
+            ),
+            EngineKind::OverlapAdd => (
+                true,
+                costs.overlap_add * (2.0 * b * tiles + 1.0) * nlogn(bn, bm),
+                fft_error(Precision::F64, bn, bm) * facts.l1,
+            ),
+        };
+        estimates.push(Estimate {
+            engine,
+            supported,
+            time: time + if supported { costs.overhead } else { 0.0 },
+            error,
+        });
+    }
+    let ok: Vec<&Estimate> = estimates
+        .iter()
+        .filter(|e| e.supported && e.error <= tolerance)
+        .collect();
+    let (choice, reason) = match ok.iter().min_by(|a, b| a.time.total_cmp(&b.time)) {
+        Some(best) => {
+            let runner = ok
+                .iter()
+                .filter(|e| e.engine != best.engine)
+                .min_by(|a, b| a.time.total_cmp(&b.time));
+            let why = match runner {
+                Some(r) => format!("`{}` is the fastest engine within tolerance {tolerance:.1e} ({:.3} ms predicted; next `{}` at {:.3} ms)", best.engine.name(), best.time * 1e3, r.engine.name(), r.time * 1e3),
+                None => format!("`{}` is the only engine within tolerance {tolerance:.1e}", best.engine.name()),
+            };
+            (best.engine, why)
+        }
+        None => (
+            EngineKind::Direct,
+            format!(
+                "no engine's predicted error meets tolerance {tolerance:.1e}; `direct` has the smallest error model"
+            ),
+        ),
+    };
+    Plan {
+        estimates,
+        choice,
+        reason,
+    }
+}
+
+impl Plan {
+    /// A table of every engine's prediction and the reason for the choice.
+    pub fn explain(&self) -> String {
+        let mut s = String::from("engine        supported   predicted time   predicted error (× peak)\n");
+        for e in &self.estimates {
+            let mark = if e.engine == self.choice { " <- chosen" } else { "" };
+            if e.supported {
+                let _ = writeln!(
+                    s,
+                    "{:<13} yes         {:>11.3} ms   {:>10.2e}{mark}",
+                    e.engine.name(),
+                    e.time * 1e3,
+                    e.error
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "{:<13} no (kernel is not {})",
+                    e.engine.name(),
+                    if e.engine == EngineKind::Separable {
+                        "rank 1"
+                    } else {
+                        "made of constant runs"
+                    }
+                );
+            }
+        }
+        let _ = writeln!(s, "{}", self.reason);
+        s
+    }
+}
+
+/// Median wall time of `runs` calls.
+fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = std::time::Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Measures the time constants on this machine: each engine on a 512² band with a kernel it
+/// supports (median of 5 runs), divided by its model's units, after subtracting the overhead
+/// measured on a 16² problem.
+pub fn calibrate() -> Result<Costs> {
+    use super::{Boundary, Problem};
+    use ndarray::Array2;
+    let psf = |specs: &[&str]| -> Result<Kernel> {
+        let p = crate::psf::build(&crate::spec::Model::from_specs(specs)?, &crate::psf::Options::default())?;
+        Kernel::from_psf(&p)
+    };
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let image = Array2::from_shape_fn((512, 512), |_| next());
+    let tiny = Array2::from_shape_fn((16, 16), |(j, i)| (i + j) as f64);
+    let delta = psf(&["still"])?;
+    let overhead = {
+        let p = Problem::new(std::slice::from_ref(&tiny), delta.clone(), Boundary::Zero, None)?;
+        median_time(9, || {
+            let _ = EngineKind::Direct.engine().run(&p);
+        })
+    };
+    let line = psf(&["uniform:length=64"])?;
+    let oblique = psf(&["uniform:length=64,angle=30"])?;
+    let disc = psf(&["disc:radius=8"])?;
+    let mut c = Costs {
+        overhead,
+        ..Costs::default()
+    };
+    for engine in EngineKind::all() {
+        let kernel = match engine {
+            EngineKind::Separable | EngineKind::Running => &line,
+            EngineKind::Sparse => &oblique,
+            _ => &disc,
+        };
+        let p = Problem::new(std::slice::from_ref(&image), kernel.clone(), Boundary::Zero, None)?;
+        let seconds = (median_time(5, || {
+            let _ = engine.engine().run(&p);
+        }) - overhead)
+            .max(1e-9);
+        let facts = KernelFacts::of(kernel);
+        // Model units at constant 1: the time model with every constant set to 1.
+        let unit = Costs {
+            overhead: 0.0,
+            direct: 1.0,
+            sparse: 1.0,
+            separable: 1.0,
+            running: 1.0,
+            fft: 1.0,
+            fft32: 1.0,
+            overlap_add: 1.0,
+        };
+        let est = plan(
+            Shape {
+                out: (p.out.w, p.out.h),
+                bands: 1,
+            },
+            &facts,
+            f64::INFINITY,
+            &unit,
+        );
+        let units = est
+            .estimates
+            .iter()
+            .find(|e| e.engine == engine)
+            .map(|e| e.time)
+            .unwrap_or(1.0);
+        let k = seconds / units;
+        match engine {
+            EngineKind::Direct => c.direct = k,
+            EngineKind::Sparse => c.sparse = k,
+            EngineKind::Separable => c.separable = k,
+            EngineKind::Running => c.running = k,
+            EngineKind::Fft => c.fft = k,
+            EngineKind::Fft32 => c.fft32 = k,
+            EngineKind::OverlapAdd => c.overlap_add = k,
+        }
+    }
+    Ok(c)
+}

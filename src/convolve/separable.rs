@@ -1,0 +1,94 @@
+//! Rank-1 kernels (`w = c rᵀ`, e.g. axis-aligned motion, boxes) as two 1D passes: cost per
+//! output `kw + kh` instead of `kw·kh`. Rank 1 is detected from the weights, not declared: the
+//! factorisation is accepted when its residual is below `1e-12 Σ|w|`, and that residual is part
+//! of the error model.
+
+use super::{Engine, Kernel, Problem};
+use crate::error::{Error, Result};
+use ndarray::Array2;
+use rayon::prelude::*;
+
+/// Separable engine.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Separable;
+
+/// `(column factor c, row factor r, L1 residual)` of the best rank-1 fit through the row of
+/// largest norm.
+pub fn rank1(k: &Kernel) -> (Vec<f64>, Vec<f64>, f64) {
+    let w = &k.weights;
+    let (best, _) = w
+        .outer_iter()
+        .enumerate()
+        .map(|(j, r)| (j, r.iter().map(|x| x * x).sum::<f64>()))
+        .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+    let r: Vec<f64> = w.row(best).to_vec();
+    let rr: f64 = r.iter().map(|x| x * x).sum();
+    let c: Vec<f64> = w
+        .outer_iter()
+        .map(|row| {
+            if rr > 0.0 {
+                row.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>() / rr
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let residual = w.indexed_iter().map(|((j, i), x)| (x - c[j] * r[i]).abs()).sum();
+    (c, r, residual)
+}
+
+impl Engine for Separable {
+    fn name(&self) -> &'static str {
+        "separable"
+    }
+
+    fn supports(&self, k: &Kernel) -> bool {
+        let (_, _, res) = rank1(k);
+        res <= 1e-12 * k.l1().max(f64::MIN_POSITIVE)
+    }
+
+    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+        if !self.supports(&p.kernel) {
+            return Err(Error::Unsupported("separable: kernel is not rank 1".into()));
+        }
+        let (c, r, _) = rank1(&p.kernel);
+        let (kw, kh) = p.kernel.size();
+        let (ow, oh) = (p.out.w, p.out.h);
+        Ok(p.padded
+            .iter()
+            .map(|pad| {
+                // Horizontal pass over every padded row, then vertical.
+                let ph = pad.nrows();
+                let mut tmp = Array2::<f64>::zeros((ph, ow));
+                tmp.axis_iter_mut(ndarray::Axis(0))
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|(py, mut row)| {
+                        let src = pad.row(py);
+                        let src = src.as_slice().expect("contiguous");
+                        for (i, &wi) in r.iter().enumerate() {
+                            if wi != 0.0 {
+                                for (o, s) in row.iter_mut().zip(&src[kw - 1 - i..kw - 1 - i + ow]) {
+                                    *o += wi * s;
+                                }
+                            }
+                        }
+                    });
+                let mut out = Array2::<f64>::zeros((oh, ow));
+                out.axis_iter_mut(ndarray::Axis(0))
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|(oy, mut row)| {
+                        for (j, &cj) in c.iter().enumerate() {
+                            if cj != 0.0 {
+                                for (o, s) in row.iter_mut().zip(tmp.row(oy + kh - 1 - j)) {
+                                    *o += cj * s;
+                                }
+                            }
+                        }
+                    });
+                out
+            })
+            .collect())
+    }
+}

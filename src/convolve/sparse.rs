@@ -1,0 +1,34 @@
+//! Direct convolution over the non-zero weights only: motion PSFs are thin curves, so the cost
+//! grows with the path length, not the bounding box's area. Same error as `direct` (fewer terms).
+
+use super::{accumulate, Engine, Kernel, Problem};
+use crate::error::Result;
+use ndarray::Array2;
+
+/// Sparse direct engine.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Sparse;
+
+impl Engine for Sparse {
+    fn name(&self) -> &'static str {
+        "sparse"
+    }
+
+    fn supports(&self, _: &Kernel) -> bool {
+        true
+    }
+
+    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+        let cells: Vec<(usize, usize, f64)> = p
+            .kernel
+            .weights
+            .indexed_iter()
+            .filter(|(_, &w)| w != 0.0)
+            .map(|((j, i), &w)| (j, i, w))
+            .collect();
+        Ok(p.padded
+            .iter()
+            .map(|pad| accumulate(pad.view(), &cells, p.kernel.size(), (p.out.w, p.out.h)))
+            .collect())
+    }
+}

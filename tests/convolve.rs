@@ -1,0 +1,380 @@
+//! Convolution engines: agreement with the direct f64 reference within each engine's stated
+//! error model, energy, no wrap-around, boundary modes, regions of interest, determinism and
+//! the f32 error model on a 4096² image.
+
+use blurlab::convolve::planner::{fft_error, plan, Costs, KernelFacts, Shape};
+use blurlab::convolve::*;
+use blurlab::psf::{self, Options};
+use blurlab::spec::Model;
+use ndarray::Array2;
+use proptest::prelude::*;
+
+fn kernel(specs: &[&str]) -> Kernel {
+    Kernel::from_psf(&psf::build(&Model::from_specs(specs).unwrap(), &Options::default()).unwrap()).unwrap()
+}
+
+fn image(w: usize, h: usize, seed: u64) -> Array2<f64> {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    Array2::from_shape_fn((h, w), |_| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    })
+}
+
+fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// The planner's error prediction for `engine` (relative to the peak), as the test's bound.
+fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
+    let p = Problem::new(bands, k.clone(), boundary, None).unwrap();
+    let est = plan(
+        Shape {
+            out: (p.out.w, p.out.h),
+            bands: bands.len(),
+        },
+        &KernelFacts::of(k),
+        1.0,
+        &Costs::default(),
+    );
+    let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
+    let direct = est.estimates.iter().find(|e| e.engine == EngineKind::Direct).unwrap();
+    // The comparison is against `direct`, which has its own (tiny) error.
+    (e.error + direct.error) * p.max_abs.max(f64::MIN_POSITIVE)
+}
+
+const SPECS: &[&[&str]] = &[
+    &["uniform:length=7.5"],
+    &["uniform:length=13,angle=30"],
+    &["uniform:length=9,angle=100"],
+    &["accel:length=6,angle=45"],
+    &["harmonic:amplitude=3,period=0.5"],
+    &["disc:radius=2.5"],
+    &["uniform:length=60"],
+    &["still"],
+];
+
+fn boundary_strategy() -> impl Strategy<Value = Boundary> {
+    prop_oneof![
+        Just(Boundary::Zero),
+        Just(Boundary::Clamp),
+        Just(Boundary::Reflect),
+        Just(Boundary::Wrap)
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_engine_matches_direct_within_its_model(w in 1usize..40, h in 1usize..30, bands in 1usize..4, spec in 0..SPECS.len(), boundary in boundary_strategy(), seed in any::<u64>()) {
+        let k = kernel(SPECS[spec]);
+        let imgs: Vec<Array2<f64>> = (0..bands).map(|b| image(w, h, seed.wrapping_add(b as u64))).collect();
+        let reference = convolve(&imgs, &k, boundary, None, EngineKind::Direct).unwrap();
+        for engine in EngineKind::all() {
+            if !engine.engine().supports(&k) {
+                continue;
+            }
+            let out = convolve(&imgs, &k, boundary, None, engine).unwrap();
+            let bound = model_error(&imgs, &k, boundary, engine);
+            let d = max_diff(&out, &reference);
+            prop_assert!(d <= bound, "{} {:?} {:?}: {d:e} > {bound:e}", engine.name(), SPECS[spec], boundary);
+        }
+    }
+}
+
+#[test]
+fn energy_is_conserved_when_nothing_leaves_the_image() {
+    // Content in the middle, margins wider than the kernel: Σ out = Σ in.
+    let mut img = Array2::zeros((80, 120));
+    img.slice_mut(ndarray::s![30..50, 40..80]).assign(&image(40, 20, 7));
+    let total: f64 = img.sum();
+    for specs in [
+        &["uniform:length=20,angle=30"][..],
+        &["disc:radius=6"],
+        &["uniform:length=25"],
+    ] {
+        let k = kernel(specs);
+        for engine in EngineKind::all() {
+            if !engine.engine().supports(&k) {
+                continue;
+            }
+            let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
+            // f32 transforms: the sum is the DC bin, with the FFT model's relative error.
+            let rel = if engine == EngineKind::Fft32 {
+                let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
+                let (ph, pw) = p.padded[0].dim();
+                fft_error(
+                    Precision::F32,
+                    blurlab::spectrum::fast_size(ph),
+                    blurlab::spectrum::fast_size(pw),
+                )
+            } else {
+                1e-12
+            };
+            assert!(
+                (out[0].sum() - total).abs() <= rel * total,
+                "{} {specs:?}",
+                engine.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn psf_longer_than_the_image_does_not_wrap() {
+    // One bright pixel at the left of a 32-wide image, blurred 100 px to the right: with zero
+    // boundaries the row holds exactly the kernel's first 32 - x weights, and nothing wraps
+    // around to the left.
+    let mut img = Array2::zeros((3, 32));
+    img[[1, 2]] = 1.0;
+    let k = kernel(&["uniform:length=100"]);
+    for engine in [
+        EngineKind::Fft,
+        EngineKind::Fft32,
+        EngineKind::OverlapAdd,
+        EngineKind::Running,
+        EngineKind::Direct,
+    ] {
+        let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
+        let tol = if engine == EngineKind::Fft32 { 1e-6 } else { 1e-15 };
+        for x in 0..32 {
+            let expected = if x >= 2 { k.weights[[0, x - 2]] } else { 0.0 };
+            assert!((out[0][[1, x]] - expected).abs() <= tol, "{} x = {x}", engine.name());
+        }
+        assert!(out[0].row(0).iter().chain(out[0].row(2).iter()).all(|v| v.abs() <= tol));
+    }
+}
+
+#[test]
+fn boundary_modes_do_what_they_say() {
+    // A kernel that moves everything 2 px right: out[x] = src[x − 2].
+    let k = Kernel {
+        weights: Array2::from_shape_vec((1, 3), vec![0.0, 0.0, 1.0]).unwrap(),
+        anchor: (0, 0),
+    };
+    let img = Array2::from_shape_vec((1, 4), vec![1.0, 2.0, 3.0, 4.0]).unwrap();
+    let cases = [
+        (Boundary::Zero, [0.0, 0.0, 1.0, 2.0]),
+        (Boundary::Clamp, [1.0, 1.0, 1.0, 2.0]),
+        (Boundary::Reflect, [2.0, 1.0, 1.0, 2.0]),
+        (Boundary::Wrap, [3.0, 4.0, 1.0, 2.0]),
+    ];
+    for (b, expected) in cases {
+        for engine in EngineKind::all() {
+            if !engine.engine().supports(&k) {
+                continue;
+            }
+            let out = convolve(std::slice::from_ref(&img), &k, b, None, engine).unwrap();
+            let got: Vec<f64> = out[0].row(0).to_vec();
+            for (g, e) in got.iter().zip(expected) {
+                assert!((g - e).abs() < 1e-6, "{b:?} {}: {got:?}", engine.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn region_of_interest_blurs_only_its_content() {
+    let img = image(60, 40, 3);
+    let roi = Rect {
+        x0: 20,
+        y0: 10,
+        w: 15,
+        h: 12,
+    };
+    let k = kernel(&["uniform:length=9,angle=20"]);
+    let mut masked = Array2::zeros((40, 60));
+    masked
+        .slice_mut(ndarray::s![10..22, 20..35])
+        .assign(&img.slice(ndarray::s![10..22, 20..35]));
+    let full = convolve(
+        std::slice::from_ref(&masked),
+        &k,
+        Boundary::Zero,
+        None,
+        EngineKind::Direct,
+    )
+    .unwrap();
+    for engine in [
+        EngineKind::Direct,
+        EngineKind::Sparse,
+        EngineKind::Fft,
+        EngineKind::Running,
+    ] {
+        let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine).unwrap();
+        assert!(max_diff(&out, &full) < 1e-14, "{}", engine.name());
+    }
+    // The output window is the ROI grown by the kernel's support only.
+    let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, Some(roi)).unwrap();
+    assert!(p.out.w < 60 && p.out.h < 40);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let img = image(300, 200, 11);
+    for (specs, engine) in [
+        (&["disc:radius=4"][..], EngineKind::Fft),
+        (&["uniform:length=30,angle=15"], EngineKind::Running),
+        (&["disc:radius=4"], EngineKind::OverlapAdd),
+        (&["uniform:length=30"], EngineKind::Separable),
+        (&["disc:radius=4"], EngineKind::Direct),
+    ] {
+        let k = kernel(specs);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
+        let four = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap()
+            .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
+        assert!(one[0] == four[0], "{} differs between 1 and 4 threads", engine.name());
+    }
+}
+
+#[test]
+fn running_sums_stay_non_negative_and_do_not_drift() {
+    // A 4000 px row of non-negative values with a 3000 px line: no negatives, and within the
+    // running engine's model of the direct sum.
+    let mut img = image(4000, 2, 5);
+    img.mapv_inplace(|v| if v < 0.7 { 0.0 } else { v * 1e3 });
+    let k = kernel(&["uniform:length=3000"]);
+    let run = convolve(
+        std::slice::from_ref(&img),
+        &k,
+        Boundary::Zero,
+        None,
+        EngineKind::Running,
+    )
+    .unwrap();
+    let dir = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Direct).unwrap();
+    assert!(run[0].iter().all(|v| *v >= 0.0));
+    assert!(max_diff(&run, &dir) <= model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::Running));
+}
+
+#[test]
+fn fft32_error_stays_within_its_model_on_a_4096_image() {
+    let img = image(4096, 4096, 17);
+    let k = kernel(&["disc:radius=3"]);
+    let exact = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Fft).unwrap();
+    let f32 = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Fft32).unwrap();
+    let (n, m) = (
+        blurlab::spectrum::fast_size(4096 + 6),
+        blurlab::spectrum::fast_size(4096 + 6),
+    );
+    let bound = fft_error(Precision::F32, n, m) * k.l1() + fft_error(Precision::F64, n, m) * k.l1();
+    let d = max_diff(&f32, &exact);
+    assert!(d <= bound, "f32 error {d:e} > model {bound:e}");
+    // The model is not vacuous: within 20× of what is measured.
+    assert!(d > bound / 20.0, "model {bound:e} far above the measured {d:e}");
+}
+
+#[test]
+fn bad_input_is_refused() {
+    let k = kernel(&["uniform:length=3"]);
+    assert!(Problem::new(&[], k.clone(), Boundary::Zero, None).is_err());
+    assert!(Problem::new(&[Array2::zeros((0, 5))], k.clone(), Boundary::Zero, None).is_err());
+    assert!(Problem::new(
+        &[Array2::zeros((4, 5)), Array2::zeros((4, 6))],
+        k.clone(),
+        Boundary::Zero,
+        None
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("band[1]"));
+    let mut nan = Array2::zeros((4, 5));
+    nan[[1, 1]] = f64::NAN;
+    assert!(Problem::new(&[nan], k.clone(), Boundary::Zero, None)
+        .unwrap_err()
+        .to_string()
+        .contains("band[0]"));
+    assert!(Problem::new(
+        &[Array2::zeros((4, 5))],
+        k.clone(),
+        Boundary::Zero,
+        Some(Rect {
+            x0: 3,
+            y0: 0,
+            w: 5,
+            h: 1
+        })
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("roi"));
+    let oblique = kernel(&["disc:radius=3"]);
+    assert!(convolve(
+        &[Array2::zeros((4, 5))],
+        &oblique,
+        Boundary::Zero,
+        None,
+        EngineKind::Separable
+    )
+    .is_err());
+}
+
+#[test]
+fn planner_prefers_what_the_kernel_allows() {
+    let c = Costs::default();
+    // A long horizontal line on a large image: running sums (cost independent of length).
+    let line = KernelFacts::of(&kernel(&["uniform:length=500"]));
+    let p = plan(
+        Shape {
+            out: (2048, 2048),
+            bands: 4,
+        },
+        &line,
+        1e-6,
+        &c,
+    );
+    assert!(
+        matches!(
+            p.choice,
+            EngineKind::Running | EngineKind::Separable | EngineKind::Fft32 | EngineKind::Fft | EngineKind::OverlapAdd
+        ),
+        "{}",
+        p.explain()
+    );
+    assert_ne!(p.choice, EngineKind::Direct);
+    // A tiny kernel: a direct sum.
+    let tiny = KernelFacts::of(&kernel(&["uniform:length=1.5"]));
+    let p = plan(
+        Shape {
+            out: (256, 256),
+            bands: 1,
+        },
+        &tiny,
+        1e-6,
+        &c,
+    );
+    assert!(
+        matches!(
+            p.choice,
+            EngineKind::Direct | EngineKind::Sparse | EngineKind::Separable | EngineKind::Running
+        ),
+        "{}",
+        p.explain()
+    );
+    // A tolerance f32 cannot meet excludes fft32.
+    let disc = KernelFacts::of(&kernel(&["disc:radius=20"]));
+    let p = plan(
+        Shape {
+            out: (2048, 2048),
+            bands: 1,
+        },
+        &disc,
+        1e-9,
+        &c,
+    );
+    assert_ne!(p.choice, EngineKind::Fft32, "{}", p.explain());
+    assert!(p.explain().contains("chosen"));
+}
