@@ -99,3 +99,241 @@ fn colour(v: f64) -> [u8; 3] {
     }
     [252, 255, 164]
 }
+
+/// How an image's samples were stored, so it is written back at the same precision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// 8-bit sRGB (PNG).
+    Srgb8,
+    /// 16-bit sRGB (PNG).
+    Srgb16,
+    /// 32-bit float, linear (OpenEXR).
+    LinearF32,
+}
+
+/// An image in linear light: one band per colour channel (1 or 3), plus alpha if present.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Picture {
+    /// Colour bands, linear light, `[row, column]`.
+    pub bands: Vec<ndarray::Array2<f64>>,
+    /// Alpha (coverage), if the file had it.
+    pub alpha: Option<ndarray::Array2<f64>>,
+    /// Storage the image came from.
+    pub encoding: Encoding,
+}
+
+/// sRGB transfer function, decode (IEC 61966-2-1).
+pub fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// sRGB transfer function, encode.
+pub fn linear_to_srgb(l: f64) -> f64 {
+    let l = l.clamp(0.0, 1.0);
+    if l <= 0.0031308 {
+        12.92 * l
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Largest accepted image side.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// Reads a PNG (8 or 16 bit, grey or RGB, with or without alpha) or an OpenEXR file into linear
+/// light.
+pub fn read_picture(path: &Path) -> Result<Picture> {
+    let img = image::ImageReader::open(path)
+        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+        .with_guessed_format()
+        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+        .decode()
+        .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(Error::invalid(
+            "input",
+            format!("{w}×{h}"),
+            format!("an image with sides in 1..={MAX_IMAGE_SIDE}"),
+        ));
+    }
+    use image::DynamicImage as D;
+    let encoding = match &img {
+        D::ImageRgb32F(_) | D::ImageRgba32F(_) => Encoding::LinearF32,
+        D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => Encoding::Srgb16,
+        _ => Encoding::Srgb8,
+    };
+    let colour = img.color();
+    let (grey, has_alpha) = (colour.channel_count() <= 2, colour.has_alpha());
+    let rgba = img.to_rgba32f();
+    let decode = |v: f32| {
+        if encoding == Encoding::LinearF32 {
+            v as f64
+        } else {
+            srgb_to_linear(v as f64)
+        }
+    };
+    let n = if grey { 1 } else { 3 };
+    let bands = (0..n)
+        .map(|c| {
+            ndarray::Array2::from_shape_fn((h as usize, w as usize), |(y, x)| {
+                decode(rgba.get_pixel(x as u32, y as u32)[c])
+            })
+        })
+        .collect();
+    let alpha = has_alpha.then(|| {
+        ndarray::Array2::from_shape_fn((h as usize, w as usize), |(y, x)| {
+            rgba.get_pixel(x as u32, y as u32)[3] as f64
+        })
+    });
+    Ok(Picture { bands, alpha, encoding })
+}
+
+/// Encodes a picture in the format of `path`'s extension (`png` at the picture's bit depth, or
+/// `exr` as linear f32).
+pub fn picture_bytes(p: &Picture, path: &Path) -> Result<Vec<u8>> {
+    let (h, w) = p.bands[0].dim();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let grey = p.bands.len() == 1;
+    let sample = |c: usize, y: usize, x: usize| p.bands[if grey { 0 } else { c }][[y, x]];
+    let alpha = |y: usize, x: usize| p.alpha.as_ref().map_or(1.0, |a| a[[y, x]].clamp(0.0, 1.0));
+    let mut buf = std::io::Cursor::new(vec![]);
+    let err = |e: image::ImageError| Error::Unsupported(format!("image encoding: {e}"));
+    match ext.as_str() {
+        "exr" => {
+            let img = image::Rgba32FImage::from_fn(w as u32, h as u32, |x, y| {
+                let (x, y) = (x as usize, y as usize);
+                image::Rgba([
+                    sample(0, y, x) as f32,
+                    sample(1, y, x) as f32,
+                    sample(2, y, x) as f32,
+                    alpha(y, x) as f32,
+                ])
+            });
+            image::DynamicImage::ImageRgba32F(img)
+                .write_to(&mut buf, image::ImageFormat::OpenExr)
+                .map_err(err)?;
+        }
+        "png" => {
+            let enc = |v: f64, bits: u32| (linear_to_srgb(v) * ((1u32 << bits) - 1) as f64).round();
+            let alpha_q = |v: f64, bits: u32| (v * ((1u32 << bits) - 1) as f64).round();
+            let dynimg = match (p.encoding == Encoding::Srgb8, grey, p.alpha.is_some()) {
+                (true, true, false) => {
+                    image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(w as u32, h as u32, |x, y| {
+                        image::Luma([enc(sample(0, y as usize, x as usize), 8) as u8])
+                    }))
+                }
+                (true, _, _) => {
+                    image::DynamicImage::ImageRgba8(image::RgbaImage::from_fn(w as u32, h as u32, |x, y| {
+                        let (x, y) = (x as usize, y as usize);
+                        image::Rgba([
+                            enc(sample(0, y, x), 8) as u8,
+                            enc(sample(1, y, x), 8) as u8,
+                            enc(sample(2, y, x), 8) as u8,
+                            alpha_q(alpha(y, x), 8) as u8,
+                        ])
+                    }))
+                }
+                (false, true, false) => {
+                    image::DynamicImage::ImageLuma16(image::ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
+                        image::Luma([enc(sample(0, y as usize, x as usize), 16) as u16])
+                    }))
+                }
+                (false, _, _) => {
+                    image::DynamicImage::ImageRgba16(image::ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
+                        let (x, y) = (x as usize, y as usize);
+                        image::Rgba([
+                            enc(sample(0, y, x), 16) as u16,
+                            enc(sample(1, y, x), 16) as u16,
+                            enc(sample(2, y, x), 16) as u16,
+                            alpha_q(alpha(y, x), 16) as u16,
+                        ])
+                    }))
+                }
+            };
+            // Drop an alpha channel the input did not have.
+            let dynimg = if p.alpha.is_none() && !grey {
+                match dynimg {
+                    image::DynamicImage::ImageRgba8(_) => image::DynamicImage::ImageRgb8(dynimg.to_rgb8()),
+                    image::DynamicImage::ImageRgba16(_) => image::DynamicImage::ImageRgb16(dynimg.to_rgb16()),
+                    other => other,
+                }
+            } else {
+                dynimg
+            };
+            dynimg.write_to(&mut buf, image::ImageFormat::Png).map_err(err)?;
+        }
+        _ => return Err(Error::invalid("out", path.display(), "a file ending in .png or .exr")),
+    }
+    Ok(buf.into_inner())
+}
+
+/// A log-magnitude spectrum panel (figure 4): `log₁₀(|X| + floor)` mapped to grey, DC in the
+/// centre.
+pub fn spectrum_png(magnitude: &ndarray::Array2<f64>) -> Result<Vec<u8>> {
+    let (h, w) = magnitude.dim();
+    let max = magnitude.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let floor = max * 1e-6;
+    let lo = floor.log10();
+    let hi = (max + floor).log10();
+    let img = image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        let (sx, sy) = ((x as usize + w / 2) % w, (y as usize + h / 2) % h);
+        let v = ((magnitude[[sy, sx]] + floor).log10() - lo) / (hi - lo);
+        let g = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        image::Rgb([g, g, g])
+    });
+    encode_png(&img)
+}
+
+/// A built-in test chart in linear light: a 36-spoke Siemens star (all orientations and
+/// frequencies), a slanted edge and a coloured checkerboard quadrant, so that any blur shows.
+pub fn test_chart(size: usize, encoding: Encoding) -> Picture {
+    let s = size.max(16) as f64;
+    let mk = |c: usize| {
+        ndarray::Array2::from_shape_fn((size.max(16), size.max(16)), |(y, x)| {
+            let (fx, fy) = ((x as f64 + 0.5) / s, (y as f64 + 0.5) / s);
+            if fx < 0.5 && fy < 0.5 {
+                // Siemens star centred in the top-left quadrant.
+                let (dx, dy) = (fx - 0.25, fy - 0.25);
+                let r = dx.hypot(dy);
+                if r > 0.23 {
+                    0.18
+                } else if (dy.atan2(dx) * 18.0 / std::f64::consts::PI).rem_euclid(2.0) < 1.0 {
+                    0.9
+                } else {
+                    0.02
+                }
+            } else if fx >= 0.5 && fy < 0.5 {
+                // Slanted edge (5° off vertical).
+                if (fx - 0.75) * 5f64.to_radians().cos() + (fy - 0.25) * 5f64.to_radians().sin() < 0.0 {
+                    0.8
+                } else {
+                    0.05
+                }
+            } else {
+                // Coloured checkerboard, 16 squares across the bottom half.
+                let (i, j) = ((fx * 16.0) as usize, (fy * 16.0) as usize);
+                let on = (i + j) % 2 == 0;
+                let colours = [[0.7, 0.1, 0.05], [0.05, 0.5, 0.1], [0.1, 0.15, 0.7]];
+                if on {
+                    colours[(i / 2 + j / 2) % 3][c]
+                } else {
+                    0.03
+                }
+            }
+        })
+    };
+    Picture {
+        bands: (0..3).map(mk).collect(),
+        alpha: None,
+        encoding,
+    }
+}

@@ -1,6 +1,8 @@
 //! The `blurlab` command line: a thin clap layer over the library. Input errors exit with
 //! status 2 and write nothing; a failed validation exits with status 1.
 
+use blurlab::convolve::planner::{self, Costs};
+use blurlab::convolve::{Boundary, EngineKind, Kernel};
 use blurlab::error::{Error, Result};
 use blurlab::motion::PathSpec;
 use blurlab::psf::{self, Options};
@@ -73,8 +75,94 @@ enum Command {
         #[command(flatten)]
         raster: RasterArgs,
     },
+    /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
+    Blur {
+        /// Input image.
+        input: PathBuf,
+        /// Motion path spec (see `blurlab specs`).
+        #[arg(long)]
+        motion: String,
+        /// Shutter spec (default box over [0, 1]).
+        #[arg(long)]
+        shutter: Option<String>,
+        /// Convolution engine.
+        #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
+        engine: EngineArg,
+        /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
+        /// predicted to meet it; default: below half a 16-bit step).
+        #[arg(long, default_value_t = 5e-6)]
+        tolerance: f64,
+        /// What lies past the image's edges.
+        #[arg(long, value_enum, default_value_t = Boundary::Zero)]
+        boundary: Boundary,
+        /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
+        #[arg(long)]
+        spectra: Option<PathBuf>,
+        /// Print every engine's predicted time and error and why the winner won.
+        #[arg(long)]
+        explain: bool,
+        #[command(flatten)]
+        raster: RasterArgs,
+    },
+    /// Measure the convolution cost model's constants on this machine and store them.
+    Calibrate {
+        /// Where to store them (default: $BLURLAB_CALIBRATION, else ~/.config/blurlab/calibration.toml).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
+    Chart {
+        /// Output image (.png or .exr).
+        #[arg(long)]
+        out: PathBuf,
+        /// Side in pixels.
+        #[arg(long, default_value_t = 512)]
+        size: usize,
+        /// PNG bit depth (8 or 16).
+        #[arg(long, default_value_t = 8)]
+        bits: u8,
+    },
     /// Print the spec language: component kinds and their keys.
     Specs,
+}
+
+/// `--engine` values.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum EngineArg {
+    /// The planner's choice.
+    Auto,
+    /// Dense direct sum.
+    Direct,
+    /// Direct sum over the non-zero weights.
+    Sparse,
+    /// Two 1D passes (rank-1 kernels).
+    Separable,
+    /// Running sums (kernels made of constant runs).
+    Running,
+    /// FFT, f64.
+    Fft,
+    /// FFT, f32.
+    Fft32,
+    /// FFT overlap-add.
+    OverlapAdd,
+}
+
+impl EngineArg {
+    fn kind(self) -> Option<EngineKind> {
+        Some(match self {
+            EngineArg::Auto => return None,
+            EngineArg::Direct => EngineKind::Direct,
+            EngineArg::Sparse => EngineKind::Sparse,
+            EngineArg::Separable => EngineKind::Separable,
+            EngineArg::Running => EngineKind::Running,
+            EngineArg::Fft => EngineKind::Fft,
+            EngineArg::Fft32 => EngineKind::Fft32,
+            EngineArg::OverlapAdd => EngineKind::OverlapAdd,
+        })
+    }
 }
 
 #[derive(Args, Clone)]
@@ -242,11 +330,175 @@ fn run(cli: Cli) -> Result<ExitCode> {
             println!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
+        Command::Blur {
+            input,
+            motion,
+            shutter,
+            engine,
+            tolerance,
+            boundary,
+            out,
+            spectra,
+            explain,
+            raster,
+        } => {
+            let mut model = Model::from_motion(&motion, shutter.as_deref())?;
+            model.reference = raster.reference;
+            let opts = raster.options()?;
+            if opts.supersample != 1 {
+                return Err(Error::invalid(
+                    "supersample",
+                    opts.supersample,
+                    "1 (blurring uses the pixel grid)",
+                ));
+            }
+            let ext = out
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or("")
+                .to_ascii_lowercase();
+            if !matches!(ext.as_str(), "png" | "exr") {
+                return Err(Error::invalid("out", out.display(), "a file ending in .png or .exr"));
+            }
+            blurlab::error::positive("tolerance", tolerance)?;
+            let picture = io::read_picture(&input)?;
+            let psf = psf::build(&model, &opts)?;
+            let kernel = Kernel::from_psf(&psf)?;
+            let blurred = blur_picture(&picture, &kernel, boundary, engine.kind(), tolerance, explain)?;
+            let bytes = io::picture_bytes(&blurred, &out)?;
+            if let Some(dir) = &spectra {
+                write_spectra(dir, &picture, &psf, &blurred)?;
+            }
+            io::write_atomic(&out, &bytes)?;
+            println!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Calibrate { out } => {
+            let path = match out.or_else(Costs::default_path) {
+                Some(p) => p,
+                None => return Err(Error::invalid("out", "unset", "a path (no HOME to default to)")),
+            };
+            let costs = planner::calibrate()?;
+            let text = toml::to_string(&costs).map_err(|e| Error::Unsupported(e.to_string()))?;
+            io::write_atomic(
+                &path,
+                format!(
+                    "# blurlab cost model constants (seconds per model unit), measured by `blurlab calibrate`\n{text}"
+                )
+                .as_bytes(),
+            )?;
+            print!("{text}");
+            println!("wrote {}", path.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Chart { out, size, bits } => {
+            if !(16..=io::MAX_IMAGE_SIDE as usize).contains(&size) {
+                return Err(Error::invalid(
+                    "size",
+                    size,
+                    format!("a side in 16..={}", io::MAX_IMAGE_SIDE),
+                ));
+            }
+            let encoding = match bits {
+                8 => io::Encoding::Srgb8,
+                16 => io::Encoding::Srgb16,
+                b => return Err(Error::invalid("bits", b, "8 or 16")),
+            };
+            let bytes = io::picture_bytes(&io::test_chart(size, encoding), &out)?;
+            io::write_atomic(&out, &bytes)?;
+            println!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Specs => {
             print!("{}", blurlab::spec::HELP);
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// Blurs every colour band (premultiplied by alpha when there is one) with one engine.
+fn blur_picture(
+    p: &io::Picture,
+    kernel: &Kernel,
+    boundary: Boundary,
+    engine: Option<EngineKind>,
+    tolerance: f64,
+    explain: bool,
+) -> Result<io::Picture> {
+    let mut bands: Vec<ndarray::Array2<f64>> = match &p.alpha {
+        Some(a) => p.bands.iter().map(|b| b * a).collect(),
+        None => p.bands.clone(),
+    };
+    if let Some(a) = &p.alpha {
+        bands.push(a.clone());
+    }
+    let costs = Costs::load_or_default();
+    let out = match engine {
+        Some(e) => {
+            if explain {
+                let problem = blurlab::convolve::Problem::new(&bands, kernel.clone(), boundary, None)?;
+                let plan = planner::plan(
+                    planner::Shape {
+                        out: (problem.out.w, problem.out.h),
+                        bands: bands.len(),
+                    },
+                    &planner::KernelFacts::of(kernel),
+                    tolerance,
+                    &costs,
+                );
+                eprint!("{}", plan.explain());
+                eprintln!("engine forced: `{}`", e.name());
+            }
+            blurlab::convolve::convolve(&bands, kernel, boundary, None, e)?
+        }
+        None => {
+            let (out, plan) = blurlab::convolve::convolve_auto(&bands, kernel, boundary, None, tolerance, &costs)?;
+            if explain {
+                eprint!("{}", plan.explain());
+            }
+            out
+        }
+    };
+    let mut out = out;
+    let alpha = p.alpha.as_ref().map(|_| out.pop().expect("alpha band"));
+    if let Some(a) = &alpha {
+        for b in out.iter_mut() {
+            ndarray::Zip::from(b)
+                .and(a)
+                .for_each(|v, &w| *v = if w > 0.0 { *v / w } else { 0.0 });
+        }
+    }
+    Ok(io::Picture {
+        bands: out,
+        alpha,
+        encoding: p.encoding,
+    })
+}
+
+/// Figure 4's panels: log-magnitude spectra of the image (luminance), of the PSF's transfer
+/// function, and of their product, on the image's grid; plus the blurred image.
+fn write_spectra(dir: &Path, picture: &io::Picture, psf: &psf::Psf, blurred: &io::Picture) -> Result<()> {
+    use blurlab::spectrum::Spectrum;
+    let lum = |bands: &[ndarray::Array2<f64>]| -> ndarray::Array2<f64> {
+        if bands.len() == 3 {
+            &bands[0] * 0.2126 + &bands[1] * 0.7152 + &bands[2] * 0.0722
+        } else {
+            bands[0].clone()
+        }
+    };
+    let l = lum(&picture.bands);
+    let (h, w) = l.dim();
+    let (kw, kh) = psf.size();
+    let (nx, ny) = (w.max(kw), h.max(kh));
+    let f = Spectrum::of_array(l.view(), nx, ny, 1.0).magnitude();
+    let hmag = Spectrum::of_array(psf.weights().view(), nx, ny, 1.0).magnitude();
+    let product = &f * &hmag;
+    io::write_atomic(&dir.join("image-spectrum.png"), &io::spectrum_png(&f)?)?;
+    io::write_atomic(&dir.join("psf-transfer.png"), &io::spectrum_png(&hmag)?)?;
+    io::write_atomic(&dir.join("product-spectrum.png"), &io::spectrum_png(&product)?)?;
+    let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
+    io::write_atomic(&dir.join("blurred-spectrum.png"), &io::spectrum_png(&blurred_lum)?)?;
+    Ok(())
 }
 
 fn main() -> ExitCode {

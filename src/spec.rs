@@ -171,6 +171,39 @@ impl Model {
         Ok(m)
     }
 
+    /// A model from a motion path spec and an optional shutter spec, each checked to be of its
+    /// class (so `--motion disc:radius=3` is refused, naming the field).
+    pub fn from_motion(motion: &str, shutter: Option<&str>) -> Result<Model> {
+        let kind_of = |spec: &str| -> Result<String> {
+            Ok(parse_table(spec)?
+                .get("kind")
+                .and_then(|k| k.as_str())
+                .unwrap_or("")
+                .to_string())
+        };
+        let k = kind_of(motion)?;
+        if !PATH_KINDS.contains(&k.as_str()) {
+            return Err(Error::invalid(
+                "motion",
+                motion,
+                format!("a motion path ({})", PATH_KINDS.join(", ")),
+            ));
+        }
+        let mut specs = vec![motion];
+        if let Some(s) = shutter {
+            let k = kind_of(s)?;
+            if !SHUTTER_KINDS.contains(&k.as_str()) {
+                return Err(Error::invalid(
+                    "shutter",
+                    s,
+                    format!("a shutter ({})", SHUTTER_KINDS.join(", ")),
+                ));
+            }
+            specs.push(s);
+        }
+        Model::from_specs(&specs)
+    }
+
     /// A short human-readable name of the model, for plot titles.
     pub fn describe(&self) -> String {
         let mut parts = vec![];

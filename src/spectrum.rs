@@ -47,14 +47,20 @@ impl Spectrum {
 
     /// FFT of `psf` zero-padded to exactly `nx × ny` (each at least the PSF's size).
     pub fn with_size(psf: &Psf, nx: usize, ny: usize) -> Spectrum {
-        let (w, h) = psf.size();
-        assert!(nx >= w && ny >= h, "padding smaller than the PSF");
+        Self::of_array(psf.weights().view(), nx, ny, psf.pitch())
+    }
+
+    /// FFT of any real array zero-padded to `nx × ny` (each at least the array's size), with
+    /// `pitch` pixels per cell.
+    pub fn of_array(weights: ndarray::ArrayView2<f64>, nx: usize, ny: usize, pitch: f64) -> Spectrum {
+        let (h, w) = weights.dim();
+        assert!(nx >= w && ny >= h, "padding smaller than the array");
         let half = nx / 2 + 1;
         let mut rows = ndarray::Array2::<Complex64>::zeros((ny, half));
         let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(nx);
         let mut input = r2c.make_input_vec();
         let mut output = r2c.make_output_vec();
-        for (j, row) in psf.weights().outer_iter().enumerate() {
+        for (j, row) in weights.outer_iter().enumerate() {
             input.iter_mut().for_each(|x| *x = 0.0);
             for (i, &x) in row.iter().enumerate() {
                 input[i] = x;
@@ -76,12 +82,12 @@ impl Spectrum {
                 rows[[j, k]] = col[j];
             }
         }
-        let l2 = psf.weights().iter().map(|x| x * x).sum::<f64>().sqrt();
+        let l2 = weights.iter().map(|x| x * x).sum::<f64>().sqrt();
         Spectrum {
             data: rows,
             nx,
             ny,
-            pitch: psf.pitch(),
+            pitch,
             l2,
         }
     }
@@ -131,6 +137,11 @@ impl Spectrum {
         let n = (self.nx * self.ny) as f64;
         let lg = n.log2().ceil();
         lg * eta / (1.0 - lg * eta) * n.sqrt() * self.l2
+    }
+
+    /// `|X|` on the whole `ny × nx` grid (rows are `ky`).
+    pub fn magnitude(&self) -> ndarray::Array2<f64> {
+        ndarray::Array2::from_shape_fn((self.ny, self.nx), |(ky, kx)| self.at(kx, ky).norm())
     }
 
     /// MTF `|P|` and phase `arg P` at `(kx, ky)`.

@@ -151,3 +151,209 @@ fn specs_lists_every_kind() {
         assert!(out.contains(k), "`blurlab specs` does not mention {k}");
     }
 }
+
+#[test]
+fn blur_round_trips_bit_depths_and_refuses_bad_input() {
+    let dir = temp_dir("blur");
+    let chart = dir.join("chart.png");
+    let chart16 = dir.join("chart16.png");
+    assert_eq!(
+        blurlab(&["chart", "--out", chart.to_str().unwrap(), "--size", "64"]).0,
+        0
+    );
+    assert_eq!(
+        blurlab(&[
+            "chart",
+            "--out",
+            chart16.to_str().unwrap(),
+            "--size",
+            "64",
+            "--bits",
+            "16"
+        ])
+        .0,
+        0
+    );
+    let out = dir.join("out.png");
+    let (code, _, err) = blurlab(&[
+        "blur",
+        chart16.to_str().unwrap(),
+        "--motion",
+        "uniform:length=9,angle=30",
+        "--out",
+        out.to_str().unwrap(),
+        "--explain",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("chosen"), "--explain prints the plan: {err}");
+    let img = image::open(&out).unwrap();
+    assert!(
+        matches!(img, image::DynamicImage::ImageRgb16(_)),
+        "16-bit input gives 16-bit output"
+    );
+    // A still path leaves the image unchanged (up to 16-bit requantisation: exact here).
+    let same = dir.join("same.png");
+    assert_eq!(
+        blurlab(&[
+            "blur",
+            chart16.to_str().unwrap(),
+            "--motion",
+            "still",
+            "--out",
+            same.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    assert_eq!(
+        image::open(&same).unwrap().to_rgb16(),
+        image::open(&chart16).unwrap().to_rgb16()
+    );
+    // EXR output is linear f32.
+    let exr = dir.join("out.exr");
+    assert_eq!(
+        blurlab(&[
+            "blur",
+            chart.to_str().unwrap(),
+            "--motion",
+            "uniform:length=5",
+            "--engine",
+            "fft32",
+            "--out",
+            exr.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    assert!(matches!(
+        image::open(&exr).unwrap(),
+        image::DynamicImage::ImageRgba32F(_)
+    ));
+    // Spectra panels.
+    let spectra = dir.join("spectra");
+    assert_eq!(
+        blurlab(&[
+            "blur",
+            chart.to_str().unwrap(),
+            "--motion",
+            "uniform:length=5",
+            "--out",
+            out.to_str().unwrap(),
+            "--spectra",
+            spectra.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    for f in ["image-spectrum.png", "psf-transfer.png", "product-spectrum.png"] {
+        assert!(spectra.join(f).exists(), "{f}");
+    }
+    // Bad input: exit 2, field named, nothing written.
+    let bad_out = dir.join("bad.png");
+    let bad_out_s = bad_out.to_str().unwrap();
+    let not_an_image = dir.join("notes.png");
+    std::fs::write(&not_an_image, b"not a png").unwrap();
+    let (missing, jpg) = (dir.join("missing.png"), dir.join("x.jpg"));
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "blur",
+                missing.to_str().unwrap(),
+                "--motion",
+                "uniform:length=3",
+                "--out",
+                bad_out_s,
+            ],
+            "input",
+        ),
+        (
+            vec![
+                "blur",
+                not_an_image.to_str().unwrap(),
+                "--motion",
+                "uniform:length=3",
+                "--out",
+                bad_out_s,
+            ],
+            "input",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "uniform:length=99999",
+                "--out",
+                bad_out_s,
+            ],
+            "max-extent",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "uniform:length=3",
+                "--tolerance",
+                "0",
+                "--out",
+                bad_out_s,
+            ],
+            "tolerance",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "uniform:length=3",
+                "--out",
+                jpg.to_str().unwrap(),
+            ],
+            "out",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "disc:radius=3",
+                "--out",
+                bad_out_s,
+            ],
+            "motion",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "still",
+                "--shutter",
+                "uniform:length=2",
+                "--out",
+                bad_out_s,
+            ],
+            "shutter",
+        ),
+        (
+            vec![
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "uniform:length=5,angle=30",
+                "--engine",
+                "separable",
+                "--out",
+                bad_out_s,
+            ],
+            "separable",
+        ),
+    ];
+    for (args, field) in cases {
+        let (code, _, err) = blurlab(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+        assert!(!bad_out.exists());
+    }
+}
