@@ -179,3 +179,144 @@ impl MtfChart {
         Ok(s)
     }
 }
+
+/// A general chart of several series, optionally on log axes, drawn as lines or points.
+#[derive(Debug, Clone)]
+pub struct LineChart {
+    /// Title.
+    pub title: String,
+    /// X axis label.
+    pub x_label: String,
+    /// Y axis label.
+    pub y_label: String,
+    /// Series (`dashed` ones are drawn as points only).
+    pub series: Vec<Series>,
+    /// Log-scale x.
+    pub log_x: bool,
+    /// Log-scale y.
+    pub log_y: bool,
+}
+
+fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && (!log || *v > 0.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        return (if log { 1e-3 } else { 0.0 }, 1.0);
+    }
+    if log {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        let pad = (hi - lo).abs().max(1e-12) * 0.05;
+        (lo - pad, hi + pad)
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &LineChart) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| format!("{x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1) = range(
+        chart.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+        chart.log_x,
+    );
+    let (y0, y1) = range(
+        chart.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
+        chart.log_y,
+    );
+    let mut b = ChartBuilder::on(&root);
+    b.caption(&chart.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64);
+    macro_rules! body {
+        ($c:expr) => {{
+            let mut c = $c;
+            c.configure_mesh()
+                .x_desc(chart.x_label.as_str())
+                .y_desc(chart.y_label.as_str())
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(e)?;
+            for s in &chart.series {
+                let col = RGBColor(s.colour.0, s.colour.1, s.colour.2);
+                let style = ShapeStyle {
+                    color: col.to_rgba(),
+                    filled: s.dashed,
+                    stroke_width: 2,
+                };
+                let pts: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| {
+                        p.0.is_finite() && p.1.is_finite() && (!chart.log_x || p.0 > 0.0) && (!chart.log_y || p.1 > 0.0)
+                    })
+                    .collect();
+                if s.dashed {
+                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
+                } else {
+                    c.draw_series(LineSeries::new(pts.clone(), style)).map_err(e)?;
+                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, style)))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                }
+            }
+            c.configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(e)?;
+        }};
+    }
+    match (chart.log_x, chart.log_y) {
+        (true, true) => body!(b
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(e)?),
+        (true, false) => body!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(e)?),
+        (false, true) => body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(e)?),
+        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+impl LineChart {
+    /// Renders to PNG bytes.
+    pub fn png(&self, width: u32, height: u32) -> Result<Vec<u8>> {
+        register_font();
+        let mut buf = vec![0u8; (width * height * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+            draw_lines(root, self).map_err(plot_err)?;
+        }
+        let img = image::RgbImage::from_raw(width, height, buf)
+            .ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
+        crate::io::encode_png(&img)
+    }
+}
+
+/// A distinct colour per index (tableau 10).
+pub fn palette(i: usize) -> (u8, u8, u8) {
+    const P: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ];
+    P[i % P.len()]
+}

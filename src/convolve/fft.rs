@@ -1,5 +1,5 @@
 //! FFT convolution (realfft along rows, rustfft along columns), in f64 or f32. The source window
-//! is padded to fast sizes (products of 2, 3, 5 and 7) at least its own size, so the circular
+//! is padded to sizes `2^a 3^b` at least its own size ([`fft_size`]), so the circular
 //! convolution's valid part is the linear convolution (no wrap-around). Plans are cached by the
 //! planners (one per precision, process-wide); rows and columns run in parallel with rayon, each
 //! transform in a fixed order, so results do not depend on the thread count.
@@ -10,7 +10,6 @@
 
 use super::{Engine, Kernel, Problem};
 use crate::error::Result;
-use crate::spectrum::fast_size;
 use ndarray::Array2;
 use num_complex::Complex;
 use rayon::prelude::*;
@@ -158,11 +157,29 @@ impl<T: Real> Convolver<T> {
     }
 }
 
+/// Smallest `2^a 3^b ≥ min`: rustfft's radix-2/3 kernels are markedly faster than its radix-5/7
+/// ones (measured on 1024² + 64: 1152 = 2⁷3² took 24 ms where 1125 = 3²5³ took 36 ms), and
+/// consecutive such sizes are at most 4/3 apart.
+pub fn fft_size(min: usize) -> usize {
+    let min = min.max(1);
+    let mut best = usize::MAX;
+    let mut p2 = 1usize;
+    while p2 < 2 * min {
+        let mut n = p2;
+        while n < min {
+            n *= 3;
+        }
+        best = best.min(n);
+        p2 *= 2;
+    }
+    best
+}
+
 /// Valid convolution of every band by one FFT of the whole padded window per band.
 fn run_typed<T: Real>(p: &Problem) -> Vec<Array2<f64>> {
     let (kw, kh) = p.kernel.size();
     let (ph, pw) = p.padded[0].dim();
-    let (n, m) = (fast_size(ph), fast_size(pw));
+    let (n, m) = (fft_size(ph), fft_size(pw));
     let conv = Convolver::<T>::new(&p.kernel.weights, n, m);
     p.padded
         .iter()

@@ -19,7 +19,7 @@ mod separable;
 mod sparse;
 
 pub use direct::Direct;
-pub use fft::{Fft, Precision};
+pub use fft::{fft_size, Fft, Precision};
 pub use overlap_add::OverlapAdd;
 pub use running::{decompose as runs_of, Run, Running};
 pub use separable::{rank1, Separable};

@@ -4,10 +4,10 @@
 //! with moderate PSFs the transforms stay small (cache-resident) and the work is `O(N log B)`
 //! instead of `O(N log N)`. Tiles are computed in parallel and added in a fixed order.
 
+use super::fft::fft_size as fast_size;
 use super::fft::Convolver;
 use super::{Engine, Kernel, Problem};
 use crate::error::Result;
-use crate::spectrum::fast_size;
 use ndarray::{s, Array2};
 use rayon::prelude::*;
 

@@ -3,9 +3,9 @@
 //!
 //! **Time model** (seconds, constants in [`Costs`], measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz`, `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
-//! `running: c·B·O·runs`, `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
+//! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
-//! `T` tiles; every engine also pays `overhead`.
+//! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
 //! **Error model** (max absolute error per output, relative to the source's peak `X`):
 //! direct and sparse `γ_K` (K terms summed, `ε = 2⁻⁵³`); separable `(kw + kh) ε` plus the rank-1
@@ -14,12 +14,12 @@
 //! constant 2 covers the forward and inverse transforms' error growth of about one unit roundoff
 //! per butterfly stage; `tests/convolve.rs` checks the f32 model on a 4096² image.
 
+use super::fft::fft_size as fast_size;
 use super::fft::Precision;
 use super::running::decompose;
 use super::separable::rank1;
 use super::{EngineKind, Kernel, OverlapAdd};
 use crate::error::{Error, Result};
-use crate::spectrum::fast_size;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,8 @@ use std::path::{Path, PathBuf};
 pub struct Costs {
     /// Fixed cost of any engine.
     pub overhead: f64,
+    /// Per output cell and band, any engine (allocating and writing the output).
+    pub per_output: f64,
     /// Per output cell and kernel cell.
     pub direct: f64,
     /// Per output cell and non-zero weight.
@@ -38,6 +40,8 @@ pub struct Costs {
     pub separable: f64,
     /// Per output cell and run.
     pub running: f64,
+    /// Per padded source cell (the running engine's prefix sums).
+    pub running_prefix: f64,
     /// Per `nm log₂(nm)` of an f64 transform.
     pub fft: f64,
     /// Per `nm log₂(nm)` of an f32 transform.
@@ -50,14 +54,16 @@ impl Default for Costs {
     /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12).
     fn default() -> Self {
         Costs {
-            overhead: 2e-5,
-            direct: 2.6e-10,
-            sparse: 3.2e-10,
-            separable: 4.0e-10,
-            running: 2.2e-9,
-            fft: 1.2e-9,
-            fft32: 7.5e-10,
-            overlap_add: 1.5e-9,
+            overhead: 2.5e-5,
+            per_output: 2.5e-10,
+            direct: 1.2e-10,
+            sparse: 1.3e-10,
+            separable: 1.3e-10,
+            running: 3.7e-10,
+            running_prefix: 1.7e-9,
+            fft: 1.5e-10,
+            fft32: 1.0e-10,
+            overlap_add: 2.2e-10,
         }
     }
 }
@@ -247,10 +253,11 @@ pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) ->
                 fft_error(Precision::F64, bn, bm) * facts.l1,
             ),
         };
+        let base = costs.overhead + costs.per_output * b * o;
         estimates.push(Estimate {
             engine,
             supported,
-            time: time + if supported { costs.overhead } else { 0.0 },
+            time: time + if supported { base } else { 0.0 },
             error,
         });
     }
@@ -329,12 +336,14 @@ fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
     t[t.len() / 2]
 }
 
-/// Measures the time constants on this machine: each engine on a 512² band with a kernel it
-/// supports (median of 5 runs), divided by its model's units, after subtracting the overhead
-/// measured on a 16² problem.
+/// Measures the time constants on this machine, on a 512² band (medians of 7 runs): the fixed
+/// overhead from a 16² problem; `per_output` and `direct` from a 1-cell and a 289-cell kernel;
+/// the running engine's two constants from a 1-run and a 33-run kernel; every other engine's
+/// constant from one kernel it supports, after subtracting the common base cost.
 pub fn calibrate() -> Result<Costs> {
     use super::{Boundary, Problem};
     use ndarray::Array2;
+    keep_freed_memory();
     let psf = |specs: &[&str]| -> Result<Kernel> {
         let p = crate::psf::build(&crate::spec::Model::from_specs(specs)?, &crate::psf::Options::default())?;
         Kernel::from_psf(&p)
@@ -348,49 +357,88 @@ pub fn calibrate() -> Result<Costs> {
     };
     let image = Array2::from_shape_fn((512, 512), |_| next());
     let tiny = Array2::from_shape_fn((16, 16), |(j, i)| (i + j) as f64);
-    let delta = psf(&["still"])?;
-    let overhead = {
-        let p = Problem::new(std::slice::from_ref(&tiny), delta.clone(), Boundary::Zero, None)?;
-        median_time(9, || {
-            let _ = EngineKind::Direct.engine().run(&p);
-        })
+    let timed = |img: &Array2<f64>, k: &Kernel, e: EngineKind| -> Result<(f64, Problem)> {
+        let p = Problem::new(std::slice::from_ref(img), k.clone(), Boundary::Zero, None)?;
+        let _ = e.engine().run(&p); // warm-up: plans, pages
+        let t = median_time(7, || {
+            let _ = e.engine().run(&p);
+        });
+        Ok((t, p))
     };
+    let delta = psf(&["still"])?;
+    let (overhead, _) = timed(&tiny, &delta, EngineKind::Direct)?;
     let line = psf(&["uniform:length=64"])?;
     let oblique = psf(&["uniform:length=64,angle=30"])?;
     let disc = psf(&["disc:radius=8"])?;
+    // Solves [a1 b1; a2 b2] [x; y] = [t1; t2] for two positive constants.
+    let solve = |(t1, a1, b1): (f64, f64, f64), (t2, a2, b2): (f64, f64, f64)| -> (f64, f64) {
+        let det = a1 * b2 - a2 * b1;
+        let (x, y) = if det.abs() > 0.0 {
+            ((t1 * b2 - t2 * b1) / det, (a1 * t2 - a2 * t1) / det)
+        } else {
+            (t2 / a2, 0.0)
+        };
+        (x.max(1e-13), y.max(1e-13))
+    };
+    let o = (512 * 512) as f64;
+    let (t_delta, _) = timed(&image, &delta, EngineKind::Direct)?;
+    let (t_disc, _) = timed(&image, &disc, EngineKind::Direct)?;
+    let cells = (disc.size().0 * disc.size().1) as f64;
+    // t − overhead = per_output·O + direct·O·K for K = 1 and K = cells.
+    let (per_output, direct) = solve((t_delta - overhead, o, o), (t_disc - overhead, o, o * cells));
     let mut c = Costs {
         overhead,
+        per_output,
+        direct,
         ..Costs::default()
     };
-    for engine in EngineKind::all() {
+    let base = |p: &Problem| overhead + per_output * (p.out.w * p.out.h) as f64;
+    {
+        let run = |k: &Kernel| -> Result<(f64, f64, f64)> {
+            let (t, p) = timed(&image, k, EngineKind::Running)?;
+            let runs = KernelFacts::of(k).runs.map_or(1, |r| r.0) as f64;
+            Ok((
+                (t - base(&p)).max(1e-9),
+                (p.out.w * p.out.h) as f64 * runs,
+                p.padded[0].len() as f64,
+            ))
+        };
+        let (r, q) = solve(run(&line)?, run(&oblique)?);
+        c.running = r;
+        c.running_prefix = q;
+    }
+    let unit = Costs {
+        overhead: 0.0,
+        per_output: 0.0,
+        direct: 1.0,
+        sparse: 1.0,
+        separable: 1.0,
+        running: 1.0,
+        running_prefix: 1.0,
+        fft: 1.0,
+        fft32: 1.0,
+        overlap_add: 1.0,
+    };
+    for engine in [
+        EngineKind::Sparse,
+        EngineKind::Separable,
+        EngineKind::Fft,
+        EngineKind::Fft32,
+        EngineKind::OverlapAdd,
+    ] {
         let kernel = match engine {
-            EngineKind::Separable | EngineKind::Running => &line,
+            EngineKind::Separable => &line,
             EngineKind::Sparse => &oblique,
             _ => &disc,
         };
-        let p = Problem::new(std::slice::from_ref(&image), kernel.clone(), Boundary::Zero, None)?;
-        let seconds = (median_time(5, || {
-            let _ = engine.engine().run(&p);
-        }) - overhead)
-            .max(1e-9);
-        let facts = KernelFacts::of(kernel);
-        // Model units at constant 1: the time model with every constant set to 1.
-        let unit = Costs {
-            overhead: 0.0,
-            direct: 1.0,
-            sparse: 1.0,
-            separable: 1.0,
-            running: 1.0,
-            fft: 1.0,
-            fft32: 1.0,
-            overlap_add: 1.0,
-        };
+        let (t, p) = timed(&image, kernel, engine)?;
+        let seconds = (t - base(&p)).max(1e-9);
         let est = plan(
             Shape {
                 out: (p.out.w, p.out.h),
                 bands: 1,
             },
-            &facts,
+            &KernelFacts::of(kernel),
             f64::INFINITY,
             &unit,
         );
@@ -402,14 +450,33 @@ pub fn calibrate() -> Result<Costs> {
             .unwrap_or(1.0);
         let k = seconds / units;
         match engine {
-            EngineKind::Direct => c.direct = k,
             EngineKind::Sparse => c.sparse = k,
             EngineKind::Separable => c.separable = k,
-            EngineKind::Running => c.running = k,
             EngineKind::Fft => c.fft = k,
             EngineKind::Fft32 => c.fft32 = k,
-            EngineKind::OverlapAdd => c.overlap_add = k,
+            _ => c.overlap_add = k,
         }
     }
     Ok(c)
+}
+
+/// Asks glibc's allocator to keep freed memory in the process (no `mmap` for large blocks, no
+/// trimming), so that repeated timings measure computation rather than page faults on freshly
+/// mapped memory (which on virtual machines costs microseconds per 4 KiB page and would make a
+/// 4-band 1024² direct sum look 30× slower than one band). Used by `calibrate`, the analysis
+/// programs and the benches; it changes nothing but the process's memory reuse. No-op elsewhere.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        extern "C" {
+            fn mallopt(param: i32, value: i32) -> i32;
+        }
+        const M_TRIM_THRESHOLD: i32 = -1;
+        const M_MMAP_MAX: i32 = -4;
+        // SAFETY: mallopt only adjusts glibc malloc's tunables; any values are valid.
+        unsafe {
+            mallopt(M_MMAP_MAX, 0);
+            mallopt(M_TRIM_THRESHOLD, i32::MAX);
+        }
+    }
 }

@@ -140,10 +140,12 @@ impl Engine for Running {
             .iter()
             .map(|pad| {
                 // Work along rows; for column runs transpose the source and the result.
+                let transposed;
                 let (src, (kw, kh), (ow, oh)) = if along_rows {
-                    (pad.to_owned(), (kw, kh), (ow, oh))
+                    (pad.view(), (kw, kh), (ow, oh))
                 } else {
-                    (pad.t().as_standard_layout().to_owned(), (kh, kw), (oh, ow))
+                    transposed = pad.t().as_standard_layout().to_owned();
+                    (transposed.view(), (kh, kw), (oh, ow))
                 };
                 let nonneg = src.iter().all(|v| *v >= 0.0);
                 let prefixes: Vec<(Vec<f64>, Vec<f64>)> = src
