@@ -60,7 +60,7 @@ def main(data, out_md):
         peers = {}
         peers["scipy.signal.fftconvolve"] = lambda: crop(scipy.signal.fftconvolve(img, psf, mode="full"))
         peers["scipy.signal.oaconvolve"] = lambda: crop(scipy.signal.oaconvolve(img, psf, mode="full"))
-        if kh * kw <= 2000:
+        if kh * kw <= 2000:  # SciPy's direct sum takes ~20 s at 1848 cells on 1024²
             peers["scipy.signal.convolve(direct)"] = lambda: crop(scipy.signal.convolve(img, psf, mode="full", method="direct"))
         flipped = np.ascontiguousarray(psf[::-1, ::-1])
         anchor = (kw - 1 - ax, kh - 1 - ay)
@@ -77,8 +77,10 @@ def main(data, out_md):
                   "| tool | time | ratio to blurlab fft (1 thread) | max diff |", "|---|---|---|---|"]
         base = c["timings"]["fft"]["one_thread_s"]
         for engine, t in c["timings"].items():
+            mine = np.load(os.path.join(data, f"{name}-{engine}.npy"))
+            diff = float(np.max(np.abs(mine - ref)))
             for label, key in [("1 thread", "one_thread_s"), (f"{c['threads']} threads", "all_threads_s")]:
-                lines.append(f"| blurlab {engine} ({label}) | {t[key] * 1e3:.2f} ms | {t[key] / base:.2f} | (reference: direct; engines checked in tests) |")
+                lines.append(f"| blurlab {engine} ({label}) | {t[key] * 1e3:.2f} ms | {t[key] / base:.2f} | {diff:.2e} |")
         for label, fn in peers.items():
             t, out = median_time(fn)
             diff = float(np.max(np.abs(out - ref)))

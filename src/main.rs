@@ -437,15 +437,7 @@ fn blur_picture(
         Some(e) => {
             if explain {
                 let problem = blurlab::convolve::Problem::new(&bands, kernel.clone(), boundary, None)?;
-                let plan = planner::plan(
-                    planner::Shape {
-                        out: (problem.out.w, problem.out.h),
-                        bands: bands.len(),
-                    },
-                    &planner::KernelFacts::of(kernel),
-                    tolerance,
-                    &costs,
-                );
+                let plan = blurlab::convolve::plan_for(&problem, tolerance, &costs);
                 eprint!("{}", plan.explain());
                 eprintln!("engine forced: `{}`", e.name());
             }

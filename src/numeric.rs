@@ -156,3 +156,15 @@ pub fn monotone_root<F: Fn(f64) -> f64>(f: F, mut a: f64, mut b: f64, target: f6
     }
     0.5 * (a + b)
 }
+
+/// A deterministic white-noise image in `[0, 1)` (xorshift64, seeded): test and benchmark data
+/// that is the same on every machine.
+pub fn uniform_noise(width: usize, height: usize, seed: u64) -> ndarray::Array2<f64> {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    ndarray::Array2::from_shape_fn((height, width), |_| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    })
+}

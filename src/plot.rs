@@ -46,6 +46,24 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
     Error::Unsupported(format!("plotting failed: {e:?}"))
 }
 
+/// Draws into an RGB buffer with the embedded font and encodes it as PNG (plotters' own image
+/// saving would pull in a second `image` version).
+fn render_png(
+    width: u32,
+    height: u32,
+    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> std::result::Result<(), String>,
+) -> Result<Vec<u8>> {
+    register_font();
+    let mut buf = vec![0u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        draw(root).map_err(plot_err)?;
+    }
+    let img =
+        image::RgbImage::from_raw(width, height, buf).ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
+    crate::io::encode_png(&img)
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &MtfChart) -> std::result::Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -157,15 +175,7 @@ where
 impl MtfChart {
     /// Renders to PNG bytes (`width × height` pixels).
     pub fn png(&self, width: u32, height: u32) -> Result<Vec<u8>> {
-        register_font();
-        let mut buf = vec![0u8; (width * height * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-            draw(root, self).map_err(plot_err)?;
-        }
-        let img = image::RgbImage::from_raw(width, height, buf)
-            .ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
-        crate::io::encode_png(&img)
+        render_png(width, height, |root| draw(root, self))
     }
 
     /// Renders to an SVG document.
@@ -292,15 +302,7 @@ where
 impl LineChart {
     /// Renders to PNG bytes.
     pub fn png(&self, width: u32, height: u32) -> Result<Vec<u8>> {
-        register_font();
-        let mut buf = vec![0u8; (width * height * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-            draw_lines(root, self).map_err(plot_err)?;
-        }
-        let img = image::RgbImage::from_raw(width, height, buf)
-            .ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
-        crate::io::encode_png(&img)
+        render_png(width, height, |root| draw_lines(root, self))
     }
 }
 

@@ -146,6 +146,39 @@ fn opt(field: String, v: Option<f64>, default: f64) -> Result<f64> {
     }
 }
 
+/// Opening ramp `open`, flat top, closing ramp `close` on `[t0, t0 + len]`, each piece made by
+/// `piece(t0, t1, value at t0, value at t1)` (transmittance or aperture radius).
+fn ramps(
+    f: &dyn Fn(&str) -> String,
+    t0: f64,
+    len: f64,
+    open: f64,
+    close: f64,
+    piece: fn(f64, f64, f64, f64) -> Piece,
+) -> Result<Vec<Piece>> {
+    let o = non_negative(&f("open"), open)?;
+    let c = non_negative(&f("close"), close)?;
+    if o + c > len * (1.0 + 1e-12) {
+        return Err(Error::invalid(
+            f("open"),
+            o + c,
+            format!("open + close ≤ length = {len}"),
+        ));
+    }
+    let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
+    let mut p = vec![];
+    if o > 0.0 {
+        p.push(piece(t0, a, 0.0, 1.0));
+    }
+    if b > a {
+        p.push(piece(a, b, 1.0, 1.0));
+    }
+    if c > 0.0 {
+        p.push(piece(b, t0 + len, 1.0, 0.0));
+    }
+    Ok(p)
+}
+
 impl ShutterSpec {
     /// Validates and compiles. `field` prefixes error names (e.g. `shutter`).
     pub fn compile(&self, field: &str) -> Result<Shutter> {
@@ -184,26 +217,7 @@ impl ShutterSpec {
                         ))
                     }
                 };
-                let o = non_negative(&f("open"), o)?;
-                let c = non_negative(&f("close"), c)?;
-                if o + c > len * (1.0 + 1e-12) {
-                    return Err(Error::invalid(
-                        f("open"),
-                        o + c,
-                        format!("open + close ≤ length = {len}"),
-                    ));
-                }
-                let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
-                let mut p = vec![];
-                if o > 0.0 {
-                    p.push(Piece::linear(t0, a, 0.0, 1.0));
-                }
-                if b > a {
-                    p.push(Piece::linear(a, b, 1.0, 1.0));
-                }
-                if c > 0.0 {
-                    p.push(Piece::linear(b, t0 + len, 1.0, 0.0));
-                }
+                let p = ramps(&f, t0, len, o, c, Piece::linear)?;
                 (p, (t0, t0 + len))
             }
             ShutterSpec::Multi {
@@ -272,26 +286,7 @@ impl ShutterSpec {
                 has_blades = true;
                 let t0 = opt(f("start"), *start, 0.0)?;
                 let len = positive(&f("length"), length.unwrap_or(1.0))?;
-                let o = non_negative(&f("open"), *open)?;
-                let c = non_negative(&f("close"), *close)?;
-                if o + c > len * (1.0 + 1e-12) {
-                    return Err(Error::invalid(
-                        f("open"),
-                        o + c,
-                        format!("open + close ≤ length = {len}"),
-                    ));
-                }
-                let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
-                let mut p = vec![];
-                if o > 0.0 {
-                    p.push(Piece::blades(t0, a, 0.0, 1.0));
-                }
-                if b > a {
-                    p.push(Piece::blades(a, b, 1.0, 1.0));
-                }
-                if c > 0.0 {
-                    p.push(Piece::blades(b, t0 + len, 1.0, 0.0));
-                }
+                let p = ramps(&f, t0, len, *open, *close, Piece::blades)?;
                 (p, (t0, t0 + len))
             }
         };

@@ -14,13 +14,7 @@ fn kernel(specs: &[&str]) -> Kernel {
 }
 
 fn image(w: usize, h: usize, seed: u64) -> Array2<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    Array2::from_shape_fn((h, w), |_| {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    })
+    blurlab::numeric::uniform_noise(w, h, seed)
 }
 
 fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {

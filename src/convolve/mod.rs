@@ -363,6 +363,15 @@ pub(crate) fn accumulate(
     out
 }
 
+/// The planner's predictions and choice for a prepared problem.
+pub fn plan_for(problem: &Problem, tolerance: f64, costs: &planner::Costs) -> planner::Plan {
+    let shape = planner::Shape {
+        out: (problem.out.w, problem.out.h),
+        bands: problem.padded.len(),
+    };
+    planner::plan(shape, &planner::KernelFacts::of(&problem.kernel), tolerance, costs)
+}
+
 /// Convolves with the engine the planner picks for `tolerance` (max error relative to the
 /// source's peak); returns the bands and the plan.
 pub fn convolve_auto(
@@ -375,15 +384,7 @@ pub fn convolve_auto(
 ) -> Result<(Vec<Array2<f64>>, planner::Plan)> {
     let tolerance = crate::error::positive("tolerance", tolerance)?;
     let problem = Problem::new(bands, kernel.clone(), boundary, roi)?;
-    let plan = planner::plan(
-        planner::Shape {
-            out: (problem.out.w, problem.out.h),
-            bands: bands.len(),
-        },
-        &planner::KernelFacts::of(kernel),
-        tolerance,
-        costs,
-    );
+    let plan = plan_for(&problem, tolerance, costs);
     let windows = plan.choice.engine().run(&problem)?;
     Ok((problem.assemble(windows), plan))
 }

@@ -2,7 +2,7 @@
 //! predicted error meets the tolerance.
 //!
 //! **Time model** (seconds, constants in [`Costs`], measured by `blurlab calibrate`):
-//! `direct: c·B·O·K`, `sparse: c·B·O·nnz`, `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
+//! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
@@ -32,10 +32,9 @@ pub struct Costs {
     pub overhead: f64,
     /// Per output cell and band, any engine (allocating and writing the output).
     pub per_output: f64,
-    /// Per output cell and kernel cell.
+    /// Per output cell and kernel cell summed (`direct` sums every cell, `sparse` the non-zero
+    /// ones: they share one inner loop, hence one constant).
     pub direct: f64,
-    /// Per output cell and non-zero weight.
-    pub sparse: f64,
     /// Per cell of each 1D pass.
     pub separable: f64,
     /// Per output cell and run.
@@ -54,16 +53,15 @@ impl Default for Costs {
     /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12).
     fn default() -> Self {
         Costs {
-            overhead: 2.5e-5,
-            per_output: 2.5e-10,
-            direct: 1.2e-10,
-            sparse: 1.3e-10,
-            separable: 1.3e-10,
-            running: 3.7e-10,
-            running_prefix: 1.7e-9,
-            fft: 1.5e-10,
-            fft32: 1.0e-10,
-            overlap_add: 2.2e-10,
+            overhead: 1.8e-5,
+            per_output: 2.2e-10,
+            direct: 1.0e-10,
+            separable: 1.1e-10,
+            running: 2.7e-10,
+            running_prefix: 2.5e-9,
+            fft: 1.2e-10,
+            fft32: 7.8e-11,
+            overlap_add: 1.4e-10,
         }
     }
 }
@@ -94,7 +92,6 @@ impl Costs {
         for (k, v) in [
             ("overhead", c.overhead),
             ("direct", c.direct),
-            ("sparse", c.sparse),
             ("separable", c.separable),
             ("running", c.running),
             ("fft", c.fft),
@@ -218,7 +215,7 @@ pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) ->
             EngineKind::Direct => (true, costs.direct * b * o * k, gamma(k) * facts.l1),
             EngineKind::Sparse => (
                 true,
-                costs.sparse * b * o * facts.nonzeros as f64,
+                costs.direct * b * o * facts.nonzeros as f64,
                 gamma(facts.nonzeros as f64) * facts.l1,
             ),
             EngineKind::Separable => match facts.rank1 {
@@ -232,7 +229,7 @@ pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) ->
             EngineKind::Running => match facts.runs {
                 Some((runs, dev)) => (
                     true,
-                    costs.running * b * o * runs as f64,
+                    costs.running * b * o * runs as f64 + costs.running_prefix * b * (ph * pw) as f64,
                     4.0 * EPS64 * runs as f64 * facts.l1 + dev,
                 ),
                 None => (false, f64::INFINITY, f64::INFINITY),
@@ -265,7 +262,13 @@ pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) ->
         .iter()
         .filter(|e| e.supported && e.error <= tolerance)
         .collect();
-    let (choice, reason) = match ok.iter().min_by(|a, b| a.time.total_cmp(&b.time)) {
+    // Ties (a kernel with no zero weight costs `direct` and `sparse` the same) go to `sparse`:
+    // the same arithmetic, measured slightly faster here (`reports/convolution.md`).
+    let rank = |e: &&Estimate| (e.time, e.engine == EngineKind::Direct);
+    let (choice, reason) = match ok
+        .iter()
+        .min_by(|a, b| rank(a).partial_cmp(&rank(b)).unwrap_or(std::cmp::Ordering::Equal))
+    {
         Some(best) => {
             let runner = ok
                 .iter()
@@ -348,14 +351,7 @@ pub fn calibrate() -> Result<Costs> {
         let p = crate::psf::build(&crate::spec::Model::from_specs(specs)?, &crate::psf::Options::default())?;
         Kernel::from_psf(&p)
     };
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let image = Array2::from_shape_fn((512, 512), |_| next());
+    let image = crate::numeric::uniform_noise(512, 512, 1);
     let tiny = Array2::from_shape_fn((16, 16), |(j, i)| (i + j) as f64);
     let timed = |img: &Array2<f64>, k: &Kernel, e: EngineKind| -> Result<(f64, Problem)> {
         let p = Problem::new(std::slice::from_ref(img), k.clone(), Boundary::Zero, None)?;
@@ -411,7 +407,6 @@ pub fn calibrate() -> Result<Costs> {
         overhead: 0.0,
         per_output: 0.0,
         direct: 1.0,
-        sparse: 1.0,
         separable: 1.0,
         running: 1.0,
         running_prefix: 1.0,
@@ -428,7 +423,6 @@ pub fn calibrate() -> Result<Costs> {
     ] {
         let kernel = match engine {
             EngineKind::Separable => &line,
-            EngineKind::Sparse => &oblique,
             _ => &disc,
         };
         let (t, p) = timed(&image, kernel, engine)?;
@@ -450,7 +444,6 @@ pub fn calibrate() -> Result<Costs> {
             .unwrap_or(1.0);
         let k = seconds / units;
         match engine {
-            EngineKind::Sparse => c.sparse = k,
             EngineKind::Separable => c.separable = k,
             EngineKind::Fft => c.fft = k,
             EngineKind::Fft32 => c.fft32 = k,

@@ -134,70 +134,137 @@ impl Engine for Running {
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
         let (runs, along_rows, _) = decompose(&p.kernel)
             .ok_or_else(|| Error::Unsupported("running: kernel is not made of constant runs".into()))?;
-        let (kw, kh) = p.kernel.size();
-        let (ow, oh) = (p.out.w, p.out.h);
         Ok(p.padded
             .iter()
             .map(|pad| {
-                // Work along rows; for column runs transpose the source and the result.
-                let transposed;
-                let (src, (kw, kh), (ow, oh)) = if along_rows {
-                    (pad.view(), (kw, kh), (ow, oh))
-                } else {
-                    transposed = pad.t().as_standard_layout().to_owned();
-                    (transposed.view(), (kh, kw), (oh, ow))
-                };
-                let nonneg = src.iter().all(|v| *v >= 0.0);
-                let prefixes: Vec<(Vec<f64>, Vec<f64>)> = src
-                    .axis_iter(ndarray::Axis(0))
-                    .into_par_iter()
-                    .map(|r| prefix(r.as_slice().expect("contiguous")))
-                    .collect();
-                let mut out = Array2::<f64>::zeros((oh, ow));
-                out.axis_iter_mut(ndarray::Axis(0))
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(oy, mut row)| {
-                        let row = row.as_slice_mut().expect("contiguous");
-                        for run in &runs {
-                            let py = oy + kh - 1 - run.line;
-                            let (hi, lo) = &prefixes[py];
-                            let srow = src.row(py);
-                            let srow = srow.as_slice().expect("contiguous");
-                            // Cell i of the run reads srow[ox + kw − 1 − i].
-                            let first = &srow[kw - 1 - run.first..][..ow];
-                            if run.last == run.first {
-                                for (o, x) in row.iter_mut().zip(first) {
-                                    *o += run.w_first * x;
-                                }
-                                continue;
-                            }
-                            let last = &srow[kw - 1 - run.last..][..ow];
-                            if run.last == run.first + 1 {
-                                for ((o, x), y) in row.iter_mut().zip(first).zip(last) {
-                                    *o += run.w_first * x + run.w_last * y;
-                                }
-                                continue;
-                            }
-                            // Interior cells first+1 ..= last−1 read srow[ox + a .. ox + b).
-                            let (a, b) = (kw - 1 - (run.last - 1), kw - 1 - (run.first + 1) + 1);
-                            let (ha, hb) = (&hi[a..][..ow], &hi[b..][..ow]);
-                            let (la, lb) = (&lo[a..][..ow], &lo[b..][..ow]);
-                            for (ox, o) in row.iter_mut().enumerate() {
-                                let interior = (hb[ox] - ha[ox]) + (lb[ox] - la[ox]);
-                                *o += run.w_first * first[ox] + run.w_last * last[ox] + run.inner * interior;
-                            }
-                        }
-                        if nonneg {
-                            row.iter_mut().for_each(|v| *v = v.max(0.0));
-                        }
-                    });
                 if along_rows {
-                    out
+                    row_runs(pad, &runs, p)
                 } else {
-                    out.t().as_standard_layout().to_owned()
+                    column_runs(pad, &runs, p)
                 }
             })
             .collect())
     }
+}
+
+/// Prefix sums bracketing a run's interior: `(hi at a, hi at b, lo at a, lo at b)`.
+type Bracket<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
+/// Adds one run's contribution to an output line: `first`, `last` are the source values under
+/// the end cells, `(ha, hb, la, lb)` the prefix sums bracketing the interior.
+#[inline]
+fn add_run(out: &mut [f64], run: &Run, first: &[f64], last: &[f64], prefix: Option<Bracket<'_>>) {
+    match prefix {
+        None if run.last == run.first => out.iter_mut().zip(first).for_each(|(o, x)| *o += run.w_first * x),
+        None => out
+            .iter_mut()
+            .zip(first)
+            .zip(last)
+            .for_each(|((o, x), y)| *o += run.w_first * x + run.w_last * y),
+        Some((ha, hb, la, lb)) => {
+            for (k, o) in out.iter_mut().enumerate() {
+                let interior = (hb[k] - ha[k]) + (lb[k] - la[k]);
+                *o += run.w_first * first[k] + run.w_last * last[k] + run.inner * interior;
+            }
+        }
+    }
+}
+
+/// Runs along kernel rows: prefix sums along each padded row.
+fn row_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
+    let (kw, kh) = p.kernel.size();
+    let (ow, oh) = (p.out.w, p.out.h);
+    let nonneg = pad.iter().all(|v| *v >= 0.0);
+    let prefixes: Vec<(Vec<f64>, Vec<f64>)> = pad
+        .axis_iter(ndarray::Axis(0))
+        .into_par_iter()
+        .map(|r| prefix(r.as_slice().expect("contiguous")))
+        .collect();
+    let mut out = Array2::<f64>::zeros((oh, ow));
+    out.axis_iter_mut(ndarray::Axis(0))
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(oy, mut row)| {
+            let row = row.as_slice_mut().expect("contiguous");
+            for run in runs {
+                let py = oy + kh - 1 - run.line;
+                let (hi, lo) = &prefixes[py];
+                let srow = pad.row(py);
+                let srow = srow.as_slice().expect("contiguous");
+                // Cell i of the run reads srow[ox + kw − 1 − i].
+                let first = &srow[kw - 1 - run.first..][..ow];
+                let last = &srow[kw - 1 - run.last..][..ow];
+                let interior = (run.last > run.first + 1).then(|| {
+                    // Interior cells first+1 ..= last−1 read srow[ox + a .. ox + b).
+                    let (a, b) = (kw - 1 - (run.last - 1), kw - 1 - (run.first + 1) + 1);
+                    (&hi[a..][..ow], &hi[b..][..ow], &lo[a..][..ow], &lo[b..][..ow])
+                });
+                add_run(row, run, first, last, interior);
+            }
+            if nonneg {
+                row.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+        });
+    out
+}
+
+/// `m[r][c0 .. c0 + len]` as a slice.
+fn segment(m: &Array2<f64>, r: usize, c0: usize, len: usize) -> &[f64] {
+    &m.row(r).to_slice().expect("contiguous")[c0..c0 + len]
+}
+
+/// Runs along kernel columns: prefix sums down each padded column, kept as whole rows so every
+/// access is contiguous (no transposes).
+fn column_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
+    let (kw, kh) = p.kernel.size();
+    let (ow, oh) = (p.out.w, p.out.h);
+    let (ph, pw) = pad.dim();
+    let nonneg = pad.iter().all(|v| *v >= 0.0);
+    // hi[r], lo[r] ≈ Σ_{q<r} pad[q] per column, in double-double.
+    let mut hi = Array2::<f64>::zeros((ph + 1, pw));
+    let mut lo = Array2::<f64>::zeros((ph + 1, pw));
+    {
+        let (hs, ls) = (
+            hi.as_slice_mut().expect("standard layout"),
+            lo.as_slice_mut().expect("standard layout"),
+        );
+        let ps = pad.as_slice().expect("standard layout");
+        for r in 0..ph {
+            let (h0, h1) = hs[r * pw..(r + 2) * pw].split_at_mut(pw);
+            let (l0, l1) = ls[r * pw..(r + 2) * pw].split_at_mut(pw);
+            for c in 0..pw {
+                let (s, e) = two_sum(h0[c], ps[r * pw + c]);
+                h1[c] = s;
+                l1[c] = l0[c] + e;
+            }
+        }
+    }
+    let mut out = Array2::<f64>::zeros((oh, ow));
+    out.axis_iter_mut(ndarray::Axis(0))
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(oy, mut row)| {
+            let row = row.as_slice_mut().expect("contiguous");
+            for run in runs {
+                // Column i = run.line of the kernel reads source column ox + kw − 1 − i; its cell j
+                // reads source row oy + kh − 1 − j.
+                let c0 = kw - 1 - run.line;
+                let first = segment(pad, oy + kh - 1 - run.first, c0, ow);
+                let last = segment(pad, oy + kh - 1 - run.last, c0, ow);
+                let interior = (run.last > run.first + 1).then(|| {
+                    let (a, b) = (oy + kh - 1 - (run.last - 1), oy + kh - 1 - (run.first + 1) + 1);
+                    (
+                        segment(&hi, a, c0, ow),
+                        segment(&hi, b, c0, ow),
+                        segment(&lo, a, c0, ow),
+                        segment(&lo, b, c0, ow),
+                    )
+                });
+                add_run(row, run, first, last, interior);
+            }
+            if nonneg {
+                row.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+        });
+    out
 }
