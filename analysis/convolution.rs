@@ -63,6 +63,34 @@ fn time_interleaved(p: &Problem, engines: &[EngineKind], reps: usize) -> Vec<f64
         .collect()
 }
 
+/// Times every engine the planner predicts within 25× of the fastest (and under 8 s); `None`
+/// for the others. Also returns the table cells.
+fn measure_all(p: &Problem, k: &Kernel, costs: &Costs) -> (Vec<Option<f64>>, String) {
+    let plan = predictions(p, k, costs, f64::INFINITY);
+    let best = plan
+        .estimates
+        .iter()
+        .filter(|e| e.supported)
+        .map(|e| e.time)
+        .fold(f64::INFINITY, f64::min);
+    let mut cells = String::new();
+    let times = plan
+        .estimates
+        .iter()
+        .map(|est| {
+            let t = (est.supported && est.time <= (25.0 * best).min(8.0)).then(|| time(p, est.engine, 3));
+            match t {
+                Some(t) => {
+                    let _ = write!(cells, " {:.2} ms |", t * 1e3);
+                }
+                None => cells.push_str(" — |"),
+            }
+            t
+        })
+        .collect();
+    (times, cells)
+}
+
 fn predictions(p: &Problem, k: &Kernel, costs: &Costs, tolerance: f64) -> planner::Plan {
     planner::plan(
         Shape {
@@ -143,23 +171,13 @@ fn report(out: &Path) -> R<()> {
             let spec = pattern.replace("{}", &format!("{}", if fi == 2 { len / 2.0 } else { len }));
             let k = kernel(&spec)?;
             let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-            let plan = predictions(&p, &k, &costs, f64::INFINITY);
-            let best = plan
-                .estimates
-                .iter()
-                .filter(|e| e.supported)
-                .map(|e| e.time)
-                .fold(f64::INFINITY, f64::min);
-            let _ = write!(table, "| {len} |");
-            for (i, est) in plan.estimates.iter().enumerate() {
-                if est.supported && est.time <= (25.0 * best).min(8.0) {
-                    let t = time(&p, est.engine, 3);
+            let (times, cells) = measure_all(&p, &k, &costs);
+            for (i, t) in times.iter().enumerate() {
+                if let Some(t) = t {
                     pts[i].push((len, t * 1e3));
-                    let _ = write!(table, " {:.2} ms |", t * 1e3);
-                } else {
-                    let _ = write!(table, " — |");
                 }
             }
+            let _ = write!(table, "| {len} |{cells}");
             table.push('\n');
             eprintln!("{name} {len}");
         }
@@ -238,23 +256,13 @@ fn report(out: &Path) -> R<()> {
     for size in [256usize, 512, 1024, 2048, 4096] {
         let im = image(size, size, 3);
         let p = Problem::new(std::slice::from_ref(&im), k.clone(), Boundary::Zero, None)?;
-        let plan = predictions(&p, &k, &costs, f64::INFINITY);
-        let best = plan
-            .estimates
-            .iter()
-            .filter(|e| e.supported)
-            .map(|e| e.time)
-            .fold(f64::INFINITY, f64::min);
-        let _ = write!(table, "| {size}² |");
-        for (i, est) in plan.estimates.iter().enumerate() {
-            if est.supported && est.time <= (25.0 * best).min(8.0) {
-                let t = time(&p, est.engine, 3);
+        let (times, cells) = measure_all(&p, &k, &costs);
+        for (i, t) in times.iter().enumerate() {
+            if let Some(t) = t {
                 pts[i].push(((size * size) as f64, t * 1e3));
-                let _ = write!(table, " {:.2} ms |", t * 1e3);
-            } else {
-                let _ = write!(table, " — |");
             }
         }
+        let _ = write!(table, "| {size}² |{cells}");
         table.push('\n');
         eprintln!("size {size}");
     }

@@ -85,9 +85,9 @@ enum Command {
         /// Shutter spec (default box over [0, 1]).
         #[arg(long)]
         shutter: Option<String>,
-        /// Convolution engine.
-        #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
-        engine: EngineArg,
+        /// Convolution engine: auto, direct, sparse, separable, running, fft, fft32 or overlap-add.
+        #[arg(long, default_value = "auto", value_parser = parse_engine)]
+        engine: EngineChoice,
         /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
         /// predicted to meet it; default: below half a 16-bit step).
         #[arg(long, default_value_t = 5e-6)]
@@ -129,40 +129,21 @@ enum Command {
     Specs,
 }
 
-/// `--engine` values.
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum EngineArg {
-    /// The planner's choice.
-    Auto,
-    /// Dense direct sum.
-    Direct,
-    /// Direct sum over the non-zero weights.
-    Sparse,
-    /// Two 1D passes (rank-1 kernels).
-    Separable,
-    /// Running sums (kernels made of constant runs).
-    Running,
-    /// FFT, f64.
-    Fft,
-    /// FFT, f32.
-    Fft32,
-    /// FFT overlap-add.
-    OverlapAdd,
-}
+/// `--engine`: `auto` (`None`: the planner's choice) or an engine.
+#[derive(Clone, Copy)]
+struct EngineChoice(Option<EngineKind>);
 
-impl EngineArg {
-    fn kind(self) -> Option<EngineKind> {
-        Some(match self {
-            EngineArg::Auto => return None,
-            EngineArg::Direct => EngineKind::Direct,
-            EngineArg::Sparse => EngineKind::Sparse,
-            EngineArg::Separable => EngineKind::Separable,
-            EngineArg::Running => EngineKind::Running,
-            EngineArg::Fft => EngineKind::Fft,
-            EngineArg::Fft32 => EngineKind::Fft32,
-            EngineArg::OverlapAdd => EngineKind::OverlapAdd,
-        })
+fn parse_engine(s: &str) -> std::result::Result<EngineChoice, String> {
+    use clap::ValueEnum;
+    if s == "auto" {
+        return Ok(EngineChoice(None));
     }
+    EngineKind::from_str(s, false)
+        .map(|e| EngineChoice(Some(e)))
+        .map_err(|_| {
+            let names: Vec<&str> = EngineKind::all().iter().map(|e| e.name()).collect();
+            format!("expected `auto` or one of {}", names.join(", "))
+        })
 }
 
 #[derive(Args, Clone)]
@@ -364,7 +345,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let picture = io::read_picture(&input)?;
             let psf = psf::build(&model, &opts)?;
             let kernel = Kernel::from_psf(&psf)?;
-            let blurred = blur_picture(&picture, &kernel, boundary, engine.kind(), tolerance, explain)?;
+            let blurred = blur_picture(&picture, &kernel, boundary, engine.0, tolerance, explain)?;
             let bytes = io::picture_bytes(&blurred, &out)?;
             if let Some(dir) = &spectra {
                 write_spectra(dir, &picture, &psf, &blurred)?;

@@ -1,7 +1,7 @@
 //! Predicts each engine's time and error for a problem and picks the cheapest engine whose
 //! predicted error meets the tolerance.
 //!
-//! **Time model** (seconds, constants in [`Costs`], measured by `blurlab calibrate`):
+//! **Time model** (seconds, constants in [`Costs`](crate::convolve::planner::Costs), measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
