@@ -500,7 +500,7 @@ impl GridTransfer {
     pub fn method(&self) -> String {
         match self {
             GridTransfer::Exact { .. } => "closed-form cell integrals".into(),
-            GridTransfer::Alias { terms, .. } => format!("alias sum, |k| ≤ {terms}"),
+            GridTransfer::Alias { terms, .. } => format!("alias sum, k = ±{terms}"),
             GridTransfer::Product(p) => format!(
                 "product of [{}]",
                 p.iter().map(|g| g.method()).collect::<Vec<_>>().join("; ")
