@@ -20,6 +20,8 @@ pub mod motion;
 pub mod numeric;
 pub mod plot;
 pub mod psf;
+pub mod render;
+pub mod scene;
 pub mod shutter;
 pub mod spec;
 pub mod spectrum;

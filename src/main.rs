@@ -113,6 +113,14 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Render a scene file's instantaneous image (Whitted ray tracing) to PNG (sRGB) or EXR (linear).
+    Render {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output image (.png or .exr).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
     Chart {
         /// Output image (.png or .exr).
@@ -370,6 +378,34 @@ fn run(cli: Cli) -> Result<ExitCode> {
             )?;
             print!("{text}");
             println!("wrote {}", path.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Render { scene, out } => {
+            let ext = out
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or("")
+                .to_ascii_lowercase();
+            let encoding = match ext.as_str() {
+                "png" => io::Encoding::Srgb8,
+                "exr" => io::Encoding::LinearF32,
+                _ => return Err(Error::invalid("out", out.display(), "a file ending in .png or .exr")),
+            };
+            let scene = blurlab::scene::Scene::load(&scene)?;
+            let start = std::time::Instant::now();
+            let bands = blurlab::render::Renderer::new(&scene).render();
+            let picture = io::Picture {
+                bands,
+                alpha: None,
+                encoding,
+            };
+            io::write_atomic(&out, &io::picture_bytes(&picture, &out)?)?;
+            println!(
+                "wrote {} ({:.2} s, {} threads)",
+                out.display(),
+                start.elapsed().as_secs_f64(),
+                rayon::current_num_threads()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Chart { out, size, bits } => {

@@ -1,0 +1,327 @@
+//! Stage 1: a Whitted ray tracer (NOTES §1): recursive reflection and refraction to a depth
+//! limit, hard shadows, ambient + diffuse + Phong specular, and per-pixel stratified
+//! supersampling with a box pixel filter (the pixel footprint the PSF engine assumes).
+//!
+//! Shading: `I = ka·C + Σ_lights visible (kd·C·max(0, n·l) + ks·max(0, r·v)^e)·L + kr·I_r + kt·I_t`
+//! with the ambient light of unit intensity; on total internal reflection the transmitted share
+//! is reflected. Samples sit at the centres of an `n × n` grid of sub-pixels (deterministic; the
+//! box-filter quadrature). Rows are rendered in parallel; each pixel depends only on the scene, so
+//! the image is bit-identical for any thread count.
+//!
+//! Still to come (issue 4): typed samples, layers, motion, thin lens, the reference renderer.
+
+use crate::scene::{cross, norm, sub, Material, Scene, Shape};
+use ndarray::Array2;
+use rayon::prelude::*;
+
+type V = [f64; 3];
+
+fn add(a: V, b: V) -> V {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn scale(a: V, s: f64) -> V {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn mul(a: V, b: V) -> V {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
+}
+/// Dot product.
+pub fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+/// `a / |a|`.
+pub fn normalise(a: V) -> V {
+    scale(a, 1.0 / norm(a))
+}
+
+/// A ray `origin + t·dir`, `dir` of unit length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    /// Origin.
+    pub origin: V,
+    /// Unit direction.
+    pub dir: V,
+}
+
+/// A ray–surface intersection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Ray parameter.
+    pub t: f64,
+    /// Outward unit normal at the hit.
+    pub normal: V,
+}
+
+/// Ray parameters below this are ignored (self-intersection guard, scene units).
+pub const T_MIN: f64 = 1e-9;
+
+/// The nearest intersection with `t > T_MIN`.
+pub fn intersect(shape: &Shape, ray: &Ray) -> Option<Hit> {
+    match shape {
+        Shape::Sphere { centre, radius } => {
+            // Stable quadratic (dir is unit): t² + 2bt + c = 0.
+            let oc = sub(ray.origin, *centre);
+            let b = dot(oc, ray.dir);
+            let c = dot(oc, oc) - radius * radius;
+            let disc = b * b - c;
+            if disc < 0.0 {
+                return None;
+            }
+            let q = -b - b.signum() * disc.sqrt();
+            let (t0, t1) = if q != 0.0 { (q, c / q) } else { (0.0, 0.0) };
+            let (t0, t1) = (t0.min(t1), t0.max(t1));
+            let t = if t0 > T_MIN {
+                t0
+            } else if t1 > T_MIN {
+                t1
+            } else {
+                return None;
+            };
+            let p = add(ray.origin, scale(ray.dir, t));
+            Some(Hit {
+                t,
+                normal: scale(sub(p, *centre), 1.0 / radius),
+            })
+        }
+        Shape::Plane { point, normal } => {
+            let n = normalise(*normal);
+            let den = dot(n, ray.dir);
+            if den == 0.0 {
+                return None;
+            }
+            let t = dot(sub(*point, ray.origin), n) / den;
+            (t > T_MIN).then_some(Hit { t, normal: n })
+        }
+        Shape::Box { min, max } => {
+            // Slabs; the normal is the axis of the entering (or leaving, from inside) face.
+            let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+            let (mut n0, mut n1) = ([0.0; 3], [0.0; 3]);
+            for k in 0..3 {
+                if ray.dir[k] == 0.0 {
+                    if ray.origin[k] < min[k] || ray.origin[k] > max[k] {
+                        return None;
+                    }
+                    continue;
+                }
+                let (a, b) = (
+                    (min[k] - ray.origin[k]) / ray.dir[k],
+                    (max[k] - ray.origin[k]) / ray.dir[k],
+                );
+                let (near, far, sign) = if a < b { (a, b, -1.0) } else { (b, a, 1.0) };
+                if near > t0 {
+                    t0 = near;
+                    n0 = [0.0; 3];
+                    n0[k] = sign;
+                }
+                if far < t1 {
+                    t1 = far;
+                    n1 = [0.0; 3];
+                    n1[k] = -sign;
+                }
+            }
+            if t0 > t1 {
+                return None;
+            }
+            if t0 > T_MIN {
+                Some(Hit { t: t0, normal: n0 })
+            } else if t1 > T_MIN {
+                Some(Hit { t: t1, normal: n1 })
+            } else {
+                None
+            }
+        }
+        Shape::Triangle { vertices } => {
+            // Möller–Trumbore.
+            let (e1, e2) = (sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]));
+            let p = cross(ray.dir, e2);
+            let det = dot(e1, p);
+            if det.abs() < 1e-300 {
+                return None;
+            }
+            let s = sub(ray.origin, vertices[0]);
+            let u = dot(s, p) / det;
+            if !(0.0..=1.0).contains(&u) {
+                return None;
+            }
+            let q = cross(s, e1);
+            let v = dot(ray.dir, q) / det;
+            if v < 0.0 || u + v > 1.0 {
+                return None;
+            }
+            let t = dot(e2, q) / det;
+            let n = normalise(cross(e1, e2));
+            (t > T_MIN).then_some(Hit { t, normal: n })
+        }
+    }
+}
+
+/// Mirror direction of `d` about unit normal `n`.
+pub fn reflect(d: V, n: V) -> V {
+    sub(d, scale(n, 2.0 * dot(d, n)))
+}
+
+/// Refracted direction (Snell) of unit `d` through unit normal `n` facing against `d`, from
+/// index `n1` into `n2`; `None` on total internal reflection.
+pub fn refract(d: V, n: V, n1: f64, n2: f64) -> Option<V> {
+    let eta = n1 / n2;
+    let cos_i = -dot(d, n);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t > 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some(normalise(add(scale(d, eta), scale(n, eta * cos_i - cos_t))))
+}
+
+/// A prepared renderer: the validated scene and the camera basis.
+pub struct Renderer<'a> {
+    scene: &'a Scene,
+    right: V,
+    up: V,
+    forward: V,
+    half_height: f64,
+}
+
+impl<'a> Renderer<'a> {
+    /// Prepares a (validated) scene.
+    pub fn new(scene: &'a Scene) -> Renderer<'a> {
+        let c = &scene.camera;
+        let forward = normalise(sub(c.look_at, c.position));
+        let right = normalise(cross(forward, c.up));
+        let up = cross(right, forward);
+        Renderer {
+            scene,
+            right,
+            up,
+            forward,
+            half_height: (c.fov.to_radians() / 2.0).tan(),
+        }
+    }
+
+    /// The primary ray through image position `(x, y)` in pixels (`y` down).
+    pub fn camera_ray(&self, x: f64, y: f64) -> Ray {
+        let c = &self.scene.camera;
+        let aspect = c.width as f64 / c.height as f64;
+        let sx = (2.0 * x / c.width as f64 - 1.0) * self.half_height * aspect;
+        let sy = (1.0 - 2.0 * y / c.height as f64) * self.half_height;
+        Ray {
+            origin: c.position,
+            dir: normalise(add(self.forward, add(scale(self.right, sx), scale(self.up, sy)))),
+        }
+    }
+
+    /// Nearest hit over all objects: `(object index, hit)`.
+    pub fn nearest(&self, ray: &Ray) -> Option<(usize, Hit)> {
+        let mut best: Option<(usize, Hit)> = None;
+        for (i, o) in self.scene.objects.iter().enumerate() {
+            if let Some(h) = intersect(&o.shape, ray) {
+                if best.is_none_or(|(_, b)| h.t < b.t) {
+                    best = Some((i, h));
+                }
+            }
+        }
+        best
+    }
+
+    fn colour_at(m: &Material, p: V) -> V {
+        match &m.checker {
+            Some(ch) => {
+                let k: i64 = p.iter().map(|x| (x / ch.scale).floor() as i64).sum();
+                if k.rem_euclid(2) == 0 {
+                    m.colour
+                } else {
+                    ch.colour
+                }
+            }
+            None => m.colour,
+        }
+    }
+
+    /// Radiance along `ray` (Whitted recursion, `depth` levels left).
+    pub fn trace(&self, ray: &Ray, depth: u32) -> V {
+        let Some((i, hit)) = self.nearest(ray) else {
+            return self.scene.background;
+        };
+        let m = &self.scene.objects[i].material;
+        let p = add(ray.origin, scale(ray.dir, hit.t));
+        let inside = dot(ray.dir, hit.normal) > 0.0;
+        let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
+        let c = Self::colour_at(m, p);
+        let eps = 1e-7 * (1.0 + norm(p));
+        let lifted = add(p, scale(n, eps));
+        let mut out = scale(c, m.ambient);
+        for light in &self.scene.lights {
+            let to = sub(light.position, lifted);
+            let dist = norm(to);
+            let l = scale(to, 1.0 / dist);
+            let ndl = dot(n, l);
+            if ndl <= 0.0 {
+                continue;
+            }
+            let shadow = Ray { origin: lifted, dir: l };
+            if self
+                .scene
+                .objects
+                .iter()
+                .any(|o| intersect(&o.shape, &shadow).is_some_and(|h| h.t < dist))
+            {
+                continue; // hard shadow: diffuse and specular of this light removed
+            }
+            let r = reflect(scale(l, -1.0), n);
+            let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
+            out = add(out, mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3])));
+        }
+        if depth == 0 {
+            return out;
+        }
+        let mut kr = m.reflection;
+        if m.transmission > 0.0 {
+            let (n1, n2) = if inside { (m.ior, 1.0) } else { (1.0, m.ior) };
+            match refract(ray.dir, n, n1, n2) {
+                Some(t) => {
+                    let r = Ray {
+                        origin: add(p, scale(n, -eps)),
+                        dir: t,
+                    };
+                    out = add(out, scale(self.trace(&r, depth - 1), m.transmission));
+                }
+                None => kr += m.transmission, // total internal reflection
+            }
+        }
+        if kr > 0.0 {
+            let r = Ray {
+                origin: lifted,
+                dir: normalise(reflect(ray.dir, n)),
+            };
+            out = add(out, scale(self.trace(&r, depth - 1), kr));
+        }
+        out
+    }
+
+    /// The instantaneous image: R, G, B bands (linear), box-filtered over `samples²` sub-pixels.
+    pub fn render(&self) -> Vec<Array2<f64>> {
+        let c = &self.scene.camera;
+        let (w, h, n) = (c.width as usize, c.height as usize, c.samples as usize);
+        let rows: Vec<Vec<V>> = (0..h)
+            .into_par_iter()
+            .map(|j| {
+                (0..w)
+                    .map(|i| {
+                        let mut acc = [0.0; 3];
+                        for sy in 0..n {
+                            for sx in 0..n {
+                                let x = i as f64 + (sx as f64 + 0.5) / n as f64;
+                                let y = j as f64 + (sy as f64 + 0.5) / n as f64;
+                                acc = add(acc, self.trace(&self.camera_ray(x, y), self.scene.max_depth));
+                            }
+                        }
+                        scale(acc, 1.0 / (n * n) as f64)
+                    })
+                    .collect()
+            })
+            .collect();
+        (0..3)
+            .map(|k| Array2::from_shape_fn((h, w), |(j, i)| rows[j][i][k]))
+            .collect()
+    }
+}

@@ -1,0 +1,422 @@
+//! Scene files (TOML, serde) for the stage-1 renderer: camera, lights, objects and Whitted
+//! materials. Unknown fields are rejected; invalid values are refused before any rendering, with
+//! the file, line, column and field named.
+//!
+//! This is the static part of the scene language (issue 4): per-object motion, thin-lens cameras,
+//! image textures and meshes are not accepted yet (an unknown-field error says so).
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Largest accepted image side.
+pub const MAX_RESOLUTION: u32 = 16384;
+
+/// A scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Colour of rays that hit nothing (linear RGB, default black).
+    #[serde(default)]
+    pub background: [f64; 3],
+    /// Recursion limit for reflection and refraction (default 5).
+    #[serde(default = "default_depth")]
+    pub max_depth: u32,
+    /// Point lights.
+    #[serde(default)]
+    pub lights: Vec<Light>,
+    /// Objects.
+    #[serde(default)]
+    pub objects: Vec<Object>,
+}
+
+fn default_depth() -> u32 {
+    5
+}
+
+/// A pinhole camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Camera {
+    /// Eye position.
+    pub position: [f64; 3],
+    /// Point looked at.
+    pub look_at: [f64; 3],
+    /// Up direction (default +y).
+    #[serde(default = "default_up")]
+    pub up: [f64; 3],
+    /// Vertical field of view, degrees.
+    pub fov: f64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Stratified samples per pixel along each axis (`n²` per pixel, box filter; default 1).
+    #[serde(default = "default_samples")]
+    pub samples: u32,
+}
+
+fn default_up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+fn default_samples() -> u32 {
+    1
+}
+
+/// A point light.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// Position.
+    pub position: [f64; 3],
+    /// Linear RGB intensity.
+    pub colour: [f64; 3],
+}
+
+/// An object: a shape with a material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Name (for reports).
+    #[serde(default)]
+    pub name: String,
+    /// Geometry.
+    pub shape: Shape,
+    /// Surface.
+    #[serde(default)]
+    pub material: Material,
+}
+
+/// Geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Shape {
+    /// Sphere.
+    Sphere {
+        /// Centre.
+        centre: [f64; 3],
+        /// Radius (> 0).
+        radius: f64,
+    },
+    /// Infinite plane through `point` with `normal`.
+    Plane {
+        /// A point on the plane.
+        point: [f64; 3],
+        /// Normal (non-zero; normalised on load).
+        normal: [f64; 3],
+    },
+    /// Axis-aligned box `[min, max]`.
+    Box {
+        /// Lower corner.
+        min: [f64; 3],
+        /// Upper corner (each component > `min`'s).
+        max: [f64; 3],
+    },
+    /// Triangle.
+    Triangle {
+        /// Vertices (not collinear).
+        vertices: [[f64; 3]; 3],
+    },
+}
+
+/// Whitted's material terms (NOTES §1): `I = Ia + Id + Is + Ir + It`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Base colour (linear RGB in [0, 1]).
+    pub colour: [f64; 3],
+    /// Ambient coefficient.
+    pub ambient: f64,
+    /// Diffuse coefficient.
+    pub diffuse: f64,
+    /// Specular coefficient.
+    pub specular: f64,
+    /// Phong exponent.
+    pub exponent: f64,
+    /// Mirror reflection coefficient.
+    pub reflection: f64,
+    /// Transmission coefficient.
+    pub transmission: f64,
+    /// Index of refraction (≥ 1 … any positive value).
+    pub ior: f64,
+    /// Checker texture: alternates `colour` with this colour in cubes of `scale`.
+    pub checker: Option<Checker>,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            colour: [0.8; 3],
+            ambient: 0.1,
+            diffuse: 0.8,
+            specular: 0.0,
+            exponent: 20.0,
+            reflection: 0.0,
+            transmission: 0.0,
+            ior: 1.5,
+            checker: None,
+        }
+    }
+}
+
+/// A 3D checkerboard texture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checker {
+    /// Cube side in scene units (> 0).
+    pub scale: f64,
+    /// The second colour.
+    pub colour: [f64; 3],
+}
+
+/// 1-based line and column of byte `offset` in `src`.
+fn line_col(src: &str, offset: usize) -> (usize, usize) {
+    let before = &src[..offset.min(src.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// A position in a parsed TOML document.
+enum Node<'a> {
+    Item(&'a toml_edit::Item),
+    Table(&'a toml_edit::Table),
+    Value(&'a toml_edit::Value),
+}
+
+impl<'a> Node<'a> {
+    fn get(&self, key: &str) -> Option<Node<'a>> {
+        match self {
+            Node::Item(i) => match i.as_value() {
+                Some(v) => Node::Value(v).get(key),
+                None => i.get(key).map(Node::Item),
+            },
+            Node::Table(t) => t.get(key).map(Node::Item),
+            Node::Value(v) => v.as_inline_table()?.get(key).map(Node::Value),
+        }
+    }
+
+    fn index(&self, i: usize) -> Option<Node<'a>> {
+        match self {
+            Node::Item(it) => match it.as_array_of_tables() {
+                Some(a) => a.get(i).map(Node::Table),
+                None => Node::Value(it.as_value()?).index(i),
+            },
+            Node::Table(_) => None,
+            Node::Value(v) => v.as_array()?.get(i).map(Node::Value),
+        }
+    }
+
+    fn span(&self) -> Option<std::ops::Range<usize>> {
+        match self {
+            Node::Item(i) => i.span(),
+            Node::Table(t) => t.span(),
+            Node::Value(v) => v.span(),
+        }
+    }
+}
+
+/// Byte span of the value at a dotted `field` path (`objects[2].shape.radius`) in `src`, or of
+/// the nearest enclosing item that has one.
+fn locate(src: &str, field: &str) -> Option<std::ops::Range<usize>> {
+    let doc = toml_edit::ImDocument::parse(src.to_string()).ok()?;
+    let mut node = Node::Item(doc.as_item());
+    let mut best = None;
+    for part in field.split('.') {
+        let (key, index) = match part.split_once('[') {
+            Some((k, rest)) => (k, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        let Some(next) = node.get(key) else { break };
+        node = next;
+        best = node.span().or(best);
+        if let Some(i) = index {
+            let Some(next) = node.index(i) else { break };
+            node = next;
+            best = node.span().or(best);
+        }
+    }
+    best
+}
+
+/// Wraps an error with the file and, where found, the line and column of its field.
+fn at(path: &Path, src: &str, e: Error) -> Error {
+    let field = match &e {
+        Error::Invalid { field, .. } => Some(field.clone()),
+        _ => None,
+    };
+    let loc = field
+        .as_deref()
+        .and_then(|f| locate(src, f))
+        .map(|s| line_col(src, s.start));
+    match (e, loc) {
+        (Error::Invalid { field, value, expected }, Some((l, c))) => Error::Invalid {
+            field: format!("{}:{l}:{c}: {field}", path.display()),
+            value,
+            expected,
+        },
+        (Error::Invalid { field, value, expected }, None) => Error::Invalid {
+            field: format!("{}: {field}", path.display()),
+            value,
+            expected,
+        },
+        (other, _) => other,
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene from TOML text; `path` names the source in errors.
+    pub fn parse(src: &str, path: &Path) -> Result<Scene> {
+        let scene: Scene = toml::from_str(src).map_err(|e| {
+            let (l, c) = e.span().map(|s| line_col(src, s.start)).unwrap_or((0, 0));
+            Error::Parse {
+                spec: format!("{}:{l}:{c}", path.display()),
+                message: e.message().to_string(),
+            }
+        })?;
+        scene.validate().map_err(|e| at(path, src, e))?;
+        Ok(scene)
+    }
+
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| Error::invalid("scene", path.display(), format!("a readable TOML file ({e})")))?;
+        Scene::parse(&src, path)
+    }
+
+    /// Checks every value's domain, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let finite3 = |f: &str, v: [f64; 3]| -> Result<()> {
+            for (i, x) in v.iter().enumerate() {
+                crate::error::finite(&format!("{f}[{i}]"), *x)?;
+            }
+            Ok(())
+        };
+        let c = &self.camera;
+        finite3("camera.position", c.position)?;
+        finite3("camera.look-at", c.look_at)?;
+        finite3("camera.up", c.up)?;
+        if !(c.fov.is_finite() && c.fov > 0.0 && c.fov < 180.0) {
+            return Err(Error::invalid(
+                "camera.fov",
+                c.fov,
+                "a vertical field of view in (0, 180) degrees",
+            ));
+        }
+        for (name, v) in [("camera.width", c.width), ("camera.height", c.height)] {
+            if v == 0 || v > MAX_RESOLUTION {
+                return Err(Error::invalid(name, v, format!("a resolution in 1..={MAX_RESOLUTION}")));
+            }
+        }
+        if c.samples == 0 || c.samples > 64 {
+            return Err(Error::invalid(
+                "camera.samples",
+                c.samples,
+                "1..=64 samples per pixel axis",
+            ));
+        }
+        let d = sub(c.look_at, c.position);
+        if norm(d) == 0.0 || norm(cross(d, c.up)) == 0.0 {
+            return Err(Error::invalid(
+                "camera.up",
+                format!("{:?}", c.up),
+                "a direction not parallel to look-at − position",
+            ));
+        }
+        if self.max_depth > 64 {
+            return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
+        }
+        finite3("background", self.background)?;
+        for (i, l) in self.lights.iter().enumerate() {
+            finite3(&format!("lights[{i}].position"), l.position)?;
+            finite3(&format!("lights[{i}].colour"), l.colour)?;
+            if l.colour.iter().any(|x| *x < 0.0) {
+                return Err(Error::invalid(
+                    format!("lights[{i}].colour"),
+                    format!("{:?}", l.colour),
+                    "non-negative intensities",
+                ));
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            let f = |k: &str| format!("objects[{i}].{k}");
+            match &o.shape {
+                Shape::Sphere { centre, radius } => {
+                    finite3(&f("shape.centre"), *centre)?;
+                    crate::error::positive(&f("shape.radius"), *radius)?;
+                }
+                Shape::Plane { point, normal } => {
+                    finite3(&f("shape.point"), *point)?;
+                    finite3(&f("shape.normal"), *normal)?;
+                    if norm(*normal) == 0.0 {
+                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+                    }
+                }
+                Shape::Box { min, max } => {
+                    finite3(&f("shape.min"), *min)?;
+                    finite3(&f("shape.max"), *max)?;
+                    if (0..3).any(|k| max[k] <= min[k]) {
+                        return Err(Error::invalid(
+                            f("shape.max"),
+                            format!("{max:?}"),
+                            format!("every component greater than min = {min:?}"),
+                        ));
+                    }
+                }
+                Shape::Triangle { vertices } => {
+                    for (k, v) in vertices.iter().enumerate() {
+                        finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
+                    }
+                    if norm(cross(sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]))) == 0.0 {
+                        return Err(Error::invalid(
+                            f("shape.vertices"),
+                            format!("{vertices:?}"),
+                            "three vertices that are not collinear",
+                        ));
+                    }
+                }
+            }
+            let m = &o.material;
+            finite3(&f("material.colour"), m.colour)?;
+            for (k, v) in [
+                ("ambient", m.ambient),
+                ("diffuse", m.diffuse),
+                ("specular", m.specular),
+                ("reflection", m.reflection),
+                ("transmission", m.transmission),
+            ] {
+                crate::error::non_negative(&f(&format!("material.{k}")), v)?;
+            }
+            crate::error::non_negative(&f("material.exponent"), m.exponent)?;
+            crate::error::positive(&f("material.ior"), m.ior)?;
+            if let Some(ch) = &m.checker {
+                crate::error::positive(&f("material.checker.scale"), ch.scale)?;
+                finite3(&f("material.checker.colour"), ch.colour)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `a − b`.
+pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Cross product.
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Euclidean norm.
+pub fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}

@@ -1,0 +1,186 @@
+//! The Whitted renderer and scene files: intersections and shading against hand-computed values,
+//! Snell's law and total internal reflection, determinism, and scene-file errors that name the
+//! file, line, column and field.
+
+use blurlab::render::{dot, intersect, normalise, reflect, refract, Ray, Renderer};
+use blurlab::scene::{Scene, Shape};
+use std::path::Path;
+
+fn ray(o: [f64; 3], d: [f64; 3]) -> Ray {
+    Ray {
+        origin: o,
+        dir: normalise(d),
+    }
+}
+
+#[test]
+fn intersections_match_hand_computed_values() {
+    let s = Shape::Sphere {
+        centre: [0.0, 0.0, 5.0],
+        radius: 1.0,
+    };
+    let h = intersect(&s, &ray([0.0; 3], [0.0, 0.0, 1.0])).unwrap();
+    assert_eq!(h.t, 4.0);
+    assert_eq!(h.normal, [0.0, 0.0, -1.0]);
+    // From inside: the far side, normal still outward.
+    let h = intersect(&s, &ray([0.0, 0.0, 5.0], [0.0, 1.0, 0.0])).unwrap();
+    assert!((h.t - 1.0).abs() < 1e-15 && (h.normal[1] - 1.0).abs() < 1e-15);
+    assert!(intersect(&s, &ray([0.0; 3], [0.0, 1.0, 0.0])).is_none());
+    let p = Shape::Plane {
+        point: [0.0, -2.0, 0.0],
+        normal: [0.0, 3.0, 0.0],
+    };
+    let h = intersect(&p, &ray([0.0; 3], [0.0, -1.0, 1.0])).unwrap();
+    assert!((h.t - 2.0 * 2f64.sqrt()).abs() < 1e-14 && h.normal == [0.0, 1.0, 0.0]);
+    let b = Shape::Box {
+        min: [-1.0, -1.0, 2.0],
+        max: [1.0, 1.0, 4.0],
+    };
+    let h = intersect(&b, &ray([0.0; 3], [0.0, 0.0, 1.0])).unwrap();
+    assert_eq!((h.t, h.normal), (2.0, [0.0, 0.0, -1.0]));
+    let h = intersect(&b, &ray([0.0, 0.0, 3.0], [1.0, 0.0, 0.0])).unwrap();
+    assert_eq!((h.t, h.normal), (1.0, [1.0, 0.0, 0.0]));
+    let t = Shape::Triangle {
+        vertices: [[-1.0, -1.0, 3.0], [1.0, -1.0, 3.0], [0.0, 1.0, 3.0]],
+    };
+    let h = intersect(&t, &ray([0.0; 3], [0.0, 0.0, 1.0])).unwrap();
+    assert!((h.t - 3.0).abs() < 1e-15 && (h.normal[2].abs() - 1.0).abs() < 1e-15);
+    assert!(intersect(&t, &ray([0.0; 3], [1.0, 1.0, 1.0])).is_none());
+}
+
+#[test]
+fn reflection_and_refraction_obey_snell() {
+    let n = [0.0, 1.0, 0.0];
+    let d = normalise([1.0, -1.0, 0.0]);
+    let r = reflect(d, n);
+    assert!((r[0] - d[0]).abs() < 1e-15 && (r[1] + d[1]).abs() < 1e-15);
+    // Air to glass at 45°: n1 sin θ1 = n2 sin θ2.
+    let t = refract(d, n, 1.0, 1.5).unwrap();
+    let (sin1, sin2) = (d[0], t[0]);
+    assert!((1.0 * sin1 - 1.5 * sin2).abs() < 1e-15, "{sin1} {sin2}");
+    assert!((dot(t, t) - 1.0).abs() < 1e-15 && t[1] < 0.0);
+    // Glass to air beyond the critical angle asin(1/1.5) = 41.8°: total internal reflection.
+    let steep = normalise([45f64.to_radians().tan(), -1.0, 0.0]);
+    assert!(refract(steep, n, 1.5, 1.0).is_none());
+    let shallow = normalise([40f64.to_radians().tan(), -1.0, 0.0]);
+    assert!(refract(shallow, n, 1.5, 1.0).is_some());
+}
+
+const LIT_PLANE: &str = r#"
+[camera]
+position = [0.0, 5.0, 0.0]
+look-at = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov = 10
+width = 9
+height = 9
+
+[[lights]]
+position = [3.0, 4.0, 0.0]
+colour = [1.0, 1.0, 1.0]
+
+[[objects]]
+shape = { kind = "plane", point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
+material = { colour = [0.5, 0.25, 1.0], ambient = 0.1, diffuse = 0.8, specular = 0.0, exponent = 1, reflection = 0.0, transmission = 0.0, ior = 1.0 }
+"#;
+
+#[test]
+fn diffuse_shading_and_shadows_match_the_formula() {
+    let scene = Scene::parse(LIT_PLANE, Path::new("lit.toml")).unwrap();
+    let img = Renderer::new(&scene).render();
+    // Centre pixel sees the origin: l = (3, 4, 0)/5, n·l = 0.8; I = C (ka + kd · 0.8). Shadow rays
+    // start 1e-7 (1 + |p|) off the surface, which moves n·l by at most that over the light's
+    // distance 5: |ΔI| ≤ kd · 2e-8.
+    let expect = [0.5, 0.25, 1.0].map(|c: f64| c * (0.1 + 0.8 * 0.8));
+    for k in 0..3 {
+        assert!(
+            (img[k][[4, 4]] - expect[k]).abs() <= 0.8 * 2e-8,
+            "band {k}: {} vs {}",
+            img[k][[4, 4]],
+            expect[k]
+        );
+    }
+    // A sphere between the light and the origin leaves only the ambient term there.
+    let shadowed = LIT_PLANE.to_string()
+        + "\n[[objects]]\nshape = { kind = \"sphere\", centre = [1.5, 2.0, 0.0], radius = 0.2 }\n";
+    let scene = Scene::parse(&shadowed, Path::new("shadow.toml")).unwrap();
+    let img = Renderer::new(&scene).render();
+    assert_eq!(img[0][[4, 4]], 0.5 * 0.1);
+}
+
+#[test]
+fn rendering_is_deterministic_for_any_thread_count() {
+    let mut scene = Scene::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/whitted.toml"))).unwrap();
+    scene.camera.width = 64;
+    scene.camera.height = 48;
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| Renderer::new(&scene).render());
+    let four = rayon::ThreadPoolBuilder::new()
+        .num_threads(4)
+        .build()
+        .unwrap()
+        .install(|| Renderer::new(&scene).render());
+    assert!(one == four);
+    assert!(one.iter().all(|b| b.iter().all(|v| v.is_finite() && *v >= 0.0)));
+}
+
+#[test]
+fn scene_errors_name_file_line_column_and_field() {
+    let bad_radius = LIT_PLANE.to_string()
+        + "\n[[objects]]\nshape = { kind = \"sphere\", centre = [0.0, 0.0, 0.0], radius = -2.0 }\n";
+    let err = Scene::parse(&bad_radius, Path::new("s.toml")).unwrap_err().to_string();
+    let line = bad_radius.lines().position(|l| l.contains("radius = -2.0")).unwrap() + 1;
+    assert!(
+        err.contains(&format!("s.toml:{line}:")) && err.contains("objects[1].shape.radius") && err.contains("-2"),
+        "{err}"
+    );
+    let cases = [
+        (LIT_PLANE.replace("width = 9", "width = 0"), "camera.width"),
+        (LIT_PLANE.replace("width = 9", "width = 100000"), "camera.width"),
+        (LIT_PLANE.replace("fov = 10", "fov = nan"), "camera.fov"),
+        (
+            LIT_PLANE.replace("fov = 10", "fov = 10\nzoom = 2"),
+            "unknown field `zoom`",
+        ),
+        (
+            LIT_PLANE.replace("normal = [0.0, 1.0, 0.0]", "normal = [0.0, 0.0, 0.0]"),
+            "objects[0].shape.normal",
+        ),
+        (
+            LIT_PLANE.replace("ambient = 0.1", "ambient = -0.1"),
+            "objects[0].material.ambient",
+        ),
+        (LIT_PLANE.replace("kind = \"plane\"", "kind = \"torus\""), "torus"),
+    ];
+    for (src, needle) in cases {
+        let err = Scene::parse(&src, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(err.contains(needle) && err.contains("s.toml:"), "{needle}: {err}");
+    }
+}
+
+#[test]
+fn render_command_writes_png_and_refuses_bad_scenes() {
+    let dir = std::env::temp_dir().join(format!("blurlab-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, LIT_PLANE).unwrap();
+    let out = dir.join("img.png");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::open(&out).unwrap().width(), 9);
+    std::fs::write(&scene, LIT_PLANE.replace("height = 9", "height = -3")).unwrap();
+    let bad_out = dir.join("bad.png");
+    let o = run(&["render", scene.to_str().unwrap(), "--out", bad_out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("s.toml:"));
+    assert!(!bad_out.exists());
+}
