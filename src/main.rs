@@ -113,13 +113,21 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Render a scene file's instantaneous image (Whitted ray tracing) to PNG (sRGB) or EXR (linear).
+    /// Render a scene file's instantaneous image (Whitted ray tracing) to PNG (sRGB) or EXR
+    /// (linear); with --reference N also its distribution-ray-traced exposure, as
+    /// `<out stem>-reference.<ext>`.
     Render {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Output image (.png or .exr).
         #[arg(long)]
         out: PathBuf,
+        /// Time samples per sub-pixel sample for the reference image (1..=4096).
+        #[arg(long)]
+        reference: Option<u32>,
+        /// Seed of the reference's time jitter.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
     Chart {
@@ -380,7 +388,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             println!("wrote {}", path.display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Render { scene, out } => {
+        Command::Render {
+            scene,
+            out,
+            reference,
+            seed,
+        } => {
             let ext = out
                 .extension()
                 .and_then(|e| e.to_str())
@@ -391,21 +404,46 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "exr" => io::Encoding::LinearF32,
                 _ => return Err(Error::invalid("out", out.display(), "a file ending in .png or .exr")),
             };
+            if let Some(n) = reference {
+                if !(1..=4096).contains(&n) {
+                    return Err(Error::invalid("reference", n, "1..=4096 time samples"));
+                }
+            }
             let scene = blurlab::scene::Scene::load(&scene)?;
-            let start = std::time::Instant::now();
-            let bands = blurlab::render::Renderer::new(&scene).render();
-            let picture = io::Picture {
-                bands,
-                alpha: None,
-                encoding,
+            let renderer = blurlab::render::Renderer::new(&scene);
+            let encode = |bands| {
+                io::picture_bytes(
+                    &io::Picture {
+                        bands,
+                        alpha: None,
+                        encoding,
+                    },
+                    &out,
+                )
             };
-            io::write_atomic(&out, &io::picture_bytes(&picture, &out)?)?;
+            let start = std::time::Instant::now();
+            let still = encode(renderer.render())?;
+            let t_still = start.elapsed().as_secs_f64();
+            let reference = match reference {
+                Some(n) => {
+                    let start = std::time::Instant::now();
+                    let bytes = encode(renderer.render_reference(n, seed)?)?;
+                    Some((bytes, start.elapsed().as_secs_f64()))
+                }
+                None => None,
+            };
+            io::write_atomic(&out, &still)?;
             println!(
-                "wrote {} ({:.2} s, {} threads)",
+                "wrote {} ({t_still:.2} s, {} threads)",
                 out.display(),
-                start.elapsed().as_secs_f64(),
                 rayon::current_num_threads()
             );
+            if let Some((bytes, t)) = reference {
+                let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("render");
+                let path = out.with_file_name(format!("{stem}-reference.{ext}"));
+                io::write_atomic(&path, &bytes)?;
+                println!("wrote {} ({t:.2} s)", path.display());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Chart { out, size, bits } => {

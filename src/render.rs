@@ -8,9 +8,13 @@
 //! box-filter quadrature). Rows are rendered in parallel; each pixel depends only on the scene, so
 //! the image is bit-identical for any thread count.
 //!
-//! Still to come (issue 4): typed samples, layers, motion, thin lens, the reference renderer.
+//! Objects move rigidly over the exposure; [`Renderer::render_at`] draws the scene at one instant
+//! and [`Renderer::render_reference`] integrates over the exposure by distribution ray tracing in
+//! time (stratified, seeded, shutter-weighted time samples), the ground truth for stage 2.
+//!
+//! Still to come (issue 4): typed samples, layers, camera motion, thin lens.
 
-use crate::scene::{cross, norm, sub, Material, Scene, Shape};
+use crate::scene::{cross, norm, sub, Material, Rigid, Scene, Shape};
 use ndarray::Array2;
 use rayon::prelude::*;
 
@@ -210,11 +214,33 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Nearest hit over all objects: `(object index, hit)`.
-    pub fn nearest(&self, ray: &Ray) -> Option<(usize, Hit)> {
+    /// Every object's pose at time `t`.
+    pub fn poses(&self, t: f64) -> Vec<Rigid> {
+        self.scene
+            .objects
+            .iter()
+            .map(|o| o.motion.as_ref().map_or(Rigid::IDENTITY, |m| m.at(t)))
+            .collect()
+    }
+
+    /// Hit of object `i` in pose `pose`: the ray is taken into the object's frame (rigid, so `t`
+    /// is unchanged) and the normal brought back.
+    fn hit_posed(&self, i: usize, pose: &Rigid, ray: &Ray) -> Option<Hit> {
+        let local = Ray {
+            origin: pose.unrotate(sub(ray.origin, pose.d)),
+            dir: pose.unrotate(ray.dir),
+        };
+        intersect(&self.scene.objects[i].shape, &local).map(|h| Hit {
+            t: h.t,
+            normal: pose.rotate(h.normal),
+        })
+    }
+
+    /// Nearest hit over all objects in `poses`: `(object index, hit)`.
+    pub fn nearest(&self, ray: &Ray, poses: &[Rigid]) -> Option<(usize, Hit)> {
         let mut best: Option<(usize, Hit)> = None;
-        for (i, o) in self.scene.objects.iter().enumerate() {
-            if let Some(h) = intersect(&o.shape, ray) {
+        for (i, pose) in poses.iter().enumerate() {
+            if let Some(h) = self.hit_posed(i, pose, ray) {
                 if best.is_none_or(|(_, b)| h.t < b.t) {
                     best = Some((i, h));
                 }
@@ -237,16 +263,17 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Radiance along `ray` (Whitted recursion, `depth` levels left).
-    pub fn trace(&self, ray: &Ray, depth: u32) -> V {
-        let Some((i, hit)) = self.nearest(ray) else {
+    /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).
+    pub fn trace(&self, ray: &Ray, depth: u32, poses: &[Rigid]) -> V {
+        let Some((i, hit)) = self.nearest(ray, poses) else {
             return self.scene.background;
         };
         let m = &self.scene.objects[i].material;
         let p = add(ray.origin, scale(ray.dir, hit.t));
         let inside = dot(ray.dir, hit.normal) > 0.0;
         let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
-        let c = Self::colour_at(m, p);
+        // Textures move with the object: look them up in its own frame.
+        let c = Self::colour_at(m, poses[i].unrotate(sub(p, poses[i].d)));
         let eps = 1e-7 * (1.0 + norm(p));
         let lifted = add(p, scale(n, eps));
         let mut out = scale(c, m.ambient);
@@ -259,12 +286,7 @@ impl<'a> Renderer<'a> {
                 continue;
             }
             let shadow = Ray { origin: lifted, dir: l };
-            if self
-                .scene
-                .objects
-                .iter()
-                .any(|o| intersect(&o.shape, &shadow).is_some_and(|h| h.t < dist))
-            {
+            if (0..poses.len()).any(|k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
                 continue; // hard shadow: diffuse and specular of this light removed
             }
             let r = reflect(scale(l, -1.0), n);
@@ -283,7 +305,7 @@ impl<'a> Renderer<'a> {
                         origin: add(p, scale(n, -eps)),
                         dir: t,
                     };
-                    out = add(out, scale(self.trace(&r, depth - 1), m.transmission));
+                    out = add(out, scale(self.trace(&r, depth - 1, poses), m.transmission));
                 }
                 None => kr += m.transmission, // total internal reflection
             }
@@ -293,35 +315,85 @@ impl<'a> Renderer<'a> {
                 origin: lifted,
                 dir: normalise(reflect(ray.dir, n)),
             };
-            out = add(out, scale(self.trace(&r, depth - 1), kr));
+            out = add(out, scale(self.trace(&r, depth - 1, poses), kr));
         }
         out
     }
 
-    /// The instantaneous image: R, G, B bands (linear), box-filtered over `samples²` sub-pixels.
+    /// The image at the scene's instant (`time`, default the exposure's start).
     pub fn render(&self) -> Vec<Array2<f64>> {
-        let c = &self.scene.camera;
-        let (w, h, n) = (c.width as usize, c.height as usize, c.samples as usize);
+        let t = self
+            .scene
+            .time
+            .unwrap_or_else(|| self.scene.exposure().map_or(0.0, |s| s.window().0));
+        self.render_at(t)
+    }
+
+    /// The image at time `t`: R, G, B bands (linear), box-filtered over `samples²` sub-pixels.
+    pub fn render_at(&self, t: f64) -> Vec<Array2<f64>> {
+        let poses = self.poses(t);
+        let n = self.scene.camera.samples as usize;
+        self.per_pixel(|i, j| {
+            let mut acc = [0.0; 3];
+            for sy in 0..n {
+                for sx in 0..n {
+                    let (x, y) = (
+                        i as f64 + (sx as f64 + 0.5) / n as f64,
+                        j as f64 + (sy as f64 + 0.5) / n as f64,
+                    );
+                    acc = add(acc, self.trace(&self.camera_ray(x, y), self.scene.max_depth, &poses));
+                }
+            }
+            scale(acc, 1.0 / (n * n) as f64)
+        })
+    }
+
+    /// The distribution-ray-traced reference over the exposure: for every one of the `samples²`
+    /// sub-pixel positions, `time_samples` stratified times (`(k + ξ)/N` of the cumulative
+    /// exposure, mapped through the shutter's inverse CDF, so times are shutter-weighted), with
+    /// jitter `ξ` from a hash of `(seed, pixel, sub-pixel, k)`: deterministic for a seed, any
+    /// thread count.
+    pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::Result<Vec<Array2<f64>>> {
+        let shutter = self.scene.exposure()?;
+        let n = self.scene.camera.samples as usize;
+        let nt = time_samples.max(1) as usize;
+        let w = self.scene.camera.width as u64;
+        Ok(self.per_pixel(|i, j| {
+            let mut acc = [0.0; 3];
+            for s in 0..n * n {
+                let (x, y) = (
+                    i as f64 + ((s % n) as f64 + 0.5) / n as f64,
+                    j as f64 + ((s / n) as f64 + 0.5) / n as f64,
+                );
+                let ray = self.camera_ray(x, y);
+                for k in 0..nt {
+                    let xi = unit_hash(seed, (j as u64 * w + i as u64) * (n * n) as u64 + s as u64, k as u64);
+                    let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64);
+                    acc = add(acc, self.trace(&ray, self.scene.max_depth, &self.poses(t)));
+                }
+            }
+            scale(acc, 1.0 / (n * n * nt) as f64)
+        }))
+    }
+
+    /// Evaluates `f(column, row)` for every pixel, rows in parallel, into R, G, B bands.
+    fn per_pixel(&self, f: impl Fn(usize, usize) -> V + Sync) -> Vec<Array2<f64>> {
+        let (w, h) = (self.scene.camera.width as usize, self.scene.camera.height as usize);
         let rows: Vec<Vec<V>> = (0..h)
             .into_par_iter()
-            .map(|j| {
-                (0..w)
-                    .map(|i| {
-                        let mut acc = [0.0; 3];
-                        for sy in 0..n {
-                            for sx in 0..n {
-                                let x = i as f64 + (sx as f64 + 0.5) / n as f64;
-                                let y = j as f64 + (sy as f64 + 0.5) / n as f64;
-                                acc = add(acc, self.trace(&self.camera_ray(x, y), self.scene.max_depth));
-                            }
-                        }
-                        scale(acc, 1.0 / (n * n) as f64)
-                    })
-                    .collect()
-            })
+            .map(|j| (0..w).map(|i| f(i, j)).collect())
             .collect();
         (0..3)
             .map(|k| Array2::from_shape_fn((h, w), |(j, i)| rows[j][i][k]))
             .collect()
     }
+}
+
+/// A uniform number in `[0, 1)` from `(seed, a, b)` (SplitMix64 finaliser over a mixed key).
+fn unit_hash(seed: u64, a: u64, b: u64) -> f64 {
+    let mut z = seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
 }

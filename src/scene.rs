@@ -2,8 +2,9 @@
 //! materials. Unknown fields are rejected; invalid values are refused before any rendering, with
 //! the file, line, column and field named.
 //!
-//! This is the static part of the scene language (issue 4): per-object motion, thin-lens cameras,
-//! image textures and meshes are not accepted yet (an unknown-field error says so).
+//! Objects may move over the exposure (rigid motion in world space: translation paths and
+//! rotation about an axis); thin-lens cameras, image textures and meshes are not accepted yet
+//! (an unknown-field error says so).
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -24,6 +25,11 @@ pub struct Scene {
     /// Recursion limit for reflection and refraction (default 5).
     #[serde(default = "default_depth")]
     pub max_depth: u32,
+    /// The shutter over the exposure (the spec language of `blurlab specs`; default box `[0, 1]`).
+    #[serde(default)]
+    pub shutter: crate::shutter::ShutterSpec,
+    /// The instant the instantaneous image shows (default: the exposure's start).
+    pub time: Option<f64>,
     /// Point lights.
     #[serde(default)]
     pub lights: Vec<Light>,
@@ -88,6 +94,222 @@ pub struct Object {
     /// Surface.
     #[serde(default)]
     pub material: Material,
+    /// Rigid motion over the exposure (default: still).
+    pub motion: Option<Motion>,
+}
+
+/// Rigid motion of an object in world space, as a function of time (exposure units). The object
+/// is written at its pose for `t = 0`; `sum` applies its terms in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Motion {
+    /// Translation `v t`.
+    Linear {
+        /// Velocity, scene units per time unit.
+        velocity: [f64; 3],
+    },
+    /// Translation `v t + a t² / 2`.
+    Accel {
+        /// Initial velocity (default 0).
+        velocity: Option<[f64; 3]>,
+        /// Acceleration.
+        acceleration: [f64; 3],
+    },
+    /// Translation `A sin(2π t / P + φ)`.
+    Harmonic {
+        /// Amplitude vector.
+        amplitude: [f64; 3],
+        /// Period (> 0).
+        period: f64,
+        /// Phase in degrees (default 0).
+        phase: Option<f64>,
+    },
+    /// Piecewise-linear translation through `[t, x, y, z]` keyframes (held outside).
+    Keyframes {
+        /// Keyframes, `t` strictly increasing.
+        points: Vec<[f64; 4]>,
+    },
+    /// Rotation about the line through `centre` along `axis`, `speed` degrees per time unit
+    /// (right-handed).
+    Rotation {
+        /// Axis direction (non-zero).
+        axis: [f64; 3],
+        /// A point on the axis.
+        centre: [f64; 3],
+        /// Degrees per time unit.
+        speed: f64,
+    },
+    /// Composition: each term applied after the previous one.
+    Sum {
+        /// Terms.
+        motions: Vec<Motion>,
+    },
+}
+
+/// A rigid transform `x ↦ R x + d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rigid {
+    /// Rotation (orthonormal rows).
+    pub r: [[f64; 3]; 3],
+    /// Translation.
+    pub d: [f64; 3],
+}
+
+impl Rigid {
+    /// The identity.
+    pub const IDENTITY: Rigid = Rigid {
+        r: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        d: [0.0; 3],
+    };
+
+    /// `R x + d`.
+    pub fn apply(&self, x: [f64; 3]) -> [f64; 3] {
+        let r = self.rotate(x);
+        [r[0] + self.d[0], r[1] + self.d[1], r[2] + self.d[2]]
+    }
+
+    /// `R x`.
+    pub fn rotate(&self, x: [f64; 3]) -> [f64; 3] {
+        let m = &self.r;
+        [0, 1, 2].map(|i| m[i][0] * x[0] + m[i][1] * x[1] + m[i][2] * x[2])
+    }
+
+    /// `Rᵀ x` (the inverse rotation).
+    pub fn unrotate(&self, x: [f64; 3]) -> [f64; 3] {
+        let m = &self.r;
+        [0, 1, 2].map(|i| m[0][i] * x[0] + m[1][i] * x[1] + m[2][i] * x[2])
+    }
+
+    /// `self ∘ other`: `other` first.
+    pub fn after(&self, other: &Rigid) -> Rigid {
+        let a = &self.r;
+        let b = &other.r;
+        let r = [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]));
+        let d = self.apply(other.d);
+        Rigid { r, d }
+    }
+}
+
+impl Motion {
+    /// The object's transform at time `t`.
+    pub fn at(&self, t: f64) -> Rigid {
+        let translate = |d: [f64; 3]| Rigid { d, ..Rigid::IDENTITY };
+        match self {
+            Motion::Linear { velocity: v } => translate(v.map(|x| x * t)),
+            Motion::Accel {
+                velocity,
+                acceleration: a,
+            } => {
+                let v = velocity.unwrap_or([0.0; 3]);
+                translate([0, 1, 2].map(|k| v[k] * t + 0.5 * a[k] * t * t))
+            }
+            Motion::Harmonic {
+                amplitude,
+                period,
+                phase,
+            } => {
+                let s = (2.0 * std::f64::consts::PI * t / period + phase.unwrap_or(0.0).to_radians()).sin();
+                translate(amplitude.map(|a| a * s))
+            }
+            Motion::Keyframes { points } => {
+                let i = points.partition_point(|p| p[0] <= t);
+                let d = if i == 0 {
+                    [points[0][1], points[0][2], points[0][3]]
+                } else if i == points.len() {
+                    let p = points[points.len() - 1];
+                    [p[1], p[2], p[3]]
+                } else {
+                    let (a, b) = (points[i - 1], points[i]);
+                    let s = (t - a[0]) / (b[0] - a[0]);
+                    [1, 2, 3].map(|k| a[k] + s * (b[k] - a[k]))
+                };
+                translate(d)
+            }
+            Motion::Rotation { axis, centre, speed } => {
+                // Rodrigues: R = cos θ I + sin θ [k]× + (1 − cos θ) k kᵀ.
+                let n = norm(*axis);
+                let k = axis.map(|x| x / n);
+                let th = (speed * t).to_radians();
+                let (c, s) = (th.cos(), th.sin());
+                let kx = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
+                let r = [0, 1, 2].map(|i| {
+                    [0, 1, 2].map(|j| (if i == j { c } else { 0.0 }) + s * kx[i][j] + (1.0 - c) * k[i] * k[j])
+                });
+                let rot = Rigid { r, d: [0.0; 3] };
+                let rc = rot.rotate(*centre);
+                Rigid {
+                    r,
+                    d: [centre[0] - rc[0], centre[1] - rc[1], centre[2] - rc[2]],
+                }
+            }
+            Motion::Sum { motions } => motions.iter().fold(Rigid::IDENTITY, |acc, m| m.at(t).after(&acc)),
+        }
+    }
+
+    fn validate(&self, f: &str) -> Result<()> {
+        let finite3 = |name: &str, v: [f64; 3]| -> Result<()> {
+            for (i, x) in v.iter().enumerate() {
+                crate::error::finite(&format!("{f}.{name}[{i}]"), *x)?;
+            }
+            Ok(())
+        };
+        match self {
+            Motion::Linear { velocity } => finite3("velocity", *velocity),
+            Motion::Accel { velocity, acceleration } => {
+                finite3("velocity", velocity.unwrap_or([0.0; 3]))?;
+                finite3("acceleration", *acceleration)
+            }
+            Motion::Harmonic {
+                amplitude,
+                period,
+                phase,
+            } => {
+                finite3("amplitude", *amplitude)?;
+                crate::error::positive(&format!("{f}.period"), *period)?;
+                crate::error::finite(&format!("{f}.phase"), phase.unwrap_or(0.0)).map(|_| ())
+            }
+            Motion::Keyframes { points } => {
+                if points.is_empty() {
+                    return Err(Error::invalid(
+                        format!("{f}.points"),
+                        "[]",
+                        "at least one keyframe [t, x, y, z]",
+                    ));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    for (k, x) in p.iter().enumerate() {
+                        crate::error::finite(&format!("{f}.points[{i}][{k}]"), *x)?;
+                    }
+                    if i > 0 && p[0] <= points[i - 1][0] {
+                        return Err(Error::invalid(
+                            format!("{f}.points[{i}]"),
+                            p[0],
+                            "times strictly increasing",
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            Motion::Rotation { axis, centre, speed } => {
+                finite3("axis", *axis)?;
+                finite3("centre", *centre)?;
+                crate::error::finite(&format!("{f}.speed"), *speed)?;
+                if norm(*axis) == 0.0 {
+                    return Err(Error::invalid(format!("{f}.axis"), "[0, 0, 0]", "a non-zero axis"));
+                }
+                Ok(())
+            }
+            Motion::Sum { motions } => {
+                if motions.is_empty() {
+                    return Err(Error::invalid(format!("{f}.motions"), "[]", "at least one motion"));
+                }
+                motions
+                    .iter()
+                    .enumerate()
+                    .try_for_each(|(i, m)| m.validate(&format!("{f}.motions[{i}]")))
+            }
+        }
+    }
 }
 
 /// Geometry.
@@ -268,6 +490,16 @@ fn at(path: &Path, src: &str, e: Error) -> Error {
 }
 
 impl Scene {
+    /// The compiled shutter (validated by [`Scene::validate`]).
+    pub fn exposure(&self) -> Result<crate::shutter::Shutter> {
+        self.shutter.compile("shutter")
+    }
+
+    /// The instant of the instantaneous image.
+    pub fn instant(&self) -> Result<f64> {
+        Ok(self.time.unwrap_or(self.exposure()?.window().0))
+    }
+
     /// Parses and validates a scene from TOML text; `path` names the source in errors.
     pub fn parse(src: &str, path: &Path) -> Result<Scene> {
         let scene: Scene = toml::from_str(src).map_err(|e| {
@@ -397,6 +629,13 @@ impl Scene {
                 crate::error::positive(&f("material.checker.scale"), ch.scale)?;
                 finite3(&f("material.checker.colour"), ch.colour)?;
             }
+            if let Some(mo) = &o.motion {
+                mo.validate(&f("motion"))?;
+            }
+        }
+        self.shutter.compile("shutter")?;
+        if let Some(t) = self.time {
+            crate::error::finite("time", t)?;
         }
         Ok(())
     }

@@ -349,6 +349,27 @@ impl Shutter {
         sum
     }
 
+    /// The time `t` with `∫_{start}^{t} s = u·E` for `u ∈ [0, 1]` (inverse of the normalised
+    /// cumulative exposure, by bisection to one ulp): maps uniform samples to shutter-weighted
+    /// times.
+    pub fn time_at_fraction(&self, u: f64) -> f64 {
+        let (w0, w1) = self.window();
+        let target = u.clamp(0.0, 1.0) * self.total;
+        let (mut a, mut b) = (w0, w1);
+        for _ in 0..200 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if self.integral(w0, m) < target {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        0.5 * (a + b)
+    }
+
     /// Transmittance `s(t)` (0 outside the pieces).
     pub fn value(&self, t: f64) -> f64 {
         let i = self.pieces.partition_point(|p| p.t1 < t);

@@ -184,3 +184,157 @@ fn render_command_writes_png_and_refuses_bad_scenes() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("s.toml:"));
     assert!(!bad_out.exists());
 }
+
+fn moving_scene(w: u32, h: u32) -> Scene {
+    let mut s = Scene::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/moving.toml"))).unwrap();
+    s.camera.width = w;
+    s.camera.height = h;
+    s
+}
+
+#[test]
+fn rigid_motions_compose_as_written() {
+    use blurlab::scene::{Motion, Rigid};
+    let rot = Motion::Rotation {
+        axis: [0.0, 0.0, 2.0],
+        centre: [1.0, 0.0, 0.0],
+        speed: 90.0,
+    };
+    // A quarter turn about the line x = 1 (parallel to z): (2, 0, 0) ↦ (1, 1, 0).
+    let p = rot.at(1.0).apply([2.0, 0.0, 0.0]);
+    assert!(
+        (p[0] - 1.0).abs() < 1e-15 && (p[1] - 1.0).abs() < 1e-15 && p[2].abs() < 1e-15,
+        "{p:?}"
+    );
+    let sum = Motion::Sum {
+        motions: vec![
+            rot.clone(),
+            Motion::Linear {
+                velocity: [0.0, 0.0, 3.0],
+            },
+        ],
+    };
+    let q = sum.at(1.0).apply([2.0, 0.0, 0.0]);
+    assert!(
+        (q[0] - 1.0).abs() < 1e-15 && (q[1] - 1.0).abs() < 1e-15 && (q[2] - 3.0).abs() < 1e-15,
+        "{q:?}"
+    );
+    let k = Motion::Keyframes {
+        points: vec![[0.0, 0.0, 0.0, 0.0], [1.0, 4.0, 0.0, 0.0], [2.0, 4.0, 2.0, 0.0]],
+    };
+    assert_eq!(k.at(0.5).d, [2.0, 0.0, 0.0]);
+    assert_eq!(k.at(1.5).d, [4.0, 1.0, 0.0]);
+    assert_eq!(k.at(9.0).d, [4.0, 2.0, 0.0]);
+    assert_eq!(
+        Motion::Linear {
+            velocity: [1.0, 2.0, 3.0]
+        }
+        .at(0.0),
+        Rigid::IDENTITY
+    );
+}
+
+#[test]
+fn reference_of_a_still_scene_is_its_instantaneous_image() {
+    let mut scene = moving_scene(24, 16);
+    for o in scene.objects.iter_mut() {
+        o.motion = None;
+    }
+    let r = Renderer::new(&scene);
+    let still = r.render();
+    let reference = r.render_reference(8, 3).unwrap();
+    for (a, b) in still.iter().zip(&reference) {
+        // Averaging 8 equal values: at most a few ulp apart.
+        assert!(a
+            .iter()
+            .zip(b.iter())
+            .all(|(x, y)| (x - y).abs() <= 4.0 * f64::EPSILON * x.abs().max(1.0)));
+    }
+}
+
+#[test]
+fn reference_is_seeded_and_thread_independent() {
+    let scene = moving_scene(24, 16);
+    let r = Renderer::new(&scene);
+    let a = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| r.render_reference(4, 7).unwrap());
+    let b = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap()
+        .install(|| r.render_reference(4, 7).unwrap());
+    let c = r.render_reference(4, 8).unwrap();
+    assert!(a == b);
+    assert!(a != c, "a different seed gives different jitter");
+}
+
+#[test]
+fn reference_converges_at_the_stratified_rate() {
+    // Per pixel the integrand is piecewise smooth in time with a few jumps (an edge passing the
+    // pixel). With jittered stratification each smooth stratum contributes variance O(N⁻⁴)
+    // (N⁻³ in all: RMS N^{-3/2}), but the stratum holding a jump J contributes J² p(1−p)/N²
+    // (p: where in the stratum the jump falls), so pixels crossed by an edge converge as N⁻¹ and
+    // dominate the image's RMSE. Against a 1024-sample reference (its own error ~ 1/1024,
+    // 16× below the N = 64 error), the fitted exponent between N = 4 and N = 64 must be within
+    // 0.3 of 1.
+    let scene = moving_scene(32, 20);
+    let r = Renderer::new(&scene);
+    let truth = r.render_reference(1024, 99).unwrap();
+    let rmse = |n: u32| {
+        // Average the squared error over 4 seeds to steady the estimate.
+        let mut acc = 0.0;
+        let mut count = 0.0;
+        for seed in 0..4 {
+            let img = r.render_reference(n, seed).unwrap();
+            for (a, b) in img.iter().zip(&truth) {
+                for (x, y) in a.iter().zip(b.iter()) {
+                    acc += (x - y) * (x - y);
+                    count += 1.0;
+                }
+            }
+        }
+        (acc / count).sqrt()
+    };
+    let (e4, e64) = (rmse(4), rmse(64));
+    let slope = (e4 / e64).ln() / 16f64.ln();
+    assert!(
+        (slope - 1.0).abs() <= 0.3,
+        "RMSE {e4:e} at N=4, {e64:e} at N=64: exponent {slope:.2}"
+    );
+}
+
+#[test]
+fn bad_motion_is_refused_with_its_location() {
+    let base = LIT_PLANE.to_string()
+        + "\n[[objects]]\nshape = { kind = \"sphere\", centre = [0.0, 0.0, 0.0], radius = 1.0 }\n";
+    let cases = [
+        (
+            "motion = { kind = \"rotation\", axis = [0.0, 0.0, 0.0], centre = [0.0, 0.0, 0.0], speed = 10 }",
+            "objects[1].motion.axis",
+        ),
+        (
+            "motion = { kind = \"harmonic\", amplitude = [1.0, 0.0, 0.0], period = 0 }",
+            "objects[1].motion.period",
+        ),
+        (
+            "motion = { kind = \"keyframes\", points = [[0, 0, 0, 0], [0, 1, 0, 0]] }",
+            "objects[1].motion.points[1]",
+        ),
+        (
+            "motion = { kind = \"linear\", velocity = [1.0, 0.0, 0.0], spin = 2 }",
+            "unknown field `spin`",
+        ),
+    ];
+    for (line, needle) in cases {
+        let src = format!("{base}{line}\n");
+        let err = Scene::parse(&src, Path::new("m.toml")).unwrap_err().to_string();
+        assert!(err.contains(needle) && err.contains("m.toml:"), "{needle}: {err}");
+    }
+    // Top-level keys must precede the first table header.
+    let src = format!("shutter = {{ kind = \"box\", length = -1 }}\n{}", LIT_PLANE);
+    let err = Scene::parse(&src, Path::new("m.toml")).unwrap_err().to_string();
+    assert!(err.contains("shutter.length"), "{err}");
+}
