@@ -117,7 +117,7 @@ enum Command {
     /// (linear); with --reference N also its distribution-ray-traced exposure, as
     /// `<out stem>-reference.<ext>`.
     Render {
-        /// Scene file (TOML).
+        /// Scene file (TOML) or built-in scene name (`blurlab scenes`).
         scene: PathBuf,
         /// Output image (.png or .exr).
         #[arg(long)]
@@ -128,6 +128,20 @@ enum Command {
         /// Seed of the reference's time jitter.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// List the built-in scenes; with --write DIR also write them as TOML files.
+    Scenes {
+        /// Folder to write `<name>.toml` into.
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
+    /// Print every moving object's image path r'(t) and its space-variance figure (pixels).
+    Paths {
+        /// Scene file or built-in scene name.
+        scene: PathBuf,
+        /// Time steps over the exposure.
+        #[arg(long, default_value_t = 8)]
+        steps: usize,
     },
     /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
     Chart {
@@ -409,7 +423,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     return Err(Error::invalid("reference", n, "1..=4096 time samples"));
                 }
             }
-            let scene = blurlab::scene::Scene::load(&scene)?;
+            let scene = blurlab::scene::Scene::load_or_builtin(&scene)?;
             let renderer = blurlab::render::Renderer::new(&scene);
             let encode = |bands| {
                 io::picture_bytes(
@@ -443,6 +457,45 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 let path = out.with_file_name(format!("{stem}-reference.{ext}"));
                 io::write_atomic(&path, &bytes)?;
                 println!("wrote {} ({t:.2} s)", path.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenes { write } => {
+            for (name, what, src) in blurlab::scene::BUILTIN {
+                println!("{name:10} {what}");
+                if let Some(dir) = &write {
+                    io::write_atomic(&dir.join(format!("{name}.toml")), src.as_bytes())?;
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Paths { scene, steps } => {
+            if !(1..=10_000).contains(&steps) {
+                return Err(Error::invalid("steps", steps, "1..=10000"));
+            }
+            let scene = blurlab::scene::Scene::load_or_builtin(&scene)?;
+            let r = blurlab::render::Renderer::new(&scene);
+            for (i, o) in scene.objects.iter().enumerate() {
+                if o.motion.is_none() {
+                    continue;
+                }
+                match r.image_path(i, steps)? {
+                    Some((path, variance)) => {
+                        let pts: Vec<String> = path
+                            .iter()
+                            .map(|p| format!("t={:.3}: ({:.2}, {:.2})", p[0], p[1], p[2]))
+                            .collect();
+                        println!(
+                            "object {i} `{}`: space variance {variance:.3} px\n  {}",
+                            o.name,
+                            pts.join("\n  ")
+                        );
+                    }
+                    None => println!(
+                        "object {i} `{}`: no image path (unbounded, or behind the camera)",
+                        o.name
+                    ),
+                }
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -134,6 +134,17 @@ pub fn intersect(shape: &Shape, ray: &Ray) -> Option<Hit> {
                 None
             }
         }
+        Shape::Disc { centre, normal, radius } => {
+            let n = normalise(*normal);
+            let den = dot(n, ray.dir);
+            if den == 0.0 {
+                return None;
+            }
+            let t = dot(sub(*centre, ray.origin), n) / den;
+            let p = add(ray.origin, scale(ray.dir, t));
+            let d = sub(p, *centre);
+            (t > T_MIN && dot(d, d) <= radius * radius).then_some(Hit { t, normal: n })
+        }
         Shape::Triangle { vertices } => {
             // Möller–Trumbore.
             let (e1, e2) = (sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]));
@@ -212,6 +223,60 @@ impl<'a> Renderer<'a> {
             origin: c.position,
             dir: normalise(add(self.forward, add(scale(self.right, sx), scale(self.up, sy)))),
         }
+    }
+
+    /// Image position `(x, y)` in pixels of world point `p` (`None` behind the camera): the
+    /// inverse of [`Renderer::camera_ray`].
+    pub fn project(&self, p: V) -> Option<[f64; 2]> {
+        let c = &self.scene.camera;
+        let d = sub(p, c.position);
+        let z = dot(d, self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let aspect = c.width as f64 / c.height as f64;
+        let (sx, sy) = (
+            dot(d, self.right) / z / (self.half_height * aspect),
+            dot(d, self.up) / z / self.half_height,
+        );
+        Some([(sx + 1.0) * 0.5 * c.width as f64, (1.0 - sy) * 0.5 * c.height as f64])
+    }
+
+    /// Object `i`'s image path `r'(t)`: its reference point projected at `steps + 1` evenly spaced
+    /// times over the exposure, as `(t, x, y)`; and its space-variance figure: the largest
+    /// distance in pixels between an outline point's image displacement and the reference
+    /// point's (both measured from the scene's instant). `None` for unbounded shapes or points
+    /// behind the camera.
+    pub fn image_path(&self, i: usize, steps: usize) -> crate::Result<Option<(Vec<[f64; 3]>, f64)>> {
+        let shutter = self.scene.exposure()?;
+        let (w0, w1) = shutter.window();
+        let t_ref = self.scene.time.unwrap_or(w0);
+        let o = &self.scene.objects[i];
+        let Some(reference) = o.shape.reference_point() else {
+            return Ok(None);
+        };
+        let pose = |t: f64| o.motion.as_ref().map_or(Rigid::IDENTITY, |m| m.at(t));
+        let at = |t: f64, p: V| self.project(pose(t).apply(p));
+        let (Some(r0), outline) = (at(t_ref, reference), o.shape.outline_points()) else {
+            return Ok(None);
+        };
+        let mut path = vec![];
+        let mut variance = 0.0f64;
+        let steps = steps.max(1);
+        for k in 0..=steps {
+            let t = w0 + (w1 - w0) * k as f64 / steps as f64;
+            let Some(r) = at(t, reference) else { return Ok(None) };
+            path.push([t, r[0], r[1]]);
+            for q in &outline {
+                let (Some(q0), Some(q1)) = (at(t_ref, *q), at(t, *q)) else {
+                    return Ok(None);
+                };
+                let dx = (q1[0] - q0[0]) - (r[0] - r0[0]);
+                let dy = (q1[1] - q0[1]) - (r[1] - r0[1]);
+                variance = variance.max(dx.hypot(dy));
+            }
+        }
+        Ok(Some((path, variance)))
     }
 
     /// Every object's pose at time `t`.

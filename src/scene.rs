@@ -342,6 +342,70 @@ pub enum Shape {
         /// Vertices (not collinear).
         vertices: [[f64; 3]; 3],
     },
+    /// Flat disc (one-sided geometry, lit on both faces).
+    Disc {
+        /// Centre.
+        centre: [f64; 3],
+        /// Normal (non-zero).
+        normal: [f64; 3],
+        /// Radius (> 0).
+        radius: f64,
+    },
+}
+
+impl Shape {
+    /// The point whose image path stands for the object's motion (centre or centroid); `None`
+    /// for unbounded planes.
+    pub fn reference_point(&self) -> Option<[f64; 3]> {
+        match self {
+            Shape::Sphere { centre, .. } | Shape::Disc { centre, .. } => Some(*centre),
+            Shape::Box { min, max } => Some([0, 1, 2].map(|k| 0.5 * (min[k] + max[k]))),
+            Shape::Triangle { vertices: v } => Some([0, 1, 2].map(|k| (v[0][k] + v[1][k] + v[2][k]) / 3.0)),
+            Shape::Plane { .. } => None,
+        }
+    }
+
+    /// Points on the surface whose image paths bound the object's space variance: 64 Fibonacci
+    /// points on a sphere, 32 on a disc's rim, a box's 8 corners, a triangle's vertices (a superset
+    /// of the silhouette for every pose).
+    pub fn outline_points(&self) -> Vec<[f64; 3]> {
+        match self {
+            Shape::Sphere { centre, radius } => (0..64)
+                .map(|i| {
+                    let z = 1.0 - (2.0 * i as f64 + 1.0) / 64.0;
+                    let r = (1.0 - z * z).sqrt();
+                    let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                    [
+                        centre[0] + radius * r * phi.cos(),
+                        centre[1] + radius * r * phi.sin(),
+                        centre[2] + radius * z,
+                    ]
+                })
+                .collect(),
+            Shape::Disc { centre, normal, radius } => {
+                let n = normal.map(|x| x / norm(*normal));
+                let helper = if n[0].abs() < 0.9 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 1.0, 0.0]
+                };
+                let u = cross(n, helper);
+                let u = u.map(|x| x / norm(u));
+                let v = cross(n, u);
+                (0..32)
+                    .map(|i| {
+                        let a = i as f64 * std::f64::consts::TAU / 32.0;
+                        [0, 1, 2].map(|k| centre[k] + radius * (a.cos() * u[k] + a.sin() * v[k]))
+                    })
+                    .collect()
+            }
+            Shape::Box { min, max } => (0..8)
+                .map(|c| [0, 1, 2].map(|k| if c >> k & 1 == 1 { max[k] } else { min[k] }))
+                .collect(),
+            Shape::Triangle { vertices } => vertices.to_vec(),
+            Shape::Plane { .. } => vec![],
+        }
+    }
 }
 
 /// Whitted's material terms (NOTES §1): `I = Ia + Id + Is + Ir + It`.
@@ -392,6 +456,52 @@ pub struct Checker {
     pub scale: f64,
     /// The second colour.
     pub colour: [f64; 3],
+}
+
+/// Built-in scenes: `(name, description, TOML)`; each is also a file under `scenes/`.
+pub const BUILTIN: &[(&str, &str, &str)] = &[
+    (
+        "fig7",
+        "paper figure 7: a magnet and ten metallic balls accelerating toward it",
+        include_str!("../scenes/fig7.toml"),
+    ),
+    (
+        "fig8",
+        "paper figure 8: a textured cube and three transparent spheres, moving, in a mirror",
+        include_str!("../scenes/fig8.toml"),
+    ),
+    (
+        "disc",
+        "a flat uniformly lit disc moving uniformly over black (closed-form blur)",
+        include_str!("../scenes/disc.toml"),
+    ),
+    (
+        "crossing",
+        "two balls whose depth order changes during the exposure",
+        include_str!("../scenes/crossing.toml"),
+    ),
+    (
+        "whitted",
+        "Whitted's still life: mirror and glass balls over a checkerboard",
+        include_str!("../scenes/whitted.toml"),
+    ),
+    (
+        "moving",
+        "a ball flying over a checkerboard and a spinning box",
+        include_str!("../scenes/moving.toml"),
+    ),
+];
+
+impl Scene {
+    /// A scene file, or a built-in scene's name when no such file exists.
+    pub fn load_or_builtin(spec: &Path) -> Result<Scene> {
+        if !spec.exists() {
+            if let Some((name, _, src)) = BUILTIN.iter().find(|b| Path::new(b.0) == spec) {
+                return Scene::parse(src, Path::new(&format!("<built-in {name}>")));
+            }
+        }
+        Scene::load(spec)
+    }
 }
 
 /// 1-based line and column of byte `offset` in `src`.
@@ -598,6 +708,14 @@ impl Scene {
                             format!("every component greater than min = {min:?}"),
                         ));
                     }
+                }
+                Shape::Disc { centre, normal, radius } => {
+                    finite3(&f("shape.centre"), *centre)?;
+                    finite3(&f("shape.normal"), *normal)?;
+                    if norm(*normal) == 0.0 {
+                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+                    }
+                    crate::error::positive(&f("shape.radius"), *radius)?;
                 }
                 Shape::Triangle { vertices } => {
                     for (k, v) in vertices.iter().enumerate() {

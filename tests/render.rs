@@ -338,3 +338,63 @@ fn bad_motion_is_refused_with_its_location() {
     let err = Scene::parse(&src, Path::new("m.toml")).unwrap_err().to_string();
     assert!(err.contains("shutter.length"), "{err}");
 }
+
+#[test]
+fn builtin_scenes_load_render_and_move() {
+    for (name, _, _) in blurlab::scene::BUILTIN {
+        let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
+        s.camera.width = 16;
+        s.camera.height = 12;
+        let r = Renderer::new(&s);
+        let img = r.render();
+        assert!(
+            img.iter().all(|b| b.iter().all(|v| v.is_finite() && *v >= 0.0)),
+            "{name}"
+        );
+        if !["whitted"].contains(name) {
+            assert!(
+                s.objects.iter().any(|o| o.motion.is_some()),
+                "{name} has moving objects"
+            );
+            let reference = r.render_reference(2, 1).unwrap();
+            assert!(reference != img, "{name}: the exposure differs from the instant");
+        }
+    }
+}
+
+#[test]
+fn projection_inverts_camera_rays() {
+    let s = Scene::load_or_builtin(Path::new("fig7")).unwrap();
+    let r = Renderer::new(&s);
+    for (x, y) in [(0.5, 0.5), (160.0, 120.0), (301.25, 17.75)] {
+        let ray = r.camera_ray(x, y);
+        let p = [0, 1, 2].map(|k| ray.origin[k] + 7.0 * ray.dir[k]);
+        let q = r.project(p).unwrap();
+        assert!(
+            (q[0] - x).abs() < 1e-9 && (q[1] - y).abs() < 1e-9,
+            "{q:?} vs ({x}, {y})"
+        );
+    }
+}
+
+#[test]
+fn image_paths_and_space_variance() {
+    // The disc moves parallel to the image plane, every point at the same depth: its image path
+    // is uniform (a straight line at constant speed) and its space variance is 0.
+    let s = Scene::load_or_builtin(Path::new("disc")).unwrap();
+    let r = Renderer::new(&s);
+    let (path, variance) = r.image_path(0, 4).unwrap().unwrap();
+    assert!(variance < 1e-9, "{variance}");
+    let step = path[1][1] - path[0][1];
+    assert!(step > 0.0);
+    for w in path.windows(2) {
+        assert!((w[1][1] - w[0][1] - step).abs() < 1e-9 && (w[1][2] - path[0][2]).abs() < 1e-9);
+    }
+    // Balls moving in depth (figure 7) are space-variant: their near and far sides move apart.
+    let s = Scene::load_or_builtin(Path::new("fig7")).unwrap();
+    let r = Renderer::new(&s);
+    let i = s.objects.iter().position(|o| o.name == "ball 1").unwrap();
+    assert!(r.image_path(i, 4).unwrap().unwrap().1 > 0.1);
+    // Planes have no image path.
+    assert!(r.image_path(0, 4).unwrap().is_none());
+}
