@@ -21,6 +21,7 @@ pub mod numeric;
 pub mod plot;
 pub mod psf;
 pub mod render;
+pub mod samples;
 pub mod scene;
 pub mod shutter;
 pub mod spec;

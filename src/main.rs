@@ -128,6 +128,13 @@ enum Command {
         /// Seed of the reference's time jitter.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight`).
+        #[arg(long)]
+        samples: Option<PathBuf>,
+        /// Also write the layers into this folder: `<layer>.exr` (R, G, B, coverage as alpha) and
+        /// `<layer>-depth.exr` (depth in every channel); layers are `stationary` and `object-<id>`.
+        #[arg(long)]
+        layers: Option<PathBuf>,
     },
     /// List the built-in scenes; with --write DIR also write them as TOML files.
     Scenes {
@@ -407,6 +414,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             reference,
             seed,
+            samples,
+            layers,
         } => {
             let ext = out
                 .extension()
@@ -446,12 +455,48 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 }
                 None => None,
             };
+            let typed = if samples.is_some() || layers.is_some() {
+                Some(renderer.samples()?)
+            } else {
+                None
+            };
             io::write_atomic(&out, &still)?;
             println!(
                 "wrote {} ({t_still:.2} s, {} threads)",
                 out.display(),
                 rayon::current_num_threads()
             );
+            if let (Some(path), Some(typed)) = (&samples, &typed) {
+                io::write_atomic(path, blurlab::samples::to_csv(typed).as_bytes())?;
+                println!("wrote {} ({} samples)", path.display(), typed.len());
+            }
+            if let (Some(dir), Some(typed)) = (&layers, &typed) {
+                let moving: Vec<bool> = scene.objects.iter().map(|o| o.motion.is_some()).collect();
+                let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+                for layer in blurlab::samples::layers(typed, &moving, w, h) {
+                    let name = layer.object.map_or("stationary".to_string(), |o| format!("object-{o}"));
+                    let rgba = io::Picture {
+                        bands: layer.rgb.to_vec(),
+                        alpha: Some(layer.coverage.clone()),
+                        encoding: io::Encoding::LinearF32,
+                    };
+                    io::write_atomic(
+                        &dir.join(format!("{name}.exr")),
+                        &io::picture_bytes(&rgba, Path::new("x.exr"))?,
+                    )?;
+                    let depth = layer.depth.mapv(|d| if d.is_finite() { d } else { f64::MAX });
+                    let d = io::Picture {
+                        bands: vec![depth],
+                        alpha: None,
+                        encoding: io::Encoding::LinearF32,
+                    };
+                    io::write_atomic(
+                        &dir.join(format!("{name}-depth.exr")),
+                        &io::picture_bytes(&d, Path::new("x.exr"))?,
+                    )?;
+                }
+                println!("wrote layers into {}", dir.display());
+            }
             if let Some((bytes, t)) = reference {
                 let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("render");
                 let path = out.with_file_name(format!("{stem}-reference.{ext}"));

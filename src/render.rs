@@ -38,6 +38,22 @@ pub fn normalise(a: V) -> V {
     scale(a, 1.0 / norm(a))
 }
 
+/// The type of a shading-tree node (see `samples`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleKind {
+    /// Local shading of the surface a primary ray sees.
+    Opaque,
+    /// Local shading of a surface seen through mirror reflection.
+    Reflected,
+    /// Local shading of a surface seen through refraction.
+    Transmitted,
+    /// The stationary surface behind a moving object.
+    Hidden,
+    /// Light a shadow removed (diffuse + specular), with the casting object's id.
+    Shadow,
+}
+
 /// A ray `origin + t·dir`, `dir` of unit length.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
@@ -383,6 +399,193 @@ impl<'a> Renderer<'a> {
             out = add(out, scale(self.trace(&r, depth - 1, poses), kr));
         }
         out
+    }
+
+    /// Depth of world point `p` along the optical axis.
+    pub fn depth_of(&self, p: V) -> f64 {
+        dot(sub(p, self.scene.camera.position), self.forward)
+    }
+
+    /// Records the shading tree of `ray` as samples (same arithmetic as [`Renderer::trace`], so
+    /// the non-shadow, non-hidden samples of a pixel add up to its value).
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        poses: &[Rigid],
+        kind: SampleKind,
+        weight: f64,
+        root_depth: Option<f64>,
+        pixel: (u32, u32),
+        out: &mut Vec<crate::samples::Sample>,
+    ) {
+        let push = |out: &mut Vec<crate::samples::Sample>, kind, rgb: V, depth: f64, object| {
+            out.push(crate::samples::Sample {
+                kind,
+                x: pixel.0,
+                y: pixel.1,
+                rgb,
+                depth,
+                object,
+                weight,
+            });
+        };
+        let Some((i, hit)) = self.nearest(ray, poses) else {
+            push(
+                out,
+                kind,
+                scale(self.scene.background, weight),
+                root_depth.unwrap_or(f64::INFINITY),
+                None,
+            );
+            return;
+        };
+        let m = &self.scene.objects[i].material;
+        let p = add(ray.origin, scale(ray.dir, hit.t));
+        let zd = root_depth.unwrap_or_else(|| self.depth_of(p));
+        let inside = dot(ray.dir, hit.normal) > 0.0;
+        let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
+        let c = Self::colour_at(m, poses[i].unrotate(sub(p, poses[i].d)));
+        let eps = 1e-7 * (1.0 + norm(p));
+        let lifted = add(p, scale(n, eps));
+        let mut local = scale(c, m.ambient);
+        for light in &self.scene.lights {
+            let to = sub(light.position, lifted);
+            let dist = norm(to);
+            let l = scale(to, 1.0 / dist);
+            let ndl = dot(n, l);
+            if ndl <= 0.0 {
+                continue;
+            }
+            let r = reflect(scale(l, -1.0), n);
+            let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
+            let term = mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3]));
+            let shadow = Ray { origin: lifted, dir: l };
+            let caster = (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist));
+            match caster {
+                Some(k) => push(out, SampleKind::Shadow, scale(term, weight), zd, Some(k)),
+                None => local = add(local, term),
+            }
+        }
+        push(out, kind, scale(local, weight), zd, Some(i));
+        if depth == 0 {
+            return;
+        }
+        let mut kr = m.reflection;
+        if m.transmission > 0.0 {
+            let (n1, n2) = if inside { (m.ior, 1.0) } else { (1.0, m.ior) };
+            match refract(ray.dir, n, n1, n2) {
+                Some(t) => {
+                    let r = Ray {
+                        origin: add(p, scale(n, -eps)),
+                        dir: t,
+                    };
+                    self.record(
+                        &r,
+                        depth - 1,
+                        poses,
+                        SampleKind::Transmitted,
+                        weight * m.transmission,
+                        Some(zd),
+                        pixel,
+                        out,
+                    );
+                }
+                None => kr += m.transmission,
+            }
+        }
+        if kr > 0.0 {
+            let r = Ray {
+                origin: lifted,
+                dir: normalise(reflect(ray.dir, n)),
+            };
+            self.record(
+                &r,
+                depth - 1,
+                poses,
+                SampleKind::Reflected,
+                weight * kr,
+                Some(zd),
+                pixel,
+                out,
+            );
+        }
+    }
+
+    /// Every typed sample of the instantaneous image (at the scene's instant), pixel by pixel;
+    /// hidden samples shade the first stationary surface behind a moving object with the moving
+    /// objects removed from the scene.
+    pub fn samples(&self) -> crate::Result<Vec<crate::samples::Sample>> {
+        let t = self.scene.time.unwrap_or(self.scene.exposure()?.window().0);
+        let poses = self.poses(t);
+        let moving: Vec<bool> = self.scene.objects.iter().map(|o| o.motion.is_some()).collect();
+        let stationary = Scene {
+            objects: self
+                .scene
+                .objects
+                .iter()
+                .filter(|o| o.motion.is_none())
+                .cloned()
+                .collect(),
+            ..self.scene.clone()
+        };
+        let still = Renderer::new(&stationary);
+        let still_poses = still.poses(t);
+        let c = &self.scene.camera;
+        let n = c.samples as usize;
+        let w = 1.0 / (n * n) as f64;
+        let rows: Vec<Vec<crate::samples::Sample>> = (0..c.height)
+            .into_par_iter()
+            .map(|j| {
+                let mut out = vec![];
+                for i in 0..c.width {
+                    for s in 0..n * n {
+                        let (x, y) = (
+                            i as f64 + ((s % n) as f64 + 0.5) / n as f64,
+                            j as f64 + ((s / n) as f64 + 0.5) / n as f64,
+                        );
+                        let ray = self.camera_ray(x, y);
+                        self.record(
+                            &ray,
+                            self.scene.max_depth,
+                            &poses,
+                            SampleKind::Opaque,
+                            w,
+                            None,
+                            (i, j),
+                            &mut out,
+                        );
+                        if let Some((k, _)) = self.nearest(&ray, &poses) {
+                            if moving[k] {
+                                let radiance = still.trace(&ray, self.scene.max_depth, &still_poses);
+                                let depth = still.nearest(&ray, &still_poses).map_or(f64::INFINITY, |(_, h)| {
+                                    self.depth_of(add(ray.origin, scale(ray.dir, h.t)))
+                                });
+                                let object = still.nearest(&ray, &still_poses).map(|(q, _)| {
+                                    // Map the stationary scene's index back to the full scene's.
+                                    (0..moving.len())
+                                        .filter(|&m| !moving[m])
+                                        .nth(q)
+                                        .expect("stationary index")
+                                });
+                                out.push(crate::samples::Sample {
+                                    kind: SampleKind::Hidden,
+                                    x: i,
+                                    y: j,
+                                    rgb: scale(radiance, w),
+                                    depth,
+                                    object,
+                                    weight: w,
+                                });
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        Ok(rows.into_iter().flatten().collect())
     }
 
     /// The image at the scene's instant (`time`, default the exposure's start).

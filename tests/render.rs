@@ -398,3 +398,65 @@ fn image_paths_and_space_variance() {
     // Planes have no image path.
     assert!(r.image_path(0, 4).unwrap().is_none());
 }
+
+#[test]
+fn typed_samples_decompose_the_image_and_layers_cover_it() {
+    use blurlab::render::SampleKind;
+    let mut s = Scene::load_or_builtin(Path::new("fig8")).unwrap();
+    s.camera.width = 40;
+    s.camera.height = 30;
+    s.camera.samples = 2;
+    let r = Renderer::new(&s);
+    let img = r.render();
+    let samples = r.samples().unwrap();
+    for kind in [
+        SampleKind::Opaque,
+        SampleKind::Reflected,
+        SampleKind::Transmitted,
+        SampleKind::Hidden,
+        SampleKind::Shadow,
+    ] {
+        assert!(samples.iter().any(|p| p.kind == kind), "fig8 has {kind:?} samples");
+    }
+    // Opaque + reflected + transmitted samples add up to the pixel (same arithmetic, summed in
+    // another order: a few ulp).
+    let mut sum = vec![[0.0f64; 3]; 40 * 30];
+    for p in samples
+        .iter()
+        .filter(|p| !matches!(p.kind, SampleKind::Hidden | SampleKind::Shadow))
+    {
+        let cell = &mut sum[p.y as usize * 40 + p.x as usize];
+        cell.iter_mut().zip(p.rgb).for_each(|(c, v)| *c += v);
+    }
+    for j in 0..30 {
+        for i in 0..40 {
+            for k in 0..3 {
+                assert!((sum[j * 40 + i][k] - img[k][[j, i]]).abs() <= 1e-12, "pixel ({i}, {j})");
+            }
+        }
+    }
+    // Shadow samples name the caster, hidden samples a stationary surface (or the background).
+    let moving: Vec<bool> = s.objects.iter().map(|o| o.motion.is_some()).collect();
+    assert!(samples
+        .iter()
+        .filter(|p| p.kind == SampleKind::Hidden)
+        .all(|p| p.object.is_none_or(|o| !moving[o])));
+    assert!(samples
+        .iter()
+        .filter(|p| p.kind == SampleKind::Shadow)
+        .all(|p| p.object.is_some()));
+    // Layers: the stationary layer covers every pixel exactly once (no holes); each moving layer
+    // is non-empty, with coverage in [0, 1].
+    let layers = blurlab::samples::layers(&samples, &moving, 40, 30);
+    assert_eq!(layers.len(), 1 + moving.iter().filter(|m| **m).count());
+    assert!(layers[0].coverage.iter().all(|c| (c - 1.0).abs() < 1e-12));
+    for l in &layers[1..] {
+        assert!(
+            l.coverage.iter().any(|c| *c > 0.0) && l.coverage.iter().all(|c| *c >= 0.0 && *c <= 1.0 + 1e-12),
+            "{:?}",
+            l.object
+        );
+    }
+    let csv = blurlab::samples::to_csv(&samples);
+    assert!(csv.starts_with("kind,x,y,r,g,b,depth,object,weight\n") && csv.lines().count() == samples.len() + 1);
+}
