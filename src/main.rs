@@ -131,8 +131,8 @@ enum Command {
         /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight`).
         #[arg(long)]
         samples: Option<PathBuf>,
-        /// Also write the layers into this folder: `<layer>.exr` (R, G, B, coverage as alpha) and
-        /// `<layer>-depth.exr` (depth in every channel); layers are `stationary` and `object-<id>`.
+        /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and
+        /// `object-<id>`, channels R, G, B, coverage and Z (depth).
         #[arg(long)]
         layers: Option<PathBuf>,
     },
@@ -427,6 +427,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "exr" => io::Encoding::LinearF32,
                 _ => return Err(Error::invalid("out", out.display(), "a file ending in .png or .exr")),
             };
+            if let Some(l) = &layers {
+                if !l.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+                    return Err(Error::invalid("layers", l.display(), "a file ending in .exr"));
+                }
+            }
             if let Some(n) = reference {
                 if !(1..=4096).contains(&n) {
                     return Err(Error::invalid("reference", n, "1..=4096 time samples"));
@@ -470,32 +475,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 io::write_atomic(path, blurlab::samples::to_csv(typed).as_bytes())?;
                 println!("wrote {} ({} samples)", path.display(), typed.len());
             }
-            if let (Some(dir), Some(typed)) = (&layers, &typed) {
+            if let (Some(path), Some(typed)) = (&layers, &typed) {
                 let moving: Vec<bool> = scene.objects.iter().map(|o| o.motion.is_some()).collect();
                 let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-                for layer in blurlab::samples::layers(typed, &moving, w, h) {
-                    let name = layer.object.map_or("stationary".to_string(), |o| format!("object-{o}"));
-                    let rgba = io::Picture {
-                        bands: layer.rgb.to_vec(),
-                        alpha: Some(layer.coverage.clone()),
-                        encoding: io::Encoding::LinearF32,
-                    };
-                    io::write_atomic(
-                        &dir.join(format!("{name}.exr")),
-                        &io::picture_bytes(&rgba, Path::new("x.exr"))?,
-                    )?;
-                    let depth = layer.depth.mapv(|d| if d.is_finite() { d } else { f64::MAX });
-                    let d = io::Picture {
-                        bands: vec![depth],
-                        alpha: None,
-                        encoding: io::Encoding::LinearF32,
-                    };
-                    io::write_atomic(
-                        &dir.join(format!("{name}-depth.exr")),
-                        &io::picture_bytes(&d, Path::new("x.exr"))?,
-                    )?;
-                }
-                println!("wrote layers into {}", dir.display());
+                let layers = blurlab::samples::layers(typed, &moving, w, h);
+                io::write_atomic(path, &blurlab::samples::layers_exr(&layers)?)?;
+                println!("wrote {} ({} layers)", path.display(), layers.len());
             }
             if let Some((bytes, t)) = reference {
                 let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("render");

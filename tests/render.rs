@@ -460,3 +460,41 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
     let csv = blurlab::samples::to_csv(&samples);
     assert!(csv.starts_with("kind,x,y,r,g,b,depth,object,weight\n") && csv.lines().count() == samples.len() + 1);
 }
+
+#[test]
+fn layers_are_one_multilayer_exr_that_exr_reads_back() {
+    use exr::prelude::*;
+    let mut s = Scene::load_or_builtin(Path::new("crossing")).unwrap();
+    s.camera.width = 20;
+    s.camera.height = 14;
+    let r = Renderer::new(&s);
+    let samples = r.samples().unwrap();
+    let moving: Vec<bool> = s.objects.iter().map(|o| o.motion.is_some()).collect();
+    let layers = blurlab::samples::layers(&samples, &moving, 20, 14);
+    let bytes = blurlab::samples::layers_exr(&layers).unwrap();
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .unwrap();
+    let names: Vec<String> = image
+        .layer_data
+        .iter()
+        .map(|l| {
+            l.attributes
+                .layer_name
+                .as_ref()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        })
+        .collect();
+    assert_eq!(names, vec!["stationary", "object-0", "object-1"]);
+    for l in &image.layer_data {
+        let channels: Vec<String> = l.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+        assert_eq!(channels, vec!["B", "G", "R", "Z", "coverage"]);
+        assert_eq!(l.size, Vec2(20, 14));
+    }
+}
