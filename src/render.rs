@@ -54,6 +54,15 @@ pub enum SampleKind {
     Shadow,
 }
 
+/// A shading-tree node as [`Renderer`]'s tree walk hands it out.
+struct Node {
+    kind: SampleKind,
+    rgb: V,
+    depth: f64,
+    object: Option<usize>,
+    weight: f64,
+}
+
 /// A ray `origin + t·dir`, `dir` of unit length.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
@@ -344,72 +353,17 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).
-    pub fn trace(&self, ray: &Ray, depth: u32, poses: &[Rigid]) -> V {
-        let Some((i, hit)) = self.nearest(ray, poses) else {
-            return self.scene.background;
-        };
-        let m = &self.scene.objects[i].material;
-        let p = add(ray.origin, scale(ray.dir, hit.t));
-        let inside = dot(ray.dir, hit.normal) > 0.0;
-        let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
-        // Textures move with the object: look them up in its own frame.
-        let c = Self::colour_at(m, poses[i].unrotate(sub(p, poses[i].d)));
-        let eps = 1e-7 * (1.0 + norm(p));
-        let lifted = add(p, scale(n, eps));
-        let mut out = scale(c, m.ambient);
-        for light in &self.scene.lights {
-            let to = sub(light.position, lifted);
-            let dist = norm(to);
-            let l = scale(to, 1.0 / dist);
-            let ndl = dot(n, l);
-            if ndl <= 0.0 {
-                continue;
-            }
-            let shadow = Ray { origin: lifted, dir: l };
-            if (0..poses.len()).any(|k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
-                continue; // hard shadow: diffuse and specular of this light removed
-            }
-            let r = reflect(scale(l, -1.0), n);
-            let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
-            out = add(out, mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3])));
-        }
-        if depth == 0 {
-            return out;
-        }
-        let mut kr = m.reflection;
-        if m.transmission > 0.0 {
-            let (n1, n2) = if inside { (m.ior, 1.0) } else { (1.0, m.ior) };
-            match refract(ray.dir, n, n1, n2) {
-                Some(t) => {
-                    let r = Ray {
-                        origin: add(p, scale(n, -eps)),
-                        dir: t,
-                    };
-                    out = add(out, scale(self.trace(&r, depth - 1, poses), m.transmission));
-                }
-                None => kr += m.transmission, // total internal reflection
-            }
-        }
-        if kr > 0.0 {
-            let r = Ray {
-                origin: lifted,
-                dir: normalise(reflect(ray.dir, n)),
-            };
-            out = add(out, scale(self.trace(&r, depth - 1, poses), kr));
-        }
-        out
-    }
-
     /// Depth of world point `p` along the optical axis.
     pub fn depth_of(&self, p: V) -> f64 {
         dot(sub(p, self.scene.camera.position), self.forward)
     }
 
-    /// Records the shading tree of `ray` as samples (same arithmetic as [`Renderer::trace`], so
-    /// the non-shadow, non-hidden samples of a pixel add up to its value).
+    /// Walks the shading tree of `ray` (Whitted recursion, `depth` levels left), handing every
+    /// node to `visit`: the local shading of each surface reached (as `kind`, weighted by the
+    /// reflectances along the tree times `weight`) and the light each shadow removes. `trace`
+    /// and `samples` both use it, so the samples of a pixel add up to its value by construction.
     #[allow(clippy::too_many_arguments)]
-    fn record(
+    fn walk<F: FnMut(Node)>(
         &self,
         ray: &Ray,
         depth: u32,
@@ -417,28 +371,16 @@ impl<'a> Renderer<'a> {
         kind: SampleKind,
         weight: f64,
         root_depth: Option<f64>,
-        pixel: (u32, u32),
-        out: &mut Vec<crate::samples::Sample>,
+        visit: &mut F,
     ) {
-        let push = |out: &mut Vec<crate::samples::Sample>, kind, rgb: V, depth: f64, object| {
-            out.push(crate::samples::Sample {
+        let Some((i, hit)) = self.nearest(ray, poses) else {
+            visit(Node {
                 kind,
-                x: pixel.0,
-                y: pixel.1,
-                rgb,
-                depth,
-                object,
+                rgb: scale(self.scene.background, weight),
+                depth: root_depth.unwrap_or(f64::INFINITY),
+                object: None,
                 weight,
             });
-        };
-        let Some((i, hit)) = self.nearest(ray, poses) else {
-            push(
-                out,
-                kind,
-                scale(self.scene.background, weight),
-                root_depth.unwrap_or(f64::INFINITY),
-                None,
-            );
             return;
         };
         let m = &self.scene.objects[i].material;
@@ -446,6 +388,7 @@ impl<'a> Renderer<'a> {
         let zd = root_depth.unwrap_or_else(|| self.depth_of(p));
         let inside = dot(ray.dir, hit.normal) > 0.0;
         let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
+        // Textures move with the object: look them up in its own frame.
         let c = Self::colour_at(m, poses[i].unrotate(sub(p, poses[i].d)));
         let eps = 1e-7 * (1.0 + norm(p));
         let lifted = add(p, scale(n, eps));
@@ -462,13 +405,25 @@ impl<'a> Renderer<'a> {
             let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
             let term = mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3]));
             let shadow = Ray { origin: lifted, dir: l };
-            let caster = (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist));
-            match caster {
-                Some(k) => push(out, SampleKind::Shadow, scale(term, weight), zd, Some(k)),
+            match (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
+                // Hard shadow: this light's diffuse and specular are removed.
+                Some(k) => visit(Node {
+                    kind: SampleKind::Shadow,
+                    rgb: scale(term, weight),
+                    depth: zd,
+                    object: Some(k),
+                    weight,
+                }),
                 None => local = add(local, term),
             }
         }
-        push(out, kind, scale(local, weight), zd, Some(i));
+        visit(Node {
+            kind,
+            rgb: scale(local, weight),
+            depth: zd,
+            object: Some(i),
+            weight,
+        });
         if depth == 0 {
             return;
         }
@@ -481,18 +436,17 @@ impl<'a> Renderer<'a> {
                         origin: add(p, scale(n, -eps)),
                         dir: t,
                     };
-                    self.record(
+                    self.walk(
                         &r,
                         depth - 1,
                         poses,
                         SampleKind::Transmitted,
                         weight * m.transmission,
                         Some(zd),
-                        pixel,
-                        out,
+                        visit,
                     );
                 }
-                None => kr += m.transmission,
+                None => kr += m.transmission, // total internal reflection
             }
         }
         if kr > 0.0 {
@@ -500,17 +454,27 @@ impl<'a> Renderer<'a> {
                 origin: lifted,
                 dir: normalise(reflect(ray.dir, n)),
             };
-            self.record(
+            self.walk(
                 &r,
                 depth - 1,
                 poses,
                 SampleKind::Reflected,
                 weight * kr,
                 Some(zd),
-                pixel,
-                out,
+                visit,
             );
         }
+    }
+
+    /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).
+    pub fn trace(&self, ray: &Ray, depth: u32, poses: &[Rigid]) -> V {
+        let mut acc = [0.0; 3];
+        self.walk(ray, depth, poses, SampleKind::Opaque, 1.0, None, &mut |node| {
+            if node.kind != SampleKind::Shadow {
+                acc = add(acc, node.rgb);
+            }
+        });
+        acc
     }
 
     /// Every typed sample of the instantaneous image (at the scene's instant), pixel by pixel;
@@ -546,15 +510,24 @@ impl<'a> Renderer<'a> {
                             j as f64 + ((s / n) as f64 + 0.5) / n as f64,
                         );
                         let ray = self.camera_ray(x, y);
-                        self.record(
+                        self.walk(
                             &ray,
                             self.scene.max_depth,
                             &poses,
                             SampleKind::Opaque,
                             w,
                             None,
-                            (i, j),
-                            &mut out,
+                            &mut |n| {
+                                out.push(crate::samples::Sample {
+                                    kind: n.kind,
+                                    x: i,
+                                    y: j,
+                                    rgb: n.rgb,
+                                    depth: n.depth,
+                                    object: n.object,
+                                    weight: n.weight,
+                                });
+                            },
                         );
                         if let Some((k, _)) = self.nearest(&ray, &poses) {
                             if moving[k] {
