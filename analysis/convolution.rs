@@ -124,6 +124,16 @@ fn series(label: &str, i: usize, points: Vec<(f64, f64)>, dots: bool) -> Series 
     }
 }
 
+/// One series per engine that has points (`dots`: points only).
+fn engine_series(pts: &[Vec<(f64, f64)>], dots: bool) -> Vec<Series> {
+    EngineKind::all()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !pts[*i].is_empty())
+        .map(|(i, e)| series(e.name(), i, pts[i].clone(), dots))
+        .collect()
+}
+
 const TOLERANCE: f64 = 5e-6;
 
 fn report(out: &Path) -> R<()> {
@@ -182,12 +192,7 @@ fn report(out: &Path) -> R<()> {
             eprintln!("{name} {len}");
         }
         let file = format!("convolution-length-{fi}.png");
-        let s: Vec<Series> = EngineKind::all()
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !pts[*i].is_empty())
-            .map(|(i, e)| series(e.name(), i, pts[i].clone(), false))
-            .collect();
+        let s = engine_series(&pts, false);
         chart(
             &out.join(&file),
             &format!("time against PSF length: {name}, 1024², 1 band"),
@@ -266,12 +271,7 @@ fn report(out: &Path) -> R<()> {
         table.push('\n');
         eprintln!("size {size}");
     }
-    let s: Vec<Series> = EngineKind::all()
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !pts[*i].is_empty())
-        .map(|(i, e)| series(e.name(), i, pts[i].clone(), false))
-        .collect();
+    let s = engine_series(&pts, false);
     chart(
         &out.join("convolution-size.png"),
         "time against image size: uniform 32 px at 30°, 1 band",
@@ -413,12 +413,7 @@ fn report(out: &Path) -> R<()> {
             );
         }
     }
-    let s: Vec<Series> = EngineKind::all()
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !pts[*i].is_empty())
-        .map(|(i, e)| series(e.name(), i, pts[i].clone(), true))
-        .collect();
+    let s = engine_series(&pts, true);
     chart(
         &out.join("convolution-error.png"),
         "speed against error (1024², three PSFs)",

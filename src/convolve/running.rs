@@ -180,27 +180,35 @@ fn row_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
         .into_par_iter()
         .map(|r| prefix(r.as_slice().expect("contiguous")))
         .collect();
+    output_rows(oh, ow, nonneg, |oy, row| {
+        for run in runs {
+            let py = oy + kh - 1 - run.line;
+            let (hi, lo) = &prefixes[py];
+            let srow = pad.row(py);
+            let srow = srow.as_slice().expect("contiguous");
+            // Cell i of the run reads srow[ox + kw − 1 − i].
+            let first = &srow[kw - 1 - run.first..][..ow];
+            let last = &srow[kw - 1 - run.last..][..ow];
+            let interior = (run.last > run.first + 1).then(|| {
+                // Interior cells first+1 ..= last−1 read srow[ox + a .. ox + b).
+                let (a, b) = (kw - 1 - (run.last - 1), kw - 1 - (run.first + 1) + 1);
+                (&hi[a..][..ow], &hi[b..][..ow], &lo[a..][..ow], &lo[b..][..ow])
+            });
+            add_run(row, run, first, last, interior);
+        }
+    })
+}
+
+/// An `oh × ow` output whose rows `fill(oy, row)` computes in parallel (each row's arithmetic in
+/// a fixed order: thread-count independent), clamped at 0 when the source is non-negative.
+fn output_rows(oh: usize, ow: usize, nonneg: bool, fill: impl Fn(usize, &mut [f64]) + Sync) -> Array2<f64> {
     let mut out = Array2::<f64>::zeros((oh, ow));
     out.axis_iter_mut(ndarray::Axis(0))
         .into_par_iter()
         .enumerate()
         .for_each(|(oy, mut row)| {
             let row = row.as_slice_mut().expect("contiguous");
-            for run in runs {
-                let py = oy + kh - 1 - run.line;
-                let (hi, lo) = &prefixes[py];
-                let srow = pad.row(py);
-                let srow = srow.as_slice().expect("contiguous");
-                // Cell i of the run reads srow[ox + kw − 1 − i].
-                let first = &srow[kw - 1 - run.first..][..ow];
-                let last = &srow[kw - 1 - run.last..][..ow];
-                let interior = (run.last > run.first + 1).then(|| {
-                    // Interior cells first+1 ..= last−1 read srow[ox + a .. ox + b).
-                    let (a, b) = (kw - 1 - (run.last - 1), kw - 1 - (run.first + 1) + 1);
-                    (&hi[a..][..ow], &hi[b..][..ow], &lo[a..][..ow], &lo[b..][..ow])
-                });
-                add_run(row, run, first, last, interior);
-            }
+            fill(oy, row);
             if nonneg {
                 row.iter_mut().for_each(|v| *v = v.max(0.0));
             }
@@ -239,32 +247,23 @@ fn column_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
             }
         }
     }
-    let mut out = Array2::<f64>::zeros((oh, ow));
-    out.axis_iter_mut(ndarray::Axis(0))
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(oy, mut row)| {
-            let row = row.as_slice_mut().expect("contiguous");
-            for run in runs {
-                // Column i = run.line of the kernel reads source column ox + kw − 1 − i; its cell j
-                // reads source row oy + kh − 1 − j.
-                let c0 = kw - 1 - run.line;
-                let first = segment(pad, oy + kh - 1 - run.first, c0, ow);
-                let last = segment(pad, oy + kh - 1 - run.last, c0, ow);
-                let interior = (run.last > run.first + 1).then(|| {
-                    let (a, b) = (oy + kh - 1 - (run.last - 1), oy + kh - 1 - (run.first + 1) + 1);
-                    (
-                        segment(&hi, a, c0, ow),
-                        segment(&hi, b, c0, ow),
-                        segment(&lo, a, c0, ow),
-                        segment(&lo, b, c0, ow),
-                    )
-                });
-                add_run(row, run, first, last, interior);
-            }
-            if nonneg {
-                row.iter_mut().for_each(|v| *v = v.max(0.0));
-            }
-        });
-    out
+    output_rows(oh, ow, nonneg, |oy, row| {
+        for run in runs {
+            // Column i = run.line of the kernel reads source column ox + kw − 1 − i; its cell j
+            // reads source row oy + kh − 1 − j.
+            let c0 = kw - 1 - run.line;
+            let first = segment(pad, oy + kh - 1 - run.first, c0, ow);
+            let last = segment(pad, oy + kh - 1 - run.last, c0, ow);
+            let interior = (run.last > run.first + 1).then(|| {
+                let (a, b) = (oy + kh - 1 - (run.last - 1), oy + kh - 1 - (run.first + 1) + 1);
+                (
+                    segment(&hi, a, c0, ow),
+                    segment(&hi, b, c0, ow),
+                    segment(&lo, a, c0, ow),
+                    segment(&lo, b, c0, ow),
+                )
+            });
+            add_run(row, run, first, last, interior);
+        }
+    })
 }
