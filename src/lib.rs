@@ -16,9 +16,11 @@
 pub mod convolve;
 pub mod error;
 pub mod io;
+pub mod mesh;
 pub mod motion;
 pub mod numeric;
 pub mod plot;
+pub mod progress;
 pub mod psf;
 pub mod render;
 pub mod samples;
@@ -26,6 +28,7 @@ pub mod scene;
 pub mod shutter;
 pub mod spec;
 pub mod spectrum;
+pub mod texture;
 pub mod transfer;
 pub mod validate;
 

@@ -135,6 +135,9 @@ enum Command {
         /// `object-<id>`, channels R, G, B, coverage and Z (depth).
         #[arg(long)]
         layers: Option<PathBuf>,
+        /// Largest accepted image width or height (pixels).
+        #[arg(long, default_value_t = blurlab::scene::MAX_RESOLUTION)]
+        max_resolution: u32,
     },
     /// List the built-in scenes; with --write DIR also write them as TOML files.
     Scenes {
@@ -416,6 +419,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             seed,
             samples,
             layers,
+            max_resolution,
         } => {
             let ext = out
                 .extension()
@@ -437,7 +441,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     return Err(Error::invalid("reference", n, "1..=4096 time samples"));
                 }
             }
-            let scene = blurlab::scene::Scene::load_or_builtin(&scene)?;
+            let limits = blurlab::scene::Limits { max_resolution };
+            let scene = blurlab::scene::Scene::load_or_builtin_with(&scene, &limits)?;
             let renderer = blurlab::render::Renderer::new(&scene);
             let encode = |bands| {
                 io::picture_bytes(
@@ -476,7 +481,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 println!("wrote {} ({} samples)", path.display(), typed.len());
             }
             if let (Some(path), Some(typed)) = (&layers, &typed) {
-                let moving: Vec<bool> = scene.objects.iter().map(|o| o.motion.is_some()).collect();
+                let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
                 let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
                 let layers = blurlab::samples::layers(typed, &moving, w, h);
                 io::write_atomic(path, &blurlab::samples::layers_exr(&layers)?)?;
@@ -632,6 +637,7 @@ fn write_spectra(dir: &Path, picture: &io::Picture, psf: &psf::Psf, blurred: &io
 }
 
 fn main() -> ExitCode {
+    blurlab::progress::enable();
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {

@@ -8,11 +8,11 @@
 //! box-filter quadrature). Rows are rendered in parallel; each pixel depends only on the scene, so
 //! the image is bit-identical for any thread count.
 //!
-//! Objects move rigidly over the exposure; [`Renderer::render_at`] draws the scene at one instant
-//! and [`Renderer::render_reference`] integrates over the exposure by distribution ray tracing in
-//! time (stratified, seeded, shutter-weighted time samples), the ground truth for stage 2.
-//!
-//! Still to come (issue 4): typed samples, layers, camera motion, thin lens.
+//! Objects and the camera move rigidly over the exposure; [`Renderer::render_at`] draws the scene
+//! at one instant through a pinhole (the paper's stage 1; stage 2 adds motion and defocus as
+//! PSFs) and [`Renderer::render_reference`] integrates over the exposure, and over the thin
+//! lens's aperture when the camera has one, by distribution ray tracing (stratified, seeded,
+//! shutter-weighted time samples), the ground truth for stage 2.
 
 use crate::scene::{cross, norm, sub, Material, Rigid, Scene, Shape};
 use ndarray::Array2;
@@ -171,27 +171,15 @@ pub fn intersect(shape: &Shape, ray: &Ray) -> Option<Hit> {
             (t > T_MIN && dot(d, d) <= radius * radius).then_some(Hit { t, normal: n })
         }
         Shape::Triangle { vertices } => {
-            // Möller–Trumbore.
-            let (e1, e2) = (sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]));
-            let p = cross(ray.dir, e2);
-            let det = dot(e1, p);
-            if det.abs() < 1e-300 {
-                return None;
-            }
-            let s = sub(ray.origin, vertices[0]);
-            let u = dot(s, p) / det;
-            if !(0.0..=1.0).contains(&u) {
-                return None;
-            }
-            let q = cross(s, e1);
-            let v = dot(ray.dir, q) / det;
-            if v < 0.0 || u + v > 1.0 {
-                return None;
-            }
-            let t = dot(e2, q) / det;
-            let n = normalise(cross(e1, e2));
+            let t = crate::mesh::triangle_t(vertices, ray.origin, ray.dir)?;
+            let n = normalise(cross(sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0])));
             (t > T_MIN).then_some(Hit { t, normal: n })
         }
+        // A mesh not loaded (a scene built in code without `Scene::load_assets`) has no surface.
+        Shape::Mesh { mesh, .. } => mesh
+            .as_ref()?
+            .intersect(ray.origin, ray.dir, T_MIN)
+            .map(|(t, normal)| Hit { t, normal }),
     }
 }
 
@@ -213,13 +201,41 @@ pub fn refract(d: V, n: V, n1: f64, n2: f64) -> Option<V> {
     Some(normalise(add(scale(d, eta), scale(n, eta * cos_i - cos_t))))
 }
 
+/// The camera's position and orthonormal basis at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Eye (the lens centre).
+    pub origin: V,
+    /// Image-plane right.
+    pub right: V,
+    /// Image-plane up.
+    pub up: V,
+    /// Optical axis.
+    pub forward: V,
+}
+
 /// A prepared renderer: the validated scene and the camera basis.
 pub struct Renderer<'a> {
     scene: &'a Scene,
-    right: V,
-    up: V,
-    forward: V,
+    base: Frame,
+    instant: f64,
     half_height: f64,
+}
+
+/// Maps `(a, b)` uniform in `[0, 1)²` to the unit disc, area-preserving (Shirley–Chiu concentric
+/// map: keeps the strata of a stratified square compact on the disc).
+pub fn concentric_disc(a: f64, b: f64) -> [f64; 2] {
+    let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
+    if x == 0.0 && y == 0.0 {
+        return [0.0, 0.0];
+    }
+    let q = std::f64::consts::FRAC_PI_4;
+    let (r, th) = if x.abs() > y.abs() {
+        (x, q * (y / x))
+    } else {
+        (y, 2.0 * q - q * (x / y))
+    };
+    [r * th.cos(), r * th.sin()]
 }
 
 impl<'a> Renderer<'a> {
@@ -229,46 +245,100 @@ impl<'a> Renderer<'a> {
         let forward = normalise(sub(c.look_at, c.position));
         let right = normalise(cross(forward, c.up));
         let up = cross(right, forward);
+        let instant = scene
+            .time
+            .unwrap_or_else(|| scene.exposure().map_or(0.0, |s| s.window().0));
         Renderer {
             scene,
-            right,
-            up,
-            forward,
+            base: Frame {
+                origin: c.position,
+                right,
+                up,
+                forward,
+            },
+            instant,
             half_height: (c.fov.to_radians() / 2.0).tan(),
         }
     }
 
-    /// The primary ray through image position `(x, y)` in pixels (`y` down).
+    /// The instant the instantaneous image shows.
+    pub fn instant(&self) -> f64 {
+        self.instant
+    }
+
+    /// The camera at time `t` (its motion applied to the position and basis written in the file).
+    pub fn frame(&self, t: f64) -> Frame {
+        match &self.scene.camera.motion {
+            None => self.base,
+            Some(m) => {
+                let r = m.at(t);
+                Frame {
+                    origin: r.apply(self.base.origin),
+                    right: r.rotate(self.base.right),
+                    up: r.rotate(self.base.up),
+                    forward: r.rotate(self.base.forward),
+                }
+            }
+        }
+    }
+
+    /// The pinhole primary ray through image position `(x, y)` in pixels (`y` down) at the
+    /// instant.
     pub fn camera_ray(&self, x: f64, y: f64) -> Ray {
+        self.ray_from(&self.frame(self.instant), x, y, None)
+    }
+
+    /// The primary ray through `(x, y)` from camera `frame`; with `lens = Some((a, b))` (uniform
+    /// in `[0, 1)²`) and a thin lens, from that point of the aperture towards the point of the
+    /// focus plane the pinhole ray meets, so points at the focus distance stay sharp.
+    pub fn ray_from(&self, frame: &Frame, x: f64, y: f64, lens: Option<[f64; 2]>) -> Ray {
         let c = &self.scene.camera;
         let aspect = c.width as f64 / c.height as f64;
         let sx = (2.0 * x / c.width as f64 - 1.0) * self.half_height * aspect;
         let sy = (1.0 - 2.0 * y / c.height as f64) * self.half_height;
-        Ray {
-            origin: c.position,
-            dir: normalise(add(self.forward, add(scale(self.right, sx), scale(self.up, sy)))),
+        let d = add(frame.forward, add(scale(frame.right, sx), scale(frame.up, sy)));
+        match (&c.lens, lens) {
+            (Some(l), Some([a, b])) => {
+                let focus = add(frame.origin, scale(d, l.focus_distance)); // d has unit axial part
+                let [u, v] = concentric_disc(a, b);
+                let r = l.aperture_radius();
+                let origin = add(frame.origin, add(scale(frame.right, r * u), scale(frame.up, r * v)));
+                Ray {
+                    origin,
+                    dir: normalise(sub(focus, origin)),
+                }
+            }
+            _ => Ray {
+                origin: frame.origin,
+                dir: normalise(d),
+            },
         }
     }
 
-    /// Image position `(x, y)` in pixels of world point `p` (`None` behind the camera): the
-    /// inverse of [`Renderer::camera_ray`].
+    /// Image position `(x, y)` in pixels of world point `p` at the instant (`None` behind the
+    /// camera): the inverse of [`Renderer::camera_ray`].
     pub fn project(&self, p: V) -> Option<[f64; 2]> {
+        self.project_from(&self.frame(self.instant), p)
+    }
+
+    /// Image position of `p` seen from camera `frame`, and its depth along the optical axis.
+    pub fn project_from(&self, frame: &Frame, p: V) -> Option<[f64; 2]> {
         let c = &self.scene.camera;
-        let d = sub(p, c.position);
-        let z = dot(d, self.forward);
+        let d = sub(p, frame.origin);
+        let z = dot(d, frame.forward);
         if z <= 0.0 {
             return None;
         }
         let aspect = c.width as f64 / c.height as f64;
         let (sx, sy) = (
-            dot(d, self.right) / z / (self.half_height * aspect),
-            dot(d, self.up) / z / self.half_height,
+            dot(d, frame.right) / z / (self.half_height * aspect),
+            dot(d, frame.up) / z / self.half_height,
         );
         Some([(sx + 1.0) * 0.5 * c.width as f64, (1.0 - sy) * 0.5 * c.height as f64])
     }
 
-    /// Object `i`'s image path `r'(t)`: its reference point projected at `steps + 1` evenly spaced
-    /// times over the exposure, as `(t, x, y)`; and its space-variance figure: the largest
+    /// Object `i`'s image path `r'(t)`: its reference point projected through the (moving) camera
+    /// at `steps + 1` evenly spaced times over the exposure, as `(t, x, y)`; and its space-variance figure: the largest
     /// distance in pixels between an outline point's image displacement and the reference
     /// point's (both measured from the scene's instant). `None` for unbounded shapes or points
     /// behind the camera.
@@ -280,8 +350,7 @@ impl<'a> Renderer<'a> {
         let Some(reference) = o.shape.reference_point() else {
             return Ok(None);
         };
-        let pose = |t: f64| o.motion.as_ref().map_or(Rigid::IDENTITY, |m| m.at(t));
-        let at = |t: f64, p: V| self.project(pose(t).apply(p));
+        let at = |t: f64, p: V| self.project_from(&self.frame(t), o.pose(t).apply(p));
         let (Some(r0), outline) = (at(t_ref, reference), o.shape.outline_points()) else {
             return Ok(None);
         };
@@ -306,11 +375,7 @@ impl<'a> Renderer<'a> {
 
     /// Every object's pose at time `t`.
     pub fn poses(&self, t: f64) -> Vec<Rigid> {
-        self.scene
-            .objects
-            .iter()
-            .map(|o| o.motion.as_ref().map_or(Rigid::IDENTITY, |m| m.at(t)))
-            .collect()
+        self.scene.objects.iter().map(|o| o.pose(t)).collect()
     }
 
     /// Hit of object `i` in pose `pose`: the ray is taken into the object's frame (rigid, so `t`
@@ -339,8 +404,10 @@ impl<'a> Renderer<'a> {
         best
     }
 
-    fn colour_at(m: &Material, p: V) -> V {
-        match &m.checker {
+    /// Surface colour at object-frame point `p` of `shape`: the base colour, or the checker's,
+    /// times the texture's.
+    fn colour_at(m: &Material, shape: &Shape, p: V) -> V {
+        let base = match &m.checker {
             Some(ch) => {
                 let k: i64 = p.iter().map(|x| (x / ch.scale).floor() as i64).sum();
                 if k.rem_euclid(2) == 0 {
@@ -350,12 +417,22 @@ impl<'a> Renderer<'a> {
                 }
             }
             None => m.colour,
+        };
+        let uv = match shape {
+            Shape::Sphere { centre, .. } => Some(crate::texture::sphere_uv(p, *centre)),
+            Shape::Box { min, max } => Some(crate::texture::box_uv(p, *min, *max)),
+            _ => None,
+        };
+        match (&m.loaded, uv) {
+            (Some(tex), Some(uv)) => mul(base, tex.colour(uv)),
+            _ => base,
         }
     }
 
-    /// Depth of world point `p` along the optical axis.
+    /// Depth of world point `p` along the optical axis at the instant.
     pub fn depth_of(&self, p: V) -> f64 {
-        dot(sub(p, self.scene.camera.position), self.forward)
+        let f = self.frame(self.instant);
+        dot(sub(p, f.origin), f.forward)
     }
 
     /// Walks the shading tree of `ray` (Whitted recursion, `depth` levels left), handing every
@@ -384,12 +461,13 @@ impl<'a> Renderer<'a> {
             return;
         };
         let m = &self.scene.objects[i].material;
+        let shape = &self.scene.objects[i].shape;
         let p = add(ray.origin, scale(ray.dir, hit.t));
         let zd = root_depth.unwrap_or_else(|| self.depth_of(p));
         let inside = dot(ray.dir, hit.normal) > 0.0;
         let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
         // Textures move with the object: look them up in its own frame.
-        let c = Self::colour_at(m, poses[i].unrotate(sub(p, poses[i].d)));
+        let c = Self::colour_at(m, shape, poses[i].unrotate(sub(p, poses[i].d)));
         let eps = 1e-7 * (1.0 + norm(p));
         let lifted = add(p, scale(n, eps));
         let mut local = scale(c, m.ambient);
@@ -483,15 +561,9 @@ impl<'a> Renderer<'a> {
     pub fn samples(&self) -> crate::Result<Vec<crate::samples::Sample>> {
         let t = self.scene.time.unwrap_or(self.scene.exposure()?.window().0);
         let poses = self.poses(t);
-        let moving: Vec<bool> = self.scene.objects.iter().map(|o| o.motion.is_some()).collect();
+        let moving: Vec<bool> = self.scene.objects.iter().map(|o| o.moves()).collect();
         let stationary = Scene {
-            objects: self
-                .scene
-                .objects
-                .iter()
-                .filter(|o| o.motion.is_none())
-                .cloned()
-                .collect(),
+            objects: self.scene.objects.iter().filter(|o| !o.moves()).cloned().collect(),
             ..self.scene.clone()
         };
         let still = Renderer::new(&stationary);
@@ -563,18 +635,15 @@ impl<'a> Renderer<'a> {
 
     /// The image at the scene's instant (`time`, default the exposure's start).
     pub fn render(&self) -> Vec<Array2<f64>> {
-        let t = self
-            .scene
-            .time
-            .unwrap_or_else(|| self.scene.exposure().map_or(0.0, |s| s.window().0));
-        self.render_at(t)
+        self.render_at(self.instant)
     }
 
     /// The image at time `t`: R, G, B bands (linear), box-filtered over `samples²` sub-pixels.
     pub fn render_at(&self, t: f64) -> Vec<Array2<f64>> {
         let poses = self.poses(t);
+        let frame = self.frame(t);
         let n = self.scene.camera.samples as usize;
-        self.per_pixel(|i, j| {
+        self.per_pixel("render", |i, j| {
             let mut acc = [0.0; 3];
             for sy in 0..n {
                 for sx in 0..n {
@@ -582,7 +651,10 @@ impl<'a> Renderer<'a> {
                         i as f64 + (sx as f64 + 0.5) / n as f64,
                         j as f64 + (sy as f64 + 0.5) / n as f64,
                     );
-                    acc = add(acc, self.trace(&self.camera_ray(x, y), self.scene.max_depth, &poses));
+                    acc = add(
+                        acc,
+                        self.trace(&self.ray_from(&frame, x, y, None), self.scene.max_depth, &poses),
+                    );
                 }
             }
             scale(acc, 1.0 / (n * n) as f64)
@@ -593,23 +665,32 @@ impl<'a> Renderer<'a> {
     /// sub-pixel positions, `time_samples` stratified times (`(k + ξ)/N` of the cumulative
     /// exposure, mapped through the shutter's inverse CDF, so times are shutter-weighted), with
     /// jitter `ξ` from a hash of `(seed, pixel, sub-pixel, k)`: deterministic for a seed, any
-    /// thread count.
+    /// thread count. The camera is placed at each sample's time; with a thin lens each sample
+    /// also takes its own aperture point (two more hashes, concentric disc map).
     pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::Result<Vec<Array2<f64>>> {
         let shutter = self.scene.exposure()?;
         let n = self.scene.camera.samples as usize;
         let nt = time_samples.max(1) as usize;
         let w = self.scene.camera.width as u64;
-        Ok(self.per_pixel(|i, j| {
+        Ok(self.per_pixel("reference", |i, j| {
             let mut acc = [0.0; 3];
             for s in 0..n * n {
                 let (x, y) = (
                     i as f64 + ((s % n) as f64 + 0.5) / n as f64,
                     j as f64 + ((s / n) as f64 + 0.5) / n as f64,
                 );
-                let ray = self.camera_ray(x, y);
+                let key = (j as u64 * w + i as u64) * (n * n) as u64 + s as u64;
                 for k in 0..nt {
-                    let xi = unit_hash(seed, (j as u64 * w + i as u64) * (n * n) as u64 + s as u64, k as u64);
+                    let xi = unit_hash(seed, key, k as u64);
                     let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64);
+                    let lens = self.scene.camera.lens.map(|_| {
+                        let salt = 0xA5A5_5A5A_DEAD_BEEF ^ seed;
+                        [
+                            unit_hash(salt, key, 2 * k as u64),
+                            unit_hash(salt, key, 2 * k as u64 + 1),
+                        ]
+                    });
+                    let ray = self.ray_from(&self.frame(t), x, y, lens);
                     acc = add(acc, self.trace(&ray, self.scene.max_depth, &self.poses(t)));
                 }
             }
@@ -618,11 +699,16 @@ impl<'a> Renderer<'a> {
     }
 
     /// Evaluates `f(column, row)` for every pixel, rows in parallel, into R, G, B bands.
-    fn per_pixel(&self, f: impl Fn(usize, usize) -> V + Sync) -> Vec<Array2<f64>> {
+    fn per_pixel(&self, label: &str, f: impl Fn(usize, usize) -> V + Sync) -> Vec<Array2<f64>> {
         let (w, h) = (self.scene.camera.width as usize, self.scene.camera.height as usize);
+        let bar = crate::progress::Bar::new(h as u64, label);
         let rows: Vec<Vec<V>> = (0..h)
             .into_par_iter()
-            .map(|j| (0..w).map(|i| f(i, j)).collect())
+            .map(|j| {
+                let row = (0..w).map(|i| f(i, j)).collect();
+                bar.inc(1);
+                row
+            })
             .collect();
         (0..3)
             .map(|k| Array2::from_shape_fn((h, w), |(j, i)| rows[j][i][k]))

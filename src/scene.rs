@@ -2,16 +2,35 @@
 //! materials. Unknown fields are rejected; invalid values are refused before any rendering, with
 //! the file, line, column and field named.
 //!
-//! Objects may move over the exposure (rigid motion in world space: translation paths and
-//! rotation about an axis); thin-lens cameras, image textures and meshes are not accepted yet
-//! (an unknown-field error says so).
+//! Objects and the camera may move over the exposure (rigid motion in world space: translation
+//! paths and rotation about an axis). Assets (OBJ meshes, image textures) are loaded while the
+//! scene is parsed, relative to the scene file's folder, so a missing file is refused before any
+//! rendering.
 
 use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::texture::Texture;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::Arc;
 
-/// Largest accepted image side.
+/// Default largest accepted image side ([`Limits::max_resolution`]).
 pub const MAX_RESOLUTION: u32 = 16384;
+
+/// Caps on a scene's size, checked before rendering.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Largest accepted image width or height, pixels (the CLI's `--max-resolution`).
+    pub max_resolution: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_resolution: MAX_RESOLUTION,
+        }
+    }
+}
 
 /// A scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,7 +61,7 @@ fn default_depth() -> u32 {
     5
 }
 
-/// A pinhole camera.
+/// A pinhole camera, or a thin lens (`lens`) for depth of field; it may move (`motion`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct Camera {
@@ -62,6 +81,41 @@ pub struct Camera {
     /// Stratified samples per pixel along each axis (`n²` per pixel, box filter; default 1).
     #[serde(default = "default_samples")]
     pub samples: u32,
+    /// Thin lens: the distribution-ray-traced reference samples its aperture, and stage 2 adds
+    /// the matching defocus disc (NOTES §5). Instantaneous images are pinhole images.
+    pub lens: Option<Lens>,
+    /// Rigid motion of the camera over the exposure (position and orientation), as for objects.
+    pub motion: Option<Motion>,
+}
+
+/// A thin lens (NOTES §5). The field of view fixes the film's size; the lens fixes the blur.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct Lens {
+    /// Focal length `F`, scene units (> 0).
+    pub focal_length: f64,
+    /// f-number `N` (> 0): the aperture's diameter is `F / N`.
+    pub f_number: f64,
+    /// Distance `z_f` in focus, along the optical axis, scene units (> `F`).
+    pub focus_distance: f64,
+}
+
+impl Lens {
+    /// Aperture radius `F / (2N)`, scene units.
+    pub fn aperture_radius(&self) -> f64 {
+        self.focal_length / (2.0 * self.f_number)
+    }
+
+    /// Radius in pixels of the circle of confusion of a point at depth `z`, for a film of
+    /// `height` pixels spanning vertical field of view `fov` degrees: NOTES §5's diameter
+    /// `(F/N)·|z − z_f|/z · F/(z_f − F)` over the pixel pitch `2 v tan(fov/2) / height` with the
+    /// image distance `v = F z_f / (z_f − F)`, which simplifies to
+    /// `(F/N)·|z − z_f| / z · height / (2 z_f tan(fov/2))`.
+    pub fn coc_radius_px(&self, z: f64, fov: f64, height: u32) -> f64 {
+        let diameter = 2.0 * self.aperture_radius() * (z - self.focus_distance).abs() / z * height as f64
+            / (2.0 * self.focus_distance * (fov.to_radians() / 2.0).tan());
+        0.5 * diameter
+    }
 }
 
 fn default_up() -> [f64; 3] {
@@ -94,8 +148,57 @@ pub struct Object {
     /// Surface.
     #[serde(default)]
     pub material: Material,
-    /// Rigid motion over the exposure (default: still).
+    /// Rigid motion over the exposure (default: still), applied after `transform`.
     pub motion: Option<Motion>,
+    /// Fixed placement of the shape (rotation about the origin, then translation).
+    pub transform: Option<Transform>,
+}
+
+/// A fixed rigid placement: rotate by `degrees` about `axis` through the origin, then translate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Transform {
+    /// Rotation axis (non-zero; default +y).
+    #[serde(default = "default_up")]
+    pub axis: [f64; 3],
+    /// Rotation angle, degrees (default 0).
+    #[serde(default)]
+    pub degrees: f64,
+    /// Translation (default 0).
+    #[serde(default)]
+    pub translate: [f64; 3],
+}
+
+impl Transform {
+    /// The transform as a [`Rigid`].
+    pub fn rigid(&self) -> Rigid {
+        let rot = Motion::Rotation {
+            axis: self.axis,
+            centre: [0.0; 3],
+            speed: self.degrees,
+        }
+        .at(1.0);
+        Rigid {
+            d: self.translate,
+            ..rot
+        }
+    }
+}
+
+impl Object {
+    /// The object's pose at time `t`: its motion after its fixed transform.
+    pub fn pose(&self, t: f64) -> Rigid {
+        let placed = self.transform.as_ref().map_or(Rigid::IDENTITY, Transform::rigid);
+        match &self.motion {
+            Some(m) => m.at(t).after(&placed),
+            None => placed,
+        }
+    }
+
+    /// Whether the object moves over the exposure.
+    pub fn moves(&self) -> bool {
+        self.motion.is_some()
+    }
 }
 
 /// Rigid motion of an object in world space, as a function of time (exposure units). The object
@@ -351,6 +454,16 @@ pub enum Shape {
         /// Radius (> 0).
         radius: f64,
     },
+    /// Triangle mesh from an OBJ file (flat-shaded; every model in the file, triangulated).
+    Mesh {
+        /// OBJ file, relative to the scene file's folder.
+        file: String,
+        /// Uniform scale applied to the file's coordinates (> 0, default 1).
+        scale: Option<f64>,
+        /// The loaded mesh with its BVH (filled in by [`Scene::load_assets`]).
+        #[serde(skip)]
+        mesh: Option<Arc<Mesh>>,
+    },
 }
 
 impl Shape {
@@ -361,6 +474,10 @@ impl Shape {
             Shape::Sphere { centre, .. } | Shape::Disc { centre, .. } => Some(*centre),
             Shape::Box { min, max } => Some([0, 1, 2].map(|k| 0.5 * (min[k] + max[k]))),
             Shape::Triangle { vertices: v } => Some([0, 1, 2].map(|k| (v[0][k] + v[1][k] + v[2][k]) / 3.0)),
+            Shape::Mesh { mesh, .. } => mesh.as_ref().map(|m| {
+                let (lo, hi) = m.bounds();
+                [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
+            }),
             Shape::Plane { .. } => None,
         }
     }
@@ -403,6 +520,10 @@ impl Shape {
                 .map(|c| [0, 1, 2].map(|k| if c >> k & 1 == 1 { max[k] } else { min[k] }))
                 .collect(),
             Shape::Triangle { vertices } => vertices.to_vec(),
+            Shape::Mesh { mesh, .. } => mesh.as_ref().map_or(vec![], |m| {
+                let (lo, hi) = m.bounds();
+                Shape::Box { min: lo, max: hi }.outline_points()
+            }),
             Shape::Plane { .. } => vec![],
         }
     }
@@ -430,6 +551,13 @@ pub struct Material {
     pub ior: f64,
     /// Checker texture: alternates `colour` with this colour in cubes of `scale`.
     pub checker: Option<Checker>,
+    /// Texture on a sphere or box: an image file (PNG sRGB or linear EXR; relative to the scene
+    /// file) or `builtin:dice`; it multiplies `colour` (set `colour = [1, 1, 1]` for the image
+    /// as it is).
+    pub texture: Option<String>,
+    /// The loaded texture (filled in by [`Scene::load_assets`]).
+    #[serde(skip)]
+    pub loaded: Option<Arc<Texture>>,
 }
 
 impl Default for Material {
@@ -444,6 +572,8 @@ impl Default for Material {
             transmission: 0.0,
             ior: 1.5,
             checker: None,
+            texture: None,
+            loaded: None,
         }
     }
 }
@@ -495,12 +625,17 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
 impl Scene {
     /// A scene file, or a built-in scene's name when no such file exists.
     pub fn load_or_builtin(spec: &Path) -> Result<Scene> {
+        Scene::load_or_builtin_with(spec, &Limits::default())
+    }
+
+    /// [`Scene::load_or_builtin`] under `limits`.
+    pub fn load_or_builtin_with(spec: &Path, limits: &Limits) -> Result<Scene> {
         if !spec.exists() {
             if let Some((name, _, src)) = BUILTIN.iter().find(|b| Path::new(b.0) == spec) {
-                return Scene::parse(src, Path::new(&format!("<built-in {name}>")));
+                return Scene::parse_with(src, Path::new(&format!("<built-in {name}>")), limits);
             }
         }
-        Scene::load(spec)
+        Scene::load_with(spec, limits)
     }
 }
 
@@ -610,28 +745,72 @@ impl Scene {
         Ok(self.time.unwrap_or(self.exposure()?.window().0))
     }
 
-    /// Parses and validates a scene from TOML text; `path` names the source in errors.
+    /// Parses and validates a scene from TOML text with the default [`Limits`]; `path` names the
+    /// source in errors and its folder is where relative asset paths start.
     pub fn parse(src: &str, path: &Path) -> Result<Scene> {
-        let scene: Scene = toml::from_str(src).map_err(|e| {
+        Scene::parse_with(src, path, &Limits::default())
+    }
+
+    /// [`Scene::parse`] under `limits`.
+    pub fn parse_with(src: &str, path: &Path, limits: &Limits) -> Result<Scene> {
+        let mut scene: Scene = toml::from_str(src).map_err(|e| {
             let (l, c) = e.span().map(|s| line_col(src, s.start)).unwrap_or((0, 0));
             Error::Parse {
                 spec: format!("{}:{l}:{c}", path.display()),
                 message: e.message().to_string(),
             }
         })?;
-        scene.validate().map_err(|e| at(path, src, e))?;
+        scene.validate_with(limits).map_err(|e| at(path, src, e))?;
+        let base = path.parent().filter(|p| p.is_dir());
+        scene.load_assets(base).map_err(|e| at(path, src, e))?;
         Ok(scene)
     }
 
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
-        let src = std::fs::read_to_string(path)
-            .map_err(|e| Error::invalid("scene", path.display(), format!("a readable TOML file ({e})")))?;
-        Scene::parse(&src, path)
+        Scene::load_with(path, &Limits::default())
     }
 
-    /// Checks every value's domain, naming the field.
+    /// [`Scene::load`] under `limits`.
+    pub fn load_with(path: &Path, limits: &Limits) -> Result<Scene> {
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| Error::invalid("scene", path.display(), format!("a readable TOML file ({e})")))?;
+        Scene::parse_with(&src, path, limits)
+    }
+
+    /// Loads every mesh and texture (relative paths from `base`, else the working directory),
+    /// naming the field of a missing or unreadable file. Scenes built in code call this before
+    /// rendering; [`Scene::parse`] does it itself.
+    pub fn load_assets(&mut self, base: Option<&Path>) -> Result<()> {
+        let resolve = |f: &str| match base {
+            Some(b) if Path::new(f).is_relative() => b.join(f),
+            _ => Path::new(f).to_path_buf(),
+        };
+        for (i, o) in self.objects.iter_mut().enumerate() {
+            if let Shape::Mesh { file, scale, mesh } = &mut o.shape {
+                let field = format!("objects[{i}].shape.file");
+                let p = resolve(file);
+                if !p.is_file() {
+                    return Err(Error::invalid(field, p.display(), "an existing OBJ file"));
+                }
+                *mesh = Some(Arc::new(Mesh::load_obj(&p, scale.unwrap_or(1.0), &field)?));
+            }
+            if let Some(name) = &o.material.texture {
+                let field = format!("objects[{i}].material.texture");
+                o.material.loaded = Some(Arc::new(Texture::load(name, base, &field)?));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks every value's domain under the default [`Limits`], naming the field.
     pub fn validate(&self) -> Result<()> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// Checks every value's domain under `limits`, naming the field.
+    pub fn validate_with(&self, limits: &Limits) -> Result<()> {
+        let cap = limits.max_resolution;
         let finite3 = |f: &str, v: [f64; 3]| -> Result<()> {
             for (i, x) in v.iter().enumerate() {
                 crate::error::finite(&format!("{f}[{i}]"), *x)?;
@@ -650,8 +829,12 @@ impl Scene {
             ));
         }
         for (name, v) in [("camera.width", c.width), ("camera.height", c.height)] {
-            if v == 0 || v > MAX_RESOLUTION {
-                return Err(Error::invalid(name, v, format!("a resolution in 1..={MAX_RESOLUTION}")));
+            if v == 0 || v > cap {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!("a resolution in 1..={cap} (raise the cap with --max-resolution)"),
+                ));
             }
         }
         if c.samples == 0 || c.samples > 64 {
@@ -668,6 +851,21 @@ impl Scene {
                 format!("{:?}", c.up),
                 "a direction not parallel to look-at − position",
             ));
+        }
+        if let Some(l) = &c.lens {
+            crate::error::positive("camera.lens.focal-length", l.focal_length)?;
+            crate::error::positive("camera.lens.f-number", l.f_number)?;
+            crate::error::finite("camera.lens.focus-distance", l.focus_distance)?;
+            if l.focus_distance <= l.focal_length {
+                return Err(Error::invalid(
+                    "camera.lens.focus-distance",
+                    l.focus_distance,
+                    format!("a distance beyond the focal length {}", l.focal_length),
+                ));
+            }
+        }
+        if let Some(m) = &c.motion {
+            m.validate("camera.motion")?;
         }
         if self.max_depth > 64 {
             return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
@@ -717,6 +915,9 @@ impl Scene {
                     }
                     crate::error::positive(&f("shape.radius"), *radius)?;
                 }
+                Shape::Mesh { scale, .. } => {
+                    crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
+                }
                 Shape::Triangle { vertices } => {
                     for (k, v) in vertices.iter().enumerate() {
                         finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
@@ -747,8 +948,23 @@ impl Scene {
                 crate::error::positive(&f("material.checker.scale"), ch.scale)?;
                 finite3(&f("material.checker.colour"), ch.colour)?;
             }
+            if m.texture.is_some() && !matches!(o.shape, Shape::Sphere { .. } | Shape::Box { .. }) {
+                return Err(Error::invalid(
+                    f("material.texture"),
+                    m.texture.as_deref().unwrap_or_default(),
+                    "a texture only on a sphere or a box",
+                ));
+            }
             if let Some(mo) = &o.motion {
                 mo.validate(&f("motion"))?;
+            }
+            if let Some(t) = &o.transform {
+                finite3(&f("transform.axis"), t.axis)?;
+                finite3(&f("transform.translate"), t.translate)?;
+                crate::error::finite(&f("transform.degrees"), t.degrees)?;
+                if norm(t.axis) == 0.0 {
+                    return Err(Error::invalid(f("transform.axis"), "[0, 0, 0]", "a non-zero axis"));
+                }
             }
         }
         self.shutter.compile("shutter")?;

@@ -1,0 +1,476 @@
+//! Issue 4's remaining renderer features: OBJ meshes and their BVH, image and procedural
+//! textures, fixed transforms, the thin lens, camera motion, the resolution cap, and the `disc`
+//! scene's reference against its closed form.
+
+use blurlab::render::{Ray, Renderer};
+use blurlab::scene::{Limits, Scene, Shape};
+use std::path::{Path, PathBuf};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("blurlab-assets-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small deterministic generator (SplitMix64) for test geometry.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn bvh_finds_the_same_nearest_hit_as_brute_force() {
+    use blurlab::mesh::{triangle_t, Mesh};
+    let mut rng = Rng(7);
+    let tris: Vec<[[f64; 3]; 3]> = (0..3000)
+        .map(|_| {
+            let c = [0, 1, 2].map(|_| 10.0 * rng.next() - 5.0);
+            [0, 1, 2].map(|_| [0, 1, 2].map(|k| c[k] + 0.6 * rng.next() - 0.3))
+        })
+        .collect();
+    let mesh = Mesh::new(tris.clone());
+    assert_eq!(mesh.triangles.len(), 3000);
+    let mut hits = 0;
+    for _ in 0..2000 {
+        let o = [0, 1, 2].map(|_| 16.0 * rng.next() - 8.0);
+        let d = [0, 1, 2].map(|_| rng.next() - 0.5);
+        let n = blurlab::scene::norm(d);
+        let d = d.map(|x| x / n);
+        let brute = tris
+            .iter()
+            .filter_map(|t| triangle_t(t, o, d))
+            .filter(|t| *t > 1e-9)
+            .fold(f64::INFINITY, f64::min);
+        match mesh.intersect(o, d, 1e-9) {
+            Some((t, normal)) => {
+                hits += 1;
+                assert_eq!(t, brute);
+                assert!((blurlab::scene::norm(normal) - 1.0).abs() < 1e-12);
+            }
+            None => assert!(brute.is_infinite()),
+        }
+    }
+    assert!(hits > 200, "the test rays hit something ({hits})");
+    // Axis-parallel rays (infinite inverse components) still find their triangle.
+    let flat = Mesh::new(vec![[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]; 8]);
+    assert_eq!(
+        flat.intersect([0.2, 0.2, 5.0], [0.0, 0.0, -1.0], 1e-9).map(|h| h.0),
+        Some(5.0)
+    );
+}
+
+const CUBE_OBJ: &str = "v -1 0 -1\nv 1 0 -1\nv 1 2 -1\nv -1 2 -1\nv -1 0 1\nv 1 0 1\nv 1 2 1\nv -1 2 1\n\
+f 1 2 3 4\nf 5 8 7 6\nf 1 5 6 2\nf 4 3 7 8\nf 1 4 8 5\nf 2 6 7 3\n";
+
+fn scene_with(dir: &Path, shape: &str, material: &str) -> String {
+    let _ = dir;
+    format!(
+        r#"
+[camera]
+position = [3.0, 4.0, 6.0]
+look-at = [0.0, 1.0, 0.0]
+fov = 40
+width = 48
+height = 36
+
+[[lights]]
+position = [4.0, 6.0, 5.0]
+colour = [1.0, 1.0, 1.0]
+
+[[objects]]
+shape = {shape}
+material = {material}
+"#
+    )
+}
+
+const PLAIN: &str = "{ colour = [0.8, 0.6, 0.4], ambient = 0.2, diffuse = 0.8, specular = 0.0, exponent = 1, reflection = 0.0, transmission = 0.0, ior = 1.0 }";
+
+#[test]
+fn an_obj_cube_renders_as_the_box_it_describes() {
+    let dir = temp_dir("obj");
+    std::fs::write(dir.join("cube.obj"), CUBE_OBJ).unwrap();
+    let mesh_scene = dir.join("mesh.toml");
+    std::fs::write(
+        &mesh_scene,
+        scene_with(&dir, r#"{ kind = "mesh", file = "cube.obj" }"#, PLAIN),
+    )
+    .unwrap();
+    let m = Scene::load(&mesh_scene).unwrap();
+    let b = Scene::parse(
+        &scene_with(
+            &dir,
+            r#"{ kind = "box", min = [-1.0, 0.0, -1.0], max = [1.0, 2.0, 1.0] }"#,
+            PLAIN,
+        ),
+        Path::new("box.toml"),
+    )
+    .unwrap();
+    let (im, ib) = (Renderer::new(&m).render(), Renderer::new(&b).render());
+    // Same surfaces, same flat normals: pixels agree except where a ray grazes a triangle edge
+    // (the two intersection routines round differently there).
+    let differ = im[0]
+        .iter()
+        .zip(ib[0].iter())
+        .filter(|(a, b)| (*a - *b).abs() > 1e-9)
+        .count();
+    assert!(differ * 100 < im[0].len(), "{differ} pixels differ");
+    assert!(im[0].iter().any(|v| *v > 0.3), "the cube is lit");
+    // Its reference point is the bounding box's centre.
+    assert_eq!(m.objects[0].shape.reference_point(), Some([0.0, 1.0, 0.0]));
+}
+
+#[test]
+fn missing_or_bad_assets_are_refused_naming_the_field() {
+    let dir = temp_dir("missing");
+    let cases = [
+        (
+            scene_with(&dir, r#"{ kind = "mesh", file = "nowhere.obj" }"#, PLAIN),
+            "objects[0].shape.file",
+        ),
+        (
+            scene_with(
+                &dir,
+                r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
+                &PLAIN.replace("ior = 1.0", r#"ior = 1.0, texture = "no-such.png""#),
+            ),
+            "objects[0].material.texture",
+        ),
+        (
+            scene_with(
+                &dir,
+                r#"{ kind = "plane", point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }"#,
+                &PLAIN.replace("ior = 1.0", r#"ior = 1.0, texture = "builtin:dice""#),
+            ),
+            "only on a sphere or a box",
+        ),
+        (
+            scene_with(&dir, r#"{ kind = "mesh", file = "cube.obj", scale = -2.0 }"#, PLAIN),
+            "objects[0].shape.scale",
+        ),
+        (
+            scene_with(
+                &dir,
+                r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
+                PLAIN,
+            )
+            .replace(
+                "fov = 40",
+                "fov = 40\nlens = { focal-length = 0.05, f-number = 2.0, focus-distance = 0.01 }",
+            ),
+            "camera.lens.focus-distance",
+        ),
+        (
+            scene_with(
+                &dir,
+                r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
+                PLAIN,
+            )
+            .replace("width = 48", "width = 20000"),
+            "camera.width",
+        ),
+    ];
+    std::fs::write(dir.join("cube.obj"), CUBE_OBJ).unwrap();
+    std::fs::write(dir.join("junk.obj"), "this is not an obj file\n").unwrap();
+    for (src, needle) in &cases {
+        let path = dir.join("s.toml");
+        std::fs::write(&path, src).unwrap();
+        let err = Scene::load(&path).unwrap_err().to_string();
+        assert!(err.contains(needle) && err.contains("s.toml:"), "{needle}: {err}");
+        // The CLI refuses it with exit status 2 and writes nothing.
+        let out = dir.join("never.png");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
+            .args(["render", path.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{needle}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(needle));
+        assert!(!out.exists());
+    }
+    // An OBJ file without triangles is refused too.
+    let src = scene_with(&dir, r#"{ kind = "mesh", file = "junk.obj" }"#, PLAIN);
+    let err = Scene::parse(&src, &dir.join("j.toml")).unwrap_err().to_string();
+    assert!(err.contains("objects[0].shape.file"), "{err}");
+    // The resolution cap is configurable.
+    let small = scene_with(
+        &dir,
+        r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
+        PLAIN,
+    );
+    assert!(Scene::parse_with(&small, Path::new("c.toml"), &Limits { max_resolution: 40 }).is_err());
+    assert!(Scene::parse_with(&small, Path::new("c.toml"), &Limits { max_resolution: 48 }).is_ok());
+}
+
+#[test]
+fn textures_map_onto_box_faces_and_spheres() {
+    use blurlab::texture::{box_uv, sphere_uv, Texture, Uv};
+    // Box faces: the face index follows the outward axis; (u, v) span the face.
+    let (lo, hi) = ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]);
+    assert_eq!(box_uv([1.0, 0.0, 0.0], lo, hi).face, 1);
+    assert_eq!(box_uv([0.0, -1.0, 0.0], lo, hi).face, 2);
+    let front = box_uv([-1.0, 1.0, 1.0], lo, hi); // +z face, top-left seen from outside
+    assert_eq!((front.face, front.u, front.v), (5, 0.0, 0.0));
+    let front = box_uv([1.0, -1.0, 1.0], lo, hi);
+    assert_eq!((front.u, front.v), (1.0, 1.0));
+    // Sphere: the poles are v = 0 and 1, the equator v = 1/2.
+    assert_eq!(sphere_uv([0.0, 2.0, 0.0], [0.0, 1.0, 0.0]).v, 0.0);
+    assert_eq!(sphere_uv([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]).v, 1.0);
+    assert!((sphere_uv([1.0, 1.0, 0.0], [0.0, 1.0, 0.0]).v - 0.5).abs() < 1e-15);
+    // The die: faces differ.
+    let d = Texture::Dice;
+    let c: Vec<[f64; 3]> = (0..6)
+        .map(|f| {
+            d.colour(Uv {
+                face: f,
+                u: 0.35,
+                v: 0.1,
+            })
+        })
+        .collect();
+    assert!((0..6).all(|i| (0..i).all(|j| c[i] != c[j])));
+    // An image texture: a 2 × 2 PNG seen head-on on a box's +z face, ambient-only, shows its
+    // four texels (sRGB-decoded) in the four quadrants.
+    let dir = temp_dir("tex");
+    let mut img = image::RgbImage::new(2, 2);
+    img.put_pixel(0, 0, image::Rgb([255, 0, 0]));
+    img.put_pixel(1, 0, image::Rgb([0, 255, 0]));
+    img.put_pixel(0, 1, image::Rgb([0, 0, 255]));
+    img.put_pixel(1, 1, image::Rgb([255, 255, 255]));
+    img.save(dir.join("quad.png")).unwrap();
+    let src = r#"
+[camera]
+position = [0.0, 0.0, 10.0]
+look-at = [0.0, 0.0, 0.0]
+fov = 10
+width = 40
+height = 40
+
+[[objects]]
+shape = { kind = "box", min = [-2.0, -2.0, -1.0], max = [2.0, 2.0, 1.0] }
+material = { colour = [1.0, 1.0, 1.0], ambient = 1.0, diffuse = 0.0, specular = 0.0, exponent = 1, reflection = 0.0, transmission = 0.0, ior = 1.0, texture = "quad.png" }
+"#;
+    std::fs::write(dir.join("t.toml"), src).unwrap();
+    let s = Scene::load(&dir.join("t.toml")).unwrap();
+    let im = Renderer::new(&s).render();
+    let px = |x: usize, y: usize| [im[0][[y, x]], im[1][[y, x]], im[2][[y, x]]];
+    assert_eq!(px(10, 10), [1.0, 0.0, 0.0]);
+    assert_eq!(px(30, 10), [0.0, 1.0, 0.0]);
+    assert_eq!(px(10, 30), [0.0, 0.0, 1.0]);
+    assert_eq!(px(30, 30), [1.0, 1.0, 1.0]);
+}
+
+#[test]
+fn a_transform_places_the_box() {
+    let src = |shape: &str, transform: &str| {
+        format!(
+            "{}{transform}\n",
+            scene_with(Path::new("."), shape, PLAIN)
+                .replace("position = [3.0, 4.0, 6.0]", "position = [0.5, 5.0, 7.0]")
+        )
+    };
+    let rotated = Scene::parse(
+        &src(
+            r#"{ kind = "box", min = [-1.0, 0.0, -2.0], max = [1.0, 1.0, 2.0] }"#,
+            "transform = { axis = [0.0, 1.0, 0.0], degrees = 90.0, translate = [0.0, 0.5, 0.0] }",
+        ),
+        Path::new("r.toml"),
+    )
+    .unwrap();
+    let plain = Scene::parse(
+        &src(
+            r#"{ kind = "box", min = [-2.0, 0.5, -1.0], max = [2.0, 1.5, 1.0] }"#,
+            "",
+        ),
+        Path::new("p.toml"),
+    )
+    .unwrap();
+    let (a, b) = (Renderer::new(&rotated).render(), Renderer::new(&plain).render());
+    // cos 90° is 6e-17 in floating point: edge pixels may round differently, nothing else.
+    let differ = a[1]
+        .iter()
+        .zip(b[1].iter())
+        .filter(|(x, y)| (*x - *y).abs() > 1e-9)
+        .count();
+    assert!(differ * 100 < a[1].len(), "{differ} pixels differ");
+    assert!(a[1].iter().any(|v| *v > 0.2));
+}
+
+#[test]
+fn thin_lens_rays_spread_over_the_circle_of_confusion() {
+    let src = scene_with(
+        Path::new("."),
+        r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
+        PLAIN,
+    )
+    .replace(
+        "fov = 40",
+        "fov = 40\nlens = { focal-length = 0.5, f-number = 2.8, focus-distance = 5.0 }",
+    );
+    let s = Scene::parse(&src, Path::new("l.toml")).unwrap();
+    let r = Renderer::new(&s);
+    let lens = s.camera.lens.unwrap();
+    let f = r.frame(0.0);
+    // A ray from the aperture's rim through pixel (x, y) meets the plane at depth z at a point
+    // whose pinhole image lies the circle-of-confusion radius away from (x, y) (NOTES §5).
+    for (x, y, z) in [
+        (24.0, 18.0, 2.0),
+        (5.5, 30.25, 9.0),
+        (40.0, 3.0, 5.0),
+        (12.0, 12.0, 40.0),
+    ] {
+        for (a, b) in [(1.0 - 1e-15, 0.5), (0.5, 0.0), (0.0, 0.0)] {
+            let ray: Ray = r.ray_from(&f, x, y, Some([a, b]));
+            let s_along = (z - blurlab::render::dot(blurlab::scene::sub(ray.origin, f.origin), f.forward))
+                / blurlab::render::dot(ray.dir, f.forward);
+            let p = [0, 1, 2].map(|k| ray.origin[k] + s_along * ray.dir[k]);
+            let q = r.project_from(&f, p).unwrap();
+            let dist = (q[0] - x).hypot(q[1] - y);
+            let want = lens.coc_radius_px(z, s.camera.fov, s.camera.height);
+            assert!(
+                (dist - want).abs() < 1e-9 * (1.0 + want),
+                "({x}, {y}) z = {z}: {dist} vs {want}"
+            );
+        }
+    }
+    // The lens centre gives the pinhole ray.
+    let c = r.ray_from(&f, 7.0, 9.0, Some([0.5, 0.5]));
+    let p = r.camera_ray(7.0, 9.0);
+    assert!((0..3).all(|k| (c.dir[k] - p.dir[k]).abs() < 1e-15 && c.origin[k] == p.origin[k]));
+}
+
+#[test]
+fn camera_motion_is_the_opposite_of_object_motion() {
+    // Ambient-only shading does not depend on where lights are, so moving the camera by +v
+    // and moving the object by −v give the same exposure, sample for sample.
+    let base = |camera_motion: &str, object_motion: &str| {
+        format!(
+            r#"
+[camera]
+position = [0.0, 0.0, 10.0]
+look-at = [0.0, 0.0, 0.0]
+fov = 30
+width = 32
+height = 24
+{camera_motion}
+
+[[objects]]
+shape = {{ kind = "sphere", centre = [0.0, 0.0, 0.0], radius = 1.0 }}
+material = {{ colour = [1.0, 0.5, 0.2], ambient = 1.0, diffuse = 0.0, specular = 0.0, exponent = 1, reflection = 0.0, transmission = 0.0, ior = 1.0 }}
+{object_motion}
+"#
+        )
+    };
+    let cam = Scene::parse(
+        &base(r#"motion = { kind = "linear", velocity = [1.5, 0.5, 0.0] }"#, ""),
+        Path::new("c.toml"),
+    )
+    .unwrap();
+    let obj = Scene::parse(
+        &base("", r#"motion = { kind = "linear", velocity = [-1.5, -0.5, 0.0] }"#),
+        Path::new("o.toml"),
+    )
+    .unwrap();
+    let a = Renderer::new(&cam).render_reference(8, 3).unwrap();
+    let b = Renderer::new(&obj).render_reference(8, 3).unwrap();
+    let gap = a[0]
+        .iter()
+        .zip(b[0].iter())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(gap < 1e-12, "{gap}");
+    assert!(
+        a[0] != Renderer::new(&cam).render()[0],
+        "the camera's motion blurs the image"
+    );
+    // The image path of a still object seen by a moving camera moves the other way.
+    let path = Renderer::new(&cam).image_path(0, 4).unwrap().unwrap().0;
+    assert!(path[4][1] < path[0][1]);
+}
+
+#[test]
+fn disc_reference_matches_its_closed_form_within_the_stratification_bound() {
+    // The `disc` scene: radiance 1 inside a disc moving uniformly parallel to the image plane,
+    // 0 outside. Its image is a circle moving at constant image speed, so at each sub-pixel
+    // sample point the time inside the disc is one interval with a closed form (the chord of
+    // the circle along the motion), and a stratified estimate with N time samples is off by at
+    // most 2/N (only the two strata holding the interval's ends are inexact, each by ≤ 1/N).
+    let mut s = Scene::load_or_builtin(Path::new("disc")).unwrap();
+    s.camera.width = 80;
+    s.camera.height = 60;
+    s.camera.samples = 2;
+    let r = Renderer::new(&s);
+    let Shape::Disc { centre, radius, .. } = s.objects[0].shape else {
+        panic!("disc scene")
+    };
+    let c0 = r.project(centre).unwrap();
+    let rim = r.project([centre[0] + radius, centre[1], centre[2]]).unwrap();
+    let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
+    let c1 = r
+        .project_from(&r.frame(1.0), s.objects[0].pose(1.0).apply(centre))
+        .unwrap();
+    let (dx, dy) = (c1[0] - c0[0], c1[1] - c0[1]);
+    assert!(dy.abs() < 1e-9 && dx > 5.0, "horizontal motion: {dx} px");
+    let n = 2usize;
+    let exact = |i: usize, j: usize| -> f64 {
+        let mut acc = 0.0;
+        for sj in 0..n {
+            for si in 0..n {
+                let (x, y) = (
+                    i as f64 + (si as f64 + 0.5) / n as f64,
+                    j as f64 + (sj as f64 + 0.5) / n as f64,
+                );
+                // Inside at time fraction τ when (x − c0x − τ dx)² + (y − c0y)² ≤ rad².
+                let h2 = rad * rad - (y - c0[1]).powi(2);
+                if h2 <= 0.0 {
+                    continue;
+                }
+                let (lo, hi) = ((x - c0[0] - h2.sqrt()) / dx, (x - c0[0] + h2.sqrt()) / dx);
+                acc += (hi.min(1.0) - lo.max(0.0)).max(0.0);
+            }
+        }
+        acc / (n * n) as f64
+    };
+    for nt in [4u32, 16, 64] {
+        let img = r.render_reference(nt, 11).unwrap();
+        let mut worst = 0.0f64;
+        for j in 0..60 {
+            for i in 0..80 {
+                worst = worst.max((img[0][[j, i]] - exact(i, j)).abs());
+            }
+        }
+        let bound = 2.0 / nt as f64;
+        assert!(worst <= bound + 1e-9, "N = {nt}: {worst} > {bound}");
+        assert!(worst > 0.0);
+    }
+}
+
+#[test]
+fn every_builtin_scene_emits_the_sample_types_it_should() {
+    use blurlab::render::SampleKind::*;
+    let expect: &[(&str, &[blurlab::render::SampleKind])] = &[
+        ("fig7", &[Opaque, Reflected, Hidden, Shadow]),
+        ("fig8", &[Opaque, Reflected, Transmitted, Hidden, Shadow]),
+        ("disc", &[Opaque, Hidden]),
+        ("crossing", &[Opaque, Hidden]),
+        ("whitted", &[Opaque, Reflected, Transmitted, Shadow]),
+        ("moving", &[Opaque, Hidden, Shadow]),
+    ];
+    for (name, kinds) in expect {
+        let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
+        s.camera.width = 64;
+        s.camera.height = 48;
+        let samples = Renderer::new(&s).samples().unwrap();
+        for k in *kinds {
+            assert!(samples.iter().any(|p| p.kind == *k), "{name} has {k:?} samples");
+        }
+        if *name == "whitted" {
+            assert!(samples.iter().all(|p| p.kind != Hidden), "nothing moves in whitted");
+        }
+    }
+}
