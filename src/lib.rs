@@ -13,6 +13,7 @@
 
 #![warn(missing_docs)]
 
+pub mod composite;
 pub mod convolve;
 pub mod error;
 pub mod io;
@@ -21,6 +22,7 @@ pub mod motion;
 pub mod numeric;
 pub mod plot;
 pub mod progress;
+pub mod process;
 pub mod psf;
 pub mod render;
 pub mod samples;

@@ -128,7 +128,7 @@ enum Command {
         /// Seed of the reference's time jitter.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight`).
+        /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
         #[arg(long)]
         samples: Option<PathBuf>,
         /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and

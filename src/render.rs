@@ -61,6 +61,24 @@ struct Node {
     depth: f64,
     object: Option<usize>,
     weight: f64,
+    /// The layer: the first moving object on the path from the primary ray to this node.
+    layer: Option<usize>,
+    /// Whether that moving object is the primary surface (seen directly).
+    direct: bool,
+    /// Set on the node where the path first reaches a moving object: the ray that reached it and
+    /// the recursion levels left, so the caller can trace what the stationary scene shows there.
+    entry: Option<(Ray, u32)>,
+}
+
+/// Where a node of the walk sits: its type, its weight, the primary surface's depth, and the
+/// moving layer the path belongs to so far.
+#[derive(Clone, Copy)]
+struct Branch {
+    kind: SampleKind,
+    weight: f64,
+    root_depth: Option<f64>,
+    layer: Option<usize>,
+    direct: bool,
 }
 
 /// A ray `origin + t·dir`, `dir` of unit length.
@@ -214,9 +232,23 @@ pub struct Frame {
     pub forward: V,
 }
 
+impl Branch {
+    /// A primary ray's root, of sub-pixel weight `weight`.
+    fn primary(weight: f64) -> Branch {
+        Branch {
+            kind: SampleKind::Opaque,
+            weight,
+            root_depth: None,
+            layer: None,
+            direct: false,
+        }
+    }
+}
+
 /// A prepared renderer: the validated scene and the camera basis.
 pub struct Renderer<'a> {
     scene: &'a Scene,
+    moving: Vec<bool>,
     base: Frame,
     instant: f64,
     half_height: f64,
@@ -250,6 +282,7 @@ impl<'a> Renderer<'a> {
             .unwrap_or_else(|| scene.exposure().map_or(0.0, |s| s.window().0));
         Renderer {
             scene,
+            moving: scene.objects.iter().map(|o| o.moves()).collect(),
             base: Frame {
                 origin: c.position,
                 right,
@@ -373,6 +406,28 @@ impl<'a> Renderer<'a> {
         Ok(Some((path, variance)))
     }
 
+    /// The image path `(t, x, y)` of the surface point seen at pixel position `pixel` at depth
+    /// `z` (along the optical axis) at the instant: carried by object `object`'s motion (`None`:
+    /// a stationary point) and seen through the moving camera, at `steps + 1` times over the
+    /// exposure. `None` if the point leaves the front of the camera.
+    pub fn surface_path(&self, object: Option<usize>, pixel: [f64; 2], z: f64, steps: usize) -> Option<Vec<[f64; 3]>> {
+        let (w0, w1) = self.scene.exposure().ok()?.window();
+        let f0 = self.frame(self.instant);
+        let ray = self.ray_from(&f0, pixel[0], pixel[1], None);
+        let p = add(ray.origin, scale(ray.dir, z / dot(ray.dir, f0.forward)));
+        let pose = |t: f64| object.map_or(Rigid::IDENTITY, |i| self.scene.objects[i].pose(t));
+        let p0 = pose(self.instant);
+        let local = p0.unrotate(sub(p, p0.d));
+        let steps = steps.max(1);
+        (0..=steps)
+            .map(|k| {
+                let t = w0 + (w1 - w0) * k as f64 / steps as f64;
+                self.project_from(&self.frame(t), pose(t).apply(local))
+                    .map(|q| [t, q[0], q[1]])
+            })
+            .collect()
+    }
+
     /// Every object's pose at time `t`.
     pub fn poses(&self, t: f64) -> Vec<Rigid> {
         self.scene.objects.iter().map(|o| o.pose(t)).collect()
@@ -439,17 +494,13 @@ impl<'a> Renderer<'a> {
     /// node to `visit`: the local shading of each surface reached (as `kind`, weighted by the
     /// reflectances along the tree times `weight`) and the light each shadow removes. `trace`
     /// and `samples` both use it, so the samples of a pixel add up to its value by construction.
-    #[allow(clippy::too_many_arguments)]
-    fn walk<F: FnMut(Node)>(
-        &self,
-        ray: &Ray,
-        depth: u32,
-        poses: &[Rigid],
-        kind: SampleKind,
-        weight: f64,
-        root_depth: Option<f64>,
-        visit: &mut F,
-    ) {
+    fn walk<F: FnMut(Node)>(&self, ray: &Ray, depth: u32, poses: &[Rigid], b: Branch, visit: &mut F) {
+        let Branch {
+            kind,
+            weight,
+            root_depth,
+            ..
+        } = b;
         let Some((i, hit)) = self.nearest(ray, poses) else {
             visit(Node {
                 kind,
@@ -457,8 +508,17 @@ impl<'a> Renderer<'a> {
                 depth: root_depth.unwrap_or(f64::INFINITY),
                 object: None,
                 weight,
+                layer: b.layer,
+                direct: b.direct,
+                entry: None,
             });
             return;
+        };
+        let entering = b.layer.is_none() && self.moving[i];
+        let (layer, direct) = if entering {
+            (Some(i), kind == SampleKind::Opaque)
+        } else {
+            (b.layer, b.direct)
         };
         let m = &self.scene.objects[i].material;
         let shape = &self.scene.objects[i].shape;
@@ -491,6 +551,9 @@ impl<'a> Renderer<'a> {
                     depth: zd,
                     object: Some(k),
                     weight,
+                    layer,
+                    direct,
+                    entry: None,
                 }),
                 None => local = add(local, term),
             }
@@ -501,7 +564,17 @@ impl<'a> Renderer<'a> {
             depth: zd,
             object: Some(i),
             weight,
+            layer,
+            direct,
+            entry: entering.then_some((*ray, depth)),
         });
+        let child = |kind, w| Branch {
+            kind,
+            weight: w,
+            root_depth: Some(zd),
+            layer,
+            direct,
+        };
         if depth == 0 {
             return;
         }
@@ -518,9 +591,7 @@ impl<'a> Renderer<'a> {
                         &r,
                         depth - 1,
                         poses,
-                        SampleKind::Transmitted,
-                        weight * m.transmission,
-                        Some(zd),
+                        child(SampleKind::Transmitted, weight * m.transmission),
                         visit,
                     );
                 }
@@ -536,9 +607,7 @@ impl<'a> Renderer<'a> {
                 &r,
                 depth - 1,
                 poses,
-                SampleKind::Reflected,
-                weight * kr,
-                Some(zd),
+                child(SampleKind::Reflected, weight * kr),
                 visit,
             );
         }
@@ -547,7 +616,7 @@ impl<'a> Renderer<'a> {
     /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).
     pub fn trace(&self, ray: &Ray, depth: u32, poses: &[Rigid]) -> V {
         let mut acc = [0.0; 3];
-        self.walk(ray, depth, poses, SampleKind::Opaque, 1.0, None, &mut |node| {
+        self.walk(ray, depth, poses, Branch::primary(1.0), &mut |node| {
             if node.kind != SampleKind::Shadow {
                 acc = add(acc, node.rgb);
             }
@@ -555,22 +624,29 @@ impl<'a> Renderer<'a> {
         acc
     }
 
-    /// Every typed sample of the instantaneous image (at the scene's instant), pixel by pixel;
-    /// hidden samples shade the first stationary surface behind a moving object with the moving
-    /// objects removed from the scene.
+    /// Every typed sample of the instantaneous image (at the scene's instant), pixel by pixel.
+    /// Each sample names its layer: the first moving object on its path (a floor seen through a
+    /// moving glass ball belongs to the ball's layer; a moving ball seen in a still mirror is in
+    /// the ball's layer with `direct = false`). Wherever a path first reaches a moving object, a
+    /// `hidden` sample records what the stationary scene (moving objects removed) shows along
+    /// the same ray, with the same weight, so the stationary layer has no holes, in mirrors and
+    /// glass as well as directly.
     pub fn samples(&self) -> crate::Result<Vec<crate::samples::Sample>> {
-        let t = self.scene.time.unwrap_or(self.scene.exposure()?.window().0);
+        let t = self.instant;
         let poses = self.poses(t);
-        let moving: Vec<bool> = self.scene.objects.iter().map(|o| o.moves()).collect();
+        let moving = &self.moving;
         let stationary = Scene {
             objects: self.scene.objects.iter().filter(|o| !o.moves()).cloned().collect(),
             ..self.scene.clone()
         };
         let still = Renderer::new(&stationary);
         let still_poses = still.poses(t);
+        // The stationary scene's object index back to the full scene's.
+        let full_index: Vec<usize> = (0..moving.len()).filter(|&m| !moving[m]).collect();
         let c = &self.scene.camera;
         let n = c.samples as usize;
         let w = 1.0 / (n * n) as f64;
+        let bar = crate::progress::Bar::new(c.height as u64, "samples");
         let rows: Vec<Vec<crate::samples::Sample>> = (0..c.height)
             .into_par_iter()
             .map(|j| {
@@ -582,51 +658,36 @@ impl<'a> Renderer<'a> {
                             j as f64 + ((s / n) as f64 + 0.5) / n as f64,
                         );
                         let ray = self.camera_ray(x, y);
-                        self.walk(
-                            &ray,
-                            self.scene.max_depth,
-                            &poses,
-                            SampleKind::Opaque,
-                            w,
-                            None,
-                            &mut |n| {
-                                out.push(crate::samples::Sample {
-                                    kind: n.kind,
-                                    x: i,
-                                    y: j,
-                                    rgb: n.rgb,
-                                    depth: n.depth,
-                                    object: n.object,
-                                    weight: n.weight,
-                                });
-                            },
-                        );
-                        if let Some((k, _)) = self.nearest(&ray, &poses) {
-                            if moving[k] {
-                                let radiance = still.trace(&ray, self.scene.max_depth, &still_poses);
-                                let depth = still.nearest(&ray, &still_poses).map_or(f64::INFINITY, |(_, h)| {
-                                    self.depth_of(add(ray.origin, scale(ray.dir, h.t)))
-                                });
-                                let object = still.nearest(&ray, &still_poses).map(|(q, _)| {
-                                    // Map the stationary scene's index back to the full scene's.
-                                    (0..moving.len())
-                                        .filter(|&m| !moving[m])
-                                        .nth(q)
-                                        .expect("stationary index")
-                                });
-                                out.push(crate::samples::Sample {
-                                    kind: SampleKind::Hidden,
-                                    x: i,
-                                    y: j,
-                                    rgb: scale(radiance, w),
-                                    depth,
-                                    object,
-                                    weight: w,
-                                });
+                        self.walk(&ray, self.scene.max_depth, &poses, Branch::primary(w), &mut |nd| {
+                            let sample = |kind, rgb, depth, object| crate::samples::Sample {
+                                kind,
+                                x: i,
+                                y: j,
+                                rgb,
+                                depth,
+                                object,
+                                weight: nd.weight,
+                                layer: nd.layer,
+                                direct: nd.direct,
+                            };
+                            if let Some((r, levels)) = nd.entry {
+                                let radiance = still.trace(&r, levels, &still_poses);
+                                let behind = still.nearest(&r, &still_poses);
+                                let depth = if nd.direct {
+                                    behind.map_or(f64::INFINITY, |(_, h)| {
+                                        self.depth_of(add(r.origin, scale(r.dir, h.t)))
+                                    })
+                                } else {
+                                    nd.depth
+                                };
+                                let object = behind.map(|(q, _)| full_index[q]);
+                                out.push(sample(SampleKind::Hidden, scale(radiance, nd.weight), depth, object));
                             }
-                        }
+                            out.push(sample(nd.kind, nd.rgb, nd.depth, nd.object));
+                        });
                     }
                 }
+                bar.inc(1);
                 out
             })
             .collect();

@@ -6,10 +6,15 @@
 //! mirror and refraction nodes, already weighted by the reflectances along the tree), `shadow`
 //! (the diffuse + specular light a shadow removed, with the id of the object casting it; not part
 //! of the pixel's value) and `hidden` (the first stationary surface behind a moving object, so the
-//! stationary layer has no holes; not part of the pixel's value). Every sample carries the weight
+//! stationary layer has no holes; not part of the pixel's value; emitted wherever a path — primary,
+//! reflected or transmitted — first reaches a moving object). Every sample carries the weight
 //! `1/samples²` of its sub-pixel sample, so the opaque, reflected and transmitted samples of a
 //! pixel add up to its instantaneous value exactly (tested). Depth is the distance along the
 //! optical axis of the tree's primary surface (where the contribution appears in the image).
+//!
+//! Each sample also names its layer (the first moving object on its path from the eye, the
+//! paper's grouping "by the motion path of their object") and whether that object is seen
+//! directly. [`layers`] turns them into the stationary layer and one layer per moving object.
 
 use crate::render::SampleKind;
 use ndarray::Array2;
@@ -34,6 +39,12 @@ pub struct Sample {
     /// Product of the reflection/transmission coefficients from the primary ray to this node,
     /// times the sub-pixel weight (the node's share of the pixel's light paths).
     pub weight: f64,
+    /// The moving object whose layer the sample belongs to (`None`: stationary); for a hidden
+    /// sample, the moving object in front of it.
+    pub layer: Option<usize>,
+    /// Whether that moving object is the pixel's primary surface (`false`: seen through a
+    /// stationary mirror or glass).
+    pub direct: bool,
 }
 
 /// A layer: R, G, B, coverage and depth (see [`layers`]).
@@ -49,17 +60,32 @@ pub struct Layer {
     /// Mean depth of the layer's primary samples (infinite where the layer is empty or sees the
     /// background).
     pub depth: Array2<f64>,
+    /// Light the object adds to stationary surfaces that show it indirectly (its reflections in
+    /// a still mirror, its image through still glass). Blurred with the object's PSF and added
+    /// after the merge, with no depth test: the surface showing it is stationary. Zero for the
+    /// stationary layer.
+    pub gain: [Array2<f64>; 3],
+    /// Stationary light the object takes away: what a mirror showed where the object's
+    /// reflection now is, and the light its shadows remove. Blurred like `gain` and subtracted
+    /// after the merge (see [`crate::composite`]). Zero for the stationary layer.
+    pub loss: [Array2<f64>; 3],
 }
 
-/// Groups samples into the stationary layer (stationary objects, the background, and hidden
-/// samples where a moving object is in front) and one layer per moving object (its opaque,
-/// reflected and transmitted samples), NOTES §1.
+/// Groups samples into the stationary layer (what the scene without its moving objects shows:
+/// stationary samples, hidden samples, and the light moving objects' shadows removed) and one
+/// layer per moving object (the samples whose path reaches it first), NOTES §1. Coverage and
+/// depth come from primary samples only (an opaque sample, or a direct hidden one for the
+/// stationary layer): exactly one per sub-pixel sample, so the stationary layer covers every
+/// pixel once. Samples of an object seen indirectly go to its layer's `gain` bands, the stationary
+/// light it hides there and its shadows to its `loss` bands.
 pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) -> Vec<Layer> {
     let empty = |object| Layer {
         object,
         rgb: [0, 1, 2].map(|_| Array2::zeros((height, width))),
         coverage: Array2::zeros((height, width)),
         depth: Array2::zeros((height, width)),
+        gain: [0, 1, 2].map(|_| Array2::zeros((height, width))),
+        loss: [0, 1, 2].map(|_| Array2::zeros((height, width))),
     };
     let mut out = vec![empty(None)];
     let ids: Vec<usize> = (0..moving.len()).filter(|&i| moving[i]).collect();
@@ -69,25 +95,47 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             .and_then(|o| ids.iter().position(|&i| i == o))
             .map_or(0, |p| p + 1)
     };
+    // Per sample: (layer slot, colour target, counts towards coverage and depth).
+    enum Into {
+        Colour,
+        Gain,
+        Loss,
+    }
     for s in samples {
-        // Coverage and depth come from primary samples only (an opaque sample, or a hidden one
-        // for the stationary layer): exactly one per sub-pixel sample, so the stationary layer
-        // covers every pixel once and a moving layer's coverage is the fraction of the pixel
-        // the object is seen in directly. Reflected and transmitted samples add their colour to
-        // the layer of the object they see but no coverage (how stage 2 times them is issue 5's).
-        let (layer, counts) = match (s.kind, slot(s.object)) {
-            (SampleKind::Shadow, _) => continue,
-            (SampleKind::Hidden, _) => (0, true),
-            (kind, k) => (k, kind == SampleKind::Opaque),
-        };
         let (x, y) = (s.x as usize, s.y as usize);
-        let l = &mut out[layer];
-        for k in 0..3 {
-            l.rgb[k][[y, x]] += s.rgb[k];
-        }
-        if counts {
-            l.coverage[[y, x]] += s.weight;
-            l.depth[[y, x]] += s.weight * s.depth;
+        let moving_caster = s.object.is_some_and(|o| moving.get(o).copied().unwrap_or(false));
+        let mut add = |slot: usize, into: Into, counts: bool| {
+            let l = &mut out[slot];
+            for k in 0..3 {
+                match into {
+                    Into::Colour => l.rgb[k][[y, x]] += s.rgb[k],
+                    Into::Gain => l.gain[k][[y, x]] += s.rgb[k],
+                    Into::Loss => l.loss[k][[y, x]] += s.rgb[k],
+                }
+            }
+            if counts {
+                l.coverage[[y, x]] += s.weight;
+                l.depth[[y, x]] += s.weight * s.depth;
+            }
+        };
+        match (s.kind, s.layer) {
+            // A moving object's shadow on a stationary surface: the stationary layer gets the
+            // light back (it shows the scene without moving objects), the caster's layer takes
+            // it away again, blurred along the caster's path.
+            (SampleKind::Shadow, None) if moving_caster => {
+                add(0, Into::Colour, false);
+                add(slot(s.object), Into::Loss, false);
+            }
+            (SampleKind::Shadow, _) => {}
+            (SampleKind::Hidden, layer) => {
+                add(0, Into::Colour, s.direct);
+                if !s.direct {
+                    add(slot(layer), Into::Loss, false);
+                }
+            }
+            (kind, None) => add(0, Into::Colour, kind == SampleKind::Opaque),
+            (kind, layer) if s.direct => add(slot(layer), Into::Colour, kind == SampleKind::Opaque),
+            (_, layer) => add(slot(layer), Into::Gain, false),
         }
     }
     for l in out.iter_mut() {
@@ -104,19 +152,21 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
 }
 
 /// The documented sample-list file: CSV with a header
-/// `kind,x,y,r,g,b,depth,object,weight` (object empty for the background, depth `inf`).
+/// `kind,x,y,r,g,b,depth,object,weight,layer,direct` (object and layer empty for the background
+/// and the stationary layer, depth `inf` for the background, direct 0 or 1).
 pub fn to_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("kind,x,y,r,g,b,depth,object,weight\n");
+    let mut s = String::from("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
     for p in samples {
         let kind = serde_json::to_value(p.kind)
             .ok()
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
         let obj = p.object.map(|o| o.to_string()).unwrap_or_default();
+        let layer = p.layer.map(|o| o.to_string()).unwrap_or_default();
         let _ = writeln!(
             s,
-            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e}",
-            p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight
+            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e},{layer},{}",
+            p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight, p.direct as u8
         );
     }
     s
