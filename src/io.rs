@@ -72,6 +72,50 @@ pub fn heatmap_png(psf: &Psf, scale: u32) -> Result<Vec<u8>> {
     encode_png(&img)
 }
 
+/// A PNG heat map of `values / max` (inferno-like ramp; `max` maps to the brightest colour).
+pub fn error_png(values: &ndarray::Array2<f64>, max: f64) -> Result<Vec<u8>> {
+    let (h, w) = values.dim();
+    let max = max.max(f64::MIN_POSITIVE);
+    let img = image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        image::Rgb(colour(values[[y as usize, x as usize]] / max))
+    });
+    encode_png(&img)
+}
+
+/// One multi-layer OpenEXR file (f32): each `(layer name, [(channel name, band)])`, readable by
+/// any OpenEXR tool. All bands must have one size.
+pub fn multilayer_exr(layers: &[(String, Vec<(&str, &ndarray::Array2<f64>)>)]) -> crate::Result<Vec<u8>> {
+    use exr::prelude::*;
+    let (h, w) = layers
+        .first()
+        .and_then(|l| l.1.first())
+        .map(|c| c.1.dim())
+        .ok_or_else(|| crate::Error::invalid("layers", "[]", "at least one layer with a channel"))?;
+    let flat = |a: &ndarray::Array2<f64>| FlatSamples::F32(a.iter().map(|v| *v as f32).collect());
+    let exr_layers: Vec<exr::image::Layer<AnyChannels<FlatSamples>>> = layers
+        .iter()
+        .map(|(name, channels)| {
+            let mut list = SmallVec::new();
+            for (label, data) in channels {
+                list.push(AnyChannel::new(*label, flat(data)));
+            }
+            exr::image::Layer::new(
+                (w, h),
+                LayerAttributes::named(name.as_str()),
+                Encoding::FAST_LOSSLESS,
+                AnyChannels::sort(list),
+            )
+        })
+        .collect();
+    let image = Image::from_layers(ImageAttributes::new(IntegerBounds::from_dimensions((w, h))), exr_layers);
+    let mut buf = std::io::Cursor::new(vec![]);
+    image
+        .write()
+        .to_buffered(&mut buf)
+        .map_err(|e| crate::Error::Unsupported(format!("EXR encoding: {e}")))?;
+    Ok(buf.into_inner())
+}
+
 /// Encodes an RGB image as PNG bytes.
 pub fn encode_png(img: &image::RgbImage) -> Result<Vec<u8>> {
     let mut buf = std::io::Cursor::new(vec![]);

@@ -20,6 +20,7 @@ pub mod io;
 pub mod mesh;
 pub mod motion;
 pub mod numeric;
+pub mod pipeline;
 pub mod plot;
 pub mod progress;
 pub mod process;

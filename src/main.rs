@@ -113,15 +113,17 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Render a scene file's instantaneous image (Whitted ray tracing) to PNG (sRGB) or EXR
-    /// (linear); with --reference N also its distribution-ray-traced exposure, as
-    /// `<out stem>-reference.<ext>`.
+    /// Render a scene end to end into a folder (default `out/<scene>`): the instantaneous image,
+    /// the blurred image (the paper's method), and with --reference N the distribution-ray-traced
+    /// reference, an error map and RMSE/PSNR; PNGs (sRGB), `render.exr` (linear, multi-layer,
+    /// with the time band and depth) and `summary.json`. With `--out FILE.png|.exr`, only the
+    /// instantaneous image (and `<stem>-reference.<ext>`).
     Render {
         /// Scene file (TOML) or built-in scene name (`blurlab scenes`).
         scene: PathBuf,
-        /// Output image (.png or .exr).
+        /// Output folder, or a single .png/.exr image.
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Time samples per sub-pixel sample for the reference image (1..=4096).
         #[arg(long)]
         reference: Option<u32>,
@@ -138,6 +140,10 @@ enum Command {
         /// Largest accepted image width or height (pixels).
         #[arg(long, default_value_t = blurlab::scene::MAX_RESOLUTION)]
         max_resolution: u32,
+        /// Largest space-variance figure (pixels) for one PSF per object; past it, the object is
+        /// blurred piecewise with regional PSFs.
+        #[arg(long, default_value_t = 0.5)]
+        max_variance: f64,
     },
     /// List the built-in scenes; with --write DIR also write them as TOML files.
     Scenes {
@@ -420,7 +426,71 @@ fn run(cli: Cli) -> Result<ExitCode> {
             samples,
             layers,
             max_resolution,
+            max_variance,
         } => {
+            if let Some(n) = reference {
+                if !(1..=4096).contains(&n) {
+                    return Err(Error::invalid("reference", n, "1..=4096 time samples"));
+                }
+            }
+            let is_image = out.as_ref().and_then(|o| o.extension()).is_some_and(|e| {
+                e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr")
+            });
+            if !is_image {
+                let limits = blurlab::scene::Limits { max_resolution };
+                let name = scene
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("scene")
+                    .to_string();
+                let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+                let scene = blurlab::scene::Scene::load_or_builtin_with(&scene, &limits)?;
+                let opts = blurlab::pipeline::Options {
+                    reference,
+                    seed,
+                    settings: blurlab::process::Settings {
+                        max_variance: blurlab::error::positive("max-variance", max_variance)?,
+                        ..Default::default()
+                    },
+                };
+                if scene.objects.iter().all(|o| !o.moves()) && scene.camera.motion.is_none() {
+                    println!("nothing moves in this scene: the blurred image is the instantaneous image");
+                }
+                let (images, summary) = blurlab::pipeline::compute(&scene, &name, &opts)?;
+                blurlab::pipeline::write(&dir, &images, &summary)?;
+                println!(
+                    "{name}: {}×{} on {} threads; paper's method {:.2} s",
+                    summary.width, summary.height, summary.threads, summary.seconds_paper
+                );
+                for l in &summary.layers {
+                    if l.regions > 0 {
+                        println!(
+                            "  {:<14} travel {:6.1} px, space variance {:6.2} px: {}, PSF ≤ {}×{}, engines {}",
+                            l.name,
+                            l.travel,
+                            l.variance,
+                            if l.regions == 1 { "one PSF".to_string() } else { format!("{} regional PSFs", l.regions) },
+                            l.psf.0,
+                            l.psf.1,
+                            l.engines.join(", ")
+                        );
+                    }
+                }
+                if let (Some(t), Some(e), Some(p), Some(e0)) = (
+                    summary.seconds_reference,
+                    summary.rmse_blurred,
+                    summary.psnr_blurred,
+                    summary.rmse_instantaneous,
+                ) {
+                    println!(
+                        "  reference ({} time samples) {t:.2} s; RMSE blurred {e:.5} ({p:.1} dB), instantaneous {e0:.5}",
+                        reference.unwrap_or(0)
+                    );
+                }
+                println!("wrote {}", dir.display());
+                return Ok(ExitCode::SUCCESS);
+            }
+            let out = out.unwrap_or_default();
             let ext = out
                 .extension()
                 .and_then(|e| e.to_str())

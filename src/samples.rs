@@ -176,39 +176,19 @@ pub fn to_csv(samples: &[Sample]) -> String {
 /// `stationary` or `object-<id>`, with channels `R`, `G`, `B`, `coverage` and `Z` (depth; +inf
 /// where empty). Readable by any OpenEXR tool (e.g. `exrheader`, Nuke, Blender).
 pub fn layers_exr(layers: &[Layer]) -> crate::Result<Vec<u8>> {
-    use exr::prelude::*;
-    let (h, w) = layers
-        .first()
-        .map(|l| l.coverage.dim())
-        .ok_or_else(|| crate::Error::invalid("layers", "[]", "at least one layer"))?;
-    let flat = |a: &Array2<f64>| FlatSamples::F32(a.iter().map(|v| *v as f32).collect());
-    let exr_layers: Vec<exr::image::Layer<AnyChannels<FlatSamples>>> = layers
+    let named: Vec<(String, Vec<(&str, &Array2<f64>)>)> = layers
         .iter()
         .map(|l| {
             let name = l.object.map_or("stationary".to_string(), |o| format!("object-{o}"));
-            let mut channels = SmallVec::new();
-            for (label, data) in [
+            let channels = vec![
                 ("R", &l.rgb[0]),
                 ("G", &l.rgb[1]),
                 ("B", &l.rgb[2]),
                 ("coverage", &l.coverage),
                 ("Z", &l.depth),
-            ] {
-                channels.push(AnyChannel::new(label, flat(data)));
-            }
-            exr::image::Layer::new(
-                (w, h),
-                LayerAttributes::named(name.as_str()),
-                Encoding::FAST_LOSSLESS,
-                AnyChannels::sort(channels),
-            )
+            ];
+            (name, channels)
         })
         .collect();
-    let image = Image::from_layers(ImageAttributes::new(IntegerBounds::from_dimensions((w, h))), exr_layers);
-    let mut buf = std::io::Cursor::new(vec![]);
-    image
-        .write()
-        .to_buffered(&mut buf)
-        .map_err(|e| crate::Error::Unsupported(format!("EXR encoding: {e}")))?;
-    Ok(buf.into_inner())
+    crate::io::multilayer_exr(&named)
 }

@@ -1,0 +1,241 @@
+//! One scene end to end: the instantaneous image (stage 1), the blurred image (stage 2, the
+//! paper's method), optionally the distribution-ray-traced reference with an error map and
+//! RMSE/PSNR against it; written as sRGB PNGs, one linear multi-layer OpenEXR file and a JSON
+//! summary. Everything is computed before the first file is written, and every file is written
+//! atomically, so a failure leaves no partial output.
+
+use crate::error::Result;
+use crate::io;
+use crate::process::{process, LayerReport, Settings};
+use crate::render::Renderer;
+use crate::scene::Scene;
+use ndarray::Array2;
+use std::path::Path;
+
+/// What to compute.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Time samples per sub-pixel sample of the reference (none: no reference).
+    pub reference: Option<u32>,
+    /// Seed of the reference's jitter.
+    pub seed: u64,
+    /// The processor's settings.
+    pub settings: Settings,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            reference: None,
+            seed: 1,
+            settings: Settings::default(),
+        }
+    }
+}
+
+/// Root-mean-square difference over every pixel and band.
+pub fn rmse(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (x, y) in a.iter().zip(b) {
+        for (p, q) in x.iter().zip(y.iter()) {
+            s += (p - q) * (p - q);
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt()
+}
+
+/// PSNR in dB for a peak of 1 (linear light): `20 log₁₀(1 / rmse)` (∞ for identical images).
+pub fn psnr(rmse: f64) -> f64 {
+    if rmse > 0.0 {
+        -20.0 * rmse.log10()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Per-pixel RMS difference over the bands.
+pub fn error_map(a: &[Array2<f64>], b: &[Array2<f64>]) -> Array2<f64> {
+    let (h, w) = a[0].dim();
+    Array2::from_shape_fn((h, w), |(y, x)| {
+        let s: f64 = a.iter().zip(b).map(|(p, q)| (p[[y, x]] - q[[y, x]]).powi(2)).sum();
+        (s / a.len() as f64).sqrt()
+    })
+}
+
+/// What a run produced, with its timings (seconds, wall clock, on all threads).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Rayon threads.
+    pub threads: usize,
+    /// Stage 1 (instantaneous render and samples) plus stage 2 (blur and merge).
+    pub seconds_paper: f64,
+    /// The reference (if any).
+    pub seconds_reference: Option<f64>,
+    /// Reference time samples.
+    pub reference_samples: Option<u32>,
+    /// RMSE of the blurred image against the reference.
+    pub rmse_blurred: Option<f64>,
+    /// PSNR of the blurred image against the reference, dB.
+    pub psnr_blurred: Option<f64>,
+    /// RMSE of the instantaneous image against the reference (what not blurring costs).
+    pub rmse_instantaneous: Option<f64>,
+    /// Per layer: how it was blurred.
+    pub layers: Vec<LayerSummary>,
+}
+
+/// A layer's line in the summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LayerSummary {
+    /// Object name (or "stationary").
+    pub name: String,
+    /// Space-variance figure, pixels.
+    pub variance: f64,
+    /// Regions (1: one PSF; more: piecewise space-invariant).
+    pub regions: usize,
+    /// Largest PSF size.
+    pub psf: (usize, usize),
+    /// Engines used.
+    pub engines: Vec<String>,
+    /// Image-path length, pixels.
+    pub travel: f64,
+}
+
+impl From<&LayerReport> for LayerSummary {
+    fn from(r: &LayerReport) -> Self {
+        LayerSummary {
+            name: r.name.clone(),
+            variance: r.variance,
+            regions: r.regions,
+            psf: r.psf_size,
+            engines: r.engines.clone(),
+            travel: r.travel,
+        }
+    }
+}
+
+/// The images of one run.
+#[derive(Debug, Clone)]
+pub struct Images {
+    /// Stage 1's image.
+    pub instantaneous: Vec<Array2<f64>>,
+    /// The paper's method.
+    pub blurred: Vec<Array2<f64>>,
+    /// Its time band (exposure fraction covered by moving layers).
+    pub time: Array2<f64>,
+    /// The stationary layer's depth.
+    pub depth: Array2<f64>,
+    /// The reference.
+    pub reference: Option<Vec<Array2<f64>>>,
+}
+
+/// Runs the scene without writing anything.
+pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Summary)> {
+    let start = std::time::Instant::now();
+    let p = process(scene, &opts.settings)?;
+    let seconds_paper = start.elapsed().as_secs_f64();
+    let reference = match opts.reference {
+        Some(n) => {
+            let start = std::time::Instant::now();
+            let r = Renderer::new(scene).render_reference(n, opts.seed)?;
+            Some((r, start.elapsed().as_secs_f64()))
+        }
+        None => None,
+    };
+    let blurred: Vec<Array2<f64>> = p.merged.rgb.to_vec();
+    let summary = Summary {
+        scene: name.to_string(),
+        width: scene.camera.width,
+        height: scene.camera.height,
+        threads: rayon::current_num_threads(),
+        seconds_paper,
+        seconds_reference: reference.as_ref().map(|r| r.1),
+        reference_samples: opts.reference,
+        rmse_blurred: reference.as_ref().map(|r| rmse(&blurred, &r.0)),
+        psnr_blurred: reference.as_ref().map(|r| psnr(rmse(&blurred, &r.0))),
+        rmse_instantaneous: reference.as_ref().map(|r| rmse(&p.instantaneous, &r.0)),
+        layers: p.reports.iter().map(LayerSummary::from).collect(),
+    };
+    Ok((
+        Images {
+            instantaneous: p.instantaneous,
+            blurred,
+            time: p.merged.time,
+            depth: p.layers[0].depth.clone(),
+            reference: reference.map(|r| r.0),
+        },
+        summary,
+    ))
+}
+
+fn png(bands: &[Array2<f64>], path: &Path) -> Result<Vec<u8>> {
+    io::picture_bytes(
+        &io::Picture {
+            bands: bands.to_vec(),
+            alpha: None,
+            encoding: io::Encoding::Srgb8,
+        },
+        path,
+    )
+}
+
+/// The largest error-map value shown as the brightest colour.
+pub const ERROR_MAP_MAX: f64 = 0.25;
+
+/// Writes a run's files into `dir`: `instantaneous.png`, `blurred.png`, and with a reference
+/// `reference.png` and `error.png` (per-pixel RMS error of the blurred image, black 0 → yellow
+/// [`ERROR_MAP_MAX`]); `render.exr` with layers `instantaneous`, `blurred` (R, G, B, `time`, `Z`)
+/// and `reference`, `error`; `summary.json`.
+pub fn write(dir: &Path, images: &Images, summary: &Summary) -> Result<()> {
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        (
+            "instantaneous.png".into(),
+            png(&images.instantaneous, Path::new("i.png"))?,
+        ),
+        ("blurred.png".into(), png(&images.blurred, Path::new("b.png"))?),
+    ];
+    let err = images.reference.as_ref().map(|r| error_map(&images.blurred, r));
+    let mut layers: Vec<(String, Vec<(&str, &Array2<f64>)>)> = vec![
+        (
+            "instantaneous".into(),
+            vec![
+                ("R", &images.instantaneous[0]),
+                ("G", &images.instantaneous[1]),
+                ("B", &images.instantaneous[2]),
+            ],
+        ),
+        (
+            "blurred".into(),
+            vec![
+                ("R", &images.blurred[0]),
+                ("G", &images.blurred[1]),
+                ("B", &images.blurred[2]),
+                ("time", &images.time),
+                ("Z", &images.depth),
+            ],
+        ),
+    ];
+    if let (Some(r), Some(e)) = (&images.reference, &err) {
+        files.push(("reference.png".into(), png(r, Path::new("r.png"))?));
+        files.push(("error.png".into(), io::error_png(e, ERROR_MAP_MAX)?));
+        layers.push(("reference".into(), vec![("R", &r[0]), ("G", &r[1]), ("B", &r[2])]));
+        layers.push(("error".into(), vec![("Y", e)]));
+    }
+    files.push(("render.exr".into(), io::multilayer_exr(&layers)?));
+    let json = serde_json::to_string_pretty(summary).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
+    files.push(("summary.json".into(), json.into_bytes()));
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    for (name, bytes) in files {
+        io::write_atomic(&dir.join(name), &bytes)?;
+    }
+    Ok(())
+}
