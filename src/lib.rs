@@ -15,6 +15,7 @@
 
 pub mod composite;
 pub mod convolve;
+pub mod demo;
 pub mod error;
 pub mod io;
 pub mod mesh;

@@ -25,11 +25,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the built-in default: the validation table and the MTF gallery, into --out.
+    /// The paper end to end: figures 4, 7 (a–d) and 8 (a–b) with references and error maps, the
+    /// validation table and the MTF gallery, into one folder with a Markdown page (README.md).
     Demo {
         /// Output folder.
-        #[arg(long, default_value = "reports")]
+        #[arg(long, default_value = "demo")]
         out: PathBuf,
+        /// A quarter of the resolution and 4 reference samples (the CI check).
+        #[arg(long)]
+        small: bool,
     },
     /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
     /// MTF gallery. Exit status 1 if any case fails.
@@ -260,7 +264,23 @@ fn run_validate(out: &Path) -> Result<bool> {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        Command::Demo { out } | Command::Validate { out } => Ok(if run_validate(&out)? {
+        Command::Demo { out, small } => {
+            let size = if small {
+                blurlab::demo::Size::SMALL
+            } else {
+                blurlab::demo::Size::FULL
+            };
+            let start = std::time::Instant::now();
+            let (_, passed) = blurlab::demo::run(&out, size)?;
+            println!(
+                "wrote {} ({:.1} s on {} threads)",
+                out.join("README.md").display(),
+                start.elapsed().as_secs_f64(),
+                rayon::current_num_threads()
+            );
+            Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Validate { out } => Ok(if run_validate(&out)? {
             ExitCode::SUCCESS
         } else {
             ExitCode::from(1)
@@ -394,7 +414,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let blurred = blur_picture(&picture, &kernel, boundary, engine.0, tolerance, explain)?;
             let bytes = io::picture_bytes(&blurred, &out)?;
             if let Some(dir) = &spectra {
-                write_spectra(dir, &picture, &psf, &blurred)?;
+                blurlab::demo::write_spectra(dir, &picture, &psf, &blurred)?;
             }
             io::write_atomic(&out, &bytes)?;
             println!("wrote {}", out.display());
@@ -678,32 +698,6 @@ fn blur_picture(
         alpha,
         encoding: p.encoding,
     })
-}
-
-/// Figure 4's panels: log-magnitude spectra of the image (luminance), of the PSF's transfer
-/// function, and of their product, on the image's grid; plus the blurred image.
-fn write_spectra(dir: &Path, picture: &io::Picture, psf: &psf::Psf, blurred: &io::Picture) -> Result<()> {
-    use blurlab::spectrum::Spectrum;
-    let lum = |bands: &[ndarray::Array2<f64>]| -> ndarray::Array2<f64> {
-        if bands.len() == 3 {
-            &bands[0] * 0.2126 + &bands[1] * 0.7152 + &bands[2] * 0.0722
-        } else {
-            bands[0].clone()
-        }
-    };
-    let l = lum(&picture.bands);
-    let (h, w) = l.dim();
-    let (kw, kh) = psf.size();
-    let (nx, ny) = (w.max(kw), h.max(kh));
-    let f = Spectrum::of_array(l.view(), nx, ny, 1.0).magnitude();
-    let hmag = Spectrum::of_array(psf.weights().view(), nx, ny, 1.0).magnitude();
-    let product = &f * &hmag;
-    io::write_atomic(&dir.join("image-spectrum.png"), &io::spectrum_png(&f)?)?;
-    io::write_atomic(&dir.join("psf-transfer.png"), &io::spectrum_png(&hmag)?)?;
-    io::write_atomic(&dir.join("product-spectrum.png"), &io::spectrum_png(&product)?)?;
-    let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
-    io::write_atomic(&dir.join("blurred-spectrum.png"), &io::spectrum_png(&blurred_lum)?)?;
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -1,0 +1,216 @@
+//! `blurlab demo`: the paper's figures end to end, measured, into one folder with a Markdown page.
+//!
+//! - Figure 4: the built-in test chart, its spectrum, that spectrum times the PSF's transfer
+//!   function, and the blurred chart.
+//! - Figure 7: the magnet and balls (a) instantaneous, (b) exposure `T`, (c) exposure `2T`, (d)
+//!   multiple exposure (five openings of `0.2T` every `0.4T` over `2T`).
+//! - Figure 8: the moving die and glass balls in a mirror, (a) instantaneous, (b) exposure `T`.
+//!
+//! Each blurred figure stands beside its distribution-ray-traced reference and the error map,
+//! with times and RMSE; then the validation table and the MTF gallery.
+
+use crate::error::Result;
+use crate::io;
+use crate::pipeline::{compute, Options, Summary};
+use crate::scene::Scene;
+use crate::shutter::ShutterSpec;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Demo size settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Size {
+    /// Image size divisor against the built-in scenes (1: 320 × 240).
+    pub divisor: u32,
+    /// Reference time samples.
+    pub reference: u32,
+}
+
+impl Size {
+    /// The default demo: full built-in resolution, 32 time samples per reference pixel.
+    pub const FULL: Size = Size {
+        divisor: 1,
+        reference: 32,
+    };
+    /// The CI demo: a quarter of the resolution, 4 time samples.
+    pub const SMALL: Size = Size {
+        divisor: 4,
+        reference: 4,
+    };
+}
+
+/// Figure 4's panels into `dir`: log-magnitude spectra (luminance) of the image, of the PSF's
+/// transfer function and of their product, on the image's grid, and of the blurred image.
+pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &crate::psf::Psf, blurred: &io::Picture) -> Result<()> {
+    use crate::spectrum::Spectrum;
+    let lum = |bands: &[ndarray::Array2<f64>]| -> ndarray::Array2<f64> {
+        if bands.len() == 3 {
+            &bands[0] * 0.2126 + &bands[1] * 0.7152 + &bands[2] * 0.0722
+        } else {
+            bands[0].clone()
+        }
+    };
+    let l = lum(&picture.bands);
+    let (h, w) = l.dim();
+    let (kw, kh) = psf.size();
+    let (nx, ny) = (w.max(kw), h.max(kh));
+    let f = Spectrum::of_array(l.view(), nx, ny, 1.0).magnitude();
+    let hmag = Spectrum::of_array(psf.weights().view(), nx, ny, 1.0).magnitude();
+    let product = &f * &hmag;
+    io::write_atomic(&dir.join("image-spectrum.png"), &io::spectrum_png(&f)?)?;
+    io::write_atomic(&dir.join("psf-transfer.png"), &io::spectrum_png(&hmag)?)?;
+    io::write_atomic(&dir.join("product-spectrum.png"), &io::spectrum_png(&product)?)?;
+    let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
+    io::write_atomic(&dir.join("blurred-spectrum.png"), &io::spectrum_png(&blurred_lum)?)?;
+    Ok(())
+}
+
+fn figure4(dir: &Path, size: Size) -> Result<String> {
+    let side = (256 / size.divisor as usize).max(32);
+    let chart = io::test_chart(side, io::Encoding::Srgb8);
+    let spec = "uniform:length=16,angle=30";
+    let model = crate::spec::Model::from_specs(&[spec])?;
+    let psf = crate::psf::build(&model, &crate::psf::Options::default())?;
+    let kernel = crate::convolve::Kernel::from_psf(&psf)?;
+    let costs = crate::convolve::planner::Costs::load_or_default();
+    let (bands, plan) = crate::convolve::convolve_auto(
+        &chart.bands,
+        &kernel,
+        crate::convolve::Boundary::Reflect,
+        None,
+        5e-6,
+        &costs,
+    )?;
+    let blurred = io::Picture {
+        bands,
+        alpha: None,
+        encoding: io::Encoding::Srgb8,
+    };
+    let fig = dir.join("fig4");
+    std::fs::create_dir_all(&fig).map_err(|e| crate::Error::Io {
+        path: fig.clone(),
+        message: e.to_string(),
+    })?;
+    io::write_atomic(&fig.join("original.png"), &io::picture_bytes(&chart, Path::new("o.png"))?)?;
+    io::write_atomic(&fig.join("blurred.png"), &io::picture_bytes(&blurred, Path::new("b.png"))?)?;
+    write_spectra(&fig, &chart, &psf, &blurred)?;
+    Ok(format!(
+        "## Figure 4: blurring in the frequency domain\n\nThe built-in test chart ({side}×{side}), PSF \
+         `{spec}` (engine `{}`).\n\n| original | its spectrum | × the PSF's transfer function | blurred | \
+         blurred's spectrum |\n|---|---|---|---|---|\n| ![](fig4/original.png) | ![](fig4/image-spectrum.png) | \
+         ![](fig4/product-spectrum.png) | ![](fig4/blurred.png) | ![](fig4/blurred-spectrum.png) |\n\nThe \
+         transfer function alone: ![](fig4/psf-transfer.png)\n\n",
+        plan.choice.name()
+    ))
+}
+
+fn shutter(json: serde_json::Value) -> Result<ShutterSpec> {
+    serde_json::from_value(json).map_err(|e| crate::Error::Unsupported(format!("built-in shutter: {e}")))
+}
+
+/// One blurred figure: run, write into `dir/<key>/`, and return its table row.
+fn panel(dir: &Path, key: &str, title: &str, scene: &Scene, size: Size, bar: &crate::progress::Bar) -> Result<(String, Summary)> {
+    let opts = Options {
+        reference: Some(size.reference),
+        ..Options::default()
+    };
+    let (images, summary) = compute(scene, key, &opts)?;
+    crate::pipeline::write(&dir.join(key), &images, &summary)?;
+    bar.inc(1);
+    let row = format!(
+        "| {title} | ![]({key}/instantaneous.png) | ![]({key}/blurred.png) | ![]({key}/reference.png) | \
+         ![]({key}/error.png) | {:.2} s | {:.2} s | {:.4} ({:.1} dB) | {:.4} |\n",
+        summary.seconds_paper,
+        summary.seconds_reference.unwrap_or(f64::NAN),
+        summary.rmse_blurred.unwrap_or(f64::NAN),
+        summary.psnr_blurred.unwrap_or(f64::NAN),
+        summary.rmse_instantaneous.unwrap_or(f64::NAN),
+    );
+    Ok((row, summary))
+}
+
+fn scaled(name: &str, size: Size) -> Result<Scene> {
+    let mut s = Scene::load_or_builtin(Path::new(name))?;
+    s.camera.width = (s.camera.width / size.divisor).max(8);
+    s.camera.height = (s.camera.height / size.divisor).max(8);
+    Ok(s)
+}
+
+/// Writes the whole demo into `dir` and returns the Markdown page's text (also written as
+/// `dir/README.md`) and whether every validation case passed.
+pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
+    let start = std::time::Instant::now();
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let mut md = String::from(
+        "# blurlab demo: Potmesil & Chakravarty (1983), end to end\n\nRegenerate with `cargo run --release -- demo`. \
+         Every blurred image (the paper's method: one instantaneous render, per-object PSFs from the projected \
+         paths, convolution, time-and-depth merge) stands beside a distribution-ray-traced reference and the \
+         per-pixel RMS error (black 0 → yellow 0.25, linear light). Times are wall clock on this machine.\n\n",
+    );
+    md += &figure4(dir, size)?;
+    let bar = crate::progress::Bar::new(6, "demo");
+    let header = "| panel | instantaneous | paper's method | reference | error | paper's time | reference time | \
+                  RMSE (PSNR) | RMSE if not blurred |\n|---|---|---|---|---|---|---|---|---|\n";
+    // Figure 7.
+    let mut fig7 = scaled("fig7", size)?;
+    let mut rows = String::new();
+    let (row, _) = panel(dir, "fig7b", "(b) exposure T", &fig7, size, &bar)?;
+    rows += &row;
+    fig7.shutter = shutter(serde_json::json!({"kind": "box", "start": 0.0, "length": 2.0}))?;
+    let (row, _) = panel(dir, "fig7c", "(c) exposure 2T", &fig7, size, &bar)?;
+    rows += &row;
+    fig7.shutter = shutter(serde_json::json!({"kind": "multi", "count": 5, "period": 0.4, "open": 0.2}))?;
+    let (row, _) = panel(dir, "fig7d", "(d) multiple exposure", &fig7, size, &bar)?;
+    rows += &row;
+    let _ = write!(
+        md,
+        "## Figure 7: a magnet and ten balls accelerating toward it\n\n(a) the instantaneous image is the \
+         second column of every row. {}×{}, reference {} time samples per pixel.\n\n{header}{rows}\n",
+        fig7.camera.width, fig7.camera.height, size.reference
+    );
+    // Figure 8.
+    let fig8 = scaled("fig8", size)?;
+    let (row, _) = panel(dir, "fig8b", "(b) exposure T", &fig8, size, &bar)?;
+    let _ = write!(
+        md,
+        "## Figure 8: a moving die and three glass balls in a mirror\n\n(a) instantaneous: second column. The \
+         reflections and refractions of each moving object are blurred with that object's PSF (its `gain` \
+         and `loss` bands).\n\n{header}{row}\n"
+    );
+    // The two scenes with known closed form and known failure.
+    let mut rows = String::new();
+    for (name, title) in [("disc", "disc (closed form)"), ("crossing", "crossing (depth order changes)")] {
+        let s = scaled(name, size)?;
+        let (row, _) = panel(dir, name, title, &s, size, &bar)?;
+        rows += &row;
+    }
+    let _ = write!(
+        md,
+        "## Where the method is exact and where it is not\n\n{header}{rows}\n`crossing`: two balls whose \
+         depth order changes during the exposure; each layer has one mean depth, so the merge cannot \
+         change their order mid-exposure (the paper's known limitation).\n\n"
+    );
+    // Validation and MTF gallery.
+    let results = crate::validate::run_all()?;
+    let vdir = dir.join("validation");
+    crate::validate::write_reports(&vdir, &results)?;
+    let passed = results.iter().filter(|r| r.passed()).count();
+    let _ = write!(
+        md,
+        "## PSF validation and MTF gallery\n\n{passed} of {} cases pass: [validation table](validation/validation.md), \
+         [MTF gallery](validation/mtf-gallery.md).\n\n{}\n",
+        results.len(),
+        crate::validate::report(&results)
+    );
+    let _ = writeln!(
+        md,
+        "Demo wall time: {:.1} s on {} threads.",
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    io::write_atomic(&dir.join("README.md"), md.as_bytes())?;
+    Ok((md, passed == results.len()))
+}
