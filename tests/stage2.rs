@@ -1,0 +1,194 @@
+//! Stage 2: the time-and-depth merge rules on hand-built layers, the layers' exact decomposition
+//! of the instantaneous image, the paper's method against the reference within a derived bound,
+//! the end-to-end command, the demo, and bad input.
+
+use blurlab::composite::{merge, Blurred};
+use blurlab::scene::Scene;
+use ndarray::Array2;
+use std::path::Path;
+
+fn one(v: f64) -> Array2<f64> {
+    Array2::from_elem((1, 1), v)
+}
+
+fn layer(rgb: f64, time: f64, depth: f64) -> Blurred {
+    Blurred {
+        rgb: [one(rgb), one(rgb), one(rgb)],
+        time: one(time),
+        depth: one(depth),
+        gain: [one(0.0), one(0.0), one(0.0)],
+        loss: [one(0.0), one(0.0), one(0.0)],
+    }
+}
+
+#[test]
+fn merge_rule_1_a_moving_surface_behind_the_stationary_one_contributes_nothing() {
+    let s = layer(0.6, 1.0, 5.0);
+    let m = merge(&s, &[layer(0.4, 0.5, 7.0)]);
+    assert_eq!(m.rgb[0][[0, 0]], 0.6);
+    assert_eq!(m.time[[0, 0]], 0.0);
+}
+
+#[test]
+fn merge_rule_2_moving_surfaces_in_front_reduce_the_stationary_weight_by_their_time() {
+    let s = layer(0.6, 1.0, 5.0);
+    // Two layers in front, 0.3 and 0.2 of the exposure, premultiplied colours 0.15 and 0.1.
+    let m = merge(&s, &[layer(0.15, 0.3, 3.0), layer(0.1, 0.2, 4.0)]);
+    assert!((m.rgb[1][[0, 0]] - (0.5 * 0.6 + 0.15 + 0.1)).abs() < 1e-15);
+    assert!((m.time[[0, 0]] - 0.5).abs() < 1e-15);
+    // The background (infinite depth) is behind everything.
+    let bg = layer(0.2, 1.0, f64::INFINITY);
+    let m = merge(&bg, &[layer(0.15, 0.3, 3.0)]);
+    assert!((m.rgb[2][[0, 0]] - (0.7 * 0.2 + 0.15)).abs() < 1e-15);
+}
+
+#[test]
+fn merge_rule_3_times_past_the_exposure_scale_the_moving_layers_down_together() {
+    let s = layer(0.6, 1.0, 5.0);
+    let m = merge(&s, &[layer(0.4, 0.8, 3.0), layer(0.3, 0.6, 2.0)]);
+    // Σ α = 1.4: stationary invisible, both layers × 1/1.4.
+    assert!((m.rgb[0][[0, 0]] - (0.4 + 0.3) / 1.4).abs() < 1e-15);
+    assert_eq!(m.time[[0, 0]], 1.0);
+    // A layer behind does not count towards the sum.
+    let m = merge(&s, &[layer(0.4, 0.8, 3.0), layer(0.3, 0.6, 9.0)]);
+    assert!((m.rgb[0][[0, 0]] - (0.2 * 0.6 + 0.4)).abs() < 1e-15);
+}
+
+#[test]
+fn merge_losses_never_remove_more_light_than_is_left() {
+    let s = layer(0.5, 1.0, 5.0);
+    let mut a = layer(0.0, 0.0, f64::INFINITY);
+    a.loss = [one(0.4), one(0.4), one(0.4)];
+    a.gain = [one(0.05), one(0.05), one(0.05)];
+    let b = a.clone();
+    // Two shadows each taking 0.4 of the 0.5 there: capped at 0.5; the gains still add.
+    let m = merge(&s, &[a.clone(), b]);
+    assert!((m.rgb[0][[0, 0]] - 0.1).abs() < 1e-15);
+    // One shadow: 0.5 − 0.4 + 0.05.
+    let m = merge(&s, &[a]);
+    assert!((m.rgb[0][[0, 0]] - 0.15).abs() < 1e-15);
+}
+
+fn unblurred(l: &blurlab::samples::Layer) -> Blurred {
+    Blurred {
+        rgb: l.rgb.clone(),
+        time: l.coverage.clone(),
+        depth: l.depth.clone(),
+        gain: l.gain.clone(),
+        loss: l.loss.clone(),
+    }
+}
+
+#[test]
+fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
+    // With one sample per pixel every pixel is wholly in one layer, so the merge of the layers
+    // before blurring must reproduce the instantaneous image up to rounding: hidden samples,
+    // reflections (gain/loss) and moving shadows included.
+    for name in ["fig7", "fig8", "crossing", "moving"] {
+        let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
+        s.camera.width = 80;
+        s.camera.height = 60;
+        let r = blurlab::render::Renderer::new(&s);
+        let inst = r.render();
+        let moving: Vec<bool> = s.objects.iter().map(|o| o.moves()).collect();
+        let layers = blurlab::samples::layers(&r.samples().unwrap(), &moving, 80, 60);
+        let b: Vec<Blurred> = layers.iter().map(unblurred).collect();
+        let m = merge(&b[0], &b[1..]);
+        for k in 0..3 {
+            let gap = m.rgb[k].iter().zip(inst[k].iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap < 1e-12, "{name}: band {k} off by {gap}");
+        }
+    }
+}
+
+#[test]
+fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
+    // `disc`: one object, no occlusion change, uniform horizontal image motion of L pixels, one
+    // sample per pixel. Along a pixel row the disc is an interval; the reference at a pixel is
+    // the time fraction its centre spends inside, the paper's method sums kernel cells K_k
+    // times the instantaneous image at integer offsets. They differ only in the (at most two)
+    // cells holding an end of the interval, each by at most max K_k ≤ 1/L (box shutter, uniform
+    // speed): |paper − exact| ≤ 2/L. The reference is within 2/N of exact (stratified time
+    // samples, see the renderer tests), and the planner's FFT tolerance adds 5e-6.
+    let s = Scene::load_or_builtin(Path::new("disc")).unwrap();
+    let p = blurlab::process::process(&s, &blurlab::process::Settings::default()).unwrap();
+    let l = p.reports[1].travel;
+    assert_eq!(p.reports[1].regions, 1, "one PSF: the disc's motion is space-invariant");
+    let n = 64;
+    let reference = blurlab::render::Renderer::new(&s).render_reference(n, 5).unwrap();
+    let bound = 2.0 / l + 2.0 / n as f64 + 5e-6;
+    let worst = |img: &[Array2<f64>]| {
+        img[0]
+            .iter()
+            .zip(reference[0].iter())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let paper = worst(&p.merged.rgb);
+    assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
+    // The bound has teeth: not blurring at all is far outside it.
+    assert!(worst(&p.instantaneous) > 4.0 * bound);
+    // And the paper's method conserves the disc's light exactly (the PSF sums to 1).
+    let e0: f64 = p.instantaneous[0].sum();
+    let e1: f64 = p.merged.rgb[0].sum();
+    assert!((e0 - e1).abs() < 1e-6 * e0, "{e0} vs {e1}");
+}
+
+fn blurlab_cmd(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
+    let dir = std::env::temp_dir().join(format!("blurlab-stage2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "disc").unwrap().2;
+    let scene = dir.join("disc.toml");
+    std::fs::write(&scene, src.replace("width = 160", "width = 40").replace("height = 120", "height = 30")).unwrap();
+    let out = dir.join("run");
+    let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--reference", "8"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["instantaneous.png", "blurred.png", "reference.png", "error.png", "render.exr", "summary.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["rmse_blurred"].as_f64().unwrap() < summary["rmse_instantaneous"].as_f64().unwrap());
+    let exr = exr::prelude::read_all_flat_layers_from_file(out.join("render.exr")).unwrap();
+    let names: Vec<String> = exr.layer_data.iter().map(|l| l.attributes.layer_name.as_ref().unwrap().to_string()).collect();
+    assert_eq!(names, ["instantaneous", "blurred", "reference", "error"]);
+    // Zero exposure and a bad reference count: exit 2, field named, nothing written.
+    std::fs::write(&scene, src.replace("length = 1.0", "length = 0.0")).unwrap();
+    let bad = dir.join("bad");
+    let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shutter"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!bad.exists());
+    let o = blurlab_cmd(&["render", "disc", "--out", bad.to_str().unwrap(), "--reference", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+    // Nothing moving: a clearly stated trivial result, the blurred image is the instant.
+    let still = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "whitted").unwrap().2;
+    std::fs::write(&scene, still.replace("width = 320", "width = 32").replace("height = 240", "height = 24")).unwrap();
+    let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("nothing moves"));
+    assert_eq!(std::fs::read(out.join("instantaneous.png")).unwrap(), std::fs::read(out.join("blurred.png")).unwrap());
+}
+
+#[test]
+fn the_demo_runs_small_and_writes_its_page() {
+    let dir = std::env::temp_dir().join(format!("blurlab-demo-{}", std::process::id()));
+    let o = blurlab_cmd(&["demo", "--small", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    for needle in ["Figure 4", "Figure 7", "(d) multiple exposure", "Figure 8", "crossing", "PSF validation"] {
+        assert!(md.contains(needle), "{needle}");
+    }
+    for f in ["fig4/original.png", "fig4/product-spectrum.png", "fig7b/blurred.png", "fig7d/reference.png", "fig8b/error.png", "validation/validation.md"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+}
