@@ -74,7 +74,7 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
             let scale = if total > 1.0 { 1.0 / total } else { 1.0 };
             // Rule 2: the stationary surface keeps the rest of the exposure.
             let keep = (1.0 - total).max(0.0);
-            for k in 0..3 {
+            for (k, band) in rgb.iter_mut().enumerate() {
                 let kept = keep * stationary.rgb[k][[y, x]];
                 let loss: f64 = moving.iter().map(|l| l.loss[k][[y, x]].max(0.0)).sum();
                 let mut v = kept - loss.min(kept.max(0.0));
@@ -84,7 +84,7 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
                     }
                     v += l.gain[k][[y, x]].max(0.0);
                 }
-                rgb[k][[y, x]] = v;
+                band[[y, x]] = v;
             }
             time[[y, x]] = (total * scale).min(1.0);
         }

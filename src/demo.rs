@@ -91,8 +91,14 @@ fn figure4(dir: &Path, size: Size) -> Result<String> {
         path: fig.clone(),
         message: e.to_string(),
     })?;
-    io::write_atomic(&fig.join("original.png"), &io::picture_bytes(&chart, Path::new("o.png"))?)?;
-    io::write_atomic(&fig.join("blurred.png"), &io::picture_bytes(&blurred, Path::new("b.png"))?)?;
+    io::write_atomic(
+        &fig.join("original.png"),
+        &io::picture_bytes(&chart, Path::new("o.png"))?,
+    )?;
+    io::write_atomic(
+        &fig.join("blurred.png"),
+        &io::picture_bytes(&blurred, Path::new("b.png"))?,
+    )?;
     write_spectra(&fig, &chart, &psf, &blurred)?;
     Ok(format!(
         "## Figure 4: blurring in the frequency domain\n\nThe built-in test chart ({side}×{side}), PSF \
@@ -109,7 +115,14 @@ fn shutter(json: serde_json::Value) -> Result<ShutterSpec> {
 }
 
 /// One blurred figure: run, write into `dir/<key>/`, and return its table row.
-fn panel(dir: &Path, key: &str, title: &str, scene: &Scene, size: Size, bar: &crate::progress::Bar) -> Result<(String, Summary)> {
+fn panel(
+    dir: &Path,
+    key: &str,
+    title: &str,
+    scene: &Scene,
+    size: Size,
+    bar: &crate::progress::Bar,
+) -> Result<(String, Summary)> {
     let opts = Options {
         reference: Some(size.reference),
         ..Options::default()
@@ -182,7 +195,10 @@ pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
     );
     // The two scenes with known closed form and known failure.
     let mut rows = String::new();
-    for (name, title) in [("disc", "disc (closed form)"), ("crossing", "crossing (depth order changes)")] {
+    for (name, title) in [
+        ("disc", "disc (closed form)"),
+        ("crossing", "crossing (depth order changes)"),
+    ] {
         let s = scaled(name, size)?;
         let (row, _) = panel(dir, name, title, &s, size, &bar)?;
         rows += &row;

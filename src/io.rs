@@ -82,9 +82,12 @@ pub fn error_png(values: &ndarray::Array2<f64>, max: f64) -> Result<Vec<u8>> {
     encode_png(&img)
 }
 
+/// A named EXR layer: its name and its `(channel name, band)` pairs.
+pub type NamedLayer<'a> = (String, Vec<(&'a str, &'a ndarray::Array2<f64>)>);
+
 /// One multi-layer OpenEXR file (f32): each `(layer name, [(channel name, band)])`, readable by
 /// any OpenEXR tool. All bands must have one size.
-pub fn multilayer_exr(layers: &[(String, Vec<(&str, &ndarray::Array2<f64>)>)]) -> crate::Result<Vec<u8>> {
+pub fn multilayer_exr(layers: &[NamedLayer]) -> crate::Result<Vec<u8>> {
     use exr::prelude::*;
     let (h, w) = layers
         .first()

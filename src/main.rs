@@ -453,9 +453,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     return Err(Error::invalid("reference", n, "1..=4096 time samples"));
                 }
             }
-            let is_image = out.as_ref().and_then(|o| o.extension()).is_some_and(|e| {
-                e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr")
-            });
+            let is_image = out
+                .as_ref()
+                .and_then(|o| o.extension())
+                .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
             if !is_image {
                 let limits = blurlab::scene::Limits { max_resolution };
                 let name = scene
@@ -489,7 +490,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
                             l.name,
                             l.travel,
                             l.variance,
-                            if l.regions == 1 { "one PSF".to_string() } else { format!("{} regional PSFs", l.regions) },
+                            if l.regions == 1 {
+                                "one PSF".to_string()
+                            } else {
+                                format!("{} regional PSFs", l.regions)
+                            },
                             l.psf.0,
                             l.psf.1,
                             l.engines.join(", ")

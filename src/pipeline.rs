@@ -201,7 +201,7 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary) -> Result<()> {
         ("blurred.png".into(), png(&images.blurred, Path::new("b.png"))?),
     ];
     let err = images.reference.as_ref().map(|r| error_map(&images.blurred, r));
-    let mut layers: Vec<(String, Vec<(&str, &Array2<f64>)>)> = vec![
+    let mut layers: Vec<crate::io::NamedLayer> = vec![
         (
             "instantaneous".into(),
             vec![

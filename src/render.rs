@@ -603,13 +603,7 @@ impl<'a> Renderer<'a> {
                 origin: lifted,
                 dir: normalise(reflect(ray.dir, n)),
             };
-            self.walk(
-                &r,
-                depth - 1,
-                poses,
-                child(SampleKind::Reflected, weight * kr),
-                visit,
-            );
+            self.walk(&r, depth - 1, poses, child(SampleKind::Reflected, weight * kr), visit);
         }
     }
 
@@ -674,9 +668,8 @@ impl<'a> Renderer<'a> {
                                 let radiance = still.trace(&r, levels, &still_poses);
                                 let behind = still.nearest(&r, &still_poses);
                                 let depth = if nd.direct {
-                                    behind.map_or(f64::INFINITY, |(_, h)| {
-                                        self.depth_of(add(r.origin, scale(r.dir, h.t)))
-                                    })
+                                    behind
+                                        .map_or(f64::INFINITY, |(_, h)| self.depth_of(add(r.origin, scale(r.dir, h.t))))
                                 } else {
                                     nd.depth
                                 };
@@ -729,11 +722,38 @@ impl<'a> Renderer<'a> {
     /// thread count. The camera is placed at each sample's time; with a thin lens each sample
     /// also takes its own aperture point (two more hashes, concentric disc map).
     pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::Result<Vec<Array2<f64>>> {
+        self.integrate(time_samples, seed, "reference", |ray, poses| {
+            self.trace(ray, self.scene.max_depth, poses)
+        })
+    }
+
+    /// The true time band: per pixel, the fraction of the exposure (and of the pixel) in which
+    /// the primary surface is a moving object, estimated with the same time samples as
+    /// [`Renderer::render_reference`]. The yardstick for the paper's time band, and how the
+    /// speed-against-error report tells covered from revealed background.
+    pub fn moving_coverage(&self, time_samples: u32, seed: u64) -> crate::Result<Array2<f64>> {
+        let bands = self.integrate(time_samples, seed, "coverage", |ray, poses| {
+            let hit = self.nearest(ray, poses).is_some_and(|(i, _)| self.moving[i]);
+            [if hit { 1.0 } else { 0.0 }, 0.0, 0.0]
+        })?;
+        Ok(bands.into_iter().next().expect("three bands"))
+    }
+
+    /// Averages `f(primary ray, poses)` over every pixel's sub-pixel positions and stratified,
+    /// shutter-weighted, seeded time samples (and lens points), as documented on
+    /// [`Renderer::render_reference`].
+    fn integrate(
+        &self,
+        time_samples: u32,
+        seed: u64,
+        label: &str,
+        f: impl Fn(&Ray, &[Rigid]) -> V + Sync,
+    ) -> crate::Result<Vec<Array2<f64>>> {
         let shutter = self.scene.exposure()?;
         let n = self.scene.camera.samples as usize;
         let nt = time_samples.max(1) as usize;
         let w = self.scene.camera.width as u64;
-        Ok(self.per_pixel("reference", |i, j| {
+        Ok(self.per_pixel(label, |i, j| {
             let mut acc = [0.0; 3];
             for s in 0..n * n {
                 let (x, y) = (
@@ -752,7 +772,7 @@ impl<'a> Renderer<'a> {
                         ]
                     });
                     let ray = self.ray_from(&self.frame(t), x, y, lens);
-                    acc = add(acc, self.trace(&ray, self.scene.max_depth, &self.poses(t)));
+                    acc = add(acc, f(&ray, &self.poses(t)));
                 }
             }
             scale(acc, 1.0 / (n * n * nt) as f64)

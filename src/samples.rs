@@ -57,8 +57,8 @@ pub struct Layer {
     /// Coverage before blurring (the paper's time band divided by the exposure length): the
     /// fraction of the pixel's sub-pixel samples whose primary surface belongs to the layer.
     pub coverage: Array2<f64>,
-    /// Mean depth of the layer's primary samples (infinite where the layer is empty or sees the
-    /// background).
+    /// Mean depth of the layer's primary samples that hit a surface (infinite where the layer is
+    /// empty or sees only the background), so a silhouette pixel has its surface's depth.
     pub depth: Array2<f64>,
     /// Light the object adds to stationary surfaces that show it indirectly (its reflections in
     /// a still mirror, its image through still glass). Blurred with the object's PSF and added
@@ -101,11 +101,14 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
         Gain,
         Loss,
     }
+    // Depth is averaged over the primary samples that hit a surface (the background has none).
+    let mut depth_weights = vec![Array2::<f64>::zeros((height, width)); out.len()];
     for s in samples {
         let (x, y) = (s.x as usize, s.y as usize);
         let moving_caster = s.object.is_some_and(|o| moving.get(o).copied().unwrap_or(false));
         let mut add = |slot: usize, into: Into, counts: bool| {
             let l = &mut out[slot];
+            let depth_weight = &mut depth_weights[slot];
             for k in 0..3 {
                 match into {
                     Into::Colour => l.rgb[k][[y, x]] += s.rgb[k],
@@ -115,7 +118,10 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             }
             if counts {
                 l.coverage[[y, x]] += s.weight;
-                l.depth[[y, x]] += s.weight * s.depth;
+                if s.depth.is_finite() {
+                    l.depth[[y, x]] += s.weight * s.depth;
+                    depth_weight[[y, x]] += s.weight;
+                }
             }
         };
         match (s.kind, s.layer) {
@@ -138,14 +144,9 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             (_, layer) => add(slot(layer), Into::Gain, false),
         }
     }
-    for l in out.iter_mut() {
-        // Background samples have infinite depth; 0 · ∞ is avoided by the guard.
-        ndarray::Zip::from(&mut l.depth).and(&l.coverage).for_each(|d, &c| {
-            *d = if c > 0.0 && d.is_finite() {
-                *d / c
-            } else {
-                f64::INFINITY
-            }
+    for (l, dw) in out.iter_mut().zip(&depth_weights) {
+        ndarray::Zip::from(&mut l.depth).and(dw).for_each(|d, &w| {
+            *d = if w > 0.0 { *d / w } else { f64::INFINITY };
         });
     }
     out
@@ -176,7 +177,7 @@ pub fn to_csv(samples: &[Sample]) -> String {
 /// `stationary` or `object-<id>`, with channels `R`, `G`, `B`, `coverage` and `Z` (depth; +inf
 /// where empty). Readable by any OpenEXR tool (e.g. `exrheader`, Nuke, Blender).
 pub fn layers_exr(layers: &[Layer]) -> crate::Result<Vec<u8>> {
-    let named: Vec<(String, Vec<(&str, &Array2<f64>)>)> = layers
+    let named: Vec<crate::io::NamedLayer> = layers
         .iter()
         .map(|l| {
             let name = l.object.map_or("stationary".to_string(), |o| format!("object-{o}"));

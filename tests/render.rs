@@ -458,7 +458,10 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
         );
     }
     let csv = blurlab::samples::to_csv(&samples);
-    assert!(csv.starts_with("kind,x,y,r,g,b,depth,object,weight,layer,direct\n") && csv.lines().count() == samples.len() + 1);
+    assert!(
+        csv.starts_with("kind,x,y,r,g,b,depth,object,weight,layer,direct\n")
+            && csv.lines().count() == samples.len() + 1
+    );
 }
 
 #[test]

@@ -94,8 +94,12 @@ fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
         let layers = blurlab::samples::layers(&r.samples().unwrap(), &moving, 80, 60);
         let b: Vec<Blurred> = layers.iter().map(unblurred).collect();
         let m = merge(&b[0], &b[1..]);
-        for k in 0..3 {
-            let gap = m.rgb[k].iter().zip(inst[k].iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        for (k, band) in inst.iter().enumerate() {
+            let gap = m.rgb[k]
+                .iter()
+                .zip(band.iter())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             assert!(gap < 1e-12, "{name}: band {k} off by {gap}");
         }
     }
@@ -126,6 +130,38 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     };
     let paper = worst(&p.merged.rgb);
     assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
+    // Against the closed form itself (the chord of the image circle through each pixel centre,
+    // over the motion length): the same argument without the reference's 2/N.
+    let r = blurlab::render::Renderer::new(&s);
+    let blurlab::scene::Shape::Disc { centre, radius, .. } = s.objects[0].shape else {
+        panic!("disc")
+    };
+    let c0 = r.project(centre).unwrap();
+    let rim = r.project([centre[0] + radius, centre[1], centre[2]]).unwrap();
+    let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
+    let dx = r
+        .project_from(&r.frame(1.0), s.objects[0].pose(1.0).apply(centre))
+        .unwrap()[0]
+        - c0[0];
+    let exact = Array2::from_shape_fn(p.merged.rgb[0].dim(), |(j, i)| {
+        let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
+        let h2 = rad * rad - (y - c0[1]).powi(2);
+        if h2 <= 0.0 {
+            return 0.0;
+        }
+        let (lo, hi) = ((x - c0[0] - h2.sqrt()) / dx, (x - c0[0] + h2.sqrt()) / dx);
+        (hi.min(1.0) - lo.max(0.0)).max(0.0)
+    });
+    let closed = p.merged.rgb[0]
+        .iter()
+        .zip(exact.iter())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        closed <= 2.0 / l + 5e-6,
+        "against the closed form: {closed} > {}",
+        2.0 / l
+    );
     // The bound has teeth: not blurring at all is far outside it.
     assert!(worst(&p.instantaneous) > 4.0 * bound);
     // And the paper's method conserves the disc's light exactly (the PSF sums to 1).
@@ -148,35 +184,71 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
     std::fs::create_dir_all(&dir).unwrap();
     let src = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "disc").unwrap().2;
     let scene = dir.join("disc.toml");
-    std::fs::write(&scene, src.replace("width = 160", "width = 40").replace("height = 120", "height = 30")).unwrap();
+    std::fs::write(
+        &scene,
+        src.replace("width = 160", "width = 40")
+            .replace("height = 120", "height = 30"),
+    )
+    .unwrap();
     let out = dir.join("run");
-    let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--reference", "8"]);
+    let o = blurlab_cmd(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--reference",
+        "8",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["instantaneous.png", "blurred.png", "reference.png", "error.png", "render.exr", "summary.json"] {
+    for f in [
+        "instantaneous.png",
+        "blurred.png",
+        "reference.png",
+        "error.png",
+        "render.exr",
+        "summary.json",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["rmse_blurred"].as_f64().unwrap() < summary["rmse_instantaneous"].as_f64().unwrap());
     let exr = exr::prelude::read_all_flat_layers_from_file(out.join("render.exr")).unwrap();
-    let names: Vec<String> = exr.layer_data.iter().map(|l| l.attributes.layer_name.as_ref().unwrap().to_string()).collect();
+    let names: Vec<String> = exr
+        .layer_data
+        .iter()
+        .map(|l| l.attributes.layer_name.as_ref().unwrap().to_string())
+        .collect();
     assert_eq!(names, ["instantaneous", "blurred", "reference", "error"]);
     // Zero exposure and a bad reference count: exit 2, field named, nothing written.
     std::fs::write(&scene, src.replace("length = 1.0", "length = 0.0")).unwrap();
     let bad = dir.join("bad");
     let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("shutter"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("shutter"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(!bad.exists());
     let o = blurlab_cmd(&["render", "disc", "--out", bad.to_str().unwrap(), "--reference", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!bad.exists());
     // Nothing moving: a clearly stated trivial result, the blurred image is the instant.
     let still = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "whitted").unwrap().2;
-    std::fs::write(&scene, still.replace("width = 320", "width = 32").replace("height = 240", "height = 24")).unwrap();
+    std::fs::write(
+        &scene,
+        still
+            .replace("width = 320", "width = 32")
+            .replace("height = 240", "height = 24"),
+    )
+    .unwrap();
     let o = blurlab_cmd(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("nothing moves"));
-    assert_eq!(std::fs::read(out.join("instantaneous.png")).unwrap(), std::fs::read(out.join("blurred.png")).unwrap());
+    assert_eq!(
+        std::fs::read(out.join("instantaneous.png")).unwrap(),
+        std::fs::read(out.join("blurred.png")).unwrap()
+    );
 }
 
 #[test]
@@ -185,10 +257,60 @@ fn the_demo_runs_small_and_writes_its_page() {
     let o = blurlab_cmd(&["demo", "--small", "--out", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(dir.join("README.md")).unwrap();
-    for needle in ["Figure 4", "Figure 7", "(d) multiple exposure", "Figure 8", "crossing", "PSF validation"] {
+    for needle in [
+        "Figure 4",
+        "Figure 7",
+        "(d) multiple exposure",
+        "Figure 8",
+        "crossing",
+        "PSF validation",
+    ] {
         assert!(md.contains(needle), "{needle}");
     }
-    for f in ["fig4/original.png", "fig4/product-spectrum.png", "fig7b/blurred.png", "fig7d/reference.png", "fig8b/error.png", "validation/validation.md"] {
+    for f in [
+        "fig4/original.png",
+        "fig4/product-spectrum.png",
+        "fig7b/blurred.png",
+        "fig7d/reference.png",
+        "fig8b/error.png",
+        "validation/validation.md",
+    ] {
         assert!(dir.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
+    // Whitted's still life: nothing moves but the camera, so only the stationary layer is
+    // blurred, by regions (parallax makes it space-variant), and the paper's method lands much
+    // nearer the reference than the instantaneous image does. Then the same with a thin lens
+    // focused behind the balls (layered depth of field by circle-of-confusion slices).
+    let base = || {
+        let mut s = Scene::load_or_builtin(Path::new("whitted")).unwrap();
+        s.camera.width = 96;
+        s.camera.height = 72;
+        s.camera.samples = 3;
+        s
+    };
+    let mut pan = base();
+    pan.camera.motion = Some(blurlab::scene::Motion::Rotation {
+        axis: [0.0, 1.0, 0.0],
+        centre: pan.camera.position,
+        speed: 8.0,
+    });
+    let mut lens = base();
+    lens.camera.lens = Some(blurlab::scene::Lens {
+        focal_length: 0.4,
+        f_number: 2.0,
+        focus_distance: 8.0,
+    });
+    for s in [pan, lens] {
+        let p = blurlab::process::process(&s, &blurlab::process::Settings::default()).unwrap();
+        assert_eq!(p.reports.len(), 1);
+        assert!(p.reports[0].regions > 1, "{:?}", p.reports[0]);
+        let reference = blurlab::render::Renderer::new(&s).render_reference(64, 2).unwrap();
+        let e_paper = blurlab::pipeline::rmse(&p.merged.rgb, &reference);
+        let e_instant = blurlab::pipeline::rmse(&p.instantaneous, &reference);
+        assert!(e_paper < 0.6 * e_instant, "{e_paper} vs {e_instant}");
     }
 }
