@@ -4,7 +4,8 @@
 //! writes the images, PSFs, blurlab outputs and timings that `analysis/peers` compares with
 //! SciPy and OpenCV.
 //!
-//! Run: `cargo run --release --bin convolution [-- report [OUT_DIR]]` (about 5 minutes on 2 cores).
+//! Run: `cargo run --release --bin convolution [-- report [OUT_DIR]]` (about 9 minutes on 2 cores),
+//! or as part of `blurlab report`.
 
 use blurlab::convolve::planner::{self, Costs, KernelFacts, Shape};
 use blurlab::convolve::{Boundary, EngineKind, Kernel, Problem};
@@ -136,7 +137,8 @@ fn engine_series(pts: &[Vec<(f64, f64)>], dots: bool) -> Vec<Series> {
 
 const TOLERANCE: f64 = 5e-6;
 
-fn report(out: &Path) -> R<()> {
+/// Writes `convolution.md` and its charts into `out`.
+pub fn report(out: &Path) -> R<()> {
     let threads = rayon::current_num_threads();
     eprintln!("calibrating …");
     let costs = planner::calibrate()?;

@@ -5,7 +5,8 @@
 //! at equal error. Writes `reports/speed-vs-error.md` and one chart per scene.
 //!
 //! Run with `cargo run --release --bin speed-vs-error [-- OUT_DIR [WIDTH HIGH_N]]` (defaults:
-//! `reports`, 160 px wide, 1024 reference samples; a few minutes on 2 cores).
+//! `reports`, 160 px wide, 1024 reference samples; a few minutes on 2 cores), or as part of
+//! `blurlab report`.
 
 use blurlab::pipeline::rmse;
 use blurlab::plot::{palette, LineChart, Series};
@@ -67,14 +68,32 @@ fn time_at_error(points: &[(f64, f64, u32)], target: f64) -> Option<(f64, f64)> 
     points.first().filter(|p| p.1 <= target).map(|p| (p.0, p.2 as f64))
 }
 
-fn main() -> blurlab::Result<()> {
+fn main() -> std::process::ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let out = args
         .get(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("reports"));
-    let width: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(160);
-    let high: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1024);
+    let width: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(WIDTH);
+    let high: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(HIGH);
+    match run(&out, width, high) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(if e.is_input_error() { 2 } else { 1 })
+        }
+    }
+}
+
+/// Default image width of the comparison, pixels.
+pub const WIDTH: u32 = 160;
+/// Default time samples of the high-sample reference.
+pub const HIGH: u32 = 1024;
+
+/// Writes `speed-vs-error.md` and its charts into `out`, at `width` pixels wide, against a
+/// reference of `high` time samples.
+pub fn run(out: &Path, width: u32, high: u32) -> blurlab::Result<()> {
+    let out = out.to_path_buf();
     std::fs::create_dir_all(out.join("speed-vs-error")).map_err(|e| blurlab::Error::Io {
         path: out.clone(),
         message: e.to_string(),

@@ -128,7 +128,7 @@ fn panel(
         ..Options::default()
     };
     let (images, summary) = compute(scene, key, &opts)?;
-    crate::pipeline::write(&dir.join(key), &images, &summary)?;
+    crate::pipeline::write(&dir.join(key), &images, &summary, false)?;
     bar.inc(1);
     let row = format!(
         "| {title} | ![]({key}/instantaneous.png) | ![]({key}/blurred.png) | ![]({key}/reference.png) | \

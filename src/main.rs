@@ -9,6 +9,7 @@ use blurlab::psf::{self, Options};
 use blurlab::spec::Model;
 use blurlab::{io, validate};
 use clap::{Args, Parser, Subcommand};
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -177,6 +178,150 @@ enum Command {
     },
     /// Print the spec language: component kinds and their keys.
     Specs,
+    /// Regenerate every report under --out (default `reports/`) from this build, with an index
+    /// README.md: validation and MTF gallery, the paper's figures, speed against error,
+    /// convolution, and the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot
+    /// run). About 15 minutes on 2 cores.
+    Report {
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Only these parts (comma-separated: validation, figures, speed-vs-error, convolution,
+        /// peers).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+    },
+}
+
+/// The analysis programs, compiled into the CLI for `blurlab report` (each is also a binary).
+#[allow(dead_code)]
+#[path = "../analysis/convolution.rs"]
+mod convolution_report;
+#[allow(dead_code)]
+#[path = "../analysis/speed_vs_error.rs"]
+mod speed_vs_error_report;
+
+/// The parts of `blurlab report`: `(name, file, what it is)`.
+const REPORT_PARTS: &[(&str, &str, &str)] = &[
+    (
+        "validation",
+        "validation.md",
+        "every rasterised PSF against its analytic pixel-grid transfer function, with the bound each gap must meet; the MTF gallery (mtf-gallery.md)",
+    ),
+    (
+        "figures",
+        "figures/README.md",
+        "the paper's figures 4, 7 and 8 end to end (the `demo`), each beside its distribution-ray-traced reference and error map",
+    ),
+    (
+        "speed-vs-error",
+        "speed-vs-error.md",
+        "the paper's method against distribution ray tracing, N = 1 … 256: time, error, error by region, time ratio at equal error",
+    ),
+    (
+        "convolution",
+        "convolution.md",
+        "the convolution engines: crossovers, growth with image size, the planner against the measured fastest, speed against error",
+    ),
+    (
+        "peers",
+        "peers.md",
+        "blurlab's engines against SciPy and OpenCV on the same images, in the same run",
+    ),
+];
+
+fn run_report(out: &Path, only: &[String]) -> Result<bool> {
+    for o in only {
+        if !REPORT_PARTS.iter().any(|p| p.0 == o) {
+            return Err(Error::invalid(
+                "only",
+                o,
+                "validation, figures, speed-vs-error, convolution or peers",
+            ));
+        }
+    }
+    let wanted = |name: &str| only.is_empty() || only.iter().any(|o| o == name);
+    std::fs::create_dir_all(out).map_err(|e| Error::Io {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let mut ok = true;
+    let mut status: Vec<(&str, String)> = vec![];
+    for (name, _, _) in REPORT_PARTS {
+        if !wanted(name) {
+            continue;
+        }
+        let start = std::time::Instant::now();
+        eprintln!("report: {name}…");
+        let result: Result<String> = match *name {
+            "validation" => run_validate(out).map(|pass| {
+                ok &= pass;
+                "regenerated".into()
+            }),
+            "figures" => blurlab::demo::run(&out.join("figures"), blurlab::demo::Size::FULL).map(|(_, pass)| {
+                ok &= pass;
+                "regenerated".into()
+            }),
+            "speed-vs-error" => {
+                speed_vs_error_report::run(out, speed_vs_error_report::WIDTH, speed_vs_error_report::HIGH)
+                    .map(|_| "regenerated".into())
+            }
+            "convolution" => convolution_report::report(out).map(|_| "regenerated".into()),
+            _ => {
+                let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis/peers");
+                match std::process::Command::new("bash")
+                    .arg(&script)
+                    .arg(out.join("peers.md"))
+                    .status()
+                {
+                    Ok(s) if s.success() => Ok("regenerated".into()),
+                    Ok(s) => Ok(format!(
+                        "not regenerated (analysis/peers exited with {s}); the file is from an earlier run"
+                    )),
+                    Err(e) => Ok(format!("not regenerated ({e}); the file is from an earlier run")),
+                }
+            }
+        };
+        let what = result?;
+        status.push((name, format!("{what} in {:.0} s", start.elapsed().as_secs_f64())));
+    }
+    // The index.
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into());
+    let mut md = format!(
+        "# Reports\n\nEverything here is regenerated by `cargo run --release -- report` (about 15 minutes on \
+         2 cores; `--only PART,…` for some of it). Last run: build of commit `{commit}` on {} threads.\n\n\
+         | report | what it shows | last run |\n|---|---|---|\n",
+        rayon::current_num_threads()
+    );
+    let previous = std::fs::read_to_string(out.join("README.md")).unwrap_or_default();
+    for (name, file, what) in REPORT_PARTS {
+        let last = status
+            .iter()
+            .find(|s| s.0 == *name)
+            .map(|s| s.1.clone())
+            .or_else(|| {
+                // Keep the earlier run's line for parts not run now.
+                previous
+                    .lines()
+                    .find(|l| l.starts_with(&format!("| [{name}]")))
+                    .and_then(|l| l.rsplit('|').nth(1).map(|c| c.trim().to_string()))
+            })
+            .unwrap_or_else(|| "not run".into());
+        let _ = writeln!(md, "| [{name}]({file}) | {what} | {last} |");
+    }
+    md += "\nThe standalone programs: `cargo run --release --bin convolution`, `cargo run --release --bin \
+           speed-vs-error`, `analysis/peers`, `cargo run --release -- demo --out reports/figures`, \
+           `cargo run --release -- validate`.\n";
+    io::write_atomic(&out.join("README.md"), md.as_bytes())?;
+    println!("wrote {}", out.join("README.md").display());
+    Ok(ok)
 }
 
 /// `--engine`: `auto` (`None`: the planner's choice) or an engine.
@@ -280,6 +425,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             );
             Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
+        Command::Report { out, only } => Ok(if run_report(&out, &only)? {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        }),
         Command::Validate { out } => Ok(if run_validate(&out)? {
             ExitCode::SUCCESS
         } else {
@@ -478,7 +628,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     println!("nothing moves in this scene: the blurred image is the instantaneous image");
                 }
                 let (images, summary) = blurlab::pipeline::compute(&scene, &name, &opts)?;
-                blurlab::pipeline::write(&dir, &images, &summary)?;
+                blurlab::pipeline::write(&dir, &images, &summary, true)?;
                 println!(
                     "{name}: {}×{} on {} threads; paper's method {:.2} s",
                     summary.width, summary.height, summary.threads, summary.seconds_paper

@@ -191,8 +191,9 @@ pub const ERROR_MAP_MAX: f64 = 0.25;
 /// Writes a run's files into `dir`: `instantaneous.png`, `blurred.png`, and with a reference
 /// `reference.png` and `error.png` (per-pixel RMS error of the blurred image, black 0 → yellow
 /// [`ERROR_MAP_MAX`]); `render.exr` with layers `instantaneous`, `blurred` (R, G, B, `time`, `Z`)
-/// and `reference`, `error`; `summary.json`.
-pub fn write(dir: &Path, images: &Images, summary: &Summary) -> Result<()> {
+/// and `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
+/// `summary.json`.
+pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
         (
             "instantaneous.png".into(),
@@ -227,7 +228,9 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary) -> Result<()> {
         layers.push(("reference".into(), vec![("R", &r[0]), ("G", &r[1]), ("B", &r[2])]));
         layers.push(("error".into(), vec![("Y", e)]));
     }
-    files.push(("render.exr".into(), io::multilayer_exr(&layers)?));
+    if exr {
+        files.push(("render.exr".into(), io::multilayer_exr(&layers)?));
+    }
     let json = serde_json::to_string_pretty(summary).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
     files.push(("summary.json".into(), json.into_bytes()));
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
