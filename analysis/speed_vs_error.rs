@@ -12,34 +12,11 @@ use blurlab::pipeline::rmse;
 use blurlab::plot::{palette, LineChart, Series};
 use blurlab::process::{process, Settings};
 use blurlab::render::Renderer;
-use blurlab::scene::{Scene, Shape};
+use blurlab::scene::Scene;
 use ndarray::Array2;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The disc's exact time-integrated image at pixel centres (one sample per pixel, as the
-/// renderer samples): the chord of the image circle along the motion (see tests/scene_assets.rs).
-fn disc_closed_form(s: &Scene, r: &Renderer) -> Option<Array2<f64>> {
-    let Shape::Disc { centre, radius, .. } = s.objects[0].shape else {
-        return None;
-    };
-    let c0 = r.project(centre)?;
-    let rim = r.project([centre[0] + radius, centre[1], centre[2]])?;
-    let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
-    let c1 = r.project_from(&r.frame(1.0), s.objects[0].pose(1.0).apply(centre))?;
-    let dx = c1[0] - c0[0];
-    let (w, h) = (s.camera.width as usize, s.camera.height as usize);
-    Some(Array2::from_shape_fn((h, w), |(j, i)| {
-        let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
-        let h2 = rad * rad - (y - c0[1]).powi(2);
-        if h2 <= 0.0 {
-            return 0.0;
-        }
-        let (lo, hi) = ((x - c0[0] - h2.sqrt()) / dx, (x - c0[0] + h2.sqrt()) / dx);
-        (hi.min(1.0) - lo.max(0.0)).max(0.0)
-    }))
-}
 
 /// RMSE over the pixels where `mask` holds.
 fn masked_rmse(a: &[Array2<f64>], b: &[Array2<f64>], mask: &Array2<bool>) -> (f64, usize) {
@@ -197,7 +174,7 @@ pub fn run(out: &Path, width: u32, high: u32) -> blurlab::Result<()> {
             log_y: true,
         };
         let mut closed = String::new();
-        if let Some(exact) = (name == "disc").then(|| disc_closed_form(&s, &r)).flatten() {
+        if let Some(exact) = blurlab::exact::disc_exposure(&s, s.camera.samples as usize) {
             let ex = [exact.clone(), exact.clone(), exact];
             let e_truth = rmse(&truth, &ex);
             let e_p = rmse(&p.merged.rgb, &ex);

@@ -17,6 +17,7 @@ pub mod composite;
 pub mod convolve;
 pub mod demo;
 pub mod error;
+pub mod exact;
 pub mod io;
 pub mod mesh;
 pub mod motion;

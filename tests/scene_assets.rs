@@ -12,6 +12,11 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// Pixels of two bands that differ by more than 1e-9.
+fn differing(a: &ndarray::Array2<f64>, b: &ndarray::Array2<f64>) -> usize {
+    a.iter().zip(b.iter()).filter(|(x, y)| (*x - *y).abs() > 1e-9).count()
+}
+
 /// A small deterministic generator (SplitMix64) for test geometry.
 struct Rng(u64);
 impl Rng {
@@ -115,11 +120,7 @@ fn an_obj_cube_renders_as_the_box_it_describes() {
     let (im, ib) = (Renderer::new(&m).render(), Renderer::new(&b).render());
     // Same surfaces, same flat normals: pixels agree except where a ray grazes a triangle edge
     // (the two intersection routines round differently there).
-    let differ = im[0]
-        .iter()
-        .zip(ib[0].iter())
-        .filter(|(a, b)| (*a - *b).abs() > 1e-9)
-        .count();
+    let differ = differing(&im[0], &ib[0]);
     assert!(differ * 100 < im[0].len(), "{differ} pixels differ");
     assert!(im[0].iter().any(|v| *v > 0.3), "the cube is lit");
     // Its reference point is the bounding box's centre.
@@ -292,11 +293,7 @@ fn a_transform_places_the_box() {
     .unwrap();
     let (a, b) = (Renderer::new(&rotated).render(), Renderer::new(&plain).render());
     // cos 90° is 6e-17 in floating point: edge pixels may round differently, nothing else.
-    let differ = a[1]
-        .iter()
-        .zip(b[1].iter())
-        .filter(|(x, y)| (*x - *y).abs() > 1e-9)
-        .count();
+    let differ = differing(&a[1], &b[1]);
     assert!(differ * 100 < a[1].len(), "{differ} pixels differ");
     assert!(a[1].iter().any(|v| *v > 0.2));
 }
@@ -405,43 +402,13 @@ fn disc_reference_matches_its_closed_form_within_the_stratification_bound() {
     s.camera.height = 60;
     s.camera.samples = 2;
     let r = Renderer::new(&s);
-    let Shape::Disc { centre, radius, .. } = s.objects[0].shape else {
-        panic!("disc scene")
-    };
-    let c0 = r.project(centre).unwrap();
-    let rim = r.project([centre[0] + radius, centre[1], centre[2]]).unwrap();
-    let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
-    let c1 = r
-        .project_from(&r.frame(1.0), s.objects[0].pose(1.0).apply(centre))
-        .unwrap();
-    let (dx, dy) = (c1[0] - c0[0], c1[1] - c0[1]);
-    assert!(dy.abs() < 1e-9 && dx > 5.0, "horizontal motion: {dx} px");
-    let n = 2usize;
-    let exact = |i: usize, j: usize| -> f64 {
-        let mut acc = 0.0;
-        for sj in 0..n {
-            for si in 0..n {
-                let (x, y) = (
-                    i as f64 + (si as f64 + 0.5) / n as f64,
-                    j as f64 + (sj as f64 + 0.5) / n as f64,
-                );
-                // Inside at time fraction τ when (x − c0x − τ dx)² + (y − c0y)² ≤ rad².
-                let h2 = rad * rad - (y - c0[1]).powi(2);
-                if h2 <= 0.0 {
-                    continue;
-                }
-                let (lo, hi) = ((x - c0[0] - h2.sqrt()) / dx, (x - c0[0] + h2.sqrt()) / dx);
-                acc += (hi.min(1.0) - lo.max(0.0)).max(0.0);
-            }
-        }
-        acc / (n * n) as f64
-    };
+    let exact = blurlab::exact::disc_exposure(&s, 2).expect("the disc scene has a closed form");
     for nt in [4u32, 16, 64] {
         let img = r.render_reference(nt, 11).unwrap();
         let mut worst = 0.0f64;
         for j in 0..60 {
             for i in 0..80 {
-                worst = worst.max((img[0][[j, i]] - exact(i, j)).abs());
+                worst = worst.max((img[0][[j, i]] - exact[[j, i]]).abs());
             }
         }
         let bound = 2.0 / nt as f64;

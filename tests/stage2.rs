@@ -132,26 +132,7 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
     // Against the closed form itself (the chord of the image circle through each pixel centre,
     // over the motion length): the same argument without the reference's 2/N.
-    let r = blurlab::render::Renderer::new(&s);
-    let blurlab::scene::Shape::Disc { centre, radius, .. } = s.objects[0].shape else {
-        panic!("disc")
-    };
-    let c0 = r.project(centre).unwrap();
-    let rim = r.project([centre[0] + radius, centre[1], centre[2]]).unwrap();
-    let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
-    let dx = r
-        .project_from(&r.frame(1.0), s.objects[0].pose(1.0).apply(centre))
-        .unwrap()[0]
-        - c0[0];
-    let exact = Array2::from_shape_fn(p.merged.rgb[0].dim(), |(j, i)| {
-        let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
-        let h2 = rad * rad - (y - c0[1]).powi(2);
-        if h2 <= 0.0 {
-            return 0.0;
-        }
-        let (lo, hi) = ((x - c0[0] - h2.sqrt()) / dx, (x - c0[0] + h2.sqrt()) / dx);
-        (hi.min(1.0) - lo.max(0.0)).max(0.0)
-    });
+    let exact = blurlab::exact::disc_exposure(&s, 1).expect("the disc scene has a closed form");
     let closed = p.merged.rgb[0]
         .iter()
         .zip(exact.iter())
