@@ -3,7 +3,7 @@
 //! scene's reference against its closed form.
 
 use blurlab::render::{Ray, Renderer};
-use blurlab::scene::{Limits, Scene, Shape};
+use blurlab::scene::{Limits, Scene};
 use std::path::{Path, PathBuf};
 
 fn temp_dir(name: &str) -> PathBuf {
