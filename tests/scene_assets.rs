@@ -73,8 +73,7 @@ fn bvh_finds_the_same_nearest_hit_as_brute_force() {
 const CUBE_OBJ: &str = "v -1 0 -1\nv 1 0 -1\nv 1 2 -1\nv -1 2 -1\nv -1 0 1\nv 1 0 1\nv 1 2 1\nv -1 2 1\n\
 f 1 2 3 4\nf 5 8 7 6\nf 1 5 6 2\nf 4 3 7 8\nf 1 4 8 5\nf 2 6 7 3\n";
 
-fn scene_with(dir: &Path, shape: &str, material: &str) -> String {
-    let _ = dir;
+fn scene_with(shape: &str, material: &str) -> String {
     format!(
         r#"
 [camera]
@@ -104,13 +103,12 @@ fn an_obj_cube_renders_as_the_box_it_describes() {
     let mesh_scene = dir.join("mesh.toml");
     std::fs::write(
         &mesh_scene,
-        scene_with(&dir, r#"{ kind = "mesh", file = "cube.obj" }"#, PLAIN),
+        scene_with(r#"{ kind = "mesh", file = "cube.obj" }"#, PLAIN),
     )
     .unwrap();
     let m = Scene::load(&mesh_scene).unwrap();
     let b = Scene::parse(
         &scene_with(
-            &dir,
             r#"{ kind = "box", min = [-1.0, 0.0, -1.0], max = [1.0, 2.0, 1.0] }"#,
             PLAIN,
         ),
@@ -132,12 +130,11 @@ fn missing_or_bad_assets_are_refused_naming_the_field() {
     let dir = temp_dir("missing");
     let cases = [
         (
-            scene_with(&dir, r#"{ kind = "mesh", file = "nowhere.obj" }"#, PLAIN),
+            scene_with(r#"{ kind = "mesh", file = "nowhere.obj" }"#, PLAIN),
             "objects[0].shape.file",
         ),
         (
             scene_with(
-                &dir,
                 r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
                 &PLAIN.replace("ior = 1.0", r#"ior = 1.0, texture = "no-such.png""#),
             ),
@@ -145,35 +142,25 @@ fn missing_or_bad_assets_are_refused_naming_the_field() {
         ),
         (
             scene_with(
-                &dir,
                 r#"{ kind = "plane", point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }"#,
                 &PLAIN.replace("ior = 1.0", r#"ior = 1.0, texture = "builtin:dice""#),
             ),
             "only on a sphere or a box",
         ),
         (
-            scene_with(&dir, r#"{ kind = "mesh", file = "cube.obj", scale = -2.0 }"#, PLAIN),
+            scene_with(r#"{ kind = "mesh", file = "cube.obj", scale = -2.0 }"#, PLAIN),
             "objects[0].shape.scale",
         ),
         (
-            scene_with(
-                &dir,
-                r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
-                PLAIN,
-            )
-            .replace(
+            scene_with(r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#, PLAIN).replace(
                 "fov = 40",
                 "fov = 40\nlens = { focal-length = 0.05, f-number = 2.0, focus-distance = 0.01 }",
             ),
             "camera.lens.focus-distance",
         ),
         (
-            scene_with(
-                &dir,
-                r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
-                PLAIN,
-            )
-            .replace("width = 48", "width = 20000"),
+            scene_with(r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#, PLAIN)
+                .replace("width = 48", "width = 20000"),
             "camera.width",
         ),
     ];
@@ -195,15 +182,11 @@ fn missing_or_bad_assets_are_refused_naming_the_field() {
         assert!(!out.exists());
     }
     // An OBJ file without triangles is refused too.
-    let src = scene_with(&dir, r#"{ kind = "mesh", file = "junk.obj" }"#, PLAIN);
+    let src = scene_with(r#"{ kind = "mesh", file = "junk.obj" }"#, PLAIN);
     let err = Scene::parse(&src, &dir.join("j.toml")).unwrap_err().to_string();
     assert!(err.contains("objects[0].shape.file"), "{err}");
     // The resolution cap is configurable.
-    let small = scene_with(
-        &dir,
-        r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
-        PLAIN,
-    );
+    let small = scene_with(r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#, PLAIN);
     assert!(Scene::parse_with(&small, Path::new("c.toml"), &Limits { max_resolution: 40 }).is_err());
     assert!(Scene::parse_with(&small, Path::new("c.toml"), &Limits { max_resolution: 48 }).is_ok());
 }
@@ -271,8 +254,7 @@ fn a_transform_places_the_box() {
     let src = |shape: &str, transform: &str| {
         format!(
             "{}{transform}\n",
-            scene_with(Path::new("."), shape, PLAIN)
-                .replace("position = [3.0, 4.0, 6.0]", "position = [0.5, 5.0, 7.0]")
+            scene_with(shape, PLAIN).replace("position = [3.0, 4.0, 6.0]", "position = [0.5, 5.0, 7.0]")
         )
     };
     let rotated = Scene::parse(
@@ -300,12 +282,7 @@ fn a_transform_places_the_box() {
 
 #[test]
 fn thin_lens_rays_spread_over_the_circle_of_confusion() {
-    let src = scene_with(
-        Path::new("."),
-        r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#,
-        PLAIN,
-    )
-    .replace(
+    let src = scene_with(r#"{ kind = "sphere", centre = [0.0, 1.0, 0.0], radius = 1.0 }"#, PLAIN).replace(
         "fov = 40",
         "fov = 40\nlens = { focal-length = 0.5, f-number = 2.8, focus-distance = 5.0 }",
     );
