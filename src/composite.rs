@@ -23,9 +23,12 @@
 
 use ndarray::Array2;
 
-/// One layer after blurring.
+/// One layer after blurring, over a window of the frame (the layer is empty outside it: no
+/// time, no light, infinite depth), so that a small object costs memory for its own pixels only.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Blurred {
+    /// `(column, row)` of the window's top-left pixel in the frame.
+    pub origin: (usize, usize),
     /// Premultiplied colour: the time integral of the layer's colour over the exposure, as a
     /// fraction of the exposure.
     pub rgb: [Array2<f64>; 3],
@@ -48,46 +51,83 @@ pub struct Merged {
     pub time: Array2<f64>,
 }
 
-/// Merges `stationary` (its `time` is ignored: it is always there) with the `moving` layers.
-/// FFT round-off can leave time bands a few ulp below 0: they are clamped at 0 first.
-pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
-    let (h, w) = stationary.depth.dim();
-    let mut rgb = [0, 1, 2].map(|_| Array2::zeros((h, w)));
-    let mut time = Array2::zeros((h, w));
-    for y in 0..h {
-        for x in 0..w {
-            let zs = stationary.depth[[y, x]];
-            let alphas: Vec<f64> = moving
-                .iter()
-                .map(|l| {
-                    let a = l.time[[y, x]].max(0.0);
-                    // Rule 1: behind the stationary surface, no contribution.
-                    if a > 0.0 && l.depth[[y, x]] <= zs {
-                        a
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let total: f64 = alphas.iter().sum();
-            // Rule 3: over-full pixels scale the moving layers down together.
-            let scale = if total > 1.0 { 1.0 / total } else { 1.0 };
-            // Rule 2: the stationary surface keeps the rest of the exposure.
-            let keep = (1.0 - total).max(0.0);
-            for (k, band) in rgb.iter_mut().enumerate() {
-                let kept = keep * stationary.rgb[k][[y, x]];
-                let loss: f64 = moving.iter().map(|l| l.loss[k][[y, x]].max(0.0)).sum();
-                let mut v = kept - loss.min(kept.max(0.0));
-                for (l, a) in moving.iter().zip(&alphas) {
-                    if *a > 0.0 {
-                        v += scale * l.rgb[k][[y, x]];
-                    }
-                    v += l.gain[k][[y, x]].max(0.0);
-                }
-                band[[y, x]] = v;
-            }
-            time[[y, x]] = (total * scale).min(1.0);
+impl Blurred {
+    /// The window's `(x0, y0, x1, y1)` in frame coordinates.
+    fn span(&self) -> (usize, usize, usize, usize) {
+        let (h, w) = self.time.dim();
+        (self.origin.0, self.origin.1, self.origin.0 + w, self.origin.1 + h)
+    }
+
+    /// The part of the layer inside the frame rectangle `[x0, x0 + w) × [y0, y0 + h)`, with its
+    /// origin relative to that rectangle.
+    pub fn crop(&self, x0: usize, y0: usize, w: usize, h: usize) -> Blurred {
+        let (a0, b0, a1, b1) = self.span();
+        let (cx0, cy0) = (a0.max(x0), b0.max(y0));
+        let (cx1, cy1) = (a1.min(x0 + w).max(cx0), b1.min(y0 + h).max(cy0));
+        let cut = |a: &Array2<f64>| a.slice(ndarray::s![cy0 - b0..cy1 - b0, cx0 - a0..cx1 - a0]).to_owned();
+        let cut3 = |a: &[Array2<f64>; 3]| [cut(&a[0]), cut(&a[1]), cut(&a[2])];
+        Blurred {
+            origin: (cx0 - x0, cy0 - y0),
+            rgb: cut3(&self.rgb),
+            time: cut(&self.time),
+            depth: cut(&self.depth),
+            gain: cut3(&self.gain),
+            loss: cut3(&self.loss),
         }
     }
+}
+
+/// Merges `stationary` (it must cover the whole frame from origin `(0, 0)`; its `time` is
+/// ignored: it is always there) with the `moving` layers. FFT round-off can leave time bands a
+/// few ulp below 0: they are clamped at 0 first.
+pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
+    let (h, w) = stationary.depth.dim();
+    let zeros = || Array2::<f64>::zeros((h, w));
+    // Pass 1: each layer's visible time (rule 1: behind the stationary surface, none), summed.
+    let mut total = zeros();
+    let visible: Vec<Array2<f64>> = moving
+        .iter()
+        .map(|l| {
+            let (x0, y0, _, _) = l.span();
+            let mut v = Array2::zeros(l.time.dim());
+            for ((y, x), a) in l.time.indexed_iter() {
+                let a = a.max(0.0);
+                if a > 0.0 && l.depth[[y, x]] <= stationary.depth[[y + y0, x + x0]] {
+                    v[[y, x]] = a;
+                    total[[y + y0, x + x0]] += a;
+                }
+            }
+            v
+        })
+        .collect();
+    // Rule 3: over-full pixels scale the moving layers down together; rule 2: the stationary
+    // surface keeps the rest of the exposure.
+    let scale = total.mapv(|t| if t > 1.0 { 1.0 / t } else { 1.0 });
+    let keep = total.mapv(|t| (1.0 - t).max(0.0));
+    let mut rgb = [0, 1, 2].map(|k| &stationary.rgb[k] * &keep);
+    let mut loss = [zeros(), zeros(), zeros()];
+    for (l, v) in moving.iter().zip(&visible) {
+        let (x0, y0, _, _) = l.span();
+        for ((y, x), a) in v.indexed_iter() {
+            let (fy, fx) = (y + y0, x + x0);
+            for k in 0..3 {
+                if *a > 0.0 {
+                    rgb[k][[fy, fx]] += scale[[fy, fx]] * l.rgb[k][[y, x]];
+                }
+                rgb[k][[fy, fx]] += l.gain[k][[y, x]].max(0.0);
+                loss[k][[fy, fx]] += l.loss[k][[y, x]].max(0.0);
+            }
+        }
+    }
+    // Losses cannot remove more than the stationary light left.
+    for (k, band) in rgb.iter_mut().enumerate() {
+        ndarray::Zip::indexed(band).for_each(|(y, x), v| {
+            let kept = (keep[[y, x]] * stationary.rgb[k][[y, x]]).max(0.0);
+            *v -= loss[k][[y, x]].min(kept);
+        });
+    }
+    let time = ndarray::Zip::from(&total)
+        .and(&scale)
+        .map_collect(|t, s| (t * s).min(1.0));
     Merged { rgb, time }
 }

@@ -134,16 +134,7 @@ pub fn process(scene: &Scene, settings: &Settings) -> Result<Processed> {
                 loss: crop3(&l.loss),
             })
             .collect(),
-        blurred: blurred
-            .iter()
-            .map(|b| Blurred {
-                rgb: crop3(&b.rgb),
-                time: crop(&b.time),
-                depth: crop(&b.depth),
-                gain: crop3(&b.gain),
-                loss: crop3(&b.loss),
-            })
-            .collect(),
+        blurred: blurred.iter().map(|b| b.crop(margin, margin, fw, fh)).collect(),
         merged: Merged {
             rgb: crop3(&merged.rgb),
             time: crop(&merged.time),
@@ -234,45 +225,68 @@ pub fn enlarged(scene: &Scene, margin: usize) -> Scene {
     big
 }
 
-/// A layer's bands in the order they are convolved: R, G, B, coverage, coverage·depth, gain
-/// R, G, B, loss R, G, B.
-fn bands_of(layer: &Layer) -> Vec<Array2<f64>> {
-    let zc = ndarray::Zip::from(&layer.coverage)
-        .and(&layer.depth)
+/// A layer's bands inside `win`, in the order they are convolved: R, G, B, coverage,
+/// coverage·depth, gain R, G, B, loss R, G, B.
+fn bands_in(layer: &Layer, win: Rect) -> Vec<Array2<f64>> {
+    let cut = |a: &Array2<f64>| {
+        a.slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
+            .to_owned()
+    };
+    let cov = cut(&layer.coverage);
+    let zc = ndarray::Zip::from(&cov)
+        .and(
+            layer
+                .depth
+                .slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w]),
+        )
         .map_collect(|c, z| if *c > 0.0 && z.is_finite() { c * z } else { 0.0 });
-    let mut v: Vec<Array2<f64>> = layer.rgb.to_vec();
-    v.push(layer.coverage.clone());
+    let mut v: Vec<Array2<f64>> = layer.rgb.iter().map(cut).collect();
+    v.push(cov);
     v.push(zc);
-    v.extend(layer.gain.iter().cloned());
-    v.extend(layer.loss.iter().cloned());
+    v.extend(layer.gain.iter().map(cut));
+    v.extend(layer.loss.iter().map(cut));
     v
 }
 
-fn blurred_of(bands: &[Array2<f64>], stationary_depth: Option<&Array2<f64>>) -> Blurred {
-    let depth = ndarray::Zip::from(&bands[3]).and(&bands[4]).map_collect(|c, zc| {
-        // Below 1e-9 coverage the ratio is round-off: treat the layer as absent.
-        if *c > 1e-9 {
-            zc / c
-        } else {
-            f64::INFINITY
-        }
+/// The blurred layer from its convolved bands over window `win` (for the stationary layer its
+/// own unblurred depth, `stationary_depth` over the same window).
+fn blurred_of(bands: Vec<Array2<f64>>, win: Rect, stationary_depth: Option<Array2<f64>>) -> Blurred {
+    let depth = stationary_depth.unwrap_or_else(|| {
+        ndarray::Zip::from(&bands[3]).and(&bands[4]).map_collect(|c, zc| {
+            // Below 1e-9 coverage the ratio is round-off: treat the layer as absent.
+            if *c > 1e-9 {
+                zc / c
+            } else {
+                f64::INFINITY
+            }
+        })
     });
+    let mut b = bands.into_iter();
+    let mut next = || b.next().expect("eleven bands");
     Blurred {
-        rgb: [bands[0].clone(), bands[1].clone(), bands[2].clone()],
-        time: bands[3].clone(),
-        depth: match stationary_depth {
-            Some(d) => d.clone(),
-            None => depth,
+        origin: (win.x0, win.y0),
+        rgb: [next(), next(), next()],
+        time: next(),
+        depth: {
+            next();
+            depth
         },
-        gain: [bands[5].clone(), bands[6].clone(), bands[7].clone()],
-        loss: [bands[8].clone(), bands[9].clone(), bands[10].clone()],
+        gain: [next(), next(), next()],
+        loss: [next(), next(), next()],
     }
 }
 
-/// The smallest rectangle holding every non-zero value of `bands` (`None` if all are zero).
-fn support(bands: &[Array2<f64>]) -> Option<Rect> {
-    let (h, w) = bands[0].dim();
+/// The smallest rectangle holding every non-zero value of the layer's bands (`None` if all
+/// are zero).
+fn support(layer: &Layer) -> Option<Rect> {
+    let (h, w) = layer.coverage.dim();
     let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    let bands = layer
+        .rgb
+        .iter()
+        .chain([&layer.coverage])
+        .chain(&layer.gain)
+        .chain(&layer.loss);
     for b in bands {
         for ((y, x), v) in b.indexed_iter() {
             if *v != 0.0 {
@@ -321,7 +335,6 @@ fn blur_layer(
     settings: &Settings,
     costs: &planner::Costs,
 ) -> Result<(Blurred, LayerReport)> {
-    let bands = bands_of(layer);
     let name = layer
         .object
         .map_or("stationary".to_string(), |i| scene.objects[i].name.clone());
@@ -335,11 +348,35 @@ fn blur_layer(
         travel: 0.0,
     };
     let t_ref = r.instant();
-    let Some(roi) = support(&bands) else {
-        return Ok((
-            blurred_of(&bands, layer.object.is_none().then_some(&layer.depth)),
-            report,
-        ));
+    let (fh, fw) = layer.coverage.dim();
+    let frame = Rect {
+        x0: 0,
+        y0: 0,
+        w: fw,
+        h: fh,
+    };
+    // A layer left as it is: its bands over the whole frame (the stationary one) or nothing.
+    let unblurred = |win: Rect| {
+        let depth = layer.object.is_none().then(|| {
+            layer
+                .depth
+                .slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
+                .to_owned()
+        });
+        blurred_of(bands_in(layer, win), win, depth)
+    };
+    let Some(roi) = support(layer) else {
+        let win = if layer.object.is_none() {
+            frame
+        } else {
+            Rect {
+                x0: 0,
+                y0: 0,
+                w: 0,
+                h: 0,
+            }
+        };
+        return Ok((unblurred(win), report));
     };
     let steps = settings.path_steps.max(2);
     let coc_at = |z: f64| {
@@ -359,7 +396,7 @@ fn blur_layer(
             // both vary over the image (parallax, depth), so it is always blurred by regions,
             // each with the path and circle of confusion of its own mean surface point.
             if scene.camera.motion.is_none() && scene.camera.lens.is_none() {
-                return Ok((blurred_of(&bands, Some(&layer.depth)), report));
+                return Ok((unblurred(frame), report));
             }
             let (w0, w1) = scene.exposure()?.window();
             let s = settings.region.max(4);
@@ -519,21 +556,48 @@ fn blur_layer(
         }
     }
     report.regions = jobs.len();
-    let (h, w) = bands[0].dim();
+    // Every job's kernel, and the window all their outputs fall in: each job's rectangle grown by
+    // where its content can land (`rect + [−anchor, size − 1 − anchor]`), clipped to the frame.
+    let mut kernels = Vec::with_capacity(jobs.len());
+    let mut win: Option<(usize, usize, usize, usize)> = None;
+    for job in &jobs {
+        report.travel = report.travel.max(travel(&job.path));
+        let kernel = Kernel::from_psf(&path_psf(scene, &job.path, t_ref, job.coc, settings)?)?;
+        let ((kw, kh), (ax, ay), t) = (kernel.size(), kernel.anchor, job.rect);
+        let c = (
+            t.x0.saturating_sub(ax),
+            t.y0.saturating_sub(ay),
+            (t.x0 + t.w + kw - 1 - ax).min(fw),
+            (t.y0 + t.h + kh - 1 - ay).min(fh),
+        );
+        win = Some(win.map_or(c, |u| (u.0.min(c.0), u.1.min(c.1), u.2.max(c.2), u.3.max(c.3))));
+        kernels.push(kernel);
+    }
+    let Some((wx0, wy0, wx1, wy1)) = win else {
+        return Ok((unblurred(frame), report));
+    };
+    let win = Rect {
+        x0: wx0,
+        y0: wy0,
+        w: wx1 - wx0,
+        h: wy1 - wy0,
+    };
+    let bands = bands_in(layer, win);
+    let (h, w) = (win.h, win.w);
     let mut acc: Vec<Array2<f64>> = (0..bands.len()).map(|_| Array2::zeros((h, w))).collect();
     // Depth slices (stationary layer under a lens): R, G, B and coverage per slice, composited
     // front to back below.
     let mut slices: Vec<(i64, Vec<Array2<f64>>)> = vec![];
-    for job in &jobs {
-        report.travel = report.travel.max(travel(&job.path));
-        let psf = path_psf(scene, &job.path, t_ref, job.coc, settings)?;
-        let kernel = Kernel::from_psf(&psf)?;
+    for (job, kernel) in jobs.iter().zip(&kernels) {
         let (kw, kh) = kernel.size();
         let (ax, ay) = kernel.anchor;
         report.psf_size = (report.psf_size.0.max(kw), report.psf_size.1.max(kh));
-        // Convolve on a crop: the job's rectangle grown by where its content can land
-        // (`rect + [−anchor, size − 1 − anchor]`), so no full-size band is made per job.
-        let t = job.rect;
+        // Convolve on the job's own crop (window coordinates), so no full-size band is made.
+        let t = Rect {
+            x0: job.rect.x0 - win.x0,
+            y0: job.rect.y0 - win.y0,
+            ..job.rect
+        };
         let (cx0, cy0) = (t.x0.saturating_sub(ax), t.y0.saturating_sub(ay));
         let cx1 = (t.x0 + t.w + kw - 1 - ax).min(w);
         let cy1 = (t.y0 + t.h + kh - 1 - ay).min(h);
@@ -558,7 +622,7 @@ fn blur_layer(
             h: t.h,
         };
         let (out, plan) =
-            crate::convolve::convolve_auto(&local, &kernel, Boundary::Zero, Some(roi), settings.tolerance, costs)?;
+            crate::convolve::convolve_auto(&local, kernel, Boundary::Zero, Some(roi), settings.tolerance, costs)?;
         let engine = plan.choice.name().to_string();
         if !report.engines.contains(&engine) {
             report.engines.push(engine);
@@ -629,8 +693,13 @@ fn blur_layer(
             }
         }
     }
-    let stationary_depth = layer.object.is_none().then_some(&layer.depth);
-    Ok((blurred_of(&acc, stationary_depth), report))
+    let stationary_depth = layer.object.is_none().then(|| {
+        layer
+            .depth
+            .slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
+            .to_owned()
+    });
+    Ok((blurred_of(acc, win, stationary_depth), report))
 }
 
 /// One convolution of a layer: a rectangle (optionally only the pixels of `mask` in it, row-major

@@ -13,6 +13,7 @@ fn one(v: f64) -> Array2<f64> {
 
 fn layer(rgb: f64, time: f64, depth: f64) -> Blurred {
     Blurred {
+        origin: (0, 0),
         rgb: [one(rgb), one(rgb), one(rgb)],
         time: one(time),
         depth: one(depth),
@@ -71,6 +72,7 @@ fn merge_losses_never_remove_more_light_than_is_left() {
 
 fn unblurred(l: &blurlab::samples::Layer) -> Blurred {
     Blurred {
+        origin: (0, 0),
         rgb: l.rgb.clone(),
         time: l.coverage.clone(),
         depth: l.depth.clone(),
@@ -294,4 +296,34 @@ fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
         let e_instant = blurlab::pipeline::rmse(&p.instantaneous, &reference);
         assert!(e_paper < 0.6 * e_instant, "{e_paper} vs {e_instant}");
     }
+}
+
+#[test]
+fn a_windowed_layer_merges_like_the_full_frame_one() {
+    // A moving layer kept only over its window (column 1 of a 3 × 1 frame) merges exactly as the
+    // same layer spelled out over the whole frame.
+    let row = |v: [f64; 3]| Array2::from_shape_vec((1, 3), v.to_vec()).unwrap();
+    let s = Blurred {
+        origin: (0, 0),
+        rgb: [row([0.2, 0.4, 0.6]), row([0.2, 0.4, 0.6]), row([0.2, 0.4, 0.6])],
+        time: row([1.0; 3]),
+        depth: row([5.0; 3]),
+        gain: [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])],
+        loss: [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])],
+    };
+    let mut full = layer(0.0, 0.0, f64::INFINITY);
+    full.rgb = [row([0.0, 0.3, 0.0]), row([0.0, 0.3, 0.0]), row([0.0, 0.3, 0.0])];
+    full.time = row([0.0, 0.5, 0.0]);
+    full.depth = row([f64::INFINITY, 2.0, f64::INFINITY]);
+    full.gain = [row([0.0, 0.1, 0.0]), row([0.0, 0.1, 0.0]), row([0.0, 0.1, 0.0])];
+    full.loss = [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])];
+    let window = full.crop(1, 0, 1, 1);
+    let window = Blurred {
+        origin: (1, 0),
+        ..window
+    };
+    let (a, b) = (merge(&s, &[full]), merge(&s, &[window]));
+    assert_eq!(a, b);
+    assert!((a.rgb[0][[0, 1]] - (0.5 * 0.4 + 0.3 + 0.1)).abs() < 1e-15);
+    assert_eq!(a.rgb[0][[0, 0]], 0.2);
 }
