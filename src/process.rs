@@ -98,17 +98,16 @@ pub fn process(scene: &Scene, settings: &Settings) -> Result<Processed> {
     crate::error::positive("tolerance", settings.tolerance)?;
     crate::error::positive("max-variance", settings.max_variance)?;
     let margin = overscan(scene, settings)?;
-    let big = enlarged(scene, margin);
-    let renderer = Renderer::new(&big);
+    let renderer = Renderer::with_margin(scene, margin);
     let samples = renderer.samples()?;
-    let moving: Vec<bool> = big.objects.iter().map(|o| o.moves()).collect();
-    let (w, h) = (big.camera.width as usize, big.camera.height as usize);
+    let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
+    let (w, h) = renderer.size();
     let layers = crate::samples::layers(&samples, &moving, w, h);
     let costs = planner::Costs::load_or_default();
     let mut reports = vec![];
     let mut blurred = vec![];
     for layer in &layers {
-        let (b, report) = blur_layer(&renderer, &big, layer, settings, &costs)?;
+        let (b, report) = blur_layer(&renderer, scene, layer, settings, &costs)?;
         blurred.push(b);
         reports.push(report);
     }
@@ -204,25 +203,6 @@ pub fn overscan(scene: &Scene, settings: &Settings) -> Result<usize> {
     } else {
         0
     })
-}
-
-/// `scene` with `margin` more pixels on every side and the field of view widened to match, so
-/// that pixel `(x + margin, y + margin)` of the result sees exactly what pixel `(x, y)` of the
-/// original sees.
-pub fn enlarged(scene: &Scene, margin: usize) -> Scene {
-    let mut big = scene.clone();
-    if margin == 0 {
-        return big;
-    }
-    let c = &mut big.camera;
-    let h = c.height as f64;
-    c.width += 2 * margin as u32;
-    c.height += 2 * margin as u32;
-    c.fov = 2.0
-        * ((c.fov.to_radians() / 2.0).tan() * c.height as f64 / h)
-            .atan()
-            .to_degrees();
-    big
 }
 
 /// A layer's bands inside `win`, in the order they are convolved: R, G, B, coverage,

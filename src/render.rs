@@ -248,6 +248,8 @@ impl Branch {
 /// A prepared renderer: the validated scene and the camera basis.
 pub struct Renderer<'a> {
     scene: &'a Scene,
+    /// Pixels rendered beyond the frame on every side ([`Renderer::with_margin`]).
+    margin: usize,
     moving: Vec<bool>,
     base: Frame,
     instant: f64,
@@ -282,6 +284,7 @@ impl<'a> Renderer<'a> {
             .unwrap_or_else(|| scene.exposure().map_or(0.0, |s| s.window().0));
         Renderer {
             scene,
+            margin: 0,
             moving: scene.objects.iter().map(|o| o.moves()).collect(),
             base: Frame {
                 origin: c.position,
@@ -292,6 +295,23 @@ impl<'a> Renderer<'a> {
             instant,
             half_height: (c.fov.to_radians() / 2.0).tan(),
         }
+    }
+
+    /// A renderer whose images extend `margin` pixels beyond the frame on every side: pixel
+    /// `(x + margin, y + margin)` is the frame's pixel `(x, y)`, with bit-identical rays (the
+    /// camera's own formula is evaluated at `x − margin`, exact for whole margins), so content
+    /// that moves into the frame during the exposure can be blurred into it.
+    pub fn with_margin(scene: &'a Scene, margin: usize) -> Renderer<'a> {
+        Renderer {
+            margin,
+            ..Renderer::new(scene)
+        }
+    }
+
+    /// `(width, height)` of the images this renderer makes (the frame plus its margins).
+    pub fn size(&self) -> (usize, usize) {
+        let c = &self.scene.camera;
+        (c.width as usize + 2 * self.margin, c.height as usize + 2 * self.margin)
     }
 
     /// The instant the instantaneous image shows.
@@ -327,6 +347,7 @@ impl<'a> Renderer<'a> {
     pub fn ray_from(&self, frame: &Frame, x: f64, y: f64, lens: Option<[f64; 2]>) -> Ray {
         let c = &self.scene.camera;
         let aspect = c.width as f64 / c.height as f64;
+        let (x, y) = (x - self.margin as f64, y - self.margin as f64);
         let sx = (2.0 * x / c.width as f64 - 1.0) * self.half_height * aspect;
         let sy = (1.0 - 2.0 * y / c.height as f64) * self.half_height;
         let d = add(frame.forward, add(scale(frame.right, sx), scale(frame.up, sy)));
@@ -367,7 +388,11 @@ impl<'a> Renderer<'a> {
             dot(d, frame.right) / z / (self.half_height * aspect),
             dot(d, frame.up) / z / self.half_height,
         );
-        Some([(sx + 1.0) * 0.5 * c.width as f64, (1.0 - sy) * 0.5 * c.height as f64])
+        let m = self.margin as f64;
+        Some([
+            (sx + 1.0) * 0.5 * c.width as f64 + m,
+            (1.0 - sy) * 0.5 * c.height as f64 + m,
+        ])
     }
 
     /// Object `i`'s image path `r'(t)`: its reference point projected through the (moving) camera
@@ -640,12 +665,13 @@ impl<'a> Renderer<'a> {
         let c = &self.scene.camera;
         let n = c.samples as usize;
         let w = 1.0 / (n * n) as f64;
-        let bar = crate::progress::Bar::new(c.height as u64, "samples");
-        let rows: Vec<Vec<crate::samples::Sample>> = (0..c.height)
+        let (width, height) = self.size();
+        let bar = crate::progress::Bar::new(height as u64, "samples");
+        let rows: Vec<Vec<crate::samples::Sample>> = (0..height as u32)
             .into_par_iter()
             .map(|j| {
                 let mut out = vec![];
-                for i in 0..c.width {
+                for i in 0..width as u32 {
                     for s in 0..n * n {
                         let (x, y) = (
                             i as f64 + ((s % n) as f64 + 0.5) / n as f64,
@@ -752,7 +778,7 @@ impl<'a> Renderer<'a> {
         let shutter = self.scene.exposure()?;
         let n = self.scene.camera.samples as usize;
         let nt = time_samples.max(1) as usize;
-        let w = self.scene.camera.width as u64;
+        let w = self.size().0 as u64;
         Ok(self.per_pixel(label, |i, j| {
             let mut acc = [0.0; 3];
             for s in 0..n * n {
@@ -781,7 +807,7 @@ impl<'a> Renderer<'a> {
 
     /// Evaluates `f(column, row)` for every pixel, rows in parallel, into R, G, B bands.
     fn per_pixel(&self, label: &str, f: impl Fn(usize, usize) -> V + Sync) -> Vec<Array2<f64>> {
-        let (w, h) = (self.scene.camera.width as usize, self.scene.camera.height as usize);
+        let (w, h) = self.size();
         let bar = crate::progress::Bar::new(h as u64, label);
         let rows: Vec<Vec<V>> = (0..h)
             .into_par_iter()

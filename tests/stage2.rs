@@ -327,3 +327,23 @@ fn a_windowed_layer_merges_like_the_full_frame_one() {
     assert!((a.rgb[0][[0, 1]] - (0.5 * 0.4 + 0.3 + 0.1)).abs() < 1e-15);
     assert_eq!(a.rgb[0][[0, 0]], 0.2);
 }
+
+#[test]
+fn a_margin_renders_the_frame_bit_for_bit_and_sees_beyond_it() {
+    // The processor renders a border for content that moves into the frame; the frame's own
+    // pixels must not change by a bit (an infinite checkerboard near its horizon would show any
+    // rounding difference), and the border must see what lies beyond the frame.
+    let mut s = Scene::load_or_builtin(Path::new("fig8")).unwrap();
+    s.camera.width = 64;
+    s.camera.height = 48;
+    let a = blurlab::render::Renderer::new(&s).render();
+    let r = blurlab::render::Renderer::with_margin(&s, 9);
+    assert_eq!(r.size(), (82, 66));
+    let b = r.render();
+    for k in 0..3 {
+        assert_eq!(a[k], b[k].slice(ndarray::s![9..57, 9..73]));
+    }
+    let p = r.project([0.0, 0.0, 0.0]).unwrap();
+    let q = blurlab::render::Renderer::new(&s).project([0.0, 0.0, 0.0]).unwrap();
+    assert!((p[0] - q[0] - 9.0).abs() < 1e-12 && (p[1] - q[1] - 9.0).abs() < 1e-12);
+}
