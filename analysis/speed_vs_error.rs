@@ -129,6 +129,12 @@ pub fn run(out: &Path, width: u32, high: u32) -> blurlab::Result<()> {
             conclusions,
             "- **{name}**: {}",
             match equal {
+                Some((t, n)) if (t / t_paper - 1.0).abs() < 0.2 => format!(
+                    "a tie in time (DRT with N ≈ {n:.1} matches the paper's RMSE {e_paper:.5} in {:.2}× its time, \
+                     within this machine's timing noise), and the paper's method is at its error floor: DRT at \
+                     N = 256 reaches {e256:.5}.",
+                    t / t_paper
+                ),
                 Some((t, n)) if t > t_paper => format!(
                     "the paper's method wins: DRT needs N ≈ {n:.1} and {:.1}× the time to match its RMSE {e_paper:.5}; \
                      past that DRT keeps improving (N = 256: {e256:.5}) while the paper's method stays at its floor.",
