@@ -149,6 +149,10 @@ enum Command {
         /// blurred piecewise with regional PSFs.
         #[arg(long, default_value_t = 0.5)]
         max_variance: f64,
+        /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
+        /// object's PSF (NOTES §4).
+        #[arg(long, value_name = "D")]
+        focal_plane: Option<f64>,
     },
     /// List the built-in scenes; with --write DIR also write them as TOML files.
     Scenes {
@@ -597,6 +601,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             layers,
             max_resolution,
             max_variance,
+            focal_plane,
         } => {
             if let Some(n) = reference {
                 if !(1..=4096).contains(&n) {
@@ -621,6 +626,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     seed,
                     settings: blurlab::process::Settings {
                         max_variance: blurlab::error::positive("max-variance", max_variance)?,
+                        focal_plane: match focal_plane {
+                            Some(d) if !(d.is_finite() && d > 0.0 && d <= 1.0) => {
+                                return Err(Error::invalid("focal-plane", d, "a cut-off in (0, 1] cycles per pixel"))
+                            }
+                            d => d,
+                        },
                         ..Default::default()
                     },
                 };

@@ -387,7 +387,8 @@ fn blur_layer(
                 .map(|z| coc_at(if z.is_finite() { *z } else { FAR }))
                 .fold(0.0, f64::max);
             let coc_step = COC_STEP.max(widest / 8.0);
-            let mut centre: Option<Vec<[f64; 3]>> = None;
+            // The space-variance figure: how far each region's path strays from the first one's.
+            let mut first_path: Option<Vec<[f64; 3]>> = None;
             for y0 in (roi.y0..roi.y0 + roi.h).step_by(s) {
                 for x0 in (roi.x0..roi.x0 + roi.w).step_by(s) {
                     let tile = Rect {
@@ -422,7 +423,7 @@ fn blur_layer(
                     } else {
                         vec![[w0, px, py], [w1, px, py]]
                     };
-                    let c = centre.get_or_insert_with(|| path.clone());
+                    let c = first_path.get_or_insert_with(|| path.clone());
                     let (a, b) = (c[0], path[0]);
                     for (q, p) in c.iter().zip(&path) {
                         let d = ((p[1] - b[1]) - (q[1] - a[1])).hypot((p[2] - b[2]) - (q[2] - a[2]));

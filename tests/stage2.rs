@@ -216,6 +216,10 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
     let o = blurlab_cmd(&["render", "disc", "--out", bad.to_str().unwrap(), "--reference", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!bad.exists());
+    let o = blurlab_cmd(&["render", "disc", "--out", bad.to_str().unwrap(), "--focal-plane", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("focal-plane"));
+    assert!(!bad.exists());
     // Nothing moving: a clearly stated trivial result, the blurred image is the instant.
     let still = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "whitted").unwrap().2;
     std::fs::write(
