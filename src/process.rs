@@ -389,87 +389,79 @@ fn blur_layer(
             let coc_step = COC_STEP.max(widest / 8.0);
             // The space-variance figure: how far each region's path strays from the first one's.
             let mut first_path: Option<Vec<[f64; 3]>> = None;
-            for y0 in (roi.y0..roi.y0 + roi.h).step_by(s) {
-                for x0 in (roi.x0..roi.x0 + roi.w).step_by(s) {
-                    let tile = Rect {
-                        x0,
-                        y0,
-                        w: s.min(roi.x0 + roi.w - x0),
-                        h: s.min(roi.y0 + roi.h - y0),
-                    };
-                    let (px, py) = (
-                        tile.x0 as f64 + tile.w as f64 / 2.0,
-                        tile.y0 as f64 + tile.h as f64 / 2.0,
-                    );
-                    let depths: Vec<f64> = layer
-                        .depth
-                        .slice(ndarray::s![tile.y0..tile.y0 + tile.h, tile.x0..tile.x0 + tile.w])
-                        .iter()
-                        .copied()
-                        .collect();
-                    let finite: Vec<f64> = depths.iter().copied().filter(|z| z.is_finite()).collect();
-                    // Mostly background: a point "at infinity" (far enough not to move with a
-                    // translating camera, and in focus as far as a lens focused nearer allows).
-                    let z = if 2 * finite.len() >= depths.len() {
-                        finite.iter().sum::<f64>() / finite.len() as f64
-                    } else {
-                        FAR
-                    };
-                    let path = if scene.camera.motion.is_some() {
-                        match r.surface_path(None, [px, py], z, steps) {
-                            Some(p) => p,
-                            None => continue,
-                        }
-                    } else {
-                        vec![[w0, px, py], [w1, px, py]]
-                    };
-                    let c = first_path.get_or_insert_with(|| path.clone());
-                    let (a, b) = (c[0], path[0]);
-                    for (q, p) in c.iter().zip(&path) {
-                        let d = ((p[1] - b[1]) - (q[1] - a[1])).hypot((p[2] - b[2]) - (q[2] - a[2]));
-                        report.variance = report.variance.max(d);
+            for tile in tiles(roi, s) {
+                let (px, py) = (
+                    tile.x0 as f64 + tile.w as f64 / 2.0,
+                    tile.y0 as f64 + tile.h as f64 / 2.0,
+                );
+                let depths: Vec<f64> = layer
+                    .depth
+                    .slice(ndarray::s![tile.y0..tile.y0 + tile.h, tile.x0..tile.x0 + tile.w])
+                    .iter()
+                    .copied()
+                    .collect();
+                let finite: Vec<f64> = depths.iter().copied().filter(|z| z.is_finite()).collect();
+                // Mostly background: a point "at infinity" (far enough not to move with a
+                // translating camera, and in focus as far as a lens focused nearer allows).
+                let z = if 2 * finite.len() >= depths.len() {
+                    finite.iter().sum::<f64>() / finite.len() as f64
+                } else {
+                    FAR
+                };
+                let path = if scene.camera.motion.is_some() {
+                    match r.surface_path(None, [px, py], z, steps) {
+                        Some(p) => p,
+                        None => continue,
                     }
-                    match scene.camera.lens {
-                        // Depth of field: the tile's pixels split by circle of confusion into
-                        // bins of `COC_STEP` px, each bin blurred with its own disc.
-                        Some(lens) => {
-                            let mut bins: Vec<(i64, Vec<bool>)> = vec![];
-                            for y in tile.y0..tile.y0 + tile.h {
-                                for x in tile.x0..tile.x0 + tile.w {
-                                    let z = layer.depth[[y, x]];
-                                    let z = if z.is_finite() { z } else { FAR };
-                                    // Signed bin: negative in front of the focus plane, so the
-                                    // bins sort near to far.
-                                    let b = (coc_at(z) / coc_step).round() as i64;
-                                    let b = if z < lens.focus_distance { -b } else { b };
-                                    let k = match bins.iter().position(|e| e.0 == b) {
-                                        Some(k) => k,
-                                        None => {
-                                            bins.push((b, vec![false; tile.w * tile.h]));
-                                            bins.len() - 1
-                                        }
-                                    };
-                                    bins[k].1[(y - tile.y0) * tile.w + (x - tile.x0)] = true;
-                                }
-                            }
-                            for (b, mask) in bins {
-                                jobs.push(Job {
-                                    rect: tile,
-                                    path: path.clone(),
-                                    coc: b.unsigned_abs() as f64 * coc_step,
-                                    mask: Some(mask),
-                                    slice: Some(b),
-                                });
+                } else {
+                    vec![[w0, px, py], [w1, px, py]]
+                };
+                let c = first_path.get_or_insert_with(|| path.clone());
+                let (a, b) = (c[0], path[0]);
+                for (q, p) in c.iter().zip(&path) {
+                    let d = ((p[1] - b[1]) - (q[1] - a[1])).hypot((p[2] - b[2]) - (q[2] - a[2]));
+                    report.variance = report.variance.max(d);
+                }
+                match scene.camera.lens {
+                    // Depth of field: the tile's pixels split by circle of confusion into
+                    // bins of `COC_STEP` px, each bin blurred with its own disc.
+                    Some(lens) => {
+                        let mut bins: Vec<(i64, Vec<bool>)> = vec![];
+                        for y in tile.y0..tile.y0 + tile.h {
+                            for x in tile.x0..tile.x0 + tile.w {
+                                let z = layer.depth[[y, x]];
+                                let z = if z.is_finite() { z } else { FAR };
+                                // Signed bin: negative in front of the focus plane, so the
+                                // bins sort near to far.
+                                let b = (coc_at(z) / coc_step).round() as i64;
+                                let b = if z < lens.focus_distance { -b } else { b };
+                                let k = match bins.iter().position(|e| e.0 == b) {
+                                    Some(k) => k,
+                                    None => {
+                                        bins.push((b, vec![false; tile.w * tile.h]));
+                                        bins.len() - 1
+                                    }
+                                };
+                                bins[k].1[(y - tile.y0) * tile.w + (x - tile.x0)] = true;
                             }
                         }
-                        None => jobs.push(Job {
-                            rect: tile,
-                            path,
-                            coc: 0.0,
-                            mask: None,
-                            slice: None,
-                        }),
+                        for (b, mask) in bins {
+                            jobs.push(Job {
+                                rect: tile,
+                                path: path.clone(),
+                                coc: b.unsigned_abs() as f64 * coc_step,
+                                mask: Some(mask),
+                                slice: Some(b),
+                            });
+                        }
                     }
+                    None => jobs.push(Job {
+                        rect: tile,
+                        path,
+                        coc: 0.0,
+                        mask: None,
+                        slice: None,
+                    }),
                 }
             }
         }
@@ -487,51 +479,43 @@ fn blur_layer(
                 });
             } else {
                 let s = settings.region.max(4);
-                for y0 in (roi.y0..roi.y0 + roi.h).step_by(s) {
-                    for x0 in (roi.x0..roi.x0 + roi.w).step_by(s) {
-                        let tile = Rect {
-                            x0,
-                            y0,
-                            w: s.min(roi.x0 + roi.w - x0),
-                            h: s.min(roi.y0 + roi.h - y0),
-                        };
-                        // Coverage-weighted mean pixel and depth of the tile.
-                        let (mut cw, mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0, 0.0);
-                        for y in tile.y0..tile.y0 + tile.h {
-                            for x in tile.x0..tile.x0 + tile.w {
-                                let c = layer.coverage[[y, x]];
-                                if c > 0.0 && layer.depth[[y, x]].is_finite() {
-                                    cw += c;
-                                    sx += c * (x as f64 + 0.5);
-                                    sy += c * (y as f64 + 0.5);
-                                    sz += c * layer.depth[[y, x]];
-                                }
+                for tile in tiles(roi, s) {
+                    // Coverage-weighted mean pixel and depth of the tile.
+                    let (mut cw, mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0, 0.0);
+                    for y in tile.y0..tile.y0 + tile.h {
+                        for x in tile.x0..tile.x0 + tile.w {
+                            let c = layer.coverage[[y, x]];
+                            if c > 0.0 && layer.depth[[y, x]].is_finite() {
+                                cw += c;
+                                sx += c * (x as f64 + 0.5);
+                                sy += c * (y as f64 + 0.5);
+                                sz += c * layer.depth[[y, x]];
                             }
                         }
-                        let has_adjust = layer.gain.iter().chain(&layer.loss).any(|b| {
-                            b.slice(ndarray::s![tile.y0..tile.y0 + tile.h, tile.x0..tile.x0 + tile.w])
-                                .iter()
-                                .any(|v| *v != 0.0)
-                        });
-                        let path = if cw > 0.0 {
-                            r.surface_path(Some(i), [sx / cw, sy / cw], sz / cw, steps)
-                        } else if has_adjust {
-                            Some(path.clone()) // only reflections here: the object's own path
-                        } else {
-                            continue;
-                        };
-                        let Some(p) = path.filter(|p| !p.is_empty()) else {
-                            continue;
-                        };
-                        let z = if cw > 0.0 { sz / cw } else { z_ref };
-                        jobs.push(Job {
-                            rect: tile,
-                            path: p,
-                            coc: coc_at(z),
-                            mask: None,
-                            slice: None,
-                        });
                     }
+                    let has_adjust = layer.gain.iter().chain(&layer.loss).any(|b| {
+                        b.slice(ndarray::s![tile.y0..tile.y0 + tile.h, tile.x0..tile.x0 + tile.w])
+                            .iter()
+                            .any(|v| *v != 0.0)
+                    });
+                    let path = if cw > 0.0 {
+                        r.surface_path(Some(i), [sx / cw, sy / cw], sz / cw, steps)
+                    } else if has_adjust {
+                        Some(path.clone()) // only reflections here: the object's own path
+                    } else {
+                        continue;
+                    };
+                    let Some(p) = path.filter(|p| !p.is_empty()) else {
+                        continue;
+                    };
+                    let z = if cw > 0.0 { sz / cw } else { z_ref };
+                    jobs.push(Job {
+                        rect: tile,
+                        path: p,
+                        coc: coc_at(z),
+                        mask: None,
+                        slice: None,
+                    });
                 }
             }
         }
@@ -696,6 +680,22 @@ struct Job {
 
 /// Narrowest circle-of-confusion bin the stationary layer is split into, pixels.
 const COC_STEP: f64 = 0.25;
+
+/// `roi` cut into squares of side `s` (the last row and column narrower).
+fn tiles(roi: Rect, s: usize) -> Vec<Rect> {
+    let mut out = vec![];
+    for y0 in (roi.y0..roi.y0 + roi.h).step_by(s) {
+        for x0 in (roi.x0..roi.x0 + roi.w).step_by(s) {
+            out.push(Rect {
+                x0,
+                y0,
+                w: s.min(roi.x0 + roi.w - x0),
+                h: s.min(roi.y0 + roi.h - y0),
+            });
+        }
+    }
+    out
+}
 
 /// Depth standing for "at infinity" (background pixels), scene units.
 const FAR: f64 = 1e9;
