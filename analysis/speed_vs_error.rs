@@ -1,49 +1,9 @@
-//! Speed against error, the user's central question: for `fig7`, `fig8`, `disc` and `crossing`,
-//! the paper's method (one render plus the processor) against distribution ray tracing with
-//! N = 1, 2, 4, … 256 time samples: wall time and RMSE against a high-sample reference (and for
-//! `disc` also against its closed form), the paper's error split by region, and the time ratio
-//! at equal error. Writes `reports/speed-vs-error.md` and one chart per scene.
-//!
-//! Run with `cargo run --release --bin speed-vs-error [-- OUT_DIR [WIDTH HIGH_N]]` (defaults:
-//! `reports`, 160 px wide, 1024 reference samples; a few minutes on 2 cores), or as part of
-//! `blurlab report`.
+//! The speed-against-error report as its own program (also part of `blurlab report`): see
+//! `blurlab::report::speed_vs_error`. Run with `cargo run --release --bin speed-vs-error [--
+//! OUT_DIR [WIDTH HIGH_N]]` (defaults: `reports`, 160 px wide, 1024 reference samples). It uses
+//! the shipped planner constants (no calibration file), like every library entry point.
 
-use blurlab::pipeline::rmse;
-use blurlab::plot::{palette, LineChart, Series};
-use blurlab::process::{process, Settings};
-use blurlab::render::Renderer;
-use blurlab::scene::Scene;
-use ndarray::Array2;
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-/// RMSE over the pixels where `mask` holds.
-fn masked_rmse(a: &[Array2<f64>], b: &[Array2<f64>], mask: &Array2<bool>) -> (f64, usize) {
-    let (mut s, mut n) = (0.0, 0usize);
-    for (x, y) in a.iter().zip(b) {
-        for ((p, q), m) in x.iter().zip(y.iter()).zip(mask.iter()) {
-            if *m {
-                s += (p - q) * (p - q);
-                n += 1;
-            }
-        }
-    }
-    ((s / n.max(1) as f64).sqrt(), n / a.len().max(1))
-}
-
-/// Log-log interpolation of the DRT time at which its RMSE reaches `target`.
-fn time_at_error(points: &[(f64, f64, u32)], target: f64) -> Option<(f64, f64)> {
-    for w in points.windows(2) {
-        let ((t0, e0, _), (t1, e1, _)) = ((w[0].0, w[0].1, w[0].2), (w[1].0, w[1].1, w[1].2));
-        if e0 >= target && e1 <= target && e1 < e0 {
-            let f = (e0.ln() - target.ln()) / (e0.ln() - e1.ln());
-            let n = (w[0].2 as f64).ln() + f * ((w[1].2 as f64).ln() - (w[0].2 as f64).ln());
-            return Some(((t0.ln() + f * (t1.ln() - t0.ln())).exp(), n.exp()));
-        }
-    }
-    points.first().filter(|p| p.1 <= target).map(|p| (p.0, p.2 as f64))
-}
+use std::path::PathBuf;
 
 fn main() -> std::process::ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -51,183 +11,19 @@ fn main() -> std::process::ExitCode {
         .get(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("reports"));
-    let width: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(WIDTH);
-    let high: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(HIGH);
-    match run(&out, width, high) {
+    let width: u32 = args
+        .get(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(blurlab::report::speed_vs_error::WIDTH);
+    let high: u32 = args
+        .get(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(blurlab::report::speed_vs_error::HIGH);
+    match blurlab::report::speed_vs_error::run(&out, width, high, &blurlab::convolve::planner::Costs::default()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             std::process::ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
-}
-
-/// Default image width of the comparison, pixels.
-pub const WIDTH: u32 = 160;
-/// Default time samples of the high-sample reference.
-pub const HIGH: u32 = 1024;
-
-/// Writes `speed-vs-error.md` and its charts into `out`, at `width` pixels wide, against a
-/// reference of `high` time samples.
-pub fn run(out: &Path, width: u32, high: u32) -> blurlab::Result<()> {
-    let out = out.to_path_buf();
-    std::fs::create_dir_all(out.join("speed-vs-error")).map_err(|e| blurlab::Error::Io {
-        path: out.clone(),
-        message: e.to_string(),
-    })?;
-    let mut md = format!(
-        "# Speed against error\n\nRegenerate with `cargo run --release --bin speed-vs-error` \
-         (this run: {width} px wide, high-sample reference N = {high}, {} threads). Wall times are one run \
-         each on a shared machine (±30 %). Error: RMSE in linear light against the high-sample reference \
-         (`disc`: also against its closed form). DRT = distribution ray tracing in time with N stratified \
-         samples per pixel.\n\n",
-        rayon::current_num_threads()
-    );
-    let mut summary = String::from(
-        "## Summary\n\n| scene | paper's time | paper's RMSE | DRT N at equal RMSE | DRT time at equal RMSE | \
-         time ratio | DRT N=256 RMSE |\n|---|---|---|---|---|---|---|\n",
-    );
-    let mut details = String::new();
-    let mut conclusions = String::from("\n");
-    for name in ["fig7", "fig8", "disc", "crossing"] {
-        let mut s = Scene::load_or_builtin(Path::new(name))?;
-        let aspect = s.camera.height as f64 / s.camera.width as f64;
-        s.camera.width = width;
-        s.camera.height = ((width as f64 * aspect).round() as u32).max(1);
-        let r = Renderer::new(&s);
-        eprintln!("{name}: high-sample reference…");
-        let truth = r.render_reference(high, 1_000_003)?;
-        let t = Instant::now();
-        let p = process(&s, &Settings::default())?;
-        let t_paper = t.elapsed().as_secs_f64();
-        let e_paper = rmse(&p.merged.rgb, &truth);
-        let mut drt = vec![];
-        let mut n = 1u32;
-        while n <= 256 {
-            let t = Instant::now();
-            let img = r.render_reference(n, 7)?;
-            let dt = t.elapsed().as_secs_f64();
-            drt.push((dt, rmse(&img, &truth), n));
-            n *= 2;
-        }
-        // Regions from the instantaneous coverage α0 and the true time band α1 (the fraction of
-        // the exposure a moving object is the primary surface, by the reference's own sampling).
-        let (h, w) = truth[0].dim();
-        let mut a0 = Array2::<f64>::zeros((h, w));
-        for l in &p.layers[1..] {
-            a0 += &l.coverage;
-        }
-        let a1 = &r.moving_coverage(high.min(256), 1_000_003)?;
-        let region = |f: &dyn Fn(f64, f64) -> bool| Array2::from_shape_fn((h, w), |ix| f(a0[ix], a1[ix]));
-        let interior = region(&|x, y| x >= 0.999 && y >= 0.999);
-        let covered = region(&|x, y| x <= 1e-3 && y > 1e-3);
-        let revealed = region(&|x, y| x > 1e-3 && y < 0.999);
-        let still = region(&|x, y| x <= 1e-3 && y <= 1e-3);
-        let equal = time_at_error(&drt, e_paper);
-        let e256 = drt.last().map_or(f64::NAN, |d| d.1);
-        let _ = writeln!(
-            conclusions,
-            "- **{name}**: {}",
-            match equal {
-                Some((t, n)) if (t / t_paper - 1.0).abs() < 0.2 => format!(
-                    "a tie in time (DRT with N ≈ {n:.1} matches the paper's RMSE {e_paper:.5} in {:.2}× its time, \
-                     within this machine's timing noise), and the paper's method is at its error floor: DRT at \
-                     N = 256 reaches {e256:.5}.",
-                    t / t_paper
-                ),
-                Some((t, n)) if t > t_paper => format!(
-                    "the paper's method wins: DRT needs N ≈ {n:.1} and {:.1}× the time to match its RMSE {e_paper:.5}; \
-                     past that DRT keeps improving (N = 256: {e256:.5}) while the paper's method stays at its floor.",
-                    t / t_paper
-                ),
-                Some((t, n)) => format!(
-                    "DRT wins: N ≈ {n:.1} already matches the paper's RMSE {e_paper:.5}, in {:.2}× its time — the \
-                     paper's method is at its error floor here.",
-                    t / t_paper
-                ),
-                None => format!("DRT does not reach the paper's RMSE {e_paper:.5} by N = 256 ({e256:.5})."),
-            }
-        );
-        let _ = writeln!(
-            summary,
-            "| {name} | {t_paper:.3} s | {e_paper:.5} | {} | {} | {} | {e256:.5} |",
-            equal.map_or("—".into(), |e| format!("{:.1}", e.1)),
-            equal.map_or("not reached by N = 256".into(), |e| format!("{:.3} s", e.0)),
-            equal.map_or(
-                "> ".to_string() + &format!("{:.1}×", drt.last().unwrap().0 / t_paper),
-                |e| format!("{:.1}×", e.0 / t_paper)
-            ),
-        );
-        let mut chart = LineChart {
-            title: format!("{name}: wall time against RMSE ({width} px wide)"),
-            x_label: "wall time (s)".into(),
-            y_label: "RMSE vs reference".into(),
-            series: vec![
-                Series {
-                    label: "distribution ray tracing, N = 1 … 256".into(),
-                    points: drt.iter().map(|d| (d.0, d.1)).collect(),
-                    colour: palette(0),
-                    dashed: false,
-                },
-                Series {
-                    label: "paper's method".into(),
-                    points: vec![(t_paper, e_paper)],
-                    colour: palette(1),
-                    dashed: true,
-                },
-            ],
-            log_x: true,
-            log_y: true,
-        };
-        let mut closed = String::new();
-        if let Some(exact) = blurlab::exact::disc_exposure(&s, s.camera.samples as usize) {
-            let ex = [exact.clone(), exact.clone(), exact];
-            let e_truth = rmse(&truth, &ex);
-            let e_p = rmse(&p.merged.rgb, &ex);
-            closed = format!(
-                "Against the closed form: paper's method {e_p:.5}, high-sample reference {e_truth:.5} (its own error).\n\n"
-            );
-            chart.series.push(Series {
-                label: "paper's method vs closed form".into(),
-                points: vec![(t_paper, e_p)],
-                colour: palette(2),
-                dashed: true,
-            });
-        }
-        blurlab::io::write_atomic(&out.join(format!("speed-vs-error/{name}.png")), &chart.png(800, 500)?)?;
-        let mut rows = String::new();
-        for (label, mask) in [
-            ("moving object interior", &interior),
-            ("covered background", &covered),
-            ("revealed background", &revealed),
-            ("no moving silhouette (shadows, reflections)", &still),
-        ] {
-            let (e, count) = masked_rmse(&p.merged.rgb, &truth, mask);
-            let (e0, _) = masked_rmse(&p.instantaneous, &truth, mask);
-            let _ = writeln!(rows, "| {label} | {count} | {e:.5} | {e0:.5} |");
-        }
-        let _ = write!(
-            details,
-            "## {name}\n\n![](speed-vs-error/{name}.png)\n\n{closed}| N | DRT time | DRT RMSE |\n|---|---|---|\n{}\n\
-             Paper's method: {t_paper:.3} s, RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
-             error beside it):\n\n| region | pixels | paper's RMSE | instantaneous RMSE |\n|---|---|---|---|\n{rows}\n",
-            drt.iter()
-                .map(|d| format!("| {} | {:.3} s | {:.5} |", d.2, d.0, d.1))
-                .collect::<Vec<_>>()
-                .join("\n"),
-        );
-        eprintln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
-    }
-    md += &summary;
-    md += &conclusions;
-    md += "\nTime ratio: DRT's time to reach the paper's RMSE (log-log interpolation between its N), over the \
-           paper's time. Regions, from the instantaneous coverage α₀ and the true time band α (the fraction of the \
-           exposure a moving object is the primary surface, sampled like the reference): *interior*, α₀ = α = 1; \
-           *covered background*, α₀ = 0 < α (swept over during the exposure); *revealed background*, α₀ > 0 and \
-           α < 1 (covered at the instant, uncovered for part of the exposure: where the paper's method relies on \
-           hidden samples); *no moving silhouette*, α₀ = α = 0, where only moving shadows and reflections err.\n\n";
-    md += &details;
-    blurlab::io::write_atomic(&out.join("speed-vs-error.md"), md.as_bytes())?;
-    println!("wrote {}", out.join("speed-vs-error.md").display());
-    Ok(())
 }

@@ -5,8 +5,8 @@
 
 use blurlab::convolve::planner::{plan, Costs, KernelFacts, Shape};
 use blurlab::convolve::{Boundary, Kernel, Problem};
+use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
-use blurlab::spec::Model;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ndarray::Array2;
 use std::time::Duration;

@@ -1,8 +1,8 @@
 //! Rasterisation speed: a 1000 px uniform path, a 10,000-segment keyframed path, a 30 px disc
 //! and a cascade (motion ⊛ disc ⊛ focal plane).
 
+use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
-use blurlab::spec::Model;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 fn keyframes(n: usize) -> String {

@@ -2,7 +2,7 @@
 //! partial output), `.npy` (float64, C order, rows are y), CSV, PNG heat maps and JSON sidecars.
 
 use crate::error::{Error, Result};
-use crate::psf::Psf;
+use ndarray::Array2;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -38,20 +38,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// The PSF's weights as `.npy` bytes (float64, shape `(rows, cols)`).
-pub fn npy_bytes(psf: &Psf) -> Result<Vec<u8>> {
+/// An array as `.npy` bytes (float64, shape `(rows, cols)`).
+pub fn npy_bytes(values: &Array2<f64>) -> Result<Vec<u8>> {
     use ndarray_npy::WriteNpyExt;
     let mut buf = vec![];
-    psf.weights()
+    values
         .write_npy(&mut buf)
         .map_err(|e| Error::Unsupported(format!("npy encoding: {e}")))?;
     Ok(buf)
 }
 
-/// The PSF's weights as CSV (one row of the grid per line, full precision).
-pub fn csv_bytes(psf: &Psf) -> Vec<u8> {
+/// An array as CSV (one row per line, full precision).
+pub fn csv_bytes(values: &Array2<f64>) -> Vec<u8> {
     let mut s = String::new();
-    for row in psf.weights().outer_iter() {
+    for row in values.outer_iter() {
         let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
         s.push_str(&line.join(","));
         s.push('\n');
@@ -59,14 +59,15 @@ pub fn csv_bytes(psf: &Psf) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// A PNG heat map of the weights (each cell `scale` screen pixels, colour by `w / max`, inferno-like).
-pub fn heatmap_png(psf: &Psf, scale: u32) -> Result<Vec<u8>> {
-    let (w, h) = psf.size();
-    let max = psf.weights().iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+/// A PNG heat map of non-negative values (each cell `scale` screen pixels, colour by
+/// `v / max`, inferno-like).
+pub fn heatmap_png(values: &Array2<f64>, scale: u32) -> Result<Vec<u8>> {
+    let (h, w) = values.dim();
+    let max = values.iter().cloned().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let scale = scale.max(1);
     let (iw, ih) = (w as u32 * scale, h as u32 * scale);
     let img = image::RgbImage::from_fn(iw, ih, |x, y| {
-        let v = psf.weights()[[(y / scale) as usize, (x / scale) as usize]] / max;
+        let v = values[[(y / scale) as usize, (x / scale) as usize]] / max;
         image::Rgb(colour(v))
     });
     encode_png(&img)

@@ -1,10 +1,25 @@
 //! blurlab: renders, models and verifies motion blur, after Potmesil & Chakravarty (1983).
 //!
-//! The modules follow the pipeline (DESIGN.md): numeric primitives → motion paths and shutters →
-//! rasterised PSFs → analytic transfer functions → numeric spectra → validation, plots and files.
+//! The modules are the paper's pipeline, in floors: a module uses only modules on the floors
+//! above it, never one below and never one beside it (`tests/architecture.rs` checks this).
+//!
+//! | floor | modules | what they own |
+//! |---|---|---|
+//! | 0 | [`error`] | the one error type |
+//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, progress bars |
+//! | 2 | [`io`], [`plot`] | files (atomic writes, PNG, EXR, NPY, CSV) and charts, on plain arrays |
+//! | 3 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
+//! | 4 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
+//! | 5 | [`spectrum`] | FFTs of PSFs and the one derived FFT error model |
+//! | 6 | [`convolve`] | convolution engines and the planner |
+//! | 7 | [`scene`] | scene files: schema, validation, built-ins, 3-D motion, assets |
+//! | 8 | [`render`] | stage 1: camera, tracer, typed samples, layers, the reference |
+//! | 9 | [`blur`] | stage 2: regions and kernels per layer, the merge rules |
+//! | 10 | [`pipeline`] | one scene end to end: both stages, the reference, errors, files |
+//! | 11 | [`report`] | validation, the paper's figures, speed against error, convolution, peers |
 //!
 //! ```
-//! use blurlab::{psf, spec::Model};
+//! use blurlab::psf::{self, Model};
 //! let model = Model::from_specs(&["uniform:length=10"]).unwrap();
 //! let p = psf::build(&model, &psf::Options::default()).unwrap();
 //! assert!((p.sum() - 1.0).abs() < 1e-12);
@@ -13,28 +28,32 @@
 
 #![warn(missing_docs)]
 
-pub mod composite;
-pub mod convolve;
-pub mod demo;
 pub mod error;
-pub mod exact;
-pub mod io;
-pub mod mesh;
-pub mod motion;
+
+pub mod geometry;
+pub mod metrics;
 pub mod numeric;
-pub mod pipeline;
-pub mod plot;
-pub mod process;
 pub mod progress;
+
+pub mod io;
+pub mod plot;
+
 pub mod psf;
-pub mod render;
-pub mod samples;
-pub mod scene;
-pub mod shutter;
-pub mod spec;
-pub mod spectrum;
-pub mod texture;
+
 pub mod transfer;
-pub mod validate;
+
+pub mod spectrum;
+
+pub mod convolve;
+
+pub mod scene;
+
+pub mod render;
+
+pub mod blur;
+
+pub mod pipeline;
+
+pub mod report;
 
 pub use error::{Error, Result};

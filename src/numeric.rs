@@ -168,3 +168,29 @@ pub fn uniform_noise(width: usize, height: usize, seed: u64) -> ndarray::Array2<
         (s >> 11) as f64 / (1u64 << 53) as f64
     })
 }
+
+/// The keyframe segment holding `t` among `n` strictly increasing times `time(0) < … <
+/// time(n − 1)`: `Some(i)` with `time(i) ≤ t < time(i + 1)`, or `None` when `t` is at or outside
+/// the first or last key (where keyframed paths hold still). Shared by the image-plane and the
+/// 3-D keyframed motions, so both hold and interpolate alike.
+pub fn keyframe_segment(n: usize, time: impl Fn(usize) -> f64, t: f64) -> Option<usize> {
+    if n < 2 || t <= time(0) || t >= time(n - 1) {
+        return None;
+    }
+    // Invariant: time(lo) ≤ t < time(hi).
+    let (mut lo, mut hi) = (0, n - 1);
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if time(mid) <= t {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
+}
+
+/// `a + s (b − a)`, component-wise.
+pub fn lerp<const N: usize>(a: [f64; N], b: [f64; N], s: f64) -> [f64; N] {
+    std::array::from_fn(|k| a[k] + s * (b[k] - a[k]))
+}

@@ -4,9 +4,10 @@
 //! summary. Everything is computed before the first file is written, and every file is written
 //! atomically, so a failure leaves no partial output.
 
+use crate::blur::{overscan, process, LayerReport, Processed, Settings};
 use crate::error::Result;
 use crate::io;
-use crate::process::{process, LayerReport, Settings};
+use crate::metrics::{error_map, psnr, rmse};
 use crate::render::Renderer;
 use crate::scene::Scene;
 use ndarray::Array2;
@@ -31,36 +32,6 @@ impl Default for Options {
             settings: Settings::default(),
         }
     }
-}
-
-/// Root-mean-square difference over every pixel and band.
-pub fn rmse(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
-    let (mut s, mut n) = (0.0, 0usize);
-    for (x, y) in a.iter().zip(b) {
-        for (p, q) in x.iter().zip(y.iter()) {
-            s += (p - q) * (p - q);
-            n += 1;
-        }
-    }
-    (s / n.max(1) as f64).sqrt()
-}
-
-/// PSNR in dB for a peak of 1 (linear light): `20 log₁₀(1 / rmse)` (∞ for identical images).
-pub fn psnr(rmse: f64) -> f64 {
-    if rmse > 0.0 {
-        -20.0 * rmse.log10()
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// Per-pixel RMS difference over the bands.
-pub fn error_map(a: &[Array2<f64>], b: &[Array2<f64>]) -> Array2<f64> {
-    let (h, w) = a[0].dim();
-    Array2::from_shape_fn((h, w), |(y, x)| {
-        let s: f64 = a.iter().zip(b).map(|(p, q)| (p[[y, x]] - q[[y, x]]).powi(2)).sum();
-        (s / a.len() as f64).sqrt()
-    })
 }
 
 /// What a run produced, with its timings (seconds, wall clock, on all threads).
@@ -135,10 +106,18 @@ pub struct Images {
     pub reference: Option<Vec<Array2<f64>>>,
 }
 
+/// The paper's method on a scene: the border stage 2 needs, stage 1's one pass (typed samples
+/// and the instantaneous image they add up to), and stage 2.
+pub fn stages(scene: &Scene, settings: &Settings) -> Result<Processed> {
+    let margin = overscan(scene, settings)?;
+    let first = Renderer::with_margin(scene, margin).first_pass()?;
+    process(scene, &first, settings)
+}
+
 /// Runs the scene without writing anything.
 pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Summary)> {
     let start = std::time::Instant::now();
-    let p = process(scene, &opts.settings)?;
+    let p = stages(scene, &opts.settings)?;
     let seconds_paper = start.elapsed().as_secs_f64();
     let reference = match opts.reference {
         Some(n) => {

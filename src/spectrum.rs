@@ -3,6 +3,7 @@
 //! is the FFT's rounding, bounded by [`Spectrum::rounding_bound`].
 
 use crate::psf::Psf;
+use crate::transfer::dtft::{cell_frequency, dtft};
 use num_complex::Complex64;
 use realfft::RealFftPlanner;
 use rustfft::FftPlanner;
@@ -106,22 +107,11 @@ impl Spectrum {
         }
     }
 
-    /// Signed frequency in cycles per grid cell of index `k` on an `n`-point axis, in `[−½, ½)`.
-    pub fn cell_frequency(k: usize, n: usize) -> f64 {
-        let k = k as f64;
-        let n = n as f64;
-        if k >= n / 2.0 {
-            (k - n) / n
-        } else {
-            k / n
-        }
-    }
-
     /// `(u, v)` in cycles per pixel of index `(kx, ky)`.
     pub fn frequency(&self, kx: usize, ky: usize) -> (f64, f64) {
         (
-            Self::cell_frequency(kx, self.nx) / self.pitch,
-            Self::cell_frequency(ky, self.ny) / self.pitch,
+            cell_frequency(kx, self.nx) / self.pitch,
+            cell_frequency(ky, self.ny) / self.pitch,
         )
     }
 
@@ -149,20 +139,6 @@ impl Spectrum {
         let p = self.at(kx, ky);
         (p.norm(), p.arg())
     }
-}
-
-/// The exact DTFT of `psf` at `(u, v)` cycles per pixel (any frequency, not only the FFT grid):
-/// used for 1D sections along arbitrary directions.
-pub fn dtft(psf: &Psf, u: f64, v: f64) -> Complex64 {
-    let (f, g) = (u * psf.pitch(), v * psf.pitch());
-    let mut sum = Complex64::new(0.0, 0.0);
-    for ((j, i), &w) in psf.weights().indexed_iter() {
-        if w != 0.0 {
-            let ph = 2.0 * (f * i as f64 + g * j as f64);
-            sum += Complex64::new(crate::numeric::cospi(ph), -crate::numeric::sinpi(ph)) * w;
-        }
-    }
-    sum
 }
 
 /// A 1D section through the origin along `angle_deg`: `n` points from 0 to `rho_max` cycles per

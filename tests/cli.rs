@@ -147,7 +147,10 @@ fn mtf_writes_png_svg_and_csv() {
 fn specs_lists_every_kind() {
     let (code, out, _) = blurlab(&["specs"]);
     assert_eq!(code, 0);
-    for k in blurlab::spec::PATH_KINDS.iter().chain(blurlab::spec::SHUTTER_KINDS) {
+    for k in blurlab::psf::spec::PATH_KINDS
+        .iter()
+        .chain(blurlab::psf::spec::SHUTTER_KINDS)
+    {
         assert!(out.contains(k), "`blurlab specs` does not mention {k}");
     }
 }

@@ -4,8 +4,8 @@
 
 use blurlab::convolve::planner::{fft_error, plan, Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
+use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
-use blurlab::spec::Model;
 use ndarray::Array2;
 use proptest::prelude::*;
 

@@ -1,8 +1,8 @@
 //! Rasterised PSFs: closed-form cell integrals, energy, non-negativity, shift invariance, the
 //! hard cases of NOTES §7, and convergence under supersampling at the predicted rate.
 
+use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options, Psf};
-use blurlab::spec::Model;
 use blurlab::transfer::grid::{disc_area_quadrature, exact_weights};
 use blurlab::transfer::Transfer;
 use proptest::prelude::*;
@@ -334,7 +334,7 @@ fn convergence(spec: &str) -> Vec<f64> {
                     let f = u * p.pitch();
                     let ph =
                         num_complex::Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * f * (p.origin()[0] - 0.5));
-                    (blurlab::spectrum::dtft(&p, u, 0.0) * ph - t.eval(u, 0.0)).norm()
+                    (blurlab::transfer::dtft::dtft(&p, u, 0.0) * ph - t.eval(u, 0.0)).norm()
                 })
                 .fold(0.0, f64::max)
         })

@@ -2,7 +2,8 @@
 //! Snell's law and total internal reflection, determinism, and scene-file errors that name the
 //! file, line, column and field.
 
-use blurlab::render::{dot, intersect, normalise, reflect, refract, Ray, Renderer};
+use blurlab::geometry::{dot, normalise};
+use blurlab::render::{intersect, reflect, refract, Ray, Renderer};
 use blurlab::scene::{Scene, Shape};
 use std::path::Path;
 
@@ -194,7 +195,8 @@ fn moving_scene(w: u32, h: u32) -> Scene {
 
 #[test]
 fn rigid_motions_compose_as_written() {
-    use blurlab::scene::{Motion, Rigid};
+    use blurlab::geometry::Rigid;
+    use blurlab::scene::Motion;
     let rot = Motion::Rotation {
         axis: [0.0, 0.0, 2.0],
         centre: [1.0, 0.0, 0.0],
@@ -367,9 +369,9 @@ fn projection_inverts_camera_rays() {
     let s = Scene::load_or_builtin(Path::new("fig7")).unwrap();
     let r = Renderer::new(&s);
     for (x, y) in [(0.5, 0.5), (160.0, 120.0), (301.25, 17.75)] {
-        let ray = r.camera_ray(x, y);
+        let ray = r.camera().camera_ray(x, y);
         let p = [0, 1, 2].map(|k| ray.origin[k] + 7.0 * ray.dir[k]);
-        let q = r.project(p).unwrap();
+        let q = r.camera().project(p).unwrap();
         assert!(
             (q[0] - x).abs() < 1e-9 && (q[1] - y).abs() < 1e-9,
             "{q:?} vs ({x}, {y})"
@@ -383,7 +385,7 @@ fn image_paths_and_space_variance() {
     // is uniform (a straight line at constant speed) and its space variance is 0.
     let s = Scene::load_or_builtin(Path::new("disc")).unwrap();
     let r = Renderer::new(&s);
-    let (path, variance) = r.image_path(0, 4).unwrap().unwrap();
+    let (path, variance) = r.camera().image_path(0, 4).unwrap().unwrap();
     assert!(variance < 1e-9, "{variance}");
     let step = path[1][1] - path[0][1];
     assert!(step > 0.0);
@@ -394,9 +396,9 @@ fn image_paths_and_space_variance() {
     let s = Scene::load_or_builtin(Path::new("fig7")).unwrap();
     let r = Renderer::new(&s);
     let i = s.objects.iter().position(|o| o.name == "ball 1").unwrap();
-    assert!(r.image_path(i, 4).unwrap().unwrap().1 > 0.1);
+    assert!(r.camera().image_path(i, 4).unwrap().unwrap().1 > 0.1);
     // Planes have no image path.
-    assert!(r.image_path(0, 4).unwrap().is_none());
+    assert!(r.camera().image_path(0, 4).unwrap().is_none());
 }
 
 #[test]
@@ -447,7 +449,7 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
         .all(|p| p.object.is_some()));
     // Layers: the stationary layer covers every pixel exactly once (no holes); each moving layer
     // is non-empty, with coverage in [0, 1].
-    let layers = blurlab::samples::layers(&samples, &moving, 40, 30);
+    let layers = blurlab::render::layers(&samples, &moving, 40, 30);
     assert_eq!(layers.len(), 1 + moving.iter().filter(|m| **m).count());
     assert!(layers[0].coverage.iter().all(|c| (c - 1.0).abs() < 1e-12));
     for l in &layers[1..] {
@@ -457,7 +459,7 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
             l.object
         );
     }
-    let csv = blurlab::samples::to_csv(&samples);
+    let csv = blurlab::render::to_csv(&samples);
     assert!(
         csv.starts_with("kind,x,y,r,g,b,depth,object,weight,layer,direct\n")
             && csv.lines().count() == samples.len() + 1
@@ -473,8 +475,8 @@ fn layers_are_one_multilayer_exr_that_exr_reads_back() {
     let r = Renderer::new(&s);
     let samples = r.samples().unwrap();
     let moving: Vec<bool> = s.objects.iter().map(|o| o.motion.is_some()).collect();
-    let layers = blurlab::samples::layers(&samples, &moving, 20, 14);
-    let bytes = blurlab::samples::layers_exr(&layers).unwrap();
+    let layers = blurlab::render::layers(&samples, &moving, 20, 14);
+    let bytes = blurlab::render::layers_exr(&layers).unwrap();
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

@@ -31,7 +31,7 @@ impl Rng {
 
 #[test]
 fn bvh_finds_the_same_nearest_hit_as_brute_force() {
-    use blurlab::mesh::{triangle_t, Mesh};
+    use blurlab::scene::mesh::{triangle_t, Mesh};
     let mut rng = Rng(7);
     let tris: Vec<[[f64; 3]; 3]> = (0..3000)
         .map(|_| {
@@ -45,7 +45,7 @@ fn bvh_finds_the_same_nearest_hit_as_brute_force() {
     for _ in 0..2000 {
         let o = [0, 1, 2].map(|_| 16.0 * rng.next() - 8.0);
         let d = [0, 1, 2].map(|_| rng.next() - 0.5);
-        let n = blurlab::scene::norm(d);
+        let n = blurlab::geometry::norm(d);
         let d = d.map(|x| x / n);
         let brute = tris
             .iter()
@@ -56,7 +56,7 @@ fn bvh_finds_the_same_nearest_hit_as_brute_force() {
             Some((t, normal)) => {
                 hits += 1;
                 assert_eq!(t, brute);
-                assert!((blurlab::scene::norm(normal) - 1.0).abs() < 1e-12);
+                assert!((blurlab::geometry::norm(normal) - 1.0).abs() < 1e-12);
             }
             None => assert!(brute.is_infinite()),
         }
@@ -193,7 +193,7 @@ fn missing_or_bad_assets_are_refused_naming_the_field() {
 
 #[test]
 fn textures_map_onto_box_faces_and_spheres() {
-    use blurlab::texture::{box_uv, sphere_uv, Texture, Uv};
+    use blurlab::scene::texture::{box_uv, sphere_uv, Texture, Uv};
     // Box faces: the face index follows the outward axis; (u, v) span the face.
     let (lo, hi) = ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]);
     assert_eq!(box_uv([1.0, 0.0, 0.0], lo, hi).face, 1);
@@ -289,7 +289,7 @@ fn thin_lens_rays_spread_over_the_circle_of_confusion() {
     let s = Scene::parse(&src, Path::new("l.toml")).unwrap();
     let r = Renderer::new(&s);
     let lens = s.camera.lens.unwrap();
-    let f = r.frame(0.0);
+    let f = r.camera().frame(0.0);
     // A ray from the aperture's rim through pixel (x, y) meets the plane at depth z at a point
     // whose pinhole image lies the circle-of-confusion radius away from (x, y) (NOTES §5).
     for (x, y, z) in [
@@ -299,11 +299,11 @@ fn thin_lens_rays_spread_over_the_circle_of_confusion() {
         (12.0, 12.0, 40.0),
     ] {
         for (a, b) in [(1.0 - 1e-15, 0.5), (0.5, 0.0), (0.0, 0.0)] {
-            let ray: Ray = r.ray_from(&f, x, y, Some([a, b]));
-            let s_along = (z - blurlab::render::dot(blurlab::scene::sub(ray.origin, f.origin), f.forward))
-                / blurlab::render::dot(ray.dir, f.forward);
+            let ray: Ray = r.camera().ray_from(&f, x, y, Some([a, b]));
+            let s_along = (z - blurlab::geometry::dot(blurlab::geometry::sub(ray.origin, f.origin), f.forward))
+                / blurlab::geometry::dot(ray.dir, f.forward);
             let p = [0, 1, 2].map(|k| ray.origin[k] + s_along * ray.dir[k]);
-            let q = r.project_from(&f, p).unwrap();
+            let q = r.camera().project_from(&f, p).unwrap();
             let dist = (q[0] - x).hypot(q[1] - y);
             let want = lens.coc_radius_px(z, s.camera.fov, s.camera.height);
             assert!(
@@ -313,8 +313,8 @@ fn thin_lens_rays_spread_over_the_circle_of_confusion() {
         }
     }
     // The lens centre gives the pinhole ray.
-    let c = r.ray_from(&f, 7.0, 9.0, Some([0.5, 0.5]));
-    let p = r.camera_ray(7.0, 9.0);
+    let c = r.camera().ray_from(&f, 7.0, 9.0, Some([0.5, 0.5]));
+    let p = r.camera().camera_ray(7.0, 9.0);
     assert!((0..3).all(|k| (c.dir[k] - p.dir[k]).abs() < 1e-15 && c.origin[k] == p.origin[k]));
 }
 
@@ -363,7 +363,7 @@ material = {{ colour = [1.0, 0.5, 0.2], ambient = 1.0, diffuse = 0.0, specular =
         "the camera's motion blurs the image"
     );
     // The image path of a still object seen by a moving camera moves the other way.
-    let path = Renderer::new(&cam).image_path(0, 4).unwrap().unwrap().0;
+    let path = Renderer::new(&cam).camera().image_path(0, 4).unwrap().unwrap().0;
     assert!(path[4][1] < path[0][1]);
 }
 
@@ -379,7 +379,7 @@ fn disc_reference_matches_its_closed_form_within_the_stratification_bound() {
     s.camera.height = 60;
     s.camera.samples = 2;
     let r = Renderer::new(&s);
-    let exact = blurlab::exact::disc_exposure(&s, 2).expect("the disc scene has a closed form");
+    let exact = blurlab::report::closed_form::disc_exposure(&s, 2).expect("the disc scene has a closed form");
     for nt in [4u32, 16, 64] {
         let img = r.render_reference(nt, 11).unwrap();
         let mut worst = 0.0f64;

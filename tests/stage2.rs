@@ -2,7 +2,7 @@
 //! of the instantaneous image, the paper's method against the reference within a derived bound,
 //! the end-to-end command, the demo, and bad input.
 
-use blurlab::composite::{merge, Blurred};
+use blurlab::blur::merge::{merge, Blurred};
 use blurlab::scene::Scene;
 use ndarray::Array2;
 use std::path::Path;
@@ -70,7 +70,7 @@ fn merge_losses_never_remove_more_light_than_is_left() {
     assert!((m.rgb[0][[0, 0]] - 0.15).abs() < 1e-15);
 }
 
-fn unblurred(l: &blurlab::samples::Layer) -> Blurred {
+fn unblurred(l: &blurlab::render::Layer) -> Blurred {
     Blurred {
         origin: (0, 0),
         rgb: l.rgb.clone(),
@@ -93,7 +93,7 @@ fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
         let r = blurlab::render::Renderer::new(&s);
         let inst = r.render();
         let moving: Vec<bool> = s.objects.iter().map(|o| o.moves()).collect();
-        let layers = blurlab::samples::layers(&r.samples().unwrap(), &moving, 80, 60);
+        let layers = blurlab::render::layers(&r.samples().unwrap(), &moving, 80, 60);
         let b: Vec<Blurred> = layers.iter().map(unblurred).collect();
         let m = merge(&b[0], &b[1..]);
         for (k, band) in inst.iter().enumerate() {
@@ -117,7 +117,7 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     // speed): |paper − exact| ≤ 2/L. The reference is within 2/N of exact (stratified time
     // samples, see the renderer tests), and the planner's FFT tolerance adds 5e-6.
     let s = Scene::load_or_builtin(Path::new("disc")).unwrap();
-    let p = blurlab::process::process(&s, &blurlab::process::Settings::default()).unwrap();
+    let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
     let l = p.reports[1].travel;
     assert_eq!(p.reports[1].regions, 1, "one PSF: the disc's motion is space-invariant");
     let n = 64;
@@ -134,7 +134,7 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
     // Against the closed form itself (the chord of the image circle through each pixel centre,
     // over the motion length): the same argument without the reference's 2/N.
-    let exact = blurlab::exact::disc_exposure(&s, 1).expect("the disc scene has a closed form");
+    let exact = blurlab::report::closed_form::disc_exposure(&s, 1).expect("the disc scene has a closed form");
     let closed = p.merged.rgb[0]
         .iter()
         .zip(exact.iter())
@@ -292,12 +292,12 @@ fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
         focus_distance: 8.0,
     });
     for s in [pan, lens] {
-        let p = blurlab::process::process(&s, &blurlab::process::Settings::default()).unwrap();
+        let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
         assert_eq!(p.reports.len(), 1);
         assert!(p.reports[0].regions > 1, "{:?}", p.reports[0]);
         let reference = blurlab::render::Renderer::new(&s).render_reference(64, 2).unwrap();
-        let e_paper = blurlab::pipeline::rmse(&p.merged.rgb, &reference);
-        let e_instant = blurlab::pipeline::rmse(&p.instantaneous, &reference);
+        let e_paper = blurlab::metrics::rmse(&p.merged.rgb, &reference);
+        let e_instant = blurlab::metrics::rmse(&p.instantaneous, &reference);
         assert!(e_paper < 0.6 * e_instant, "{e_paper} vs {e_instant}");
     }
 }
@@ -347,7 +347,10 @@ fn a_margin_renders_the_frame_bit_for_bit_and_sees_beyond_it() {
     for k in 0..3 {
         assert_eq!(a[k], b[k].slice(ndarray::s![9..57, 9..73]));
     }
-    let p = r.project([0.0, 0.0, 0.0]).unwrap();
-    let q = blurlab::render::Renderer::new(&s).project([0.0, 0.0, 0.0]).unwrap();
+    let p = r.camera().project([0.0, 0.0, 0.0]).unwrap();
+    let q = blurlab::render::Renderer::new(&s)
+        .camera()
+        .project([0.0, 0.0, 0.0])
+        .unwrap();
     assert!((p[0] - q[0] - 9.0).abs() < 1e-12 && (p[1] - q[1] - 9.0).abs() < 1e-12);
 }

@@ -1,14 +1,14 @@
 //! The validation cases all pass, and the pixel-grid transfer function behaves as NOTES §6 says.
 
+use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
-use blurlab::spec::Model;
 use blurlab::spectrum::Spectrum;
 use blurlab::transfer::grid::{alias_sum, GridTransfer};
 use blurlab::transfer::Transfer;
 
 #[test]
 fn every_validation_case_passes() {
-    let results = blurlab::validate::run_all().unwrap();
+    let results = blurlab::report::validate::run_all().unwrap();
     assert!(results.len() >= 13);
     for r in &results {
         assert!(
@@ -21,7 +21,7 @@ fn every_validation_case_passes() {
         );
         assert!(r.bound.is_finite());
     }
-    let md = blurlab::validate::report(&results);
+    let md = blurlab::report::validate::report(&results);
     assert!(md.contains(&format!("{} of {} cases pass", results.len(), results.len())));
 }
 
@@ -64,7 +64,7 @@ fn zero_padding_avoids_wrap_around_for_long_blurs() {
     let s = Spectrum::of(&p, 2);
     let (nx, ny) = s.size();
     for kx in (0..nx).step_by(37) {
-        let d = blurlab::transfer::grid::dtft_on_grid(p.weights(), kx, nx, 0, ny);
+        let d = blurlab::transfer::dtft::dtft_on_grid(p.weights(), kx, nx, 0, ny);
         assert!((s.at(kx, 0) - d).norm() <= s.rounding_bound() + 1e-13);
     }
 }

@@ -12,6 +12,7 @@
 mod direct;
 mod fft;
 mod overlap_add;
+mod picture;
 /// Cost and error models, and the engine choice.
 pub mod planner;
 mod running;
@@ -21,6 +22,7 @@ mod sparse;
 pub use direct::Direct;
 pub use fft::{fft_size, Fft, Precision};
 pub use overlap_add::OverlapAdd;
+pub use picture::blur_picture;
 pub use running::{decompose as runs_of, Run, Running};
 pub use separable::{rank1, Separable};
 pub use sparse::Sparse;

@@ -22,7 +22,7 @@ use super::{EngineKind, Kernel, OverlapAdd};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Per-engine time constants (seconds per unit of the time model).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,48 +67,48 @@ impl Default for Costs {
 }
 
 impl Costs {
-    /// Default location of the calibration file: `$BLURLAB_CALIBRATION`, else
-    /// `$XDG_CONFIG_HOME/blurlab/calibration.toml`, else `~/.config/blurlab/calibration.toml`.
-    pub fn default_path() -> Option<PathBuf> {
-        if let Some(p) = std::env::var_os("BLURLAB_CALIBRATION") {
-            return Some(PathBuf::from(p));
-        }
-        let base = std::env::var_os("XDG_CONFIG_HOME")
-            .map(PathBuf::from)
-            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))?;
-        Some(base.join("blurlab").join("calibration.toml"))
+    /// The constants with their calibration-file keys, in file order.
+    pub fn entries(&self) -> [(&'static str, f64); 9] {
+        [
+            ("overhead", self.overhead),
+            ("per-output", self.per_output),
+            ("direct", self.direct),
+            ("separable", self.separable),
+            ("running", self.running),
+            ("running-prefix", self.running_prefix),
+            ("fft", self.fft),
+            ("fft32", self.fft32),
+            ("overlap-add", self.overlap_add),
+        ]
     }
 
-    /// Reads a calibration file; unknown keys or non-positive constants are errors.
+    /// Parses a calibration file's text (`source` names it in errors): every one of the nine
+    /// keys must be present, known, and a finite positive number of seconds. The library never
+    /// looks for this file itself; the CLI reads it and hands the result on.
+    pub fn parse(text: &str, source: &str) -> Result<Costs> {
+        let c: Costs = toml::from_str(text).map_err(|e| Error::Parse {
+            spec: source.to_string(),
+            message: e.message().to_string(),
+        })?;
+        for (k, v) in c.entries() {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(
+                    format!("{source}: {k}"),
+                    v,
+                    "a finite positive number of seconds",
+                ));
+            }
+        }
+        Ok(c)
+    }
+
+    /// Reads and parses a calibration file (see [`Costs::parse`]).
     pub fn load(path: &Path) -> Result<Costs> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
             path: path.into(),
             message: e.to_string(),
         })?;
-        let c: Costs = toml::from_str(&text).map_err(|e| Error::Parse {
-            spec: path.display().to_string(),
-            message: e.message().to_string(),
-        })?;
-        for (k, v) in [
-            ("overhead", c.overhead),
-            ("direct", c.direct),
-            ("separable", c.separable),
-            ("running", c.running),
-            ("fft", c.fft),
-            ("fft32", c.fft32),
-            ("overlap-add", c.overlap_add),
-        ] {
-            crate::error::positive(k, v)?;
-        }
-        Ok(c)
-    }
-
-    /// The stored calibration if there is one, else the defaults.
-    pub fn load_or_default() -> Costs {
-        Costs::default_path()
-            .filter(|p| p.exists())
-            .and_then(|p| Costs::load(&p).ok())
-            .unwrap_or_default()
+        Costs::parse(&text, &path.display().to_string())
     }
 }
 
@@ -348,7 +348,10 @@ pub fn calibrate() -> Result<Costs> {
     use ndarray::Array2;
     keep_freed_memory();
     let psf = |specs: &[&str]| -> Result<Kernel> {
-        let p = crate::psf::build(&crate::spec::Model::from_specs(specs)?, &crate::psf::Options::default())?;
+        let p = crate::psf::build(
+            &crate::psf::spec::Model::from_specs(specs)?,
+            &crate::psf::Options::default(),
+        )?;
         Kernel::from_psf(&p)
     };
     let image = crate::numeric::uniform_noise(512, 512, 1);

@@ -3,7 +3,7 @@
 //! `supersample > 1` to approach the continuous cascade (the extra apertures tend to 1 as
 //! `sinc(u/s)`).
 
-use super::{Options, Psf};
+use super::raster::{Options, Psf};
 use crate::error::{Error, Result};
 use ndarray::Array2;
 

@@ -1,10 +1,10 @@
 //! Defocus disc (NOTES §5) with exact disc/cell overlap areas, and the between-the-lens shutter's
 //! moving defocused point (NOTES §4): `∫ s(t) Disc_{R c(t)}(x − d(t)) dt / E`.
 
-use super::{Options, Psf};
+use super::path::Path;
+use super::raster::{Options, Psf};
+use super::shutter::Shutter;
 use crate::error::{non_negative, Result};
-use crate::motion::Path;
-use crate::shutter::Shutter;
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
@@ -116,7 +116,7 @@ pub(super) fn rasterise_moving_disc(
     let (first, count) = opts.layout(lo, hi)?;
     let s = opts.scale();
     let origin = [s * opts.phase[0] - first[0] as f64, s * opts.phase[1] - first[1] as f64];
-    let eval = |t: f64, piece: &crate::shutter::Piece| -> Array2<f64> {
+    let eval = |t: f64, piece: &super::shutter::Piece| -> Array2<f64> {
         let mut w = Array2::zeros((count[1], count[0]));
         let d = disp(t);
         let c = [origin[0] + s * d[0], origin[1] + s * d[1]];

@@ -6,7 +6,7 @@
 //! it is truncated to `|x| ≤ half-width` and renormalised; the truncated mass `τ` is computed
 //! exactly from the closed-form CDF and the L1 error bound `2τ` is attached to the PSF.
 
-use super::{Options, Psf};
+use super::raster::{Options, Psf};
 use crate::error::{positive, Error, Result};
 use crate::numeric::{sine_integral, sinpi};
 use ndarray::Array2;

@@ -1,230 +1,35 @@
-//! Rasterised PSFs on the pixel grid (NOTES §3 to §5): each weight is the exact integral of the
-//! continuous PSF over its cell, so the weights are finite wherever the density is singular
-//! (start from rest, turnaround points) and a 1e-6 px path keeps its sub-pixel position.
+//! Everything a PSF is made of and the rasterised PSF itself (THEORY §2–§4): image-plane motion
+//! paths, shutters, the spec language that names them, and rasterisers whose weights are the
+//! exact integral of the continuous PSF over each cell, so they stay finite where the density is
+//! singular (start from rest, turnaround points) and a 1e-6 px path keeps its sub-pixel position.
 //!
-//! Grid convention (DESIGN.md): cell `(i, j)` covers `[i, i+1) × [j, j+1)` in grid units, `x` right,
-//! `y` down; a grid unit is `pitch` pixels (`1/supersample`). Displacement zero sits at
+//! Grid convention: cell `(i, j)` covers `[i, i+1) × [j, j+1)` in grid units, `x` right, `y`
+//! down; a grid unit is `pitch` pixels (`1/supersample`). Displacement zero sits at
 //! [`Psf::origin`] in grid units. Components are rasterised separately and cascaded by discrete
-//! convolution (figure 5: aperture ⊛ motion ⊛ shutter).
+//! convolution (the paper's figure 5: aperture ⊛ motion ⊛ shutter).
+//!
+//! Inside the folder data flows one way: `path`, `shutter` and `raster` (the grid) → the
+//! rasterisers `motion`, `disc`, `focal_plane`, `cascade` → `spec` (the model that names them)
+//! → `build`.
 
+mod build;
 mod cascade;
 mod disc;
+mod files;
 mod focal_plane;
 mod motion;
+pub mod path;
+mod raster;
+pub mod shutter;
+pub mod spec;
 
+pub use build::build;
 pub use cascade::cascade;
 pub use disc::{disc_cell_area, DiscSpec};
+pub use files::sidecar_json;
 pub use focal_plane::{focal_plane_cdf, FocalPlaneSpec};
 pub use motion::rasterise_motion;
-
-use crate::error::{Error, Result};
-use crate::numeric::compensated_sum;
-use crate::spec::Model;
-use ndarray::Array2;
-
-/// Rasterisation options shared by every component.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Options {
-    /// Position of displacement zero inside its pixel, `[0, 1)²` (default the pixel centre).
-    pub phase: [f64; 2],
-    /// Grid cells per pixel along each axis (1: the pixel grid itself).
-    pub supersample: u32,
-    /// Largest allowed extent along either axis, in pixels.
-    pub max_extent: usize,
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Options {
-            phase: [0.5, 0.5],
-            supersample: 1,
-            max_extent: 4096,
-        }
-    }
-}
-
-impl Options {
-    /// Checks the options' domains.
-    pub fn validate(&self) -> Result<()> {
-        for (k, p) in self.phase.iter().enumerate() {
-            if !(p.is_finite() && (0.0..1.0).contains(p)) {
-                return Err(Error::invalid(
-                    format!("origin[{k}]"),
-                    p,
-                    "a sub-pixel position in [0, 1)",
-                ));
-            }
-        }
-        if self.supersample == 0 || self.supersample > 64 {
-            return Err(Error::invalid("supersample", self.supersample, "an integer in 1..=64"));
-        }
-        if self.max_extent == 0 {
-            return Err(Error::invalid("max-extent", 0, "at least 1 pixel"));
-        }
-        Ok(())
-    }
-
-    /// The same options with displacement zero at the centre of a grid cell.
-    pub fn centred(&self) -> Options {
-        let c = 0.5 / self.scale();
-        Options { phase: [c, c], ..*self }
-    }
-
-    /// Grid cells per pixel as f64.
-    pub fn scale(&self) -> f64 {
-        self.supersample as f64
-    }
-
-    /// Lays out a grid covering displacements `[lo, hi]` (pixels, per axis), with cell edges on
-    /// pixel edges. Returns `(first cell index in absolute grid units, cell count)` per axis.
-    pub(crate) fn layout(&self, lo: [f64; 2], hi: [f64; 2]) -> Result<([i64; 2], [usize; 2])> {
-        let s = self.scale();
-        let mut first = [0i64; 2];
-        let mut count = [0usize; 2];
-        for k in 0..2 {
-            let a = (s * (self.phase[k] + lo[k])).floor();
-            let b = (s * (self.phase[k] + hi[k])).floor();
-            let extent_px = ((b - a) / s).ceil() + 1.0;
-            if !(extent_px.is_finite()) || extent_px > self.max_extent as f64 {
-                return Err(Error::TooLarge {
-                    extent: if extent_px.is_finite() {
-                        extent_px as usize
-                    } else {
-                        usize::MAX
-                    },
-                    axis: if k == 0 { "x" } else { "y" },
-                    cap: self.max_extent,
-                });
-            }
-            // Align the first cell to a pixel edge so that s×s blocks are whole pixels.
-            let a = (a / s).floor() * s;
-            let b = ((b + 1.0) / s).ceil() * s - 1.0;
-            first[k] = a as i64;
-            count[k] = (b - a) as usize + 1;
-        }
-        Ok((first, count))
-    }
-}
-
-/// A rasterised PSF: non-negative f64 weights summing to 1.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Psf {
-    weights: Array2<f64>,
-    origin: [f64; 2],
-    pitch: f64,
-    error_bound: f64,
-}
-
-impl Psf {
-    /// Wraps weights (rows are `y`), normalising them to sum 1 with a compensated sum.
-    /// `error_bound` is an L1 bound on the weights' deviation from the exact cell integrals due to
-    /// approximations (truncation, unresolved time); rounding is not included.
-    pub fn new(mut weights: Array2<f64>, origin: [f64; 2], pitch: f64, error_bound: f64) -> Psf {
-        let total = compensated_sum(weights.iter().copied());
-        if total > 0.0 {
-            weights.mapv_inplace(|w| w / total);
-        }
-        Psf {
-            weights,
-            origin,
-            pitch,
-            error_bound,
-        }
-    }
-
-    /// A unit impulse at displacement zero.
-    pub fn delta(opts: &Options) -> Result<Psf> {
-        let (first, count) = opts.layout([0.0; 2], [0.0; 2])?;
-        let s = opts.scale();
-        let origin = [s * opts.phase[0] - first[0] as f64, s * opts.phase[1] - first[1] as f64];
-        let mut w = Array2::zeros((count[1], count[0]));
-        w[[origin[1].floor() as usize, origin[0].floor() as usize]] = 1.0;
-        Ok(Psf::new(w, origin, 1.0 / s, 0.0))
-    }
-
-    /// The weights, indexed `[row (y), column (x)]`.
-    pub fn weights(&self) -> &Array2<f64> {
-        &self.weights
-    }
-
-    /// Grid position `(x, y)` of displacement zero, in grid units from the first cell's corner.
-    pub fn origin(&self) -> [f64; 2] {
-        self.origin
-    }
-
-    /// Pixels per grid unit (`1 / supersample`).
-    pub fn pitch(&self) -> f64 {
-        self.pitch
-    }
-
-    /// L1 bound on the deviation from the exact cell integrals from approximations.
-    pub fn error_bound(&self) -> f64 {
-        self.error_bound
-    }
-
-    /// `(width, height)` in cells.
-    pub fn size(&self) -> (usize, usize) {
-        (self.weights.ncols(), self.weights.nrows())
-    }
-
-    /// Compensated sum of the weights (1 within rounding).
-    pub fn sum(&self) -> f64 {
-        compensated_sum(self.weights.iter().copied())
-    }
-
-    /// Mean displacement `(x, y)` in pixels: the PSF's centroid relative to displacement zero.
-    pub fn centroid(&self) -> [f64; 2] {
-        let mut c = [0.0; 2];
-        for ((j, i), &w) in self.weights.indexed_iter() {
-            c[0] += w * (i as f64 + 0.5 - self.origin[0]);
-            c[1] += w * (j as f64 + 0.5 - self.origin[1]);
-        }
-        [c[0] * self.pitch, c[1] * self.pitch]
-    }
-}
-
-/// Rasterises a whole model: motion (or the between-the-lens moving disc) ⊛ disc ⊛ focal plane.
-pub fn build(model: &Model, opts: &Options) -> Result<Psf> {
-    opts.validate()?;
-    let shutter = model.shutter.clone().unwrap_or_default().compile("shutter")?;
-    let reference = match model.reference {
-        None => shutter.window().0,
-        Some(t) => crate::error::finite("reference", t)?,
-    };
-    let path = match &model.motion {
-        Some(p) => p.compile("motion")?,
-        None => crate::motion::Path::Polynomial {
-            v0: [0.0; 2],
-            a: [0.0; 2],
-        },
-    };
-    // The first factor carries the requested sub-pixel phase; later factors are centred on a
-    // cell so that the discrete cascade (origins add at cell centres) keeps that phase exactly.
-    let centred = opts.centred();
-    let mut parts = vec![];
-    let next = |parts: &Vec<Psf>| if parts.is_empty() { *opts } else { centred };
-    let blades = shutter.has_blades();
-    if model.motion.is_some()
-        || (model.disc.is_none() && model.focal_plane.is_none())
-        || (blades && model.disc.is_some())
-    {
-        let o = next(&parts);
-        parts.push(match &model.disc {
-            Some(d) if blades => disc::rasterise_moving_disc(d, &path, &shutter, reference, &o)?,
-            _ => rasterise_motion(&path, &shutter, reference, &o)?,
-        });
-    }
-    if let (Some(d), false) = (&model.disc, blades) {
-        let o = next(&parts);
-        parts.push(d.rasterise(&o)?);
-    }
-    if let Some(f) = &model.focal_plane {
-        let o = next(&parts);
-        parts.push(f.rasterise(&o)?);
-    }
-    let mut psf = parts.remove(0);
-    for p in parts {
-        psf = cascade(&psf, &p, opts)?;
-    }
-    Ok(psf)
-}
+pub use path::{Path, PathSpec};
+pub use raster::{Options, Psf};
+pub use shutter::{Shutter, ShutterSpec};
+pub use spec::Model;

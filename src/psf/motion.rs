@@ -11,11 +11,11 @@
 //! Pieces shorter than `1e-14` of the exposure whose monotonicity could not be proven (they hold a
 //! velocity zero) are still integrated; their shutter-weighted time is added to the error bound.
 
-use super::{Options, Psf};
+use super::path::Path;
+use super::raster::{Options, Psf};
+use super::shutter::Shutter;
 use crate::error::Result;
-use crate::motion::Path;
 use crate::numeric::monotone_root;
-use crate::shutter::Shutter;
 use ndarray::Array2;
 
 #[derive(Debug, Clone, Copy)]

@@ -11,6 +11,7 @@
 //!   acceleration from rest, whole-period vibration, multiple exposure) and the disc (by
 //!   Gauss–Legendre quadrature in the angle, independent of `psf`'s overlap formula).
 
+use super::dtft::{cell_frequency, dtft, dtft_on_grid};
 use super::{Envelope, Factor, Transfer};
 use crate::numeric::{cospi, sinc, sinpi, CompensatedSum};
 use ndarray::Array2;
@@ -359,27 +360,6 @@ pub fn exact_weights(t: &Transfer, origin: [f64; 2], pitch: f64, dims: (usize, u
     Some(w)
 }
 
-/// DTFT `Σ w[j, i] e^{−j2π(kx·i/nx + ky·j/ny)}` at an FFT grid frequency, with twiddles reduced
-/// exactly in integers (so the only rounding is in the sum: error ≤ `γ_n ‖w‖₁`, `n` the count).
-pub fn dtft_on_grid(w: &Array2<f64>, kx: usize, nx: usize, ky: usize, ny: usize) -> Complex64 {
-    let tw = |k: usize, i: usize, n: usize| {
-        let r = ((k as u128 * i as u128) % n as u128) as f64 / n as f64;
-        Complex64::new(cospi(2.0 * r), -sinpi(2.0 * r))
-    };
-    let ex: Vec<Complex64> = (0..w.ncols()).map(|i| tw(kx, i, nx)).collect();
-    let mut sum = Complex64::new(0.0, 0.0);
-    for (j, row) in w.outer_iter().enumerate() {
-        let mut rs = Complex64::new(0.0, 0.0);
-        for (x, e) in row.iter().zip(&ex) {
-            if *x != 0.0 {
-                rs += e * *x;
-            }
-        }
-        sum += rs * tw(ky, j, ny);
-    }
-    sum
-}
-
 /// How a model's pixel-grid transfer function is computed.
 #[derive(Debug, Clone)]
 pub enum GridTransfer {
@@ -408,7 +388,10 @@ pub enum GridTransfer {
 impl GridTransfer {
     /// Chooses the method for `model` rasterised with `opts`: closed-form cell integrals where
     /// implemented, else an alias sum with a finite tail bound, else `None`.
-    pub fn for_model(model: &crate::spec::Model, opts: &crate::psf::Options) -> crate::Result<Option<GridTransfer>> {
+    pub fn for_model(
+        model: &crate::psf::spec::Model,
+        opts: &crate::psf::Options,
+    ) -> crate::Result<Option<GridTransfer>> {
         let comps = model.components();
         if comps.len() > 1 {
             let mut parts = vec![];
@@ -453,7 +436,7 @@ impl GridTransfer {
         match self {
             GridTransfer::Exact { weights, rounding } => {
                 let n = weights.weights().len() as f64;
-                (crate::spectrum::dtft(weights, u, v), rounding + 2.0 * n * f64::EPSILON)
+                (dtft(weights, u, v), rounding + 2.0 * n * f64::EPSILON)
             }
             GridTransfer::Alias {
                 transfer,
@@ -489,8 +472,8 @@ impl GridTransfer {
                 (p * q, b + c)
             }),
             alias => {
-                let f = crate::spectrum::Spectrum::cell_frequency(kx, nx);
-                let g = crate::spectrum::Spectrum::cell_frequency(ky, ny);
+                let f = cell_frequency(kx, nx);
+                let g = cell_frequency(ky, ny);
                 alias.eval(f / pitch, g / pitch)
             }
         }

@@ -2,12 +2,13 @@
 //! cycles per pixel, phase relative to displacement zero, and the pixel-grid version (NOTES §6)
 //! in [`grid`].
 
+pub mod dtft;
 pub mod grid;
 
-use crate::motion::Path;
 use crate::numeric::{bessel_j0, bessel_j1, bessel_y1, dirichlet, fresnel_transfer, jinc, sinc};
-use crate::shutter::ShutterSpec;
-use crate::spec::Model;
+use crate::psf::path::Path;
+use crate::psf::shutter::ShutterSpec;
+use crate::psf::spec::Model;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 

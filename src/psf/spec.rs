@@ -7,10 +7,11 @@
 //! into the same serde types ([`PathSpec`], [`ShutterSpec`], [`DiscSpec`], [`FocalPlaneSpec`]),
 //! which reject unknown keys and name the key in their errors.
 
+use super::disc::DiscSpec;
+use super::focal_plane::FocalPlaneSpec;
+use super::path::PathSpec;
+use super::shutter::ShutterSpec;
 use crate::error::{Error, Result};
-use crate::motion::PathSpec;
-use crate::psf::{DiscSpec, FocalPlaneSpec};
-use crate::shutter::ShutterSpec;
 use serde::{Deserialize, Serialize};
 
 /// Component kinds that are motion paths.

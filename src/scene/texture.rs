@@ -123,8 +123,8 @@ fn dice(uv: Uv) -> V {
 /// Latitude–longitude coordinates of point `p` on a sphere about `centre`: `u` the longitude
 /// from −x through +z, `v` from the north (+y) pole.
 pub fn sphere_uv(p: V, centre: V) -> Uv {
-    let d = crate::scene::sub(p, centre);
-    let r = crate::scene::norm(d).max(f64::MIN_POSITIVE);
+    let d = crate::geometry::sub(p, centre);
+    let r = crate::geometry::norm(d).max(f64::MIN_POSITIVE);
     let u = 0.5 + d[2].atan2(-d[0]) / std::f64::consts::TAU;
     let v = (d[1] / r).clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
     Uv {

@@ -9,8 +9,8 @@
 
 use crate::error::Result;
 use crate::plot::{MtfChart, Series};
+use crate::psf::spec::Model;
 use crate::psf::{self, Options, Psf};
-use crate::spec::Model;
 use crate::spectrum::{self, Spectrum};
 use crate::transfer::grid::{exact_weights, GridTransfer};
 use crate::transfer::Transfer;
@@ -340,4 +340,18 @@ pub fn write_reports(dir: &Path, results: &[CaseResult]) -> Result<()> {
         );
     }
     crate::io::write_atomic(&dir.join("mtf-gallery.md"), md.as_bytes())
+}
+
+/// Runs every case, prints the table, writes `validation.md`, `mtf-gallery.md` and `mtf/*.png`
+/// into `out`; returns whether every case passed.
+pub fn regenerate(out: &Path) -> Result<bool> {
+    let results = run_all()?;
+    print!("{}", report(&results));
+    write_reports(out, &results)?;
+    println!(
+        "\nwrote {} and {}",
+        out.join("validation.md").display(),
+        out.join("mtf-gallery.md").display()
+    );
+    Ok(results.iter().all(|r| r.passed()))
 }

@@ -131,3 +131,54 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
         .map_collect(|t, s| (t * s).min(1.0));
     Merged { rgb, time }
 }
+
+/// Layered depth of field (THEORY §6.3), the merge rule for the stationary layer's depth
+/// slices: each slice (R, G, B, coverage over the window, sorted near to far), blurred with its
+/// own disc, covers the slices behind it by its blurred coverage (front-to-back "over"), added
+/// into `acc`'s R, G, B. Where a near slice's blurred edge leaves some of the pixel uncovered, the
+/// surface behind it is unknown (the stationary layer has no hidden samples behind stationary
+/// objects): that share takes the mean colour of the slices behind the front one (or of the front
+/// one itself where nothing is behind it), so a blurred silhouette fades into its own background,
+/// not into black.
+pub fn composite_slices(acc: &mut [Array2<f64>], slices: &[(i64, Vec<Array2<f64>>)]) {
+    let (h, w) = acc[0].dim();
+    let mut through = Array2::<f64>::ones((h, w));
+    let mut front: Array2<Option<usize>> = Array2::from_elem((h, w), None);
+    let mut behind = [0, 1, 2, 3].map(|_| Array2::<f64>::zeros((h, w)));
+    let mut first = [0, 1, 2, 3].map(|_| Array2::<f64>::zeros((h, w)));
+    for (k, (_, b)) in slices.iter().enumerate() {
+        for ((y, x), t) in through.indexed_iter_mut() {
+            let a = b[3][[y, x]].clamp(0.0, 1.0);
+            if a <= 1e-9 {
+                continue;
+            }
+            for c in 0..3 {
+                acc[c][[y, x]] += b[c][[y, x]] * *t;
+            }
+            match front[[y, x]] {
+                None => {
+                    front[[y, x]] = Some(k);
+                    for c in 0..3 {
+                        first[c][[y, x]] = b[c][[y, x]];
+                    }
+                    first[3][[y, x]] = a;
+                }
+                Some(_) => {
+                    for c in 0..3 {
+                        behind[c][[y, x]] += b[c][[y, x]];
+                    }
+                    behind[3][[y, x]] += a;
+                }
+            }
+            *t *= 1.0 - a;
+        }
+    }
+    for ((y, x), t) in through.indexed_iter() {
+        let fill = if behind[3][[y, x]] > 1e-9 { &behind } else { &first };
+        if *t > 1e-9 && fill[3][[y, x]] > 1e-9 {
+            for c in 0..3 {
+                acc[c][[y, x]] += t * fill[c][[y, x]] / fill[3][[y, x]];
+            }
+        }
+    }
+}

@@ -9,11 +9,13 @@
 //! Each blurred figure stands beside its distribution-ray-traced reference and the error map,
 //! with times and RMSE; then the validation table and the MTF gallery.
 
+use crate::blur::Settings;
+use crate::convolve::planner::Costs;
 use crate::error::Result;
 use crate::io;
 use crate::pipeline::{compute, Options, Summary};
+use crate::psf::shutter::ShutterSpec;
 use crate::scene::Scene;
-use crate::shutter::ShutterSpec;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -65,21 +67,20 @@ pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &crate::psf::Psf, b
     Ok(())
 }
 
-fn figure4(dir: &Path, size: Size) -> Result<String> {
+fn figure4(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
     let side = (256 / size.divisor as usize).max(32);
     let chart = io::test_chart(side, io::Encoding::Srgb8);
     let spec = "uniform:length=16,angle=30";
-    let model = crate::spec::Model::from_specs(&[spec])?;
+    let model = crate::psf::spec::Model::from_specs(&[spec])?;
     let psf = crate::psf::build(&model, &crate::psf::Options::default())?;
     let kernel = crate::convolve::Kernel::from_psf(&psf)?;
-    let costs = crate::convolve::planner::Costs::load_or_default();
     let (bands, plan) = crate::convolve::convolve_auto(
         &chart.bands,
         &kernel,
         crate::convolve::Boundary::Reflect,
         None,
         5e-6,
-        &costs,
+        costs,
     )?;
     let blurred = io::Picture {
         bands,
@@ -121,10 +122,15 @@ fn panel(
     title: &str,
     scene: &Scene,
     size: Size,
+    costs: &Costs,
     bar: &crate::progress::Bar,
 ) -> Result<(String, Summary)> {
     let opts = Options {
         reference: Some(size.reference),
+        settings: Settings {
+            costs: *costs,
+            ..Settings::default()
+        },
         ..Options::default()
     };
     let (images, summary) = compute(scene, key, &opts)?;
@@ -150,8 +156,8 @@ fn scaled(name: &str, size: Size) -> Result<Scene> {
 }
 
 /// Writes the whole demo into `dir` and returns the Markdown page's text (also written as
-/// `dir/README.md`) and whether every validation case passed.
-pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
+/// `dir/README.md`) and whether every validation case passed. `costs`: the planner's constants.
+pub fn run(dir: &Path, size: Size, costs: &Costs) -> Result<(String, bool)> {
     let start = std::time::Instant::now();
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
         path: dir.to_path_buf(),
@@ -163,20 +169,20 @@ pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
          paths, convolution, time-and-depth merge) stands beside a distribution-ray-traced reference and the \
          per-pixel RMS error (black 0 → yellow 0.25, linear light). Times are wall clock on this machine.\n\n",
     );
-    md += &figure4(dir, size)?;
+    md += &figure4(dir, size, costs)?;
     let bar = crate::progress::Bar::new(6, "demo");
     let header = "| panel | instantaneous | paper's method | reference | error | paper's time | reference time | \
                   RMSE (PSNR) | RMSE if not blurred |\n|---|---|---|---|---|---|---|---|---|\n";
     // Figure 7.
     let mut fig7 = scaled("fig7", size)?;
     let mut rows = String::new();
-    let (row, _) = panel(dir, "fig7b", "(b) exposure T", &fig7, size, &bar)?;
+    let (row, _) = panel(dir, "fig7b", "(b) exposure T", &fig7, size, costs, &bar)?;
     rows += &row;
     fig7.shutter = shutter(serde_json::json!({"kind": "box", "start": 0.0, "length": 2.0}))?;
-    let (row, _) = panel(dir, "fig7c", "(c) exposure 2T", &fig7, size, &bar)?;
+    let (row, _) = panel(dir, "fig7c", "(c) exposure 2T", &fig7, size, costs, &bar)?;
     rows += &row;
     fig7.shutter = shutter(serde_json::json!({"kind": "multi", "count": 5, "period": 0.4, "open": 0.2}))?;
-    let (row, _) = panel(dir, "fig7d", "(d) multiple exposure", &fig7, size, &bar)?;
+    let (row, _) = panel(dir, "fig7d", "(d) multiple exposure", &fig7, size, costs, &bar)?;
     rows += &row;
     let _ = write!(
         md,
@@ -186,7 +192,7 @@ pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
     );
     // Figure 8.
     let fig8 = scaled("fig8", size)?;
-    let (row, _) = panel(dir, "fig8b", "(b) exposure T", &fig8, size, &bar)?;
+    let (row, _) = panel(dir, "fig8b", "(b) exposure T", &fig8, size, costs, &bar)?;
     let _ = write!(
         md,
         "## Figure 8: a moving die and three glass balls in a mirror\n\n(a) instantaneous: second column. The \
@@ -200,7 +206,7 @@ pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
         ("crossing", "crossing (depth order changes)"),
     ] {
         let s = scaled(name, size)?;
-        let (row, _) = panel(dir, name, title, &s, size, &bar)?;
+        let (row, _) = panel(dir, name, title, &s, size, costs, &bar)?;
         rows += &row;
     }
     let _ = write!(
@@ -210,16 +216,16 @@ pub fn run(dir: &Path, size: Size) -> Result<(String, bool)> {
          change their order mid-exposure (the paper's known limitation).\n\n"
     );
     // Validation and MTF gallery.
-    let results = crate::validate::run_all()?;
+    let results = crate::report::validate::run_all()?;
     let vdir = dir.join("validation");
-    crate::validate::write_reports(&vdir, &results)?;
+    crate::report::validate::write_reports(&vdir, &results)?;
     let passed = results.iter().filter(|r| r.passed()).count();
     let _ = write!(
         md,
         "## PSF validation and MTF gallery\n\n{passed} of {} cases pass: [validation table](validation/validation.md), \
          [MTF gallery](validation/mtf-gallery.md).\n\n{}\n",
         results.len(),
-        crate::validate::report(&results)
+        crate::report::validate::report(&results)
     );
     let _ = writeln!(
         md,

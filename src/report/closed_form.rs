@@ -1,7 +1,9 @@
 //! Closed-form exposures, for the scenes that have one: the yardsticks the paper's method and the
 //! reference are checked against.
 
-use crate::render::Renderer;
+use crate::geometry::norm;
+use crate::psf::ShutterSpec;
+use crate::render::Projector;
 use crate::scene::{Motion, Scene, Shape};
 use ndarray::Array2;
 
@@ -16,12 +18,12 @@ pub fn disc_exposure(scene: &Scene, n: usize) -> Option<Array2<f64>> {
     let (Shape::Disc { centre, radius, normal }, Some(Motion::Linear { velocity })) = (&o.shape, &o.motion) else {
         return None;
     };
-    let r = Renderer::new(scene);
+    let r = Projector::new(scene);
     let axis = r.frame(r.instant()).forward;
-    let unit = crate::scene::norm(*normal);
+    let unit = norm(*normal);
     let facing = normal.iter().zip(&axis).map(|(a, b)| a * b).sum::<f64>().abs() / unit;
     let along = velocity.iter().zip(&axis).map(|(a, b)| a * b).sum::<f64>();
-    let box_shutter = matches!(scene.shutter, crate::shutter::ShutterSpec::Box { .. });
+    let box_shutter = matches!(scene.shutter, ShutterSpec::Box { .. });
     if (facing - 1.0).abs() > 1e-12 || along.abs() > 1e-12 || !box_shutter || scene.camera.motion.is_some() {
         return None;
     }

@@ -10,7 +10,7 @@
 //! clockwise on screen.
 
 use crate::error::{finite, positive, Error, Result};
-use crate::numeric::{cospi, sinpi};
+use crate::numeric::{cospi, keyframe_segment, lerp, sinpi};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -334,12 +334,9 @@ impl PathSpec {
     }
 }
 
-/// Index of the keyframe segment holding `t` (clamped), and whether `t` is outside the keys.
+/// Index of the keyframe segment holding `t`; `None` at or outside the keys.
 fn segment(times: &[f64], t: f64) -> Option<usize> {
-    if times.len() < 2 || t <= times[0] || t >= times[times.len() - 1] {
-        return None;
-    }
-    Some(times.partition_point(|&k| k <= t) - 1)
+    keyframe_segment(times.len(), |i| times[i], t)
 }
 
 impl Path {
@@ -371,7 +368,7 @@ impl Path {
                     let s = (t - times[i]) / h;
                     let (p0, p1) = (points[i], points[i + 1]);
                     match slopes {
-                        None => [p0[0] + s * (p1[0] - p0[0]), p0[1] + s * (p1[1] - p0[1])],
+                        None => lerp(p0, p1, s),
                         Some(m) => {
                             let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
                             let h10 = s * (1.0 - s) * (1.0 - s);

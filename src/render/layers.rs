@@ -1,51 +1,9 @@
-//! The stage-1/stage-2 interface (NOTES §1): the typed samples of every pixel's shading tree, and
-//! the layers built from them (the stationary layer, and one per moving object).
-//!
-//! Sample kinds: `opaque` (the local shading — ambient, diffuse, specular — of the surface a
-//! primary ray sees), `reflected` and `transmitted` (the local shading of surfaces seen through
-//! mirror and refraction nodes, already weighted by the reflectances along the tree), `shadow`
-//! (the diffuse + specular light a shadow removed, with the id of the object casting it; not part
-//! of the pixel's value) and `hidden` (the first stationary surface behind a moving object, so the
-//! stationary layer has no holes; not part of the pixel's value; emitted wherever a path — primary,
-//! reflected or transmitted — first reaches a moving object). Every sample carries the weight
-//! `1/samples²` of its sub-pixel sample, so the opaque, reflected and transmitted samples of a
-//! pixel add up to its instantaneous value exactly (tested). Depth is the distance along the
-//! optical axis of the tree's primary surface (where the contribution appears in the image).
-//!
-//! Each sample also names its layer (the first moving object on its path from the eye, the
-//! paper's grouping "by the motion path of their object") and whether that object is seen
-//! directly. [`layers`] turns them into the stationary layer and one layer per moving object.
+//! The layers stage 2 blurs, built from stage 1's typed samples (THEORY §6.1): the stationary
+//! layer (what the scene without its moving objects shows) and one layer per moving object,
+//! each with R, G, B, coverage, depth and the gain and loss bands of its indirect appearances.
 
-use crate::render::SampleKind;
+use super::samples::{Sample, SampleKind};
 use ndarray::Array2;
-use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
-
-/// One node of a pixel's shading tree.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Sample {
-    /// Node type.
-    pub kind: SampleKind,
-    /// Pixel column.
-    pub x: u32,
-    /// Pixel row.
-    pub y: u32,
-    /// Linear RGB contribution (weighted along the tree and by the sub-pixel weight).
-    pub rgb: [f64; 3],
-    /// Depth along the optical axis of the primary surface (`f64::INFINITY` for the background).
-    pub depth: f64,
-    /// Object seen (for a shadow: the object casting it); `None` for the background.
-    pub object: Option<usize>,
-    /// Product of the reflection/transmission coefficients from the primary ray to this node,
-    /// times the sub-pixel weight (the node's share of the pixel's light paths).
-    pub weight: f64,
-    /// The moving object whose layer the sample belongs to (`None`: stationary); for a hidden
-    /// sample, the moving object in front of it.
-    pub layer: Option<usize>,
-    /// Whether that moving object is the pixel's primary surface (`false`: seen through a
-    /// stationary mirror or glass).
-    pub direct: bool,
-}
 
 /// A layer: R, G, B, coverage and depth (see [`layers`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -152,31 +110,10 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
     out
 }
 
-/// The documented sample-list file: CSV with a header
-/// `kind,x,y,r,g,b,depth,object,weight,layer,direct` (object and layer empty for the background
-/// and the stationary layer, depth `inf` for the background, direct 0 or 1).
-pub fn to_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
-    for p in samples {
-        let kind = serde_json::to_value(p.kind)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
-        let obj = p.object.map(|o| o.to_string()).unwrap_or_default();
-        let layer = p.layer.map(|o| o.to_string()).unwrap_or_default();
-        let _ = writeln!(
-            s,
-            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e},{layer},{}",
-            p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight, p.direct as u8
-        );
-    }
-    s
-}
-
 /// The layers as one multi-layer OpenEXR file (f32): one EXR layer per [`Layer`], named
 /// `stationary` or `object-<id>`, with channels `R`, `G`, `B`, `coverage` and `Z` (depth; +inf
 /// where empty). Readable by any OpenEXR tool (e.g. `exrheader`, Nuke, Blender).
-pub fn layers_exr(layers: &[Layer]) -> crate::Result<Vec<u8>> {
+pub fn layers_exr(layers: &[Layer]) -> crate::error::Result<Vec<u8>> {
     let named: Vec<crate::io::NamedLayer> = layers
         .iter()
         .map(|l| {

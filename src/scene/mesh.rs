@@ -8,7 +8,7 @@
 //! nearest-hit traversal that skips boxes farther than the best hit so far.
 
 use crate::error::{Error, Result};
-use crate::scene::{cross, sub};
+use crate::geometry::{cross, norm, sub};
 use std::path::Path;
 
 type V = [f64; 3];
@@ -73,7 +73,7 @@ impl Mesh {
     pub fn new(triangles: Vec<[V; 3]>) -> Mesh {
         let mut triangles: Vec<[V; 3]> = triangles
             .into_iter()
-            .filter(|t| crate::scene::norm(cross(sub(t[1], t[0]), sub(t[2], t[0]))) > 0.0)
+            .filter(|t| norm(cross(sub(t[1], t[0]), sub(t[2], t[0]))) > 0.0)
             .collect();
         let mut nodes = vec![];
         if !triangles.is_empty() {
@@ -218,7 +218,7 @@ impl Mesh {
         best.map(|(t, k)| {
             let v = &self.triangles[k];
             let n = cross(sub(v[1], v[0]), sub(v[2], v[0]));
-            (t, n.map(|x| x / crate::scene::norm(n)))
+            (t, n.map(|x| x / norm(n)))
         })
     }
 }

@@ -1,0 +1,216 @@
+//! One function per subcommand (except the scene commands, in `render.rs`): parse what the
+//! arguments say, call the library, write the files, print one line per file.
+
+use crate::args::{extension, motion_angle, EngineChoice, RasterArgs};
+use crate::calibration;
+use blurlab::convolve::{blur_picture, Boundary, Kernel};
+use blurlab::error::{finite, positive, Error, Result};
+use blurlab::io;
+use blurlab::psf::{self, Model};
+use blurlab::report::{demo as demo_report, validate as validation};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit status 0, or 1 when something the command checked failed.
+fn status(passed: bool) -> ExitCode {
+    if passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+/// `blurlab demo`.
+pub fn demo(out: &Path, small: bool) -> Result<ExitCode> {
+    let size = if small {
+        demo_report::Size::SMALL
+    } else {
+        demo_report::Size::FULL
+    };
+    let costs = calibration::costs()?;
+    let start = std::time::Instant::now();
+    let (_, passed) = demo_report::run(out, size, &costs)?;
+    println!(
+        "wrote {} ({:.1} s on {} threads)",
+        out.join("README.md").display(),
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    Ok(status(passed))
+}
+
+/// `blurlab report`.
+pub fn report(out: &Path, only: &[String]) -> Result<ExitCode> {
+    let costs = calibration::costs()?;
+    Ok(status(blurlab::report::run(out, only, &costs)?))
+}
+
+/// `blurlab validate`.
+pub fn validate(out: &Path) -> Result<ExitCode> {
+    Ok(status(validation::regenerate(out)?))
+}
+
+/// `blurlab psf`: `.npy` with a JSON sidecar, a `.png` heat map, or `.csv`.
+pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: u32) -> Result<ExitCode> {
+    let model = raster.model(specs)?;
+    let opts = raster.options()?;
+    let ext = extension("out", out, &["npy", "png", "csv"])?;
+    let p = psf::build(&model, &opts)?;
+    match ext.as_str() {
+        "npy" => {
+            let bytes = io::npy_bytes(p.weights())?;
+            let json = psf::sidecar_json(&p, &model, specs)?;
+            io::write_atomic(out, &bytes)?;
+            io::write_atomic(&out.with_extension("json"), json.as_bytes())?;
+        }
+        "png" => io::write_atomic(out, &io::heatmap_png(p.weights(), zoom)?)?,
+        _ => io::write_atomic(out, &io::csv_bytes(p.weights()))?,
+    }
+    println!(
+        "{}: {}×{} cells, origin ({}, {}), sum {:.15}, L1 error bound {:.2e}",
+        out.display(),
+        p.size().0,
+        p.size().1,
+        p.origin()[0],
+        p.origin()[1],
+        p.sum(),
+        p.error_bound()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab mtf`: the chart (PNG or SVG) and optionally its samples as CSV.
+pub fn mtf(
+    specs: &[String],
+    out: &Path,
+    svg: bool,
+    csv: Option<&Path>,
+    angle: Option<f64>,
+    points: usize,
+    raster: &RasterArgs,
+) -> Result<ExitCode> {
+    let model = raster.model(specs)?;
+    let opts = raster.options()?;
+    let angle = match angle {
+        Some(a) => finite("angle", a)?,
+        None => motion_angle(&model),
+    };
+    if !(2..=100_000).contains(&points) {
+        return Err(Error::invalid("points", points, "between 2 and 100000"));
+    }
+    let (_, rows) = validation::mtf_rows(&model, &opts, angle, points)?;
+    let chart = validation::mtf_chart(&model.describe(), &rows, angle);
+    if svg {
+        io::write_atomic(out, chart.svg(900, 640)?.as_bytes())?;
+    } else {
+        io::write_atomic(out, &chart.png(900, 640)?)?;
+    }
+    if let Some(path) = csv {
+        let mut s = String::from("u,v,analytic,grid,numeric,bound\n");
+        for r in &rows {
+            s.push_str(&format!(
+                "{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                r.0, r.1, r.2, r.3, r.4, r.5
+            ));
+        }
+        io::write_atomic(path, s.as_bytes())?;
+    }
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The arguments of `blurlab blur`.
+pub struct BlurArgs {
+    /// Input image.
+    pub input: PathBuf,
+    /// Motion path spec.
+    pub motion: String,
+    /// Shutter spec.
+    pub shutter: Option<String>,
+    /// Engine (or the planner's choice).
+    pub engine: EngineChoice,
+    /// Error tolerance relative to the peak.
+    pub tolerance: f64,
+    /// Boundary rule.
+    pub boundary: Boundary,
+    /// Output image.
+    pub out: PathBuf,
+    /// Folder for figure 4's panels.
+    pub spectra: Option<PathBuf>,
+    /// Print the planner's predictions.
+    pub explain: bool,
+    /// Rasterisation options.
+    pub raster: RasterArgs,
+}
+
+/// `blurlab blur`: a picture blurred in linear light with a motion PSF.
+pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
+    let mut model = Model::from_motion(&a.motion, a.shutter.as_deref())?;
+    model.reference = a.raster.reference;
+    let opts = a.raster.options()?;
+    if opts.supersample != 1 {
+        return Err(Error::invalid(
+            "supersample",
+            opts.supersample,
+            "1 (blurring uses the pixel grid)",
+        ));
+    }
+    extension("out", &a.out, &["png", "exr"])?;
+    positive("tolerance", a.tolerance)?;
+    let costs = calibration::costs()?;
+    let picture = io::read_picture(&a.input)?;
+    let psf = psf::build(&model, &opts)?;
+    let kernel = Kernel::from_psf(&psf)?;
+    let (blurred, plan) = blur_picture(&picture, &kernel, a.boundary, a.engine.0, a.tolerance, &costs)?;
+    if a.explain {
+        eprint!("{}", plan.explain());
+        if let Some(e) = a.engine.0 {
+            eprintln!("engine forced: `{}`", e.name());
+        }
+    }
+    let bytes = io::picture_bytes(&blurred, &a.out)?;
+    if let Some(dir) = &a.spectra {
+        demo_report::write_spectra(dir, &picture, &psf, &blurred)?;
+    }
+    io::write_atomic(&a.out, &bytes)?;
+    println!("wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab calibrate`: measure the planner's constants and store them.
+pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
+    let path = match out.or_else(calibration::path) {
+        Some(p) => p,
+        None => return Err(Error::invalid("out", "unset", "a path (no HOME to default to)")),
+    };
+    let costs = blurlab::convolve::planner::calibrate()?;
+    let text = toml::to_string(&costs).map_err(|e| Error::Unsupported(e.to_string()))?;
+    io::write_atomic(
+        &path,
+        format!("# blurlab cost model constants (seconds per model unit), measured by `blurlab calibrate`\n{text}")
+            .as_bytes(),
+    )?;
+    print!("{text}");
+    println!("wrote {}", path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab chart`: the built-in test chart.
+pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
+    if !(16..=io::MAX_IMAGE_SIDE as usize).contains(&size) {
+        return Err(Error::invalid(
+            "size",
+            size,
+            format!("a side in 16..={}", io::MAX_IMAGE_SIDE),
+        ));
+    }
+    let encoding = match bits {
+        8 => io::Encoding::Srgb8,
+        16 => io::Encoding::Srgb16,
+        b => return Err(Error::invalid("bits", b, "8 or 16")),
+    };
+    let bytes = io::picture_bytes(&io::test_chart(size, encoding), out)?;
+    io::write_atomic(out, &bytes)?;
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,283 @@
+//! The `blurlab` command line: a thin clap layer over the library, one function per
+//! subcommand ([`commands`]), argument helpers ([`args`]) and the calibration file
+//! ([`calibration`]). Input errors exit with status 2 and write nothing; a failed validation exits
+//! with status 1.
+
+mod args;
+mod calibration;
+mod commands;
+mod render;
+
+use args::{parse_engine, EngineChoice, RasterArgs};
+use blurlab::convolve::Boundary;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "blurlab",
+    version,
+    about = "Renders, models and verifies motion blur (Potmesil & Chakravarty 1983)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The paper end to end: figures 4, 7 (a–d) and 8 (a–b) with references and error maps, the
+    /// validation table and the MTF gallery, into one folder with a Markdown page (README.md).
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "demo")]
+        out: PathBuf,
+        /// A quarter of the resolution and 4 reference samples (the CI check).
+        #[arg(long)]
+        small: bool,
+    },
+    /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
+    /// MTF gallery. Exit status 1 if any case fails.
+    Validate {
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
+    /// Rasterise a PSF and write it as .npy (with a .json sidecar), .png (heat map) or .csv.
+    Psf {
+        /// Component specs (see `blurlab specs`).
+        #[arg(required = true)]
+        specs: Vec<String>,
+        /// Output file; the extension picks the format.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        raster: RasterArgs,
+        /// Screen pixels per cell in PNG heat maps.
+        #[arg(long, default_value_t = 8)]
+        zoom: u32,
+    },
+    /// Plot analytic (continuous and pixel-grid) and numeric MTFs of a PSF along a direction.
+    Mtf {
+        /// Component specs (see `blurlab specs`).
+        #[arg(required = true)]
+        specs: Vec<String>,
+        /// Output PNG (or SVG with --svg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Write SVG instead of PNG.
+        #[arg(long)]
+        svg: bool,
+        /// Also write the samples as CSV (u, v, analytic, grid, numeric, bound).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Direction of the section in degrees (default: the motion's direction, else 0).
+        #[arg(long, allow_hyphen_values = true)]
+        angle: Option<f64>,
+        /// Number of frequencies sampled.
+        #[arg(long, default_value_t = 256)]
+        points: usize,
+        #[command(flatten)]
+        raster: RasterArgs,
+    },
+    /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
+    Blur {
+        /// Input image.
+        input: PathBuf,
+        /// Motion path spec (see `blurlab specs`).
+        #[arg(long)]
+        motion: String,
+        /// Shutter spec (default box over [0, 1]).
+        #[arg(long)]
+        shutter: Option<String>,
+        /// Convolution engine: auto, direct, sparse, separable, running, fft, fft32 or overlap-add.
+        #[arg(long, default_value = "auto", value_parser = parse_engine)]
+        engine: EngineChoice,
+        /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
+        /// predicted to meet it; default: below half a 16-bit step).
+        #[arg(long, default_value_t = 5e-6)]
+        tolerance: f64,
+        /// What lies past the image's edges.
+        #[arg(long, value_enum, default_value_t = Boundary::Zero)]
+        boundary: Boundary,
+        /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
+        #[arg(long)]
+        spectra: Option<PathBuf>,
+        /// Print every engine's predicted time and error and why the winner won.
+        #[arg(long)]
+        explain: bool,
+        #[command(flatten)]
+        raster: RasterArgs,
+    },
+    /// Measure the convolution cost model's constants on this machine and store them.
+    Calibrate {
+        /// Where to store them (default: $BLURLAB_CALIBRATION, else ~/.config/blurlab/calibration.toml).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Render a scene end to end into a folder (default `out/<scene>`): the instantaneous image,
+    /// the blurred image (the paper's method), and with --reference N the distribution-ray-traced
+    /// reference, an error map and RMSE/PSNR; PNGs (sRGB), `render.exr` (linear, multi-layer,
+    /// with the time band and depth) and `summary.json`. With `--out FILE.png|.exr`, only the
+    /// instantaneous image (and `<stem>-reference.<ext>`).
+    Render {
+        /// Scene file (TOML) or built-in scene name (`blurlab scenes`).
+        scene: PathBuf,
+        /// Output folder, or a single .png/.exr image.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Time samples per sub-pixel sample for the reference image (1..=4096).
+        #[arg(long)]
+        reference: Option<u32>,
+        /// Seed of the reference's time jitter.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
+        #[arg(long)]
+        samples: Option<PathBuf>,
+        /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and
+        /// `object-<id>`, channels R, G, B, coverage and Z (depth).
+        #[arg(long)]
+        layers: Option<PathBuf>,
+        /// Largest accepted image width or height (pixels).
+        #[arg(long, default_value_t = blurlab::scene::MAX_RESOLUTION)]
+        max_resolution: u32,
+        /// Largest space-variance figure (pixels) for one PSF per object; past it, the object is
+        /// blurred piecewise with regional PSFs.
+        #[arg(long, default_value_t = 0.5)]
+        max_variance: f64,
+        /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
+        /// object's PSF (THEORY §4.3).
+        #[arg(long, value_name = "D")]
+        focal_plane: Option<f64>,
+    },
+    /// List the built-in scenes; with --write DIR also write them as TOML files.
+    Scenes {
+        /// Folder to write `<name>.toml` into.
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
+    /// Print every moving object's image path r'(t) and its space-variance figure (pixels).
+    Paths {
+        /// Scene file or built-in scene name.
+        scene: PathBuf,
+        /// Time steps over the exposure.
+        #[arg(long, default_value_t = 8)]
+        steps: usize,
+    },
+    /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
+    Chart {
+        /// Output image (.png or .exr).
+        #[arg(long)]
+        out: PathBuf,
+        /// Side in pixels.
+        #[arg(long, default_value_t = 512)]
+        size: usize,
+        /// PNG bit depth (8 or 16).
+        #[arg(long, default_value_t = 8)]
+        bits: u8,
+    },
+    /// Print the spec language: component kinds and their keys.
+    Specs,
+    /// Regenerate every report under --out (default `reports/`) from this build, with an index
+    /// README.md: validation and MTF gallery, the paper's figures, speed against error,
+    /// convolution, and the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot
+    /// run). About 10 minutes on 2 cores (measured: 8 min).
+    Report {
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Only these parts (comma-separated: validation, figures, speed-vs-error, convolution,
+        /// peers).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    blurlab::progress::enable();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo { out, small } => commands::demo(&out, small),
+        Command::Report { out, only } => commands::report(&out, &only),
+        Command::Validate { out } => commands::validate(&out),
+        Command::Psf {
+            specs,
+            out,
+            raster,
+            zoom,
+        } => commands::psf(&specs, &out, &raster, zoom),
+        Command::Mtf {
+            specs,
+            out,
+            svg,
+            csv,
+            angle,
+            points,
+            raster,
+        } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
+        Command::Blur {
+            input,
+            motion,
+            shutter,
+            engine,
+            tolerance,
+            boundary,
+            out,
+            spectra,
+            explain,
+            raster,
+        } => commands::blur(&commands::BlurArgs {
+            input,
+            motion,
+            shutter,
+            engine,
+            tolerance,
+            boundary,
+            out,
+            spectra,
+            explain,
+            raster,
+        }),
+        Command::Calibrate { out } => commands::calibrate(out),
+        Command::Render {
+            scene,
+            out,
+            reference,
+            seed,
+            samples,
+            layers,
+            max_resolution,
+            max_variance,
+            focal_plane,
+        } => render::render(&render::RenderArgs {
+            scene,
+            out,
+            reference,
+            seed,
+            samples,
+            layers,
+            max_resolution,
+            max_variance,
+            focal_plane,
+        }),
+        Command::Scenes { write } => render::scenes(write.as_deref()),
+        Command::Paths { scene, steps } => render::paths(&scene, steps),
+        Command::Chart { out, size, bits } => commands::chart(&out, size, bits),
+        Command::Specs => {
+            print!("{}", blurlab::psf::spec::HELP);
+            Ok(ExitCode::SUCCESS)
+        }
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(if e.is_input_error() { 2 } else { 1 })
+        }
+    }
+}

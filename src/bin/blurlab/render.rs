@@ -1,0 +1,237 @@
+//! The scene subcommands: `render` (a folder end to end, or one image), `scenes` and `paths`.
+
+use crate::args::extension;
+use crate::calibration;
+use blurlab::blur::Settings;
+use blurlab::error::{positive, Error, Result};
+use blurlab::io;
+use blurlab::pipeline::{self, Summary};
+use blurlab::render::{layers as build_layers, layers_exr, to_csv, Projector, Renderer};
+use blurlab::scene::{Limits, Scene, BUILTIN};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The arguments of `blurlab render`.
+pub struct RenderArgs {
+    /// Scene file or built-in name.
+    pub scene: PathBuf,
+    /// Output folder, or one `.png`/`.exr` image.
+    pub out: Option<PathBuf>,
+    /// Reference time samples.
+    pub reference: Option<u32>,
+    /// Reference seed.
+    pub seed: u64,
+    /// Typed samples CSV (image mode).
+    pub samples: Option<PathBuf>,
+    /// Layers EXR (image mode).
+    pub layers: Option<PathBuf>,
+    /// Resolution cap.
+    pub max_resolution: u32,
+    /// Space-variance tolerance, pixels.
+    pub max_variance: f64,
+    /// Focal-plane shutter cut-off, cycles per pixel.
+    pub focal_plane: Option<f64>,
+}
+
+/// `blurlab render`: a folder end to end, or with `--out FILE.png|.exr` only the
+/// instantaneous image (and the reference, samples and layers when asked).
+pub fn render(a: &RenderArgs) -> Result<ExitCode> {
+    if let Some(n) = a.reference {
+        if !(1..=4096).contains(&n) {
+            return Err(Error::invalid("reference", n, "1..=4096 time samples"));
+        }
+    }
+    let is_image = a
+        .out
+        .as_ref()
+        .and_then(|o| o.extension())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
+    if is_image {
+        render_image(a)
+    } else {
+        render_folder(a)
+    }
+}
+
+fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
+    let limits = Limits {
+        max_resolution: a.max_resolution,
+    };
+    let name = a
+        .scene
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scene")
+        .to_string();
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let scene = Scene::load_or_builtin_with(&a.scene, &limits)?;
+    let focal_plane = match a.focal_plane {
+        Some(d) if !(d.is_finite() && d > 0.0 && d <= 1.0) => {
+            return Err(Error::invalid("focal-plane", d, "a cut-off in (0, 1] cycles per pixel"))
+        }
+        d => d,
+    };
+    let opts = pipeline::Options {
+        reference: a.reference,
+        seed: a.seed,
+        settings: Settings {
+            max_variance: positive("max-variance", a.max_variance)?,
+            focal_plane,
+            costs: calibration::costs()?,
+            ..Default::default()
+        },
+    };
+    if scene.objects.iter().all(|o| !o.moves()) && scene.camera.motion.is_none() {
+        println!("nothing moves in this scene: the blurred image is the instantaneous image");
+    }
+    let (images, summary) = pipeline::compute(&scene, &name, &opts)?;
+    pipeline::write(&dir, &images, &summary, true)?;
+    print_summary(&name, &summary, a.reference);
+    println!("wrote {}", dir.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
+    println!(
+        "{name}: {}×{} on {} threads; paper's method {:.2} s",
+        summary.width, summary.height, summary.threads, summary.seconds_paper
+    );
+    for l in summary.layers.iter().filter(|l| l.regions > 0) {
+        let how = if l.regions == 1 {
+            "one PSF".to_string()
+        } else {
+            format!("{} regional PSFs", l.regions)
+        };
+        println!(
+            "  {:<14} travel {:6.1} px, space variance {:6.2} px: {how}, PSF ≤ {}×{}, engines {}",
+            l.name,
+            l.travel,
+            l.variance,
+            l.psf.0,
+            l.psf.1,
+            l.engines.join(", ")
+        );
+    }
+    if let (Some(t), Some(e), Some(p), Some(e0)) = (
+        summary.seconds_reference,
+        summary.rmse_blurred,
+        summary.psnr_blurred,
+        summary.rmse_instantaneous,
+    ) {
+        println!(
+            "  reference ({} time samples) {t:.2} s; RMSE blurred {e:.5} ({p:.1} dB), instantaneous {e0:.5}",
+            reference.unwrap_or(0)
+        );
+    }
+}
+
+fn render_image(a: &RenderArgs) -> Result<ExitCode> {
+    let out = a.out.clone().unwrap_or_default();
+    let ext = extension("out", &out, &["png", "exr"])?;
+    let encoding = if ext == "png" {
+        io::Encoding::Srgb8
+    } else {
+        io::Encoding::LinearF32
+    };
+    if let Some(l) = &a.layers {
+        extension("layers", l, &["exr"])?;
+    }
+    let limits = Limits {
+        max_resolution: a.max_resolution,
+    };
+    let scene = Scene::load_or_builtin_with(&a.scene, &limits)?;
+    let renderer = Renderer::new(&scene);
+    let encode = |bands| {
+        io::picture_bytes(
+            &io::Picture {
+                bands,
+                alpha: None,
+                encoding,
+            },
+            &out,
+        )
+    };
+    let start = std::time::Instant::now();
+    let still = encode(renderer.render())?;
+    let t_still = start.elapsed().as_secs_f64();
+    let reference = match a.reference {
+        Some(n) => {
+            let start = std::time::Instant::now();
+            let bytes = encode(renderer.render_reference(n, a.seed)?)?;
+            Some((bytes, start.elapsed().as_secs_f64()))
+        }
+        None => None,
+    };
+    let typed = if a.samples.is_some() || a.layers.is_some() {
+        Some(renderer.samples()?)
+    } else {
+        None
+    };
+    io::write_atomic(&out, &still)?;
+    println!(
+        "wrote {} ({t_still:.2} s, {} threads)",
+        out.display(),
+        rayon::current_num_threads()
+    );
+    if let (Some(path), Some(typed)) = (&a.samples, &typed) {
+        io::write_atomic(path, to_csv(typed).as_bytes())?;
+        println!("wrote {} ({} samples)", path.display(), typed.len());
+    }
+    if let (Some(path), Some(typed)) = (&a.layers, &typed) {
+        let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
+        let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+        let layers = build_layers(typed, &moving, w, h);
+        io::write_atomic(path, &layers_exr(&layers)?)?;
+        println!("wrote {} ({} layers)", path.display(), layers.len());
+    }
+    if let Some((bytes, t)) = reference {
+        let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("render");
+        let path = out.with_file_name(format!("{stem}-reference.{ext}"));
+        io::write_atomic(&path, &bytes)?;
+        println!("wrote {} ({t:.2} s)", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab scenes`: list the built-in scenes, optionally writing them as TOML.
+pub fn scenes(write: Option<&Path>) -> Result<ExitCode> {
+    for (name, what, src) in BUILTIN {
+        println!("{name:10} {what}");
+        if let Some(dir) = write {
+            io::write_atomic(&dir.join(format!("{name}.toml")), src.as_bytes())?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab paths`: every moving object's image path and space-variance figure.
+pub fn paths(scene: &Path, steps: usize) -> Result<ExitCode> {
+    if !(1..=10_000).contains(&steps) {
+        return Err(Error::invalid("steps", steps, "1..=10000"));
+    }
+    let scene = Scene::load_or_builtin(scene)?;
+    let camera = Projector::new(&scene);
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.motion.is_none() {
+            continue;
+        }
+        match camera.image_path(i, steps)? {
+            Some((path, variance)) => {
+                let pts: Vec<String> = path
+                    .iter()
+                    .map(|p| format!("t={:.3}: ({:.2}, {:.2})", p[0], p[1], p[2]))
+                    .collect();
+                println!(
+                    "object {i} `{}`: space variance {variance:.3} px\n  {}",
+                    o.name,
+                    pts.join("\n  ")
+                );
+            }
+            None => println!(
+                "object {i} `{}`: no image path (unbounded, or behind the camera)",
+                o.name
+            ),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,306 @@
+//! One layer blurred: its jobs' kernels, the window of the frame all their outputs land in, each
+//! job convolved on its own crop through the planner, and the results summed (or, for depth
+//! slices, merged front to back by [`super::merge::composite_slices`]).
+
+use super::merge::{composite_slices, Blurred};
+use super::regions::{object_jobs, stationary_jobs, Job};
+use super::{LayerReport, Settings};
+use crate::convolve::{convolve_auto, Boundary, Kernel, Rect};
+use crate::error::Result;
+use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf};
+use crate::render::{Layer, Projector};
+use crate::scene::Scene;
+use ndarray::Array2;
+
+/// Blurs one layer (the stationary one only when the camera moves or has a lens).
+pub fn blur_layer(
+    camera: &Projector,
+    scene: &Scene,
+    layer: &Layer,
+    settings: &Settings,
+) -> Result<(Blurred, LayerReport)> {
+    let name = layer
+        .object
+        .map_or("stationary".to_string(), |i| scene.objects[i].name.clone());
+    let mut report = LayerReport {
+        object: layer.object,
+        name,
+        variance: 0.0,
+        regions: 0,
+        psf_size: (1, 1),
+        engines: vec![],
+        travel: 0.0,
+    };
+    let (fh, fw) = layer.coverage.dim();
+    let frame = Rect {
+        x0: 0,
+        y0: 0,
+        w: fw,
+        h: fh,
+    };
+    let Some(roi) = support(layer) else {
+        // Nothing to blur: the stationary layer as it is over the frame, a moving one empty.
+        let win = if layer.object.is_none() {
+            frame
+        } else {
+            Rect { w: 0, h: 0, ..frame }
+        };
+        return Ok((unblurred(layer, win), report));
+    };
+    let jobs = match layer.object {
+        None if scene.camera.motion.is_none() && scene.camera.lens.is_none() => {
+            return Ok((unblurred(layer, frame), report));
+        }
+        None => stationary_jobs(camera, scene, layer, roi, settings, &mut report)?,
+        Some(i) => object_jobs(camera, scene, layer, i, roi, settings, &mut report)?,
+    };
+    report.regions = jobs.len();
+    let mut kernels = Vec::with_capacity(jobs.len());
+    let mut win: Option<Rect> = None;
+    for job in &jobs {
+        report.travel = report.travel.max(travel(&job.path));
+        let kernel = Kernel::from_psf(&path_psf(scene, &job.path, camera.instant(), job.coc, settings)?)?;
+        let landed = landing(job.rect, &kernel, (fw, fh));
+        win = Some(win.map_or(landed, |u| union(u, landed)));
+        kernels.push(kernel);
+    }
+    let Some(win) = win else {
+        return Ok((unblurred(layer, frame), report));
+    };
+    let acc = convolve_jobs(layer, &jobs, &kernels, win, settings, &mut report)?;
+    let stationary_depth = layer.object.is_none().then(|| cut(&layer.depth, win));
+    Ok((blurred_of(acc, win, stationary_depth), report))
+}
+
+/// Where the content of `rect` can land through `kernel` (`rect + [−anchor, size − 1 − anchor]`),
+/// clipped to `(0, 0)`–`bounds`.
+fn landing(rect: Rect, kernel: &Kernel, bounds: (usize, usize)) -> Rect {
+    let ((kw, kh), (ax, ay)) = (kernel.size(), kernel.anchor);
+    let x0 = rect.x0.saturating_sub(ax);
+    let y0 = rect.y0.saturating_sub(ay);
+    let x1 = (rect.x0 + rect.w + kw - 1 - ax).min(bounds.0);
+    let y1 = (rect.y0 + rect.h + kh - 1 - ay).min(bounds.1);
+    Rect {
+        x0,
+        y0,
+        w: x1 - x0,
+        h: y1 - y0,
+    }
+}
+
+/// The smallest rectangle holding both.
+fn union(a: Rect, b: Rect) -> Rect {
+    let (x0, y0) = (a.x0.min(b.x0), a.y0.min(b.y0));
+    let (x1, y1) = ((a.x0 + a.w).max(b.x0 + b.w), (a.y0 + a.h).max(b.y0 + b.h));
+    Rect {
+        x0,
+        y0,
+        w: x1 - x0,
+        h: y1 - y0,
+    }
+}
+
+/// `a` inside `win`.
+fn cut(a: &Array2<f64>, win: Rect) -> Array2<f64> {
+    a.slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
+        .to_owned()
+}
+
+/// A layer left as it is over `win`: the stationary layer keeps its own depth.
+fn unblurred(layer: &Layer, win: Rect) -> Blurred {
+    let depth = layer.object.is_none().then(|| cut(&layer.depth, win));
+    blurred_of(bands_in(layer, win), win, depth)
+}
+
+/// Every job convolved on its own crop (window coordinates, so no full-size band is made) and
+/// summed into the window; depth slices go to their own accumulators and are merged front to
+/// back.
+fn convolve_jobs(
+    layer: &Layer,
+    jobs: &[Job],
+    kernels: &[Kernel],
+    win: Rect,
+    settings: &Settings,
+    report: &mut LayerReport,
+) -> Result<Vec<Array2<f64>>> {
+    let bands = bands_in(layer, win);
+    let (h, w) = (win.h, win.w);
+    let mut acc: Vec<Array2<f64>> = (0..bands.len()).map(|_| Array2::zeros((h, w))).collect();
+    // Depth slices (stationary layer under a lens): R, G, B and coverage per slice.
+    let mut slices: Vec<(i64, Vec<Array2<f64>>)> = vec![];
+    for (job, kernel) in jobs.iter().zip(kernels) {
+        let (kw, kh) = kernel.size();
+        report.psf_size = (report.psf_size.0.max(kw), report.psf_size.1.max(kh));
+        let local_rect = Rect {
+            x0: job.rect.x0 - win.x0,
+            y0: job.rect.y0 - win.y0,
+            ..job.rect
+        };
+        let crop = landing(local_rect, kernel, (w, h));
+        let local = crop_bands(&bands, job, local_rect, crop);
+        let roi = Rect {
+            x0: local_rect.x0 - crop.x0,
+            y0: local_rect.y0 - crop.y0,
+            w: local_rect.w,
+            h: local_rect.h,
+        };
+        let (out, plan) = convolve_auto(
+            &local,
+            kernel,
+            Boundary::Zero,
+            Some(roi),
+            settings.tolerance,
+            &settings.costs,
+        )?;
+        let engine = plan.choice.name().to_string();
+        if !report.engines.contains(&engine) {
+            report.engines.push(engine);
+        }
+        let target = match job.slice {
+            None => &mut acc,
+            Some(key) => {
+                let k = match slices.iter().position(|e| e.0 == key) {
+                    Some(k) => k,
+                    None => {
+                        slices.push((key, (0..4).map(|_| Array2::zeros((h, w))).collect()));
+                        slices.len() - 1
+                    }
+                };
+                &mut slices[k].1
+            }
+        };
+        for (a, o) in target.iter_mut().zip(out) {
+            let mut window = a.slice_mut(ndarray::s![crop.y0..crop.y0 + crop.h, crop.x0..crop.x0 + crop.w]);
+            window += &o;
+        }
+    }
+    if !slices.is_empty() {
+        slices.sort_by_key(|e| e.0);
+        composite_slices(&mut acc, &slices);
+    }
+    Ok(acc)
+}
+
+/// The job's pixels of every band (its mask's, if any) in a `crop`-sized array, at `rect`'s place.
+fn crop_bands(bands: &[Array2<f64>], job: &Job, rect: Rect, crop: Rect) -> Vec<Array2<f64>> {
+    bands
+        .iter()
+        .map(|b| {
+            let mut l = Array2::zeros((crop.h, crop.w));
+            for y in rect.y0..rect.y0 + rect.h {
+                for x in rect.x0..rect.x0 + rect.w {
+                    if job
+                        .mask
+                        .as_ref()
+                        .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
+                    {
+                        l[[y - crop.y0, x - crop.x0]] = b[[y, x]];
+                    }
+                }
+            }
+            l
+        })
+        .collect()
+}
+
+/// A layer's bands inside `win`, in the order they are convolved: R, G, B, coverage,
+/// coverage·depth, gain R, G, B, loss R, G, B.
+fn bands_in(layer: &Layer, win: Rect) -> Vec<Array2<f64>> {
+    let cut = |a: &Array2<f64>| {
+        a.slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
+            .to_owned()
+    };
+    let cov = cut(&layer.coverage);
+    let zc = ndarray::Zip::from(&cov)
+        .and(
+            layer
+                .depth
+                .slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w]),
+        )
+        .map_collect(|c, z| if *c > 0.0 && z.is_finite() { c * z } else { 0.0 });
+    let mut v: Vec<Array2<f64>> = layer.rgb.iter().map(cut).collect();
+    v.push(cov);
+    v.push(zc);
+    v.extend(layer.gain.iter().map(cut));
+    v.extend(layer.loss.iter().map(cut));
+    v
+}
+
+/// The blurred layer from its convolved bands over window `win` (for the stationary layer its
+/// own unblurred depth, `stationary_depth` over the same window).
+fn blurred_of(bands: Vec<Array2<f64>>, win: Rect, stationary_depth: Option<Array2<f64>>) -> Blurred {
+    let depth = stationary_depth.unwrap_or_else(|| {
+        ndarray::Zip::from(&bands[3]).and(&bands[4]).map_collect(|c, zc| {
+            // Below 1e-9 coverage the ratio is round-off: treat the layer as absent.
+            if *c > 1e-9 {
+                zc / c
+            } else {
+                f64::INFINITY
+            }
+        })
+    });
+    let mut b = bands.into_iter();
+    let mut next = || b.next().expect("eleven bands");
+    Blurred {
+        origin: (win.x0, win.y0),
+        rgb: [next(), next(), next()],
+        time: next(),
+        depth: {
+            next();
+            depth
+        },
+        gain: [next(), next(), next()],
+        loss: [next(), next(), next()],
+    }
+}
+
+/// The smallest rectangle holding every non-zero value of the layer's bands (`None` if all
+/// are zero).
+fn support(layer: &Layer) -> Option<Rect> {
+    let (h, w) = layer.coverage.dim();
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    let bands = layer
+        .rgb
+        .iter()
+        .chain([&layer.coverage])
+        .chain(&layer.gain)
+        .chain(&layer.loss);
+    for b in bands {
+        for ((y, x), v) in b.indexed_iter() {
+            if *v != 0.0 {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x + 1);
+                y1 = y1.max(y + 1);
+            }
+        }
+    }
+    (x1 > x0).then_some(Rect {
+        x0,
+        y0,
+        w: x1 - x0,
+        h: y1 - y0,
+    })
+}
+
+/// The PSF of an image path `[(t, x, y)]` under the scene's shutter, with a defocus disc of
+/// `coc` pixels radius and the settings' focal-plane shutter.
+fn path_psf(scene: &Scene, path: &[[f64; 3]], t_ref: f64, coc: f64, settings: &Settings) -> Result<Psf> {
+    let model = Model {
+        motion: Some(PathSpec::Keyframes { points: path.to_vec() }),
+        shutter: Some(scene.shutter.clone()),
+        disc: (coc > 0.0).then_some(DiscSpec { radius: coc }),
+        focal_plane: settings.focal_plane.map(|cutoff| FocalPlaneSpec {
+            cutoff,
+            half_width: None,
+        }),
+        reference: Some(t_ref),
+    };
+    build(&model, &Options::default())
+}
+
+fn travel(path: &[[f64; 3]]) -> f64 {
+    path.windows(2)
+        .map(|p| (p[1][1] - p[0][1]).hypot(p[1][2] - p[0][2]))
+        .sum()
+}

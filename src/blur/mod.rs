@@ -1,0 +1,147 @@
+//! Stage 2, the motion-blur processor (THEORY §6, the paper's figure 6): stage 1's layers,
+//! each moving layer blurred with its own PSF, merged by the time-and-depth buffer ([`merge`]).
+//!
+//! Per moving object the PSF is the motion PSF of its image path `r'(t)` (its reference point
+//! projected through the moving camera at [`Settings::path_steps`] times, joined piecewise
+//! linearly; the PSF engine integrates time into pixels exactly on that path) under the scene's
+//! shutter, cascaded with the thin lens's defocus disc at the object's depth and the optional
+//! focal-plane shutter. R, G, B, the time band, the depth band and the gain and loss bands are
+//! convolved together through the planner on the layer's region of interest only. A moving
+//! camera or a thin lens blurs the stationary layer too, by regions ([`regions`]).
+//!
+//! Inside the folder: [`overscan`] (how much border stage 1 renders) → [`regions`] (which
+//! rectangles of a layer get which path and circle of confusion) → [`layer`] (kernels, the
+//! window, the convolutions) → [`merge`] (the time-and-depth buffer and the depth-of-field
+//! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer.
+
+pub mod layer;
+pub mod merge;
+pub mod overscan;
+pub mod regions;
+
+pub use merge::{merge, Blurred, Merged};
+pub use overscan::overscan;
+
+use crate::convolve::planner::Costs;
+use crate::error::{positive, Result};
+use crate::render::{layers, FirstPass, Layer, Projector};
+use crate::scene::Scene;
+use ndarray::Array2;
+
+/// Processor settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Convolution error tolerance relative to each band's peak (the planner's budget).
+    pub tolerance: f64,
+    /// Largest space-variance figure (pixels) for which one PSF serves the whole object.
+    pub max_variance: f64,
+    /// Side of a region (pixels) when an object is split.
+    pub region: usize,
+    /// Time steps of the image paths.
+    pub path_steps: usize,
+    /// Focal-plane shutter cut-off `d` (cycles per pixel), if any.
+    pub focal_plane: Option<f64>,
+    /// Largest border rendered around the frame for content moving into it, pixels.
+    pub max_overscan: usize,
+    /// The planner's time constants (the CLI reads them from a calibration file; the library
+    /// never reads files for them, so results depend only on the arguments).
+    pub costs: Costs,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            tolerance: 5e-6,
+            max_variance: 0.5,
+            region: 24,
+            path_steps: 256,
+            focal_plane: None,
+            max_overscan: 128,
+            costs: Costs::default(),
+        }
+    }
+}
+
+/// How one layer was blurred.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerReport {
+    /// Object index (`None`: the stationary layer).
+    pub object: Option<usize>,
+    /// Object name.
+    pub name: String,
+    /// Space-variance figure, pixels.
+    pub variance: f64,
+    /// Regions blurred (1: one PSF for the object).
+    pub regions: usize,
+    /// Largest PSF `(width, height)` used.
+    pub psf_size: (usize, usize),
+    /// Engines the planner chose (distinct, in order of first use).
+    pub engines: Vec<String>,
+    /// Path length of the reference point, pixels.
+    pub travel: f64,
+}
+
+/// Everything stage 2 produced, cropped back to the frame.
+#[derive(Debug, Clone)]
+pub struct Processed {
+    /// The instantaneous image (R, G, B), stage 1's, reused.
+    pub instantaneous: Vec<Array2<f64>>,
+    /// The layers before blurring.
+    pub layers: Vec<Layer>,
+    /// The layers after blurring (stationary first).
+    pub blurred: Vec<Blurred>,
+    /// The merged, blurred image.
+    pub merged: Merged,
+    /// Per layer, how it was blurred.
+    pub reports: Vec<LayerReport>,
+    /// Pixels rendered around the frame (see [`overscan`]).
+    pub margin: usize,
+}
+
+/// Stage 2 on stage 1's output: `first` must come from a renderer of `scene` with the margin
+/// [`overscan`] asks for (`Renderer::with_margin(scene, overscan(scene, settings)?)`).
+pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<Processed> {
+    positive("tolerance", settings.tolerance)?;
+    positive("max-variance", settings.max_variance)?;
+    let margin = first.margin;
+    let camera = Projector::with_margin(scene, margin);
+    let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
+    let (w, h) = camera.size();
+    let layers = layers(&first.samples, &moving, w, h);
+    let mut reports = vec![];
+    let mut blurred = vec![];
+    for l in &layers {
+        let (b, report) = layer::blur_layer(&camera, scene, l, settings)?;
+        blurred.push(b);
+        reports.push(report);
+    }
+    let merged = merge(&blurred[0], &blurred[1..]);
+    // Back to the frame asked for.
+    let (fw, fh) = (scene.camera.width as usize, scene.camera.height as usize);
+    let crop = |a: &Array2<f64>| {
+        a.slice(ndarray::s![margin..margin + fh, margin..margin + fw])
+            .to_owned()
+    };
+    let crop3 = |a: &[Array2<f64>; 3]| [crop(&a[0]), crop(&a[1]), crop(&a[2])];
+    Ok(Processed {
+        instantaneous: first.instantaneous.iter().map(crop).collect(),
+        layers: layers
+            .iter()
+            .map(|l| Layer {
+                object: l.object,
+                rgb: crop3(&l.rgb),
+                coverage: crop(&l.coverage),
+                depth: crop(&l.depth),
+                gain: crop3(&l.gain),
+                loss: crop3(&l.loss),
+            })
+            .collect(),
+        blurred: blurred.iter().map(|b| b.crop(margin, margin, fw, fh)).collect(),
+        merged: Merged {
+            rgb: crop3(&merged.rgb),
+            time: crop(&merged.time),
+        },
+        reports,
+        margin,
+    })
+}

@@ -1,0 +1,60 @@
+//! How far apart two images are: RMSE and PSNR over every pixel and band, the same over a
+//! region mask, a per-pixel error map, and the largest absolute difference. Pure functions of
+//! arrays, so stage 2's pipeline, the reports and the tests measure with one definition.
+
+use ndarray::Array2;
+
+/// Root-mean-square difference over every pixel and band.
+pub fn rmse(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (x, y) in a.iter().zip(b) {
+        for (p, q) in x.iter().zip(y.iter()) {
+            s += (p - q) * (p - q);
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt()
+}
+
+/// RMSE over the pixels where `mask` holds, and how many pixels that is.
+pub fn masked_rmse(a: &[Array2<f64>], b: &[Array2<f64>], mask: &Array2<bool>) -> (f64, usize) {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (x, y) in a.iter().zip(b) {
+        for ((p, q), m) in x.iter().zip(y.iter()).zip(mask.iter()) {
+            if *m {
+                s += (p - q) * (p - q);
+                n += 1;
+            }
+        }
+    }
+    ((s / n.max(1) as f64).sqrt(), n / a.len().max(1))
+}
+
+/// PSNR in dB for a peak of 1 (linear light): `20 log₁₀(1 / rmse)` (∞ for identical images).
+pub fn psnr(rmse: f64) -> f64 {
+    if rmse > 0.0 {
+        -20.0 * rmse.log10()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Per-pixel RMS difference over the bands.
+pub fn error_map(a: &[Array2<f64>], b: &[Array2<f64>]) -> Array2<f64> {
+    let (h, w) = a[0].dim();
+    Array2::from_shape_fn((h, w), |(y, x)| {
+        let s: f64 = a.iter().zip(b).map(|(p, q)| (p[[y, x]] - q[[y, x]]).powi(2)).sum();
+        (s / a.len() as f64).sqrt()
+    })
+}
+
+/// The largest `|a − b|` over paired values (0 for empty input). Takes any iterables of `f64`,
+/// so arrays, slices and views of either compare alike.
+pub fn max_abs_diff<'a, 'b>(a: impl IntoIterator<Item = &'a f64>, b: impl IntoIterator<Item = &'b f64>) -> f64 {
+    a.into_iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// The largest `|v|` (0 for empty input).
+pub fn max_abs<'a>(a: impl IntoIterator<Item = &'a f64>) -> f64 {
+    a.into_iter().map(|x| x.abs()).fold(0.0, f64::max)
+}

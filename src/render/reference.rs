@@ -1,0 +1,78 @@
+//! The distribution-ray-traced reference (THEORY §5.3): every pixel integrated over the
+//! exposure's stratified, shutter-weighted times (and the thin lens's aperture), seeded and
+//! deterministic for any thread count — the ground truth stage 2 is measured against.
+
+use super::intersect::Ray;
+use super::Renderer;
+use crate::geometry::{add, scale, Rigid, V3};
+use ndarray::Array2;
+
+impl<'a> Renderer<'a> {
+    /// also takes its own aperture point (two more hashes, concentric disc map).
+    pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::error::Result<Vec<Array2<f64>>> {
+        self.integrate(time_samples, seed, "reference", |ray, poses| {
+            self.trace(ray, self.scene.max_depth, poses)
+        })
+    }
+
+    /// The true time band: per pixel, the fraction of the exposure (and of the pixel) in which
+    /// the primary surface is a moving object, estimated with the same time samples as
+    /// [`Renderer::render_reference`]. The yardstick for the paper's time band, and how the
+    /// speed-against-error report tells covered from revealed background.
+    pub fn moving_coverage(&self, time_samples: u32, seed: u64) -> crate::error::Result<Array2<f64>> {
+        let bands = self.integrate(time_samples, seed, "coverage", |ray, poses| {
+            let hit = self.nearest(ray, poses).is_some_and(|(i, _)| self.moving[i]);
+            [if hit { 1.0 } else { 0.0 }, 0.0, 0.0]
+        })?;
+        Ok(bands.into_iter().next().expect("three bands"))
+    }
+
+    /// Averages `f(primary ray, poses)` over every pixel's sub-pixel positions and stratified,
+    /// shutter-weighted, seeded time samples (and lens points), as documented on
+    /// [`Renderer::render_reference`].
+    fn integrate(
+        &self,
+        time_samples: u32,
+        seed: u64,
+        label: &str,
+        f: impl Fn(&Ray, &[Rigid]) -> V3 + Sync,
+    ) -> crate::error::Result<Vec<Array2<f64>>> {
+        let shutter = self.scene.exposure()?;
+        let n = self.scene.camera.samples as usize;
+        let nt = time_samples.max(1) as usize;
+        let w = self.size().0 as u64;
+        Ok(self.per_pixel(label, |i, j| {
+            let mut acc = [0.0; 3];
+            for s in 0..n * n {
+                let (x, y) = (
+                    i as f64 + ((s % n) as f64 + 0.5) / n as f64,
+                    j as f64 + ((s / n) as f64 + 0.5) / n as f64,
+                );
+                let key = (j as u64 * w + i as u64) * (n * n) as u64 + s as u64;
+                for k in 0..nt {
+                    let xi = unit_hash(seed, key, k as u64);
+                    let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64);
+                    let lens = self.scene.camera.lens.map(|_| {
+                        let salt = 0xA5A5_5A5A_DEAD_BEEF ^ seed;
+                        [
+                            unit_hash(salt, key, 2 * k as u64),
+                            unit_hash(salt, key, 2 * k as u64 + 1),
+                        ]
+                    });
+                    let ray = self.camera.ray_from(&self.camera.frame(t), x, y, lens);
+                    acc = add(acc, f(&ray, &self.poses(t)));
+                }
+            }
+            scale(acc, 1.0 / (n * n * nt) as f64)
+        }))
+    }
+}
+
+/// A uniform number in `[0, 1)` from `(seed, a, b)` (SplitMix64 finaliser over a mixed key).
+fn unit_hash(seed: u64, a: u64, b: u64) -> f64 {
+    let mut z = seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}

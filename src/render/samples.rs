@@ -1,0 +1,193 @@
+//! The stage-1/stage-2 interface (NOTES §1): the typed samples of every pixel's shading tree, and
+//! the layers built from them (the stationary layer, and one per moving object).
+//!
+//! Sample kinds: `opaque` (the local shading — ambient, diffuse, specular — of the surface a
+//! primary ray sees), `reflected` and `transmitted` (the local shading of surfaces seen through
+//! mirror and refraction nodes, already weighted by the reflectances along the tree), `shadow`
+//! (the diffuse + specular light a shadow removed, with the id of the object casting it; not part
+//! of the pixel's value) and `hidden` (the first stationary surface behind a moving object, so the
+//! stationary layer has no holes; not part of the pixel's value; emitted wherever a path — primary,
+//! reflected or transmitted — first reaches a moving object). Every sample carries the weight
+//! `1/samples²` of its sub-pixel sample, so the opaque, reflected and transmitted samples of a
+//! pixel add up to its instantaneous value exactly (tested). Depth is the distance along the
+//! optical axis of the tree's primary surface (where the contribution appears in the image).
+//!
+//! Each sample also names its layer (the first moving object on its path from the eye, the
+//! paper's grouping "by the motion path of their object") and whether that object is seen
+//! directly. [`super::layers`] turns them into the stationary layer and one layer per moving object.
+
+use super::shade::Branch;
+use super::Renderer;
+use crate::error::Result;
+use crate::geometry::{add, scale, V3};
+use crate::scene::Scene;
+use ndarray::Array2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// The type of a shading-tree node (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleKind {
+    /// Local shading of the surface a primary ray sees.
+    Opaque,
+    /// Local shading of a surface seen through mirror reflection.
+    Reflected,
+    /// Local shading of a surface seen through refraction.
+    Transmitted,
+    /// The stationary surface behind a moving object.
+    Hidden,
+    /// Light a shadow removed (diffuse + specular), with the casting object's id.
+    Shadow,
+}
+
+/// One node of a pixel's shading tree.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Node type.
+    pub kind: SampleKind,
+    /// Pixel column.
+    pub x: u32,
+    /// Pixel row.
+    pub y: u32,
+    /// Linear RGB contribution (weighted along the tree and by the sub-pixel weight).
+    pub rgb: [f64; 3],
+    /// Depth along the optical axis of the primary surface (`f64::INFINITY` for the background).
+    pub depth: f64,
+    /// Object seen (for a shadow: the object casting it); `None` for the background.
+    pub object: Option<usize>,
+    /// Product of the reflection/transmission coefficients from the primary ray to this node,
+    /// times the sub-pixel weight (the node's share of the pixel's light paths).
+    pub weight: f64,
+    /// The moving object whose layer the sample belongs to (`None`: stationary); for a hidden
+    /// sample, the moving object in front of it.
+    pub layer: Option<usize>,
+    /// Whether that moving object is the pixel's primary surface (`false`: seen through a
+    /// stationary mirror or glass).
+    pub direct: bool,
+}
+
+/// What stage 1 hands stage 2: every typed sample of the instantaneous image and the image
+/// itself, which is the sum of its opaque, reflected and transmitted samples — so the image costs
+/// no second render.
+#[derive(Debug, Clone)]
+pub struct FirstPass {
+    /// The typed samples, pixel by pixel.
+    pub samples: Vec<Sample>,
+    /// The instantaneous image (R, G, B, linear), the frame plus the camera's margins.
+    pub instantaneous: Vec<Array2<f64>>,
+    /// Pixels around the frame on every side (the camera's margin).
+    pub margin: usize,
+}
+
+impl<'a> Renderer<'a> {
+    /// Every typed sample of the instantaneous image (at the scene's instant), pixel by pixel.
+    /// Each sample names its layer: the first moving object on its path (a floor seen through a
+    /// moving glass ball belongs to the ball's layer; a moving ball seen in a still mirror is in
+    /// the ball's layer with `direct = false`). Wherever a path first reaches a moving object, a
+    /// `hidden` sample records what the stationary scene (moving objects removed) shows along
+    /// the same ray, with the same weight, so the stationary layer has no holes, in mirrors and
+    /// glass as well as directly.
+    pub fn samples(&self) -> Result<Vec<Sample>> {
+        Ok(self.first_pass()?.samples)
+    }
+
+    /// Stage 1 in one pass: the typed samples and the instantaneous image they add up to.
+    pub fn first_pass(&self) -> Result<FirstPass> {
+        let t = self.camera.instant();
+        let poses = self.poses(t);
+        let moving = &self.moving;
+        let stationary = Scene {
+            objects: self.scene.objects.iter().filter(|o| !o.moves()).cloned().collect(),
+            ..self.scene.clone()
+        };
+        let still = Renderer::new(&stationary);
+        let still_poses = still.poses(t);
+        // The stationary scene's object index back to the full scene's.
+        let full_index: Vec<usize> = (0..moving.len()).filter(|&m| !moving[m]).collect();
+        let n = self.scene.camera.samples as usize;
+        let w = 1.0 / (n * n) as f64;
+        let (width, height) = self.size();
+        let bar = crate::progress::Bar::new(height as u64, "samples");
+        let rows: Vec<(Vec<Sample>, Vec<V3>)> = (0..height as u32)
+            .into_par_iter()
+            .map(|j| {
+                let mut out = vec![];
+                let mut image_row = vec![[0.0; 3]; width];
+                for i in 0..width as u32 {
+                    let mut pixel = [0.0; 3];
+                    for s in 0..n * n {
+                        let (x, y) = (
+                            i as f64 + ((s % n) as f64 + 0.5) / n as f64,
+                            j as f64 + ((s / n) as f64 + 0.5) / n as f64,
+                        );
+                        let ray = self.camera.camera_ray(x, y);
+                        self.walk(&ray, self.scene.max_depth, &poses, Branch::primary(w), &mut |nd| {
+                            let sample = |kind, rgb, depth, object| Sample {
+                                kind,
+                                x: i,
+                                y: j,
+                                rgb,
+                                depth,
+                                object,
+                                weight: nd.weight,
+                                layer: nd.layer,
+                                direct: nd.direct,
+                            };
+                            if let Some((r, levels)) = nd.entry {
+                                let radiance = still.trace(&r, levels, &still_poses);
+                                let behind = still.nearest(&r, &still_poses);
+                                let depth = if nd.direct {
+                                    behind.map_or(f64::INFINITY, |(_, h)| {
+                                        self.camera.depth_of(add(r.origin, scale(r.dir, h.t)))
+                                    })
+                                } else {
+                                    nd.depth
+                                };
+                                let object = behind.map(|(q, _)| full_index[q]);
+                                out.push(sample(SampleKind::Hidden, scale(radiance, nd.weight), depth, object));
+                            }
+                            if nd.kind != SampleKind::Shadow {
+                                pixel = add(pixel, nd.rgb);
+                            }
+                            out.push(sample(nd.kind, nd.rgb, nd.depth, nd.object));
+                        });
+                    }
+                    image_row[i as usize] = pixel;
+                }
+                bar.inc(1);
+                (out, image_row)
+            })
+            .collect();
+        let instantaneous = (0..3)
+            .map(|k| Array2::from_shape_fn((height, width), |(j, i)| rows[j].1[i][k]))
+            .collect();
+        Ok(FirstPass {
+            samples: rows.into_iter().flat_map(|r| r.0).collect(),
+            instantaneous,
+            margin: self.camera.margin(),
+        })
+    }
+}
+
+/// The documented sample-list file: CSV with a header
+/// `kind,x,y,r,g,b,depth,object,weight,layer,direct` (object and layer empty for the background
+/// and the stationary layer, depth `inf` for the background, direct 0 or 1).
+pub fn to_csv(samples: &[Sample]) -> String {
+    let mut s = String::from("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
+    for p in samples {
+        let kind = serde_json::to_value(p.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        let obj = p.object.map(|o| o.to_string()).unwrap_or_default();
+        let layer = p.layer.map(|o| o.to_string()).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e},{layer},{}",
+            p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight, p.direct as u8
+        );
+    }
+    s
+}

@@ -1,0 +1,230 @@
+//! Whitted shading as one walk over a primary ray's shading tree (THEORY §5.2): local
+//! ambient + diffuse + Phong terms, hard shadows, mirror reflection and refraction to a depth
+//! limit. [`Renderer::trace`] sums the walk; the typed samples record it node by node, so the
+//! samples of a pixel add up to its value by construction.
+
+use super::intersect::{intersect, reflect, refract, Hit, Ray};
+use super::samples::SampleKind;
+use super::Renderer;
+use crate::geometry::{add, dot, mul, norm, normalise, scale, sub, Rigid, V3};
+use crate::scene::{Material, Shape};
+
+/// A shading-tree node as [`Renderer`]'s tree walk hands it out.
+pub(super) struct Node {
+    pub(super) kind: SampleKind,
+    pub(super) rgb: V3,
+    pub(super) depth: f64,
+    pub(super) object: Option<usize>,
+    pub(super) weight: f64,
+    /// The layer: the first moving object on the path from the primary ray to this node.
+    pub(super) layer: Option<usize>,
+    /// Whether that moving object is the primary surface (seen directly).
+    pub(super) direct: bool,
+    /// Set on the node where the path first reaches a moving object: the ray that reached it and
+    /// the recursion levels left, so the caller can trace what the stationary scene shows there.
+    pub(super) entry: Option<(Ray, u32)>,
+}
+
+/// Where a node of the walk sits: its type, its weight, the primary surface's depth, and the
+/// moving layer the path belongs to so far.
+#[derive(Clone, Copy)]
+pub(super) struct Branch {
+    kind: SampleKind,
+    weight: f64,
+    root_depth: Option<f64>,
+    layer: Option<usize>,
+    direct: bool,
+}
+
+impl Branch {
+    /// A primary ray's root, of sub-pixel weight `weight`.
+    pub(super) fn primary(weight: f64) -> Branch {
+        Branch {
+            kind: SampleKind::Opaque,
+            weight,
+            root_depth: None,
+            layer: None,
+            direct: false,
+        }
+    }
+}
+
+impl<'a> Renderer<'a> {
+    /// is unchanged) and the normal brought back.
+    fn hit_posed(&self, i: usize, pose: &Rigid, ray: &Ray) -> Option<Hit> {
+        let local = Ray {
+            origin: pose.unrotate(sub(ray.origin, pose.d)),
+            dir: pose.unrotate(ray.dir),
+        };
+        intersect(&self.scene.objects[i].shape, &local).map(|h| Hit {
+            t: h.t,
+            normal: pose.rotate(h.normal),
+        })
+    }
+
+    /// Nearest hit over all objects in `poses`: `(object index, hit)`.
+    pub fn nearest(&self, ray: &Ray, poses: &[Rigid]) -> Option<(usize, Hit)> {
+        let mut best: Option<(usize, Hit)> = None;
+        for (i, pose) in poses.iter().enumerate() {
+            if let Some(h) = self.hit_posed(i, pose, ray) {
+                if best.is_none_or(|(_, b)| h.t < b.t) {
+                    best = Some((i, h));
+                }
+            }
+        }
+        best
+    }
+
+    /// Surface colour at object-frame point `p` of `shape`: the base colour, or the checker's,
+    /// times the texture's.
+    fn colour_at(m: &Material, shape: &Shape, p: V3) -> V3 {
+        let base = match &m.checker {
+            Some(ch) => {
+                let k: i64 = p.iter().map(|x| (x / ch.scale).floor() as i64).sum();
+                if k.rem_euclid(2) == 0 {
+                    m.colour
+                } else {
+                    ch.colour
+                }
+            }
+            None => m.colour,
+        };
+        let uv = match shape {
+            Shape::Sphere { centre, .. } => Some(crate::scene::texture::sphere_uv(p, *centre)),
+            Shape::Box { min, max } => Some(crate::scene::texture::box_uv(p, *min, *max)),
+            _ => None,
+        };
+        match (&m.loaded, uv) {
+            (Some(tex), Some(uv)) => mul(base, tex.colour(uv)),
+            _ => base,
+        }
+    }
+
+    /// Walks the shading tree of `ray` (Whitted recursion, `depth` levels left), handing every
+    /// node to `visit`: the local shading of each surface reached (as `kind`, weighted by the
+    /// reflectances along the tree times `weight`) and the light each shadow removes. `trace`
+    /// and `samples` both use it, so the samples of a pixel add up to its value by construction.
+    pub(super) fn walk<F: FnMut(Node)>(&self, ray: &Ray, depth: u32, poses: &[Rigid], b: Branch, visit: &mut F) {
+        let Branch {
+            kind,
+            weight,
+            root_depth,
+            ..
+        } = b;
+        let Some((i, hit)) = self.nearest(ray, poses) else {
+            visit(Node {
+                kind,
+                rgb: scale(self.scene.background, weight),
+                depth: root_depth.unwrap_or(f64::INFINITY),
+                object: None,
+                weight,
+                layer: b.layer,
+                direct: b.direct,
+                entry: None,
+            });
+            return;
+        };
+        let entering = b.layer.is_none() && self.moving[i];
+        let (layer, direct) = if entering {
+            (Some(i), kind == SampleKind::Opaque)
+        } else {
+            (b.layer, b.direct)
+        };
+        let m = &self.scene.objects[i].material;
+        let shape = &self.scene.objects[i].shape;
+        let p = add(ray.origin, scale(ray.dir, hit.t));
+        let zd = root_depth.unwrap_or_else(|| self.camera.depth_of(p));
+        let inside = dot(ray.dir, hit.normal) > 0.0;
+        let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
+        // Textures move with the object: look them up in its own frame.
+        let c = Self::colour_at(m, shape, poses[i].unrotate(sub(p, poses[i].d)));
+        let eps = 1e-7 * (1.0 + norm(p));
+        let lifted = add(p, scale(n, eps));
+        let mut local = scale(c, m.ambient);
+        for light in &self.scene.lights {
+            let to = sub(light.position, lifted);
+            let dist = norm(to);
+            let l = scale(to, 1.0 / dist);
+            let ndl = dot(n, l);
+            if ndl <= 0.0 {
+                continue;
+            }
+            let r = reflect(scale(l, -1.0), n);
+            let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
+            let term = mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3]));
+            let shadow = Ray { origin: lifted, dir: l };
+            match (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
+                // Hard shadow: this light's diffuse and specular are removed.
+                Some(k) => visit(Node {
+                    kind: SampleKind::Shadow,
+                    rgb: scale(term, weight),
+                    depth: zd,
+                    object: Some(k),
+                    weight,
+                    layer,
+                    direct,
+                    entry: None,
+                }),
+                None => local = add(local, term),
+            }
+        }
+        visit(Node {
+            kind,
+            rgb: scale(local, weight),
+            depth: zd,
+            object: Some(i),
+            weight,
+            layer,
+            direct,
+            entry: entering.then_some((*ray, depth)),
+        });
+        let child = |kind, w| Branch {
+            kind,
+            weight: w,
+            root_depth: Some(zd),
+            layer,
+            direct,
+        };
+        if depth == 0 {
+            return;
+        }
+        let mut kr = m.reflection;
+        if m.transmission > 0.0 {
+            let (n1, n2) = if inside { (m.ior, 1.0) } else { (1.0, m.ior) };
+            match refract(ray.dir, n, n1, n2) {
+                Some(t) => {
+                    let r = Ray {
+                        origin: add(p, scale(n, -eps)),
+                        dir: t,
+                    };
+                    self.walk(
+                        &r,
+                        depth - 1,
+                        poses,
+                        child(SampleKind::Transmitted, weight * m.transmission),
+                        visit,
+                    );
+                }
+                None => kr += m.transmission, // total internal reflection
+            }
+        }
+        if kr > 0.0 {
+            let r = Ray {
+                origin: lifted,
+                dir: normalise(reflect(ray.dir, n)),
+            };
+            self.walk(&r, depth - 1, poses, child(SampleKind::Reflected, weight * kr), visit);
+        }
+    }
+
+    /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).
+    pub fn trace(&self, ray: &Ray, depth: u32, poses: &[Rigid]) -> V3 {
+        let mut acc = [0.0; 3];
+        self.walk(ray, depth, poses, Branch::primary(1.0), &mut |node| {
+            if node.kind != SampleKind::Shadow {
+                acc = add(acc, node.rgb);
+            }
+        });
+        acc
+    }
+}

@@ -1,0 +1,56 @@
+//! The built-in scenes, each also a file under `scenes/`, and loading a scene by file or name.
+
+use super::{Limits, Scene};
+use crate::error::Result;
+use std::path::Path;
+
+/// Built-in scenes: `(name, description, TOML)`; each is also a file under `scenes/`.
+pub const BUILTIN: &[(&str, &str, &str)] = &[
+    (
+        "fig7",
+        "paper figure 7: a magnet and ten metallic balls accelerating toward it",
+        include_str!("../../scenes/fig7.toml"),
+    ),
+    (
+        "fig8",
+        "paper figure 8: a textured cube and three transparent spheres, moving, in a mirror",
+        include_str!("../../scenes/fig8.toml"),
+    ),
+    (
+        "disc",
+        "a flat uniformly lit disc moving uniformly over black (closed-form blur)",
+        include_str!("../../scenes/disc.toml"),
+    ),
+    (
+        "crossing",
+        "two balls whose depth order changes during the exposure",
+        include_str!("../../scenes/crossing.toml"),
+    ),
+    (
+        "whitted",
+        "Whitted's still life: mirror and glass balls over a checkerboard",
+        include_str!("../../scenes/whitted.toml"),
+    ),
+    (
+        "moving",
+        "a ball flying over a checkerboard and a spinning box",
+        include_str!("../../scenes/moving.toml"),
+    ),
+];
+
+impl Scene {
+    /// A scene file, or a built-in scene's name when no such file exists.
+    pub fn load_or_builtin(spec: &Path) -> Result<Scene> {
+        Scene::load_or_builtin_with(spec, &Limits::default())
+    }
+
+    /// [`Scene::load_or_builtin`] under `limits`.
+    pub fn load_or_builtin_with(spec: &Path, limits: &Limits) -> Result<Scene> {
+        if !spec.exists() {
+            if let Some((name, _, src)) = BUILTIN.iter().find(|b| Path::new(b.0) == spec) {
+                return Scene::parse_with(src, Path::new(&format!("<built-in {name}>")), limits);
+            }
+        }
+        Scene::load_with(spec, limits)
+    }
+}

@@ -1,0 +1,179 @@
+//! Every value of a scene checked against its domain before anything is rendered, naming the
+//! field (the caller adds the file, line and column).
+
+use super::{Limits, Scene, Shape};
+use crate::error::{Error, Result};
+use crate::geometry::{cross, norm, sub};
+
+impl Scene {
+    /// Checks every value's domain under the default [`Limits`], naming the field.
+    pub fn validate(&self) -> Result<()> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// Checks every value's domain under `limits`, naming the field.
+    pub fn validate_with(&self, limits: &Limits) -> Result<()> {
+        let cap = limits.max_resolution;
+        let finite3 = |f: &str, v: [f64; 3]| -> Result<()> {
+            for (i, x) in v.iter().enumerate() {
+                crate::error::finite(&format!("{f}[{i}]"), *x)?;
+            }
+            Ok(())
+        };
+        let c = &self.camera;
+        finite3("camera.position", c.position)?;
+        finite3("camera.look-at", c.look_at)?;
+        finite3("camera.up", c.up)?;
+        if !(c.fov.is_finite() && c.fov > 0.0 && c.fov < 180.0) {
+            return Err(Error::invalid(
+                "camera.fov",
+                c.fov,
+                "a vertical field of view in (0, 180) degrees",
+            ));
+        }
+        for (name, v) in [("camera.width", c.width), ("camera.height", c.height)] {
+            if v == 0 || v > cap {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!("a resolution in 1..={cap} (raise the cap with --max-resolution)"),
+                ));
+            }
+        }
+        if c.samples == 0 || c.samples > 64 {
+            return Err(Error::invalid(
+                "camera.samples",
+                c.samples,
+                "1..=64 samples per pixel axis",
+            ));
+        }
+        let d = sub(c.look_at, c.position);
+        if norm(d) == 0.0 || norm(cross(d, c.up)) == 0.0 {
+            return Err(Error::invalid(
+                "camera.up",
+                format!("{:?}", c.up),
+                "a direction not parallel to look-at − position",
+            ));
+        }
+        if let Some(l) = &c.lens {
+            crate::error::positive("camera.lens.focal-length", l.focal_length)?;
+            crate::error::positive("camera.lens.f-number", l.f_number)?;
+            crate::error::finite("camera.lens.focus-distance", l.focus_distance)?;
+            if l.focus_distance <= l.focal_length {
+                return Err(Error::invalid(
+                    "camera.lens.focus-distance",
+                    l.focus_distance,
+                    format!("a distance beyond the focal length {}", l.focal_length),
+                ));
+            }
+        }
+        if let Some(m) = &c.motion {
+            m.validate("camera.motion")?;
+        }
+        if self.max_depth > 64 {
+            return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
+        }
+        finite3("background", self.background)?;
+        for (i, l) in self.lights.iter().enumerate() {
+            finite3(&format!("lights[{i}].position"), l.position)?;
+            finite3(&format!("lights[{i}].colour"), l.colour)?;
+            if l.colour.iter().any(|x| *x < 0.0) {
+                return Err(Error::invalid(
+                    format!("lights[{i}].colour"),
+                    format!("{:?}", l.colour),
+                    "non-negative intensities",
+                ));
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            let f = |k: &str| format!("objects[{i}].{k}");
+            match &o.shape {
+                Shape::Sphere { centre, radius } => {
+                    finite3(&f("shape.centre"), *centre)?;
+                    crate::error::positive(&f("shape.radius"), *radius)?;
+                }
+                Shape::Plane { point, normal } => {
+                    finite3(&f("shape.point"), *point)?;
+                    finite3(&f("shape.normal"), *normal)?;
+                    if norm(*normal) == 0.0 {
+                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+                    }
+                }
+                Shape::Box { min, max } => {
+                    finite3(&f("shape.min"), *min)?;
+                    finite3(&f("shape.max"), *max)?;
+                    if (0..3).any(|k| max[k] <= min[k]) {
+                        return Err(Error::invalid(
+                            f("shape.max"),
+                            format!("{max:?}"),
+                            format!("every component greater than min = {min:?}"),
+                        ));
+                    }
+                }
+                Shape::Disc { centre, normal, radius } => {
+                    finite3(&f("shape.centre"), *centre)?;
+                    finite3(&f("shape.normal"), *normal)?;
+                    if norm(*normal) == 0.0 {
+                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+                    }
+                    crate::error::positive(&f("shape.radius"), *radius)?;
+                }
+                Shape::Mesh { scale, .. } => {
+                    crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
+                }
+                Shape::Triangle { vertices } => {
+                    for (k, v) in vertices.iter().enumerate() {
+                        finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
+                    }
+                    if norm(cross(sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]))) == 0.0 {
+                        return Err(Error::invalid(
+                            f("shape.vertices"),
+                            format!("{vertices:?}"),
+                            "three vertices that are not collinear",
+                        ));
+                    }
+                }
+            }
+            let m = &o.material;
+            finite3(&f("material.colour"), m.colour)?;
+            for (k, v) in [
+                ("ambient", m.ambient),
+                ("diffuse", m.diffuse),
+                ("specular", m.specular),
+                ("reflection", m.reflection),
+                ("transmission", m.transmission),
+            ] {
+                crate::error::non_negative(&f(&format!("material.{k}")), v)?;
+            }
+            crate::error::non_negative(&f("material.exponent"), m.exponent)?;
+            crate::error::positive(&f("material.ior"), m.ior)?;
+            if let Some(ch) = &m.checker {
+                crate::error::positive(&f("material.checker.scale"), ch.scale)?;
+                finite3(&f("material.checker.colour"), ch.colour)?;
+            }
+            if m.texture.is_some() && !matches!(o.shape, Shape::Sphere { .. } | Shape::Box { .. }) {
+                return Err(Error::invalid(
+                    f("material.texture"),
+                    m.texture.as_deref().unwrap_or_default(),
+                    "a texture only on a sphere or a box",
+                ));
+            }
+            if let Some(mo) = &o.motion {
+                mo.validate(&f("motion"))?;
+            }
+            if let Some(t) = &o.transform {
+                finite3(&f("transform.axis"), t.axis)?;
+                finite3(&f("transform.translate"), t.translate)?;
+                crate::error::finite(&f("transform.degrees"), t.degrees)?;
+                if norm(t.axis) == 0.0 {
+                    return Err(Error::invalid(f("transform.axis"), "[0, 0, 0]", "a non-zero axis"));
+                }
+            }
+        }
+        self.shutter.compile("shutter")?;
+        if let Some(t) = self.time {
+            crate::error::finite("time", t)?;
+        }
+        Ok(())
+    }
+}
