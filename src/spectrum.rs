@@ -115,18 +115,12 @@ impl Spectrum {
         )
     }
 
-    /// A priori bound on any entry's rounding error (Higham, *Accuracy and Stability*, Thm 24.2,
-    /// applied to the row and column passes): `‖ŷ − y‖₂ ≤ (log₂n · η / (1 − log₂n · η)) ‖y‖₂` with
-    /// `η = μ + γ₄(√2 + μ)`, twiddle error `μ ≤ 2ε` (rustfft computes them directly), and
-    /// `‖y‖₂ = √n ‖w‖₂`; an entry is at most the 2-norm.
+    /// A priori bound on any entry's rounding error (THEORY §7.1): `c_N √N ‖w‖₂` with
+    /// [`fft_constant`]'s `c_N` for this `N = nx·ny` transform (an entry is at most the error's
+    /// 2-norm).
     pub fn rounding_bound(&self) -> f64 {
-        let eps = f64::EPSILON / 2.0;
-        let mu = 2.0 * eps;
-        let gamma4 = 4.0 * eps / (1.0 - 4.0 * eps);
-        let eta = mu + gamma4 * (2f64.sqrt() + mu);
         let n = (self.nx * self.ny) as f64;
-        let lg = n.log2().ceil();
-        lg * eta / (1.0 - lg * eta) * n.sqrt() * self.l2
+        fft_constant(self.nx * self.ny, f64::EPSILON / 2.0) * n.sqrt() * self.l2
     }
 
     /// `|X|` on the whole `ny × nx` grid (rows are `ky`).
@@ -154,4 +148,70 @@ pub fn section(psf: &Psf, angle_deg: f64, rho_max: f64, n: usize) -> Vec<(f64, C
             (rho, dtft(psf, rho * c, rho * s))
         })
         .collect()
+}
+
+/// The one FFT error model (THEORY §7.1; Higham, *Accuracy and Stability of Numerical
+/// Algorithms*, 2nd ed., Thm 24.2, applied to the row and column passes): a computed `N`-point
+/// transform `ŷ` of `x` in arithmetic of unit roundoff `u` satisfies `‖ŷ − y‖₂ ≤ c_N ‖y‖₂` with
+/// `c_N = L η / (1 − L η)`, `L = ⌈log₂ N⌉`, `η = μ + γ₄(√2 + μ)` and twiddle error `μ ≤ 2u`
+/// (rustfft computes its twiddles directly). Used by [`Spectrum::rounding_bound`] and, through
+/// [`fft_convolution_bound`], by the convolution planner.
+pub fn fft_constant(cells: usize, u: f64) -> f64 {
+    let mu = 2.0 * u;
+    let gamma4 = 4.0 * u / (1.0 - 4.0 * u);
+    let eta = mu + gamma4 * (2f64.sqrt() + mu);
+    let lg = (cells.max(2) as f64).log2().ceil();
+    lg * eta / (1.0 - lg * eta)
+}
+
+/// The norms of a convolution's source (per band, the largest over the bands) the FFT error
+/// bound needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Norms {
+    /// `max |x|`.
+    pub peak: f64,
+    /// `Σ |x|`.
+    pub l1: f64,
+    /// `(Σ x²)^½`.
+    pub l2: f64,
+}
+
+impl Norms {
+    /// The largest peak, L1 and L2 norm over `bands`.
+    pub fn of<'a>(bands: impl IntoIterator<Item = &'a ndarray::Array2<f64>>) -> Norms {
+        let mut n = Norms {
+            peak: 0.0,
+            l1: 0.0,
+            l2: 0.0,
+        };
+        for b in bands {
+            let (mut l1, mut l2) = (0.0f64, 0.0f64);
+            for v in b {
+                n.peak = n.peak.max(v.abs());
+                l1 += v.abs();
+                l2 += v * v;
+            }
+            n.l1 = n.l1.max(l1);
+            n.l2 = n.l2.max(l2.sqrt());
+        }
+        n
+    }
+}
+
+/// A bound on `max |ŷ − y|` of a circular convolution `y = F⁻¹(F x ⊙ F k)` of `N` cells computed
+/// by FFT in arithmetic of unit roundoff `u` (THEORY §7.2): with `c = c_N` of [`fft_constant`]
+/// and `e = (1 + c√N)`, the product's error `E ≤ √N (c ‖k‖₁‖x‖₂ + c e ‖x‖₁‖k‖₂ + √2 γ₂ (1 + c) e
+/// ‖x‖₂‖k‖₁)`, and `‖ŷ − y‖_∞ ≤ ‖ŷ − y‖₂ ≤ c ‖k‖₁‖x‖₂ + (1 + c) E / √N`, plus `u ‖k‖₁ max|x|` for
+/// the final scaling by `1/N`. `rounded_input`: the source and kernel were rounded to this
+/// arithmetic first (f32 transforms of f64 data), adding `2u ‖k‖₁ max|x|`.
+pub fn fft_convolution_bound(cells: usize, u: f64, x: Norms, k_l1: f64, k_l2: f64, rounded_input: bool) -> f64 {
+    let c = fft_constant(cells, u);
+    let root = (cells as f64).sqrt();
+    let e = 1.0 + c * root;
+    let gamma2 = 2.0 * u / (1.0 - 2.0 * u);
+    let product = root * (c * k_l1 * x.l2 + c * e * x.l1 * k_l2 + 2f64.sqrt() * gamma2 * (1.0 + c) * e * x.l2 * k_l1);
+    let transforms = c * k_l1 * x.l2 + (1.0 + c) * product / root;
+    let scaling = u * k_l1 * x.peak;
+    let input = if rounded_input { 2.0 * u * k_l1 * x.peak } else { 0.0 };
+    transforms + scaling + input
 }

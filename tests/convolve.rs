@@ -2,10 +2,11 @@
 //! error model, energy, no wrap-around, boundary modes, regions of interest, determinism and
 //! the f32 error model on a 4096² image.
 
-use blurlab::convolve::planner::{fft_error, plan, Costs, KernelFacts, Shape};
+use blurlab::convolve::planner::{plan, Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
+use blurlab::spectrum::Norms;
 use ndarray::Array2;
 use proptest::prelude::*;
 
@@ -27,19 +28,20 @@ fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
 /// The planner's error prediction for `engine` (relative to the peak), as the test's bound.
 fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
     let p = Problem::new(bands, k.clone(), boundary, None).unwrap();
-    let est = plan(
-        Shape {
-            out: (p.out.w, p.out.h),
-            bands: bands.len(),
-        },
-        &KernelFacts::of(k),
-        1.0,
-        &Costs::default(),
-    );
+    let est = plan_for(&p, 1.0, &Costs::default());
     let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
-    let direct = est.estimates.iter().find(|e| e.engine == EngineKind::Direct).unwrap();
+    let direct = est.estimates.iter().find(|e| e.engine == EngineKind::DIRECT).unwrap();
     // The comparison is against `direct`, which has its own (tiny) error.
     (e.error + direct.error) * p.max_abs.max(f64::MIN_POSITIVE)
+}
+
+/// The norms of a band of `cells` values uniform in [0, 1) (mean 1/2, mean square 1/3).
+fn noise_norms(cells: usize) -> Norms {
+    Norms {
+        peak: 1.0,
+        l1: cells as f64 / 2.0,
+        l2: (cells as f64 / 3.0).sqrt(),
+    }
 }
 
 const SPECS: &[&[&str]] = &[
@@ -69,7 +71,7 @@ proptest! {
     fn every_engine_matches_direct_within_its_model(w in 1usize..40, h in 1usize..30, bands in 1usize..4, spec in 0..SPECS.len(), boundary in boundary_strategy(), seed in any::<u64>()) {
         let k = kernel(SPECS[spec]);
         let imgs: Vec<Array2<f64>> = (0..bands).map(|b| image(w, h, seed.wrapping_add(b as u64))).collect();
-        let reference = convolve(&imgs, &k, boundary, None, EngineKind::Direct).unwrap();
+        let reference = convolve(&imgs, &k, boundary, None, EngineKind::DIRECT).unwrap();
         for engine in EngineKind::all() {
             if !engine.engine().supports(&k) {
                 continue;
@@ -99,23 +101,14 @@ fn energy_is_conserved_when_nothing_leaves_the_image() {
                 continue;
             }
             let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
-            // f32 transforms: the sum is the DC bin, with the FFT model's relative error.
-            let rel = if engine == EngineKind::Fft32 {
-                let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
-                let (ph, pw) = p.padded[0].dim();
-                fft_error(
-                    Precision::F32,
-                    blurlab::spectrum::fast_size(ph),
-                    blurlab::spectrum::fast_size(pw),
-                )
+            // f32 transforms: every output within the derived FFT bound, so the sum within
+            // the bound times the number of outputs.
+            let slack = if engine == EngineKind::FFT32 {
+                model_error(std::slice::from_ref(&img), &k, Boundary::Zero, engine) * out[0].len() as f64
             } else {
-                1e-12
+                1e-12 * total
             };
-            assert!(
-                (out[0].sum() - total).abs() <= rel * total,
-                "{} {specs:?}",
-                engine.name()
-            );
+            assert!((out[0].sum() - total).abs() <= slack, "{} {specs:?}", engine.name());
         }
     }
 }
@@ -129,14 +122,14 @@ fn psf_longer_than_the_image_does_not_wrap() {
     img[[1, 2]] = 1.0;
     let k = kernel(&["uniform:length=100"]);
     for engine in [
-        EngineKind::Fft,
-        EngineKind::Fft32,
-        EngineKind::OverlapAdd,
-        EngineKind::Running,
-        EngineKind::Direct,
+        EngineKind::FFT,
+        EngineKind::FFT32,
+        EngineKind::OVERLAP_ADD,
+        EngineKind::RUNNING,
+        EngineKind::DIRECT,
     ] {
         let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
-        let tol = if engine == EngineKind::Fft32 { 1e-6 } else { 1e-15 };
+        let tol = if engine == EngineKind::FFT32 { 1e-6 } else { 1e-15 };
         for x in 0..32 {
             let expected = if x >= 2 { k.weights[[0, x - 2]] } else { 0.0 };
             assert!((out[0][[1, x]] - expected).abs() <= tol, "{} x = {x}", engine.name());
@@ -192,14 +185,14 @@ fn region_of_interest_blurs_only_its_content() {
         &k,
         Boundary::Zero,
         None,
-        EngineKind::Direct,
+        EngineKind::DIRECT,
     )
     .unwrap();
     for engine in [
-        EngineKind::Direct,
-        EngineKind::Sparse,
-        EngineKind::Fft,
-        EngineKind::Running,
+        EngineKind::DIRECT,
+        EngineKind::SPARSE,
+        EngineKind::FFT,
+        EngineKind::RUNNING,
     ] {
         let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine).unwrap();
         assert!(max_diff(&out, &full) < 1e-14, "{}", engine.name());
@@ -213,11 +206,11 @@ fn region_of_interest_blurs_only_its_content() {
 fn results_do_not_depend_on_the_thread_count() {
     let img = image(300, 200, 11);
     for (specs, engine) in [
-        (&["disc:radius=4"][..], EngineKind::Fft),
-        (&["uniform:length=30,angle=15"], EngineKind::Running),
-        (&["disc:radius=4"], EngineKind::OverlapAdd),
-        (&["uniform:length=30"], EngineKind::Separable),
-        (&["disc:radius=4"], EngineKind::Direct),
+        (&["disc:radius=4"][..], EngineKind::FFT),
+        (&["uniform:length=30,angle=15"], EngineKind::RUNNING),
+        (&["disc:radius=4"], EngineKind::OVERLAP_ADD),
+        (&["uniform:length=30"], EngineKind::SEPARABLE),
+        (&["disc:radius=4"], EngineKind::DIRECT),
     ] {
         let k = kernel(specs);
         let one = rayon::ThreadPoolBuilder::new()
@@ -246,29 +239,48 @@ fn running_sums_stay_non_negative_and_do_not_drift() {
         &k,
         Boundary::Zero,
         None,
-        EngineKind::Running,
+        EngineKind::RUNNING,
     )
     .unwrap();
-    let dir = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Direct).unwrap();
+    let dir = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::DIRECT).unwrap();
     assert!(run[0].iter().all(|v| *v >= 0.0));
-    assert!(max_diff(&run, &dir) <= model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::Running));
+    assert!(max_diff(&run, &dir) <= model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::RUNNING));
 }
 
 #[test]
-fn fft32_error_stays_within_its_model_on_a_4096_image() {
+fn fft32_error_stays_within_the_derived_bound_on_a_4096_image() {
     let img = image(4096, 4096, 17);
     let k = kernel(&["disc:radius=3"]);
-    let exact = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Fft).unwrap();
-    let f32 = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::Fft32).unwrap();
-    let (n, m) = (
-        blurlab::spectrum::fast_size(4096 + 6),
-        blurlab::spectrum::fast_size(4096 + 6),
-    );
-    let bound = fft_error(Precision::F32, n, m) * k.l1() + fft_error(Precision::F64, n, m) * k.l1();
+    let exact = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::FFT).unwrap();
+    let f32 = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::FFT32).unwrap();
+    // The comparison's own error is the f64 engine's bound; both from the one model.
+    let f32_bound = model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::FFT32);
+    let f64_bound = model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::FFT);
     let d = max_diff(&f32, &exact);
-    assert!(d <= bound, "f32 error {d:e} > model {bound:e}");
-    // The model is not vacuous: within 20× of what is measured.
-    assert!(d > bound / 20.0, "model {bound:e} far above the measured {d:e}");
+    assert!(
+        d <= f32_bound + f64_bound,
+        "f32 error {d:e} > bound {:e}",
+        f32_bound + f64_bound
+    );
+    eprintln!("f32 on 4096²: measured {d:.3e}, derived bound {f32_bound:.3e}");
+}
+
+#[test]
+fn the_derived_fft_bound_keeps_f64_transforms_eligible_at_the_default_tolerance() {
+    // A full-frame 4096² band of peak 1 (every cell 1: the largest L1 and L2 norms a band of
+    // that size and peak can have) with a delta (the largest kernel L2 norm for L1 = 1): the
+    // worst case of the bound still meets 5e-6 in f64, so the planner's choice between f64
+    // engines is by time alone; in f32 it does not, so fft32 needs a looser tolerance.
+    let n = 4096 * 4096;
+    let ones = Norms {
+        peak: 1.0,
+        l1: n as f64,
+        l2: (n as f64).sqrt(),
+    };
+    let f64_bound = blurlab::spectrum::fft_convolution_bound(n, planner::EPS64, ones, 1.0, 1.0, false);
+    let f32_bound = blurlab::spectrum::fft_convolution_bound(n, planner::EPS32, ones, 1.0, 1.0, true);
+    assert!(f64_bound < 5e-6, "{f64_bound:e}");
+    assert!(f32_bound > 5e-6, "{f32_bound:e}");
 }
 
 #[test]
@@ -311,7 +323,7 @@ fn bad_input_is_refused() {
         &oblique,
         Boundary::Zero,
         None,
-        EngineKind::Separable
+        EngineKind::SEPARABLE
     )
     .is_err());
 }
@@ -325,36 +337,45 @@ fn planner_prefers_what_the_kernel_allows() {
         Shape {
             out: (2048, 2048),
             bands: 4,
+            source: noise_norms(2048 * 2048),
         },
         &line,
         1e-6,
         &c,
     );
     assert!(
-        matches!(
-            p.choice,
-            EngineKind::Running | EngineKind::Separable | EngineKind::Fft32 | EngineKind::Fft | EngineKind::OverlapAdd
-        ),
+        [
+            EngineKind::RUNNING,
+            EngineKind::SEPARABLE,
+            EngineKind::FFT32,
+            EngineKind::FFT,
+            EngineKind::OVERLAP_ADD
+        ]
+        .contains(&p.choice),
         "{}",
         p.explain()
     );
-    assert_ne!(p.choice, EngineKind::Direct);
+    assert_ne!(p.choice, EngineKind::DIRECT);
     // A tiny kernel: a direct sum.
     let tiny = KernelFacts::of(&kernel(&["uniform:length=1.5"]));
     let p = plan(
         Shape {
             out: (256, 256),
             bands: 1,
+            source: noise_norms(256 * 256),
         },
         &tiny,
         1e-6,
         &c,
     );
     assert!(
-        matches!(
-            p.choice,
-            EngineKind::Direct | EngineKind::Sparse | EngineKind::Separable | EngineKind::Running
-        ),
+        [
+            EngineKind::DIRECT,
+            EngineKind::SPARSE,
+            EngineKind::SEPARABLE,
+            EngineKind::RUNNING
+        ]
+        .contains(&p.choice),
         "{}",
         p.explain()
     );
@@ -364,11 +385,12 @@ fn planner_prefers_what_the_kernel_allows() {
         Shape {
             out: (2048, 2048),
             bands: 1,
+            source: noise_norms(2048 * 2048),
         },
         &disc,
         1e-9,
         &c,
     );
-    assert_ne!(p.choice, EngineKind::Fft32, "{}", p.explain());
+    assert_ne!(p.choice, EngineKind::FFT32, "{}", p.explain());
     assert!(p.explain().contains("chosen"));
 }

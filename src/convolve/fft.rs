@@ -4,12 +4,14 @@
 //! planners (one per precision, process-wide); rows and columns run in parallel with rayon, each
 //! transform in a fixed order, so results do not depend on the thread count.
 //!
-//! Error model (used by the planner): `max |error| ≤ c · ε · log₂(n m) · max|x|` with `ε` the
-//! precision's unit roundoff and `c = 2` (see `planner::fft_error`). `tests/convolve.rs` checks it
-//! on a 4096² f32 image.
+//! Error model (used by the planner): the derived bound of `spectrum::fft_convolution_bound`
+//! (THEORY §7.2) from the source's and kernel's norms; `tests/convolve.rs` checks measured
+//! errors against it, on a 4096² image in f32.
 
-use super::{Engine, Kernel, Problem};
+use super::planner::{nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
+use super::{Engine, Problem};
 use crate::error::Result;
+use crate::spectrum::fft_convolution_bound;
 use ndarray::Array2;
 use num_complex::Complex;
 use rayon::prelude::*;
@@ -191,6 +193,26 @@ fn run_typed<T: Real>(p: &Problem) -> Vec<Array2<f64>> {
         .collect()
 }
 
+impl Fft {
+    /// The f64 engine.
+    pub const F64: Fft = Fft {
+        precision: Precision::F64,
+    };
+    /// The f32 engine.
+    pub const F32: Fft = Fft {
+        precision: Precision::F32,
+    };
+}
+
+/// An absolute error bound relative to the source's peak (0 for an all-zero source).
+pub(crate) fn relative(bound: f64, p: &Shape) -> f64 {
+    if p.source.peak > 0.0 {
+        bound / p.source.peak
+    } else {
+        0.0
+    }
+}
+
 impl Engine for Fft {
     fn name(&self) -> &'static str {
         match self.precision {
@@ -199,8 +221,22 @@ impl Engine for Fft {
         }
     }
 
-    fn supports(&self, _: &Kernel) -> bool {
-        true
+    /// `c·(2B + 1)·N log₂ N` seconds (`B` forward and inverse transforms, one of the kernel) on
+    /// the fast `n × m` size covering the padded source; error the derived FFT bound
+    /// ([`fft_convolution_bound`], THEORY §7.2) in the transforms' precision, relative to the
+    /// source's peak.
+    fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
+        let (pw, ph) = p.padded(k.size);
+        let (n, m) = (fft_size(ph), fft_size(pw));
+        let (c, u, rounded) = match self.precision {
+            Precision::F64 => (costs.fft, EPS64, false),
+            Precision::F32 => (costs.fft32, EPS32, true),
+        };
+        let time = c * (2.0 * p.bands as f64 + 1.0) * nlogn(n, m);
+        Some((
+            time,
+            relative(fft_convolution_bound(n * m, u, p.source, k.l1, k.l2, rounded), p),
+        ))
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {

@@ -6,8 +6,8 @@
 //! where `src` is the image extended past its edges by the [`Boundary`] rule and masked to the
 //! region of interest. Every engine receives the same padded source window (built once by
 //! [`Problem`]) and computes a *valid* convolution of it, so boundary handling and regions of
-//! interest cannot differ between engines. Adding an engine is one file and one line in
-//! [`EngineKind::all`].
+//! interest cannot differ between engines. Each engine predicts its own time and error
+//! ([`Engine::estimate`]); adding an engine is one file and one line in [`ENGINES`].
 
 mod direct;
 mod fft;
@@ -29,6 +29,7 @@ pub use sparse::Sparse;
 
 use crate::error::{Error, Result};
 use crate::psf::Psf;
+use crate::spectrum::Norms;
 use ndarray::{s, Array2, ArrayView2};
 use serde::{Deserialize, Serialize};
 
@@ -137,6 +138,8 @@ pub struct Problem {
     pub padded: Vec<Array2<f64>>,
     /// Largest `|value|` of the source (for error models).
     pub max_abs: f64,
+    /// The padded source's norms (largest over the bands), for the FFT error bound.
+    pub norms: Norms,
 }
 
 impl Problem {
@@ -219,12 +222,14 @@ impl Problem {
                 p
             })
             .collect();
+        let norms = Norms::of(&padded);
         Ok(Problem {
             kernel,
             out,
             image: (w, h),
             padded,
             max_abs,
+            norms,
         })
     }
 
@@ -252,63 +257,103 @@ impl Problem {
 }
 
 /// A convolution engine: computes, for every band, the valid convolution of `padded` with the
-/// kernel (an `out.h × out.w` window).
+/// kernel (an `out.h × out.w` window), and predicts its own time and error, so the planner needs
+/// nothing engine-specific. Adding an engine is its file and one line in [`ENGINES`].
 pub trait Engine: Send + Sync {
     /// Short name, as used on the command line.
     fn name(&self) -> &'static str;
-    /// Whether the engine can handle this kernel (e.g. rank-1 only for `separable`).
-    fn supports(&self, kernel: &Kernel) -> bool;
+    /// Predicted `(seconds, max error relative to the source's peak)` for `problem` under the
+    /// time constants `costs`, before the base cost every engine pays; `None` if the engine
+    /// cannot run this kernel.
+    fn estimate(
+        &self,
+        problem: &planner::Shape,
+        kernel: &planner::KernelFacts,
+        costs: &planner::Costs,
+    ) -> Option<(f64, f64)>;
     /// The window results, one per band.
     fn run(&self, problem: &Problem) -> Result<Vec<Array2<f64>>>;
+    /// What the engine needs of a kernel, for `--explain` when it cannot run one.
+    fn requirement(&self) -> &'static str {
+        "any kernel"
+    }
+    /// Whether the engine can handle this kernel (e.g. rank-1 only for `separable`).
+    fn supports(&self, kernel: &Kernel) -> bool {
+        let shape = planner::Shape::unit();
+        self.estimate(&shape, &planner::KernelFacts::of(kernel), &planner::Costs::default())
+            .is_some()
+    }
 }
 
-/// The engines by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum EngineKind {
-    /// Dense direct sum.
-    Direct,
-    /// Direct sum over the non-zero weights only.
-    Sparse,
-    /// Two 1D passes for rank-1 kernels.
-    Separable,
-    /// Running sums along rows (or columns) of constant weight.
-    Running,
-    /// FFT in f64.
-    Fft,
-    /// FFT in f32.
-    Fft32,
-    /// FFT overlap-add in blocks.
-    OverlapAdd,
+/// Every engine, in the order `--explain` lists them and ties are broken.
+pub static ENGINES: &[&dyn Engine] = &[
+    &Direct,
+    &Sparse,
+    &Separable,
+    &Running,
+    &Fft::F64,
+    &Fft::F32,
+    &OverlapAdd::AUTO,
+];
+
+/// A handle on one engine of [`ENGINES`] (compared by name).
+#[derive(Clone, Copy)]
+pub struct EngineKind(&'static dyn Engine);
+
+impl PartialEq for EngineKind {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl Eq for EngineKind {}
+
+impl std::hash::Hash for EngineKind {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.name().hash(state)
+    }
+}
+
+impl std::fmt::Debug for EngineKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "EngineKind({})", self.name())
+    }
 }
 
 impl EngineKind {
-    /// Every engine.
-    pub fn all() -> [EngineKind; 7] {
-        use EngineKind::*;
-        [Direct, Sparse, Separable, Running, Fft, Fft32, OverlapAdd]
+    /// Dense direct sum.
+    pub const DIRECT: EngineKind = EngineKind(&Direct);
+    /// Direct sum over the non-zero weights only.
+    pub const SPARSE: EngineKind = EngineKind(&Sparse);
+    /// Two 1D passes for rank-1 kernels.
+    pub const SEPARABLE: EngineKind = EngineKind(&Separable);
+    /// Running sums along rows (or columns) of constant weight.
+    pub const RUNNING: EngineKind = EngineKind(&Running);
+    /// FFT in f64.
+    pub const FFT: EngineKind = EngineKind(&Fft::F64);
+    /// FFT in f32.
+    pub const FFT32: EngineKind = EngineKind(&Fft::F32);
+    /// FFT overlap-add in blocks.
+    pub const OVERLAP_ADD: EngineKind = EngineKind(&OverlapAdd::AUTO);
+
+    /// Every engine, in [`ENGINES`] order.
+    pub fn all() -> Vec<EngineKind> {
+        ENGINES.iter().map(|e| EngineKind(*e)).collect()
+    }
+
+    /// The engine called `name` on the command line.
+    pub fn from_name(name: &str) -> Option<EngineKind> {
+        ENGINES.iter().find(|e| e.name() == name).map(|e| EngineKind(*e))
     }
 
     /// The engine object.
-    pub fn engine(self) -> Box<dyn Engine> {
-        match self {
-            EngineKind::Direct => Box::new(Direct),
-            EngineKind::Sparse => Box::new(Sparse),
-            EngineKind::Separable => Box::new(Separable),
-            EngineKind::Running => Box::new(Running),
-            EngineKind::Fft => Box::new(Fft {
-                precision: Precision::F64,
-            }),
-            EngineKind::Fft32 => Box::new(Fft {
-                precision: Precision::F32,
-            }),
-            EngineKind::OverlapAdd => Box::new(OverlapAdd::default()),
-        }
+    pub fn engine(self) -> &'static dyn Engine {
+        self.0
     }
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
-        self.engine().name()
+        self.0.name()
     }
 }
 
@@ -370,6 +415,7 @@ pub fn plan_for(problem: &Problem, tolerance: f64, costs: &planner::Costs) -> pl
     let shape = planner::Shape {
         out: (problem.out.w, problem.out.h),
         bands: problem.padded.len(),
+        source: problem.norms,
     };
     planner::plan(shape, &planner::KernelFacts::of(&problem.kernel), tolerance, costs)
 }

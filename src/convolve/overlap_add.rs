@@ -5,9 +5,12 @@
 //! instead of `O(N log N)`. Tiles are computed in parallel and added in a fixed order.
 
 use super::fft::fft_size as fast_size;
+use super::fft::relative;
 use super::fft::Convolver;
-use super::{Engine, Kernel, Problem};
+use super::planner::{nlogn, Costs, KernelFacts, Shape, EPS64};
+use super::{Engine, Problem};
 use crate::error::Result;
+use crate::spectrum::fft_convolution_bound;
 use ndarray::{s, Array2};
 use rayon::prelude::*;
 
@@ -19,6 +22,9 @@ pub struct OverlapAdd {
 }
 
 impl OverlapAdd {
+    /// Tiles sized for the kernel (`block = 0`).
+    pub const AUTO: OverlapAdd = OverlapAdd { block: 0 };
+
     /// Tile side used for a kernel of `(kw, kh)`.
     pub fn block_for(&self, kw: usize, kh: usize) -> usize {
         if self.block > 0 {
@@ -35,8 +41,19 @@ impl Engine for OverlapAdd {
         "overlap-add"
     }
 
-    fn supports(&self, _: &Kernel) -> bool {
-        true
+    /// `c·(2B·T + 1)·N_b log₂ N_b` seconds for `T` tiles of fast size `N_b`; error the derived
+    /// FFT bound of one tile's transform (the tile's norms are at most the source's) times the
+    /// number of tiles whose outputs overlap at a pixel.
+    fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
+        let (kw, kh) = k.size;
+        let (pw, ph) = p.padded(k.size);
+        let block = self.block_for(kw, kh);
+        let (bn, bm) = (fast_size(block + kh - 1), fast_size(block + kw - 1));
+        let tiles = (ph.div_ceil(block) * pw.div_ceil(block)) as f64;
+        let time = costs.overlap_add * (2.0 * p.bands as f64 * tiles + 1.0) * nlogn(bn, bm);
+        let overlapping = ((kh - 1).div_ceil(block) + 1) * ((kw - 1).div_ceil(block) + 1);
+        let tile = fft_convolution_bound(bn * bm, EPS64, p.source, k.l1, k.l2, false);
+        Some((time, relative(overlapping as f64 * tile, p)))
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {

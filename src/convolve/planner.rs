@@ -8,18 +8,17 @@
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
 //! **Error model** (max absolute error per output, relative to the source's peak `X`):
-//! direct and sparse `γ_K` (K terms summed, `ε = 2⁻⁵³`); separable `(kw + kh) ε` plus the rank-1
-//! residual; running `4 ε` per run plus the interior-weight deviation; FFT `2 ε log₂(nm)` (f64) and
-//! `(2 log₂(nm) + 1) ε₃₂` (f32, `ε₃₂ = 2⁻²⁴`, the extra term for rounding the input) — the
-//! constant 2 covers the forward and inverse transforms' error growth of about one unit roundoff
-//! per butterfly stage; `tests/convolve.rs` checks the f32 model on a 4096² image.
+//! direct and sparse `γ_K Σ|w|` (K terms summed, `ε = 2⁻⁵³`); separable `γ_{kw+kh} Σ|w|` plus the
+//! rank-1 residual; running `4 ε` per run plus the interior-weight deviation; FFT, f32 FFT and
+//! overlap-add the one derived FFT bound, [`crate::spectrum::fft_convolution_bound`] (THEORY
+//! §7.2), from the source's and the kernel's norms. Each engine states its own model in
+//! [`super::Engine::estimate`].
 
-use super::fft::fft_size as fast_size;
-use super::fft::Precision;
 use super::running::decompose;
 use super::separable::rank1;
-use super::{EngineKind, Kernel, OverlapAdd};
+use super::{EngineKind, Kernel};
 use crate::error::{Error, Result};
+use crate::spectrum::Norms;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -119,6 +118,33 @@ pub struct Shape {
     pub out: (usize, usize),
     /// Bands.
     pub bands: usize,
+    /// The padded source's norms (largest over the bands).
+    pub source: Norms,
+}
+
+impl Shape {
+    /// A 1×1 single-band problem of peak 1 (for questions that do not depend on the image).
+    pub fn unit() -> Shape {
+        Shape {
+            out: (1, 1),
+            bands: 1,
+            source: Norms {
+                peak: 1.0,
+                l1: 1.0,
+                l2: 1.0,
+            },
+        }
+    }
+
+    /// Padded source size `(pw, ph)` for a kernel of `(kw, kh)`.
+    pub fn padded(&self, kernel: (usize, usize)) -> (usize, usize) {
+        (self.out.0 + kernel.0 - 1, self.out.1 + kernel.1 - 1)
+    }
+
+    /// Output cells per band.
+    pub fn cells(&self) -> f64 {
+        (self.out.0 * self.out.1) as f64
+    }
 }
 
 /// Kernel facts the models need (computed once).
@@ -134,6 +160,8 @@ pub struct KernelFacts {
     pub runs: Option<(usize, f64)>,
     /// `Σ|w|`.
     pub l1: f64,
+    /// `(Σ w²)^½`.
+    pub l2: f64,
 }
 
 impl KernelFacts {
@@ -155,6 +183,7 @@ impl KernelFacts {
             rank1: rank,
             runs,
             l1,
+            l2: k.weights.iter().map(|w| w * w).sum::<f64>().sqrt(),
         }
     }
 }
@@ -183,88 +212,49 @@ pub struct Plan {
     pub reason: String,
 }
 
-const EPS64: f64 = f64::EPSILON / 2.0;
-const EPS32: f64 = f32::EPSILON as f64 / 2.0;
+/// Unit roundoff of f64.
+pub const EPS64: f64 = f64::EPSILON / 2.0;
+/// Unit roundoff of f32.
+pub const EPS32: f64 = f32::EPSILON as f64 / 2.0;
 
-/// Predicted max error of an FFT convolution on `n × m`, relative to the source's peak.
-pub fn fft_error(precision: Precision, n: usize, m: usize) -> f64 {
-    let lg = ((n * m) as f64).log2().max(1.0);
-    match precision {
-        Precision::F64 => 2.0 * EPS64 * lg,
-        Precision::F32 => (2.0 * lg + 1.0) * EPS32,
-    }
+/// `γ_n = n ε / (1 − n ε)` (Higham's constant for a sum of `n` f64 terms).
+pub fn gamma(terms: f64) -> f64 {
+    terms * EPS64 / (1.0 - terms * EPS64)
 }
 
-/// Predicts every engine for `shape` and `kernel` and picks the cheapest within `tolerance`.
+/// `N log₂ N` for an `n × m` transform (at least `N`).
+pub fn nlogn(n: usize, m: usize) -> f64 {
+    (n * m) as f64 * ((n * m) as f64).log2().max(1.0)
+}
+
+/// Asks every engine of the registry for its prediction on `shape` and `kernel` and picks the
+/// cheapest within `tolerance`.
 pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) -> Plan {
-    let (ow, oh) = shape.out;
-    let (kw, kh) = facts.size;
-    let (pw, ph) = (ow + kw - 1, oh + kh - 1);
-    let o = (ow * oh) as f64;
-    let b = shape.bands as f64;
-    let nlogn = |n: usize, m: usize| (n * m) as f64 * ((n * m) as f64).log2().max(1.0);
-    let (n, m) = (fast_size(ph), fast_size(pw));
-    let block = OverlapAdd::default().block_for(kw, kh);
-    let (bn, bm) = (fast_size(block + kh - 1), fast_size(block + kw - 1));
-    let tiles = (ph.div_ceil(block) * pw.div_ceil(block)) as f64;
-    let k = (kw * kh) as f64;
-    let gamma = |terms: f64| terms * EPS64 / (1.0 - terms * EPS64);
-    let mut estimates = vec![];
-    for engine in EngineKind::all() {
-        let (supported, time, error) = match engine {
-            EngineKind::Direct => (true, costs.direct * b * o * k, gamma(k) * facts.l1),
-            EngineKind::Sparse => (
-                true,
-                costs.direct * b * o * facts.nonzeros as f64,
-                gamma(facts.nonzeros as f64) * facts.l1,
-            ),
-            EngineKind::Separable => match facts.rank1 {
-                Some((nr, nc, res)) => (
-                    true,
-                    costs.separable * b * ((ph * ow) as f64 * nr as f64 + o * nc as f64),
-                    gamma((kw + kh) as f64) * facts.l1 + res,
-                ),
-                None => (false, f64::INFINITY, f64::INFINITY),
+    let base = costs.overhead + costs.per_output * shape.bands as f64 * shape.cells();
+    let estimates: Vec<Estimate> = EngineKind::all()
+        .into_iter()
+        .map(|engine| match engine.engine().estimate(&shape, facts, costs) {
+            Some((time, error)) => Estimate {
+                engine,
+                supported: true,
+                time: time + base,
+                error,
             },
-            EngineKind::Running => match facts.runs {
-                Some((runs, dev)) => (
-                    true,
-                    costs.running * b * o * runs as f64 + costs.running_prefix * b * (ph * pw) as f64,
-                    4.0 * EPS64 * runs as f64 * facts.l1 + dev,
-                ),
-                None => (false, f64::INFINITY, f64::INFINITY),
+            None => Estimate {
+                engine,
+                supported: false,
+                time: f64::INFINITY,
+                error: f64::INFINITY,
             },
-            EngineKind::Fft => (
-                true,
-                costs.fft * (2.0 * b + 1.0) * nlogn(n, m),
-                fft_error(Precision::F64, n, m) * facts.l1,
-            ),
-            EngineKind::Fft32 => (
-                true,
-                costs.fft32 * (2.0 * b + 1.0) * nlogn(n, m),
-                fft_error(Precision::F32, n, m) * facts.l1,
-            ),
-            EngineKind::OverlapAdd => (
-                true,
-                costs.overlap_add * (2.0 * b * tiles + 1.0) * nlogn(bn, bm),
-                fft_error(Precision::F64, bn, bm) * facts.l1,
-            ),
-        };
-        let base = costs.overhead + costs.per_output * b * o;
-        estimates.push(Estimate {
-            engine,
-            supported,
-            time: time + if supported { base } else { 0.0 },
-            error,
-        });
-    }
+        })
+        .collect();
     let ok: Vec<&Estimate> = estimates
         .iter()
         .filter(|e| e.supported && e.error <= tolerance)
         .collect();
     // Ties (a kernel with no zero weight costs `direct` and `sparse` the same) go to `sparse`:
     // the same arithmetic, measured slightly faster here (`reports/convolution.md`).
-    let rank = |e: &&Estimate| (e.time, e.engine == EngineKind::Direct);
+    let rank = |e: &&Estimate| (e.time, e.engine == EngineKind::DIRECT);
     let (choice, reason) = match ok
         .iter()
         .min_by(|a, b| rank(a).partial_cmp(&rank(b)).unwrap_or(std::cmp::Ordering::Equal))
@@ -281,7 +271,7 @@ pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) ->
             (best.engine, why)
         }
         None => (
-            EngineKind::Direct,
+            EngineKind::DIRECT,
             format!(
                 "no engine's predicted error meets tolerance {tolerance:.1e}; `direct` has the smallest error model"
             ),
@@ -313,11 +303,7 @@ impl Plan {
                     s,
                     "{:<13} no (kernel is not {})",
                     e.engine.name(),
-                    if e.engine == EngineKind::Separable {
-                        "rank 1"
-                    } else {
-                        "made of constant runs"
-                    }
+                    e.engine.engine().requirement()
                 );
             }
         }
@@ -365,7 +351,7 @@ pub fn calibrate() -> Result<Costs> {
         Ok((t, p))
     };
     let delta = psf(&["still"])?;
-    let (overhead, _) = timed(&tiny, &delta, EngineKind::Direct)?;
+    let (overhead, _) = timed(&tiny, &delta, EngineKind::DIRECT)?;
     let line = psf(&["uniform:length=64"])?;
     let oblique = psf(&["uniform:length=64,angle=30"])?;
     let disc = psf(&["disc:radius=8"])?;
@@ -380,8 +366,8 @@ pub fn calibrate() -> Result<Costs> {
         (x.max(1e-13), y.max(1e-13))
     };
     let o = (512 * 512) as f64;
-    let (t_delta, _) = timed(&image, &delta, EngineKind::Direct)?;
-    let (t_disc, _) = timed(&image, &disc, EngineKind::Direct)?;
+    let (t_delta, _) = timed(&image, &delta, EngineKind::DIRECT)?;
+    let (t_disc, _) = timed(&image, &disc, EngineKind::DIRECT)?;
     let cells = (disc.size().0 * disc.size().1) as f64;
     // t − overhead = per_output·O + direct·O·K for K = 1 and K = cells.
     let (per_output, direct) = solve((t_delta - overhead, o, o), (t_disc - overhead, o, o * cells));
@@ -394,7 +380,7 @@ pub fn calibrate() -> Result<Costs> {
     let base = |p: &Problem| overhead + per_output * (p.out.w * p.out.h) as f64;
     {
         let run = |k: &Kernel| -> Result<(f64, f64, f64)> {
-            let (t, p) = timed(&image, k, EngineKind::Running)?;
+            let (t, p) = timed(&image, k, EngineKind::RUNNING)?;
             let runs = KernelFacts::of(k).runs.map_or(1, |r| r.0) as f64;
             Ok((
                 (t - base(&p)).max(1e-9),
@@ -418,22 +404,20 @@ pub fn calibrate() -> Result<Costs> {
         overlap_add: 1.0,
     };
     for engine in [
-        EngineKind::Sparse,
-        EngineKind::Separable,
-        EngineKind::Fft,
-        EngineKind::Fft32,
-        EngineKind::OverlapAdd,
+        EngineKind::SPARSE,
+        EngineKind::SEPARABLE,
+        EngineKind::FFT,
+        EngineKind::FFT32,
+        EngineKind::OVERLAP_ADD,
     ] {
-        let kernel = match engine {
-            EngineKind::Separable => &line,
-            _ => &disc,
-        };
+        let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
         let (t, p) = timed(&image, kernel, engine)?;
         let seconds = (t - base(&p)).max(1e-9);
         let est = plan(
             Shape {
                 out: (p.out.w, p.out.h),
                 bands: 1,
+                source: p.norms,
             },
             &KernelFacts::of(kernel),
             f64::INFINITY,
@@ -446,12 +430,12 @@ pub fn calibrate() -> Result<Costs> {
             .map(|e| e.time)
             .unwrap_or(1.0);
         let k = seconds / units;
-        match engine {
-            EngineKind::Separable => c.separable = k,
-            EngineKind::Fft => c.fft = k,
-            EngineKind::Fft32 => c.fft32 = k,
-            _ => c.overlap_add = k,
-        }
+        *match engine.name() {
+            "separable" => &mut c.separable,
+            "fft" => &mut c.fft,
+            "fft32" => &mut c.fft32,
+            _ => &mut c.overlap_add,
+        } = k;
     }
     Ok(c)
 }

@@ -10,6 +10,7 @@
 //! is non-negative the output is clamped at 0, which only removes that last rounding (the exact
 //! sum is ≥ 0).
 
+use super::planner::{Costs, KernelFacts, Shape, EPS64};
 use super::{Engine, Kernel, Problem};
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -127,8 +128,18 @@ impl Engine for Running {
         "running"
     }
 
-    fn supports(&self, k: &Kernel) -> bool {
-        decompose(k).is_some()
+    /// Kernels made of constant runs only: `c·B·O·runs + c'·B·P` seconds (`P` padded cells,
+    /// the prefix sums); error `4ε` per run times `Σ|w|` plus the interior-weight deviation.
+    fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
+        let (runs, dev) = k.runs?;
+        let (pw, ph) = p.padded(k.size);
+        let b = p.bands as f64;
+        let time = costs.running * b * p.cells() * runs as f64 + costs.running_prefix * b * (ph * pw) as f64;
+        Some((time, 4.0 * EPS64 * runs as f64 * k.l1 + dev))
+    }
+
+    fn requirement(&self) -> &'static str {
+        "made of constant runs"
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {

@@ -3,6 +3,7 @@
 //! factorisation is accepted when its residual is below `1e-12 Σ|w|`, and that residual is part
 //! of the error model.
 
+use super::planner::{gamma, Costs, KernelFacts, Shape};
 use super::{Engine, Kernel, Problem};
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -42,13 +43,22 @@ impl Engine for Separable {
         "separable"
     }
 
-    fn supports(&self, k: &Kernel) -> bool {
-        let (_, _, res) = rank1(k);
-        res <= 1e-12 * k.l1().max(f64::MIN_POSITIVE)
+    /// Rank 1 only: `c·B·(P_h·O_w·nnz_r + O·nnz_c)` seconds (`P_h` padded rows); error
+    /// `γ_{kw+kh} Σ|w|` plus the rank-1 residual.
+    fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
+        let (nr, nc, res) = k.rank1?;
+        let (_, ph) = p.padded(k.size);
+        let time = costs.separable * p.bands as f64 * ((ph * p.out.0) as f64 * nr as f64 + p.cells() * nc as f64);
+        Some((time, gamma((k.size.0 + k.size.1) as f64) * k.l1 + res))
+    }
+
+    fn requirement(&self) -> &'static str {
+        "rank 1"
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
-        if !self.supports(&p.kernel) {
+        let (_, _, res) = rank1(&p.kernel);
+        if res > 1e-12 * p.kernel.l1().max(f64::MIN_POSITIVE) {
             return Err(Error::Unsupported("separable: kernel is not rank 1".into()));
         }
         let (c, r, _) = rank1(&p.kernel);

@@ -7,7 +7,7 @@
 //! Run: `cargo run --release --bin convolution [-- report [OUT_DIR]]` (about 9 minutes on 2 cores),
 //! or as part of `blurlab report`.
 
-use crate::convolve::planner::{self, Costs, KernelFacts, Shape};
+use crate::convolve::planner::{self, Costs};
 use crate::convolve::{Boundary, EngineKind, Kernel, Problem};
 use crate::plot::{palette, LineChart, Series};
 use crate::psf::spec::Model;
@@ -66,8 +66,8 @@ fn time_interleaved(p: &Problem, engines: &[EngineKind], reps: usize) -> Vec<f64
 
 /// Times every engine the planner predicts within 25× of the fastest (and under 8 s); `None`
 /// for the others. Also returns the table cells.
-fn measure_all(p: &Problem, k: &Kernel, costs: &Costs) -> (Vec<Option<f64>>, String) {
-    let plan = predictions(p, k, costs, f64::INFINITY);
+fn measure_all(p: &Problem, costs: &Costs) -> (Vec<Option<f64>>, String) {
+    let plan = predictions(p, f64::INFINITY, costs);
     let best = plan
         .estimates
         .iter()
@@ -92,16 +92,8 @@ fn measure_all(p: &Problem, k: &Kernel, costs: &Costs) -> (Vec<Option<f64>>, Str
     (times, cells)
 }
 
-fn predictions(p: &Problem, k: &Kernel, costs: &Costs, tolerance: f64) -> planner::Plan {
-    planner::plan(
-        Shape {
-            out: (p.out.w, p.out.h),
-            bands: p.padded.len(),
-        },
-        &KernelFacts::of(k),
-        tolerance,
-        costs,
-    )
+fn predictions(p: &Problem, tolerance: f64, costs: &Costs) -> planner::Plan {
+    crate::convolve::plan_for(p, tolerance, costs)
 }
 
 fn chart(path: &Path, title: &str, x: &str, y: &str, series: Vec<Series>, log_x: bool, log_y: bool) -> R<()> {
@@ -175,7 +167,11 @@ pub fn report(out: &Path) -> R<()> {
     for (fi, (name, pattern, lengths)) in families.iter().enumerate() {
         let mut table = format!(
             "| length (px) | {} |\n|---|{}\n",
-            EngineKind::all().map(|e| e.name()).join(" | "),
+            EngineKind::all()
+                .iter()
+                .map(|e| e.name())
+                .collect::<Vec<_>>()
+                .join(" | "),
             "---|".repeat(7)
         );
         let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
@@ -183,7 +179,7 @@ pub fn report(out: &Path) -> R<()> {
             let spec = pattern.replace("{}", &format!("{}", if fi == 2 { len / 2.0 } else { len }));
             let k = kernel(&spec)?;
             let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-            let (times, cells) = measure_all(&p, &k, &costs);
+            let (times, cells) = measure_all(&p, &costs);
             for (i, t) in times.iter().enumerate() {
                 if let Some(t) = t {
                     pts[i].push((len, t * 1e3));
@@ -208,7 +204,7 @@ pub fn report(out: &Path) -> R<()> {
         if fi == 0 {
             let r = &pts[EngineKind::all()
                 .iter()
-                .position(|e| *e == EngineKind::Running)
+                .position(|e| *e == EngineKind::RUNNING)
                 .unwrap()];
             let at = |l: f64| r.iter().find(|p| p.0 == l).map(|p| p.1);
             if let (Some(a), Some(b)) = (at(8.0), at(1024.0)) {
@@ -224,7 +220,7 @@ pub fn report(out: &Path) -> R<()> {
     let p1000 = Problem::new(std::slice::from_ref(&big), k1000, Boundary::Zero, None)?;
     // Alternate the two lengths, 5 rounds, medians.
     let (mut a, mut b) = (vec![], vec![]);
-    let run = EngineKind::Running.engine();
+    let run = EngineKind::RUNNING.engine();
     let _ = (run.run(&p8), run.run(&p1000));
     for _ in 0..5 {
         let s = std::time::Instant::now();
@@ -248,7 +244,7 @@ pub fn report(out: &Path) -> R<()> {
     };
     let p = Problem::new(std::slice::from_ref(&img), k64, Boundary::Zero, None)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
-    let (f64t, f32t) = pool.install(|| (time(&p, EngineKind::Fft, 5), time(&p, EngineKind::Fft32, 5)));
+    let (f64t, f32t) = pool.install(|| (time(&p, EngineKind::FFT, 5), time(&p, EngineKind::FFT32, 5)));
     let _ = writeln!(md, "**FFT, one thread, 1024² with a 64² PSF**: fft {:.1} ms, fft32 {:.1} ms (compare with SciPy in [peers.md](peers.md)).\n", f64t * 1e3, f32t * 1e3);
 
     // 2. Time against image size.
@@ -257,13 +253,17 @@ pub fn report(out: &Path) -> R<()> {
     let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
     let mut table = format!(
         "| size | {} |\n|---|{}\n",
-        EngineKind::all().map(|e| e.name()).join(" | "),
+        EngineKind::all()
+            .iter()
+            .map(|e| e.name())
+            .collect::<Vec<_>>()
+            .join(" | "),
         "---|".repeat(7)
     );
     for size in [256usize, 512, 1024, 2048, 4096] {
         let im = image(size, size, 3);
         let p = Problem::new(std::slice::from_ref(&im), k.clone(), Boundary::Zero, None)?;
-        let (times, cells) = measure_all(&p, &k, &costs);
+        let (times, cells) = measure_all(&p, &costs);
         for (i, t) in times.iter().enumerate() {
             if let Some(t) = t {
                 pts[i].push(((size * size) as f64, t * 1e3));
@@ -312,7 +312,7 @@ pub fn report(out: &Path) -> R<()> {
             for spec in kernels {
                 let k = kernel(spec)?;
                 let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None)?;
-                let plan = predictions(&p, &k, &costs, TOLERANCE);
+                let plan = predictions(&p, TOLERANCE, &costs);
                 let best_pred = plan
                     .estimates
                     .iter()
@@ -390,8 +390,8 @@ pub fn report(out: &Path) -> R<()> {
     for spec in ["disc:radius=8", "uniform:length=64,angle=30", "uniform:length=256"] {
         let k = kernel(spec)?;
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-        let reference = EngineKind::Direct.engine().run(&p)?;
-        let plan = predictions(&p, &k, &costs, f64::INFINITY);
+        let reference = EngineKind::DIRECT.engine().run(&p)?;
+        let plan = predictions(&p, f64::INFINITY, &costs);
         for (i, est) in plan.estimates.iter().enumerate() {
             if !est.supported {
                 continue;
@@ -456,12 +456,12 @@ pub fn peers_data(dir: &Path) -> R<()> {
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
         write(format!("{name}-image.npy"), &img)?;
         write(format!("{name}-psf.npy"), &k.weights)?;
-        let reference = EngineKind::Direct.engine().run(&p)?;
+        let reference = EngineKind::DIRECT.engine().run(&p)?;
         write(format!("{name}-blurlab.npy"), &reference[0])?;
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
         let mut timings = serde_json::Map::new();
         for e in EngineKind::all() {
-            if !e.engine().supports(&k) || (e == EngineKind::Direct && name.starts_with("disc")) {
+            if !e.engine().supports(&k) || (e == EngineKind::DIRECT && name.starts_with("disc")) {
                 continue;
             }
             let t1 = one.install(|| time(&p, e, 5));

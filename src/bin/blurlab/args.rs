@@ -11,17 +11,15 @@ use std::path::Path;
 #[derive(Clone, Copy)]
 pub struct EngineChoice(pub Option<EngineKind>);
 
+/// Parses `--engine`: `auto` or an engine's name from the registry.
 pub fn parse_engine(s: &str) -> std::result::Result<EngineChoice, String> {
-    use clap::ValueEnum;
     if s == "auto" {
         return Ok(EngineChoice(None));
     }
-    EngineKind::from_str(s, false)
-        .map(|e| EngineChoice(Some(e)))
-        .map_err(|_| {
-            let names: Vec<&str> = EngineKind::all().iter().map(|e| e.name()).collect();
-            format!("expected `auto` or one of {}", names.join(", "))
-        })
+    EngineKind::from_name(s).map(|e| EngineChoice(Some(e))).ok_or_else(|| {
+        let names: Vec<&str> = EngineKind::all().iter().map(|e| e.name()).collect();
+        format!("expected `auto` or one of {}", names.join(", "))
+    })
 }
 
 #[derive(Args, Clone)]
