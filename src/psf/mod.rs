@@ -19,6 +19,7 @@ mod files;
 mod focal_plane;
 mod motion;
 pub mod path;
+mod path_bounds;
 mod raster;
 pub mod shutter;
 pub mod spec;

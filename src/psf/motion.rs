@@ -102,8 +102,10 @@ impl Splitter<'_> {
     }
 }
 
-/// Rasterises `path` over `shutter`, displacement measured from `path(reference)`.
-pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &Options) -> Result<Psf> {
+/// The exposure's open intervals cut into pieces on which each axis of the path is monotone
+/// (at breakpoints and velocity zeros: closed-form where the path has them, bracketed and
+/// bisected for sums), with whatever could not be resolved within the budget.
+fn monotone_pieces<'a>(path: &'a Path, shutter: &Shutter) -> Splitter<'a> {
     let (w0, w1) = shutter.window();
     let mut sp = Splitter {
         path,
@@ -147,6 +149,12 @@ pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &O
             }
         }
     }
+    sp
+}
+
+/// Rasterises `path` over `shutter`, displacement measured from `path(reference)`.
+pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &Options) -> Result<Psf> {
+    let sp = monotone_pieces(path, shutter);
     let p_ref = path.position(reference);
     let disp = |t: f64| {
         let p = path.position(t);

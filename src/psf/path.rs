@@ -198,6 +198,69 @@ fn pchip_slopes(t: &[f64], y: &[f64]) -> Vec<f64> {
     m
 }
 
+/// A uniform path's velocity from either `length` (with `angle`) or `vector`, never both.
+fn uniform_velocity(
+    field: &str,
+    length: Option<f64>,
+    angle: Option<f64>,
+    vector: Option<[f64; 2]>,
+) -> Result<[f64; 2]> {
+    Ok(match (length, vector) {
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(
+                format!("{field}.vector"),
+                "given with `length`",
+                "either `length` (with `angle`) or `vector`",
+            ))
+        }
+        (None, None) => {
+            return Err(Error::invalid(
+                format!("{field}.length"),
+                "missing",
+                "`length` (px per time unit) or `vector`",
+            ))
+        }
+        (Some(l), None) => {
+            let l = finite(&format!("{field}.length"), l)?;
+            let d = direction(&format!("{field}.angle"), angle)?;
+            [l * d[0], l * d[1]]
+        }
+        (None, Some(v)) => {
+            if angle.is_some() {
+                return Err(Error::invalid(
+                    format!("{field}.angle"),
+                    "given with `vector`",
+                    "no angle when `vector` sets the direction",
+                ));
+            }
+            finite2(&format!("{field}.vector"), v)?
+        }
+    })
+}
+
+/// An accelerated path's acceleration from either `length` (distance from rest in one time
+/// unit, `a = 2·length`) or `acceleration`, never both.
+fn accel_magnitude(field: &str, length: Option<f64>, acceleration: Option<f64>) -> Result<f64> {
+    Ok(match (length, acceleration) {
+        (Some(l), None) => 2.0 * finite(&format!("{field}.length"), l)?,
+        (None, Some(a)) => finite(&format!("{field}.acceleration"), a)?,
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(
+                format!("{field}.acceleration"),
+                "given with `length`",
+                "either `length` or `acceleration`",
+            ))
+        }
+        (None, None) => {
+            return Err(Error::invalid(
+                format!("{field}.length"),
+                "missing",
+                "`length` or `acceleration`",
+            ))
+        }
+    })
+}
+
 impl PathSpec {
     /// Validates the spec and precomputes its evaluation form. `field` prefixes error names.
     pub fn compile(&self, field: &str) -> Result<Path> {
@@ -206,64 +269,17 @@ impl PathSpec {
                 v0: [0.0; 2],
                 a: [0.0; 2],
             },
-            PathSpec::Uniform { length, angle, vector } => {
-                let v0 = match (length, vector) {
-                    (Some(_), Some(_)) => {
-                        return Err(Error::invalid(
-                            format!("{field}.vector"),
-                            "given with `length`",
-                            "either `length` (with `angle`) or `vector`",
-                        ))
-                    }
-                    (None, None) => {
-                        return Err(Error::invalid(
-                            format!("{field}.length"),
-                            "missing",
-                            "`length` (px per time unit) or `vector`",
-                        ))
-                    }
-                    (Some(l), None) => {
-                        let l = finite(&format!("{field}.length"), *l)?;
-                        let d = direction(&format!("{field}.angle"), *angle)?;
-                        [l * d[0], l * d[1]]
-                    }
-                    (None, Some(v)) => {
-                        if angle.is_some() {
-                            return Err(Error::invalid(
-                                format!("{field}.angle"),
-                                "given with `vector`",
-                                "no angle when `vector` sets the direction",
-                            ));
-                        }
-                        finite2(&format!("{field}.vector"), *v)?
-                    }
-                };
-                Path::Polynomial { v0, a: [0.0; 2] }
-            }
+            PathSpec::Uniform { length, angle, vector } => Path::Polynomial {
+                v0: uniform_velocity(field, *length, *angle, *vector)?,
+                a: [0.0; 2],
+            },
             PathSpec::Accel {
                 length,
                 acceleration,
                 velocity,
                 angle,
             } => {
-                let a = match (length, acceleration) {
-                    (Some(l), None) => 2.0 * finite(&format!("{field}.length"), *l)?,
-                    (None, Some(a)) => finite(&format!("{field}.acceleration"), *a)?,
-                    (Some(_), Some(_)) => {
-                        return Err(Error::invalid(
-                            format!("{field}.acceleration"),
-                            "given with `length`",
-                            "either `length` or `acceleration`",
-                        ))
-                    }
-                    (None, None) => {
-                        return Err(Error::invalid(
-                            format!("{field}.length"),
-                            "missing",
-                            "`length` or `acceleration`",
-                        ))
-                    }
-                };
+                let a = accel_magnitude(field, *length, *acceleration)?;
                 let v = finite(&format!("{field}.velocity"), velocity.unwrap_or(0.0))?;
                 let d = direction(&format!("{field}.angle"), *angle)?;
                 Path::Polynomial {
@@ -335,7 +351,7 @@ impl PathSpec {
 }
 
 /// Index of the keyframe segment holding `t`; `None` at or outside the keys.
-fn segment(times: &[f64], t: f64) -> Option<usize> {
+pub(super) fn segment(times: &[f64], t: f64) -> Option<usize> {
     keyframe_segment(times.len(), |i| times[i], t)
 }
 
@@ -426,189 +442,4 @@ impl Path {
             }),
         }
     }
-
-    /// Times in `(a, b)` where the path is not twice differentiable (keyframes), appended to `out`.
-    pub fn breakpoints(&self, a: f64, b: f64, out: &mut Vec<f64>) {
-        match self {
-            Path::Keyframed { times, .. } => {
-                let lo = times.partition_point(|&k| k <= a);
-                out.extend(times[lo..].iter().copied().take_while(|&k| k < b));
-            }
-            Path::Sum(ps) => ps.iter().for_each(|p| p.breakpoints(a, b, out)),
-            _ => {}
-        }
-    }
-
-    /// Times in `(a, b)` where a velocity component changes sign, in closed form, appended to
-    /// `out`. Returns `false` for sums, whose velocity zeros have no closed form (the rasteriser
-    /// then proves monotonicity with [`Path::accel_bound`] instead). Between breakpoints and these
-    /// times every axis is monotone.
-    pub fn critical_times(&self, a: f64, b: f64, out: &mut Vec<f64>) -> bool {
-        let mut push = |t: f64| {
-            if t > a && t < b {
-                out.push(t);
-            }
-        };
-        match self {
-            Path::Polynomial { v0, a: acc } => {
-                for k in 0..2 {
-                    if acc[k] != 0.0 {
-                        push(-v0[k] / acc[k]);
-                    }
-                }
-            }
-            Path::Harmonic { omega, phase, .. } => {
-                // cos(ωt + φ) = 0 at ωt + φ = π/2 + nπ.
-                let (lo, hi) = ((omega * a + phase) / PI - 0.5, (omega * b + phase) / PI - 0.5);
-                let (lo, hi) = (lo.min(hi).ceil() as i64, lo.max(hi).floor() as i64);
-                for n in lo..=hi {
-                    push(((n as f64 + 0.5) * PI - phase) / omega);
-                }
-            }
-            Path::Arc { omega, theta0, .. } => {
-                // vₓ ∝ sin θ, v_y ∝ cos θ: zeros at θ = nπ/2.
-                let (lo, hi) = ((theta0 + omega * a) / (PI / 2.0), (theta0 + omega * b) / (PI / 2.0));
-                let (lo, hi) = (lo.min(hi).ceil() as i64, lo.max(hi).floor() as i64);
-                for n in lo..=hi {
-                    push((n as f64 * PI / 2.0 - theta0) / omega);
-                }
-            }
-            Path::Keyframed { times, points, slopes } => {
-                if let Some(m) = slopes {
-                    // Per segment the velocity is quadratic in s ∈ [0, 1]: solve it exactly.
-                    let lo = times.partition_point(|&k| k <= a).saturating_sub(1);
-                    for i in lo..times.len().saturating_sub(1) {
-                        if times[i] >= b {
-                            break;
-                        }
-                        let h = times[i + 1] - times[i];
-                        for k in 0..2 {
-                            let (p0, p1, m0, m1) = (points[i][k], points[i + 1][k], m[i][k] * h, m[i + 1][k] * h);
-                            // dp/ds = A s² + B s + C
-                            let qa = 6.0 * p0 - 6.0 * p1 + 3.0 * m0 + 3.0 * m1;
-                            let qb = -6.0 * p0 + 6.0 * p1 - 4.0 * m0 - 2.0 * m1;
-                            let qc = m0;
-                            for s in quadratic_roots(qa, qb, qc) {
-                                if s > 0.0 && s < 1.0 {
-                                    push(times[i] + s * h);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            Path::Sum(_) => return false,
-        }
-        true
-    }
-
-    /// Acceleration `p''(t)` in pixels per time unit² (right-sided at keyframes).
-    pub fn acceleration(&self, t: f64) -> [f64; 2] {
-        match self {
-            Path::Polynomial { a, .. } => *a,
-            Path::Harmonic { amp, omega, phase } => {
-                let c = -omega * omega * (omega * t + phase).sin();
-                [amp[0] * c, amp[1] * c]
-            }
-            Path::Arc { radius, omega, theta0 } => {
-                let th = theta0 + omega * t;
-                let w2 = radius * omega * omega;
-                [-w2 * th.cos(), -w2 * th.sin()]
-            }
-            Path::Keyframed { times, points, slopes } => match (slopes, segment(times, t)) {
-                (Some(m), Some(i)) => {
-                    let h = times[i + 1] - times[i];
-                    let s = (t - times[i]) / h;
-                    let c = |k: usize| {
-                        let (p0, p1, m0, m1) = (points[i][k], points[i + 1][k], m[i][k] * h, m[i + 1][k] * h);
-                        let d2 = (12.0 * s - 6.0) * (p0 - p1) + (6.0 * s - 4.0) * m0 + (6.0 * s - 2.0) * m1;
-                        d2 / (h * h)
-                    };
-                    [c(0), c(1)]
-                }
-                _ => [0.0; 2],
-            },
-            Path::Sum(ps) => ps.iter().fold([0.0; 2], |acc, p| {
-                let q = p.acceleration(t);
-                [acc[0] + q[0], acc[1] + q[1]]
-            }),
-        }
-    }
-
-    /// Per-axis bound `J` with `|p_axis'''(t)| ≤ J` on `(a, b)` (no breakpoint inside).
-    pub fn jerk_bound(&self, a: f64, b: f64) -> [f64; 2] {
-        match self {
-            Path::Polynomial { .. } => [0.0; 2],
-            Path::Harmonic { amp, omega, .. } => [amp[0].abs() * omega.powi(3), amp[1].abs() * omega.powi(3)],
-            Path::Arc { radius, omega, .. } => [radius * omega.abs().powi(3); 2],
-            Path::Keyframed { times, points, slopes } => match (slopes, segment(times, 0.5 * (a + b))) {
-                (Some(m), Some(i)) => {
-                    let h = times[i + 1] - times[i];
-                    [0, 1].map(|k| {
-                        let (p0, p1, m0, m1) = (points[i][k], points[i + 1][k], m[i][k] * h, m[i + 1][k] * h);
-                        (12.0 * (p0 - p1) + 6.0 * (m0 + m1)).abs() / (h * h * h)
-                    })
-                }
-                _ => [0.0; 2],
-            },
-            Path::Sum(ps) => ps.iter().fold([0.0; 2], |acc, p| {
-                let q = p.jerk_bound(a, b);
-                [acc[0] + q[0], acc[1] + q[1]]
-            }),
-        }
-    }
-
-    /// Per-axis bound `M` with `|p_axis''(t)| ≤ M` on `(a, b)`, which must hold no breakpoint.
-    /// `0` means the axis is exactly linear in `t` there.
-    pub fn accel_bound(&self, a: f64, b: f64) -> [f64; 2] {
-        match self {
-            Path::Polynomial { a: acc, .. } => [acc[0].abs(), acc[1].abs()],
-            Path::Harmonic { amp, omega, .. } => [amp[0].abs() * omega * omega, amp[1].abs() * omega * omega],
-            Path::Arc { radius, omega, .. } => [radius * omega * omega; 2],
-            Path::Keyframed { times, points, slopes } => match slopes {
-                None => [0.0; 2],
-                Some(m) => {
-                    // p'' is linear inside a segment: its extreme is at a segment end.
-                    let mut bound = [0.0f64; 2];
-                    let mid = 0.5 * (a + b);
-                    if let Some(i) = segment(times, mid) {
-                        let h = times[i + 1] - times[i];
-                        for k in 0..2 {
-                            let (p0, p1) = (points[i][k], points[i + 1][k]);
-                            let (m0, m1) = (m[i][k] * h, m[i + 1][k] * h);
-                            // second derivative (per s²) at s = 0 and s = 1
-                            let d0 = -6.0 * p0 + 6.0 * p1 - 4.0 * m0 - 2.0 * m1;
-                            let d1 = 6.0 * p0 - 6.0 * p1 + 2.0 * m0 + 4.0 * m1;
-                            bound[k] = d0.abs().max(d1.abs()) / (h * h);
-                        }
-                    }
-                    bound
-                }
-            },
-            Path::Sum(ps) => ps.iter().fold([0.0; 2], |acc, p| {
-                let q = p.accel_bound(a, b);
-                [acc[0] + q[0], acc[1] + q[1]]
-            }),
-        }
-    }
-}
-
-/// Real roots of `a s² + b s + c` (numerically stable form; degenerate cases handled).
-fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
-    let scale = a.abs().max(b.abs()).max(c.abs());
-    if scale == 0.0 {
-        return vec![];
-    }
-    if a.abs() <= 1e-14 * scale {
-        return if b != 0.0 { vec![-c / b] } else { vec![] };
-    }
-    let disc = b * b - 4.0 * a * c;
-    if disc < 0.0 {
-        return vec![];
-    }
-    let q = -0.5 * (b + b.signum() * disc.sqrt());
-    if q == 0.0 {
-        return vec![0.0];
-    }
-    vec![q / a, c / q]
 }

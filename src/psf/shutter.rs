@@ -179,6 +179,42 @@ fn ramps(
     Ok(p)
 }
 
+/// A tabulated transmittance's pieces and window: at least two samples, finite strictly
+/// increasing times, transmittances in `[0, 1]`.
+fn table_pieces(field: &str, points: &[[f64; 2]]) -> Result<(Vec<Piece>, (f64, f64))> {
+    if points.len() < 2 {
+        return Err(Error::invalid(
+            format!("{field}.points"),
+            points.len(),
+            "at least two samples [t, s]",
+        ));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if !p[0].is_finite() {
+            return Err(Error::invalid(format!("{field}.points[{i}].t"), p[0], "a finite time"));
+        }
+        if !(p[1].is_finite() && (0.0..=1.0).contains(&p[1])) {
+            return Err(Error::invalid(
+                format!("{field}.points[{i}].s"),
+                p[1],
+                "a transmittance in [0, 1]",
+            ));
+        }
+        if i > 0 && p[0] <= points[i - 1][0] {
+            return Err(Error::invalid(
+                format!("{field}.points[{i}].t"),
+                p[0],
+                format!("times strictly increasing (previous is {})", points[i - 1][0]),
+            ));
+        }
+    }
+    let p = points
+        .windows(2)
+        .map(|w| Piece::linear(w[0][0], w[1][0], w[0][1], w[1][1]))
+        .collect();
+    Ok((p, (points[0][0], points[points.len() - 1][0])))
+}
+
 impl ShutterSpec {
     /// Validates and compiles. `field` prefixes error names (e.g. `shutter`).
     pub fn compile(&self, field: &str) -> Result<Shutter> {
@@ -248,35 +284,7 @@ impl ShutterSpec {
                 let end = t0 + (*count - 1) as f64 * period + open;
                 (p, (t0, end))
             }
-            ShutterSpec::Table { points } => {
-                if points.len() < 2 {
-                    return Err(Error::invalid(f("points"), points.len(), "at least two samples [t, s]"));
-                }
-                for (i, p) in points.iter().enumerate() {
-                    if !p[0].is_finite() {
-                        return Err(Error::invalid(format!("{field}.points[{i}].t"), p[0], "a finite time"));
-                    }
-                    if !(p[1].is_finite() && (0.0..=1.0).contains(&p[1])) {
-                        return Err(Error::invalid(
-                            format!("{field}.points[{i}].s"),
-                            p[1],
-                            "a transmittance in [0, 1]",
-                        ));
-                    }
-                    if i > 0 && p[0] <= points[i - 1][0] {
-                        return Err(Error::invalid(
-                            format!("{field}.points[{i}].t"),
-                            p[0],
-                            format!("times strictly increasing (previous is {})", points[i - 1][0]),
-                        ));
-                    }
-                }
-                let p = points
-                    .windows(2)
-                    .map(|w| Piece::linear(w[0][0], w[1][0], w[0][1], w[1][1]))
-                    .collect();
-                (p, (points[0][0], points[points.len() - 1][0]))
-            }
+            ShutterSpec::Table { points } => table_pieces(field, points)?,
             ShutterSpec::BetweenLens {
                 start,
                 length,

@@ -143,6 +143,18 @@ pub fn report(out: &Path) -> R<()> {
         toml::to_string(&costs).unwrap_or_default()
     );
 
+    let running_ratio = crossovers(out, &costs, &mut md)?;
+    running_target(running_ratio, &mut md)?;
+    fft_target(&mut md)?;
+    size_growth(out, &costs, &mut md)?;
+    planner_against_fastest(out, &costs, &mut md)?;
+    speed_against_error(out, &costs, &mut md)?;
+    crate::io::write_atomic(&out.join("convolution.md"), md.as_bytes())
+}
+
+/// Section 1: time against PSF length per engine on 1024² (the crossovers); returns the
+/// running engine's times at the shortest and longest length.
+fn crossovers(out: &Path, costs: &Costs, md: &mut String) -> R<Option<(f64, f64)>> {
     // 1. Crossovers: time against PSF length on 1024².
     let img = image(1024, 1024, 1);
     let families: [(&str, &str, Vec<f64>); 3] = [
@@ -179,7 +191,7 @@ pub fn report(out: &Path) -> R<()> {
             let spec = pattern.replace("{}", &format!("{}", if fi == 2 { len / 2.0 } else { len }));
             let k = kernel(&spec)?;
             let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-            let (times, cells) = measure_all(&p, &costs);
+            let (times, cells) = measure_all(&p, costs);
             for (i, t) in times.iter().enumerate() {
                 if let Some(t) = t {
                     pts[i].push((len, t * 1e3));
@@ -213,6 +225,11 @@ pub fn report(out: &Path) -> R<()> {
         }
     }
 
+    Ok(running_ratio)
+}
+
+/// The running-sum target: lengths 8 and 1000 on 4096², alternated, medians of 5.
+fn running_target(running_ratio: Option<(f64, f64)>, md: &mut String) -> R<()> {
     // Running-sum target on a larger image, lengths 8 and 1000.
     let big = image(4096, 4096, 2);
     let (k8, k1000) = (kernel("uniform:length=8")?, kernel("uniform:length=1000")?);
@@ -236,6 +253,12 @@ pub fn report(out: &Path) -> R<()> {
     drop((p8, p1000));
     let _ = writeln!(md, "**Running-sum target** (time at length 1000 within 1.3× of length 8): on 4096², {:.1} ms at length 8 and {:.1} ms at length 1000, ratio **{:.2}**{}.\n", t8 * 1e3, t1000 * 1e3, t1000 / t8, running_ratio.map(|(a, b)| format!(" (on 1024²: {a:.2} ms and {b:.2} ms at 1024 px, ratio {:.2}: the per-row prefix sums grow with the padded width, which matters on small images)", b / a)).unwrap_or_default());
 
+    Ok(())
+}
+
+/// The FFT target: one thread, 1024², a 64² PSF.
+fn fft_target(md: &mut String) -> R<()> {
+    let img = image(1024, 1024, 1);
     // FFT target: one thread, 1024², 64² PSF.
     let k64 = kernel("disc:radius=32")?;
     let k64 = Kernel {
@@ -247,6 +270,11 @@ pub fn report(out: &Path) -> R<()> {
     let (f64t, f32t) = pool.install(|| (time(&p, EngineKind::FFT, 5), time(&p, EngineKind::FFT32, 5)));
     let _ = writeln!(md, "**FFT, one thread, 1024² with a 64² PSF**: fft {:.1} ms, fft32 {:.1} ms (compare with SciPy in [peers.md](peers.md)).\n", f64t * 1e3, f32t * 1e3);
 
+    Ok(())
+}
+
+/// Section 2: time against image size.
+fn size_growth(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     // 2. Time against image size.
     let _ = writeln!(md, "## Time against image size (uniform motion 32 px at 30°, 1 band)\n");
     let k = kernel("uniform:length=32,angle=30")?;
@@ -263,7 +291,7 @@ pub fn report(out: &Path) -> R<()> {
     for size in [256usize, 512, 1024, 2048, 4096] {
         let im = image(size, size, 3);
         let p = Problem::new(std::slice::from_ref(&im), k.clone(), Boundary::Zero, None)?;
-        let (times, cells) = measure_all(&p, &costs);
+        let (times, cells) = measure_all(&p, costs);
         for (i, t) in times.iter().enumerate() {
             if let Some(t) = t {
                 pts[i].push(((size * size) as f64, t * 1e3));
@@ -285,6 +313,11 @@ pub fn report(out: &Path) -> R<()> {
     )?;
     let _ = writeln!(md, "![size](convolution-size.png)\n\n{table}");
 
+    Ok(())
+}
+
+/// Section 3: the planner's choice against the measured fastest over a grid of cases.
+fn planner_against_fastest(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     // 3. Planner against the measured fastest.
     let _ = writeln!(
         md,
@@ -384,7 +417,12 @@ pub fn report(out: &Path) -> R<()> {
         );
     }
 
-    // 4. Speed against error.
+    Ok(())
+}
+
+/// Section 4: speed against error, measured and predicted.
+fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
+    let img = image(1024, 1024, 1);
     let _ = writeln!(md, "\n## Speed against error (1024², 1 band)\n\nError: max |engine − direct f64| relative to the peak; the planner's predicted error bound beside it.\n\n| PSF | engine | time | measured error | predicted bound |\n|---|---|---|---|---|");
     let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
     for spec in ["disc:radius=8", "uniform:length=64,angle=30", "uniform:length=256"] {
@@ -426,7 +464,7 @@ pub fn report(out: &Path) -> R<()> {
         true,
     )?;
     let _ = writeln!(md, "\n![speed against error](convolution-error.png)\n");
-    crate::io::write_atomic(&out.join("convolution.md"), md.as_bytes())
+    Ok(())
 }
 
 /// Cases shared with `analysis/peers`: image, kernel and blurlab's outputs and timings.

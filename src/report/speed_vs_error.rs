@@ -8,7 +8,7 @@
 //! `reports`, 160 px wide, 1024 reference samples; a few minutes on 2 cores), or as part of
 //! `blurlab report`.
 
-use crate::blur::Settings;
+use crate::blur::{Processed, Settings};
 use crate::convolve::planner::Costs;
 use crate::metrics::{masked_rmse, rmse};
 use crate::pipeline::stages;
@@ -19,6 +19,172 @@ use ndarray::Array2;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
+
+/// One scene's measurements: the high-sample reference, the paper's method (time, RMSE),
+/// DRT at N = 1 … 256 `(time, RMSE, N)`, and the four regions' masks.
+struct Measured {
+    scene: Scene,
+    truth: Vec<Array2<f64>>,
+    paper: Processed,
+    t_paper: f64,
+    e_paper: f64,
+    drt: Vec<(f64, f64, u32)>,
+    regions: [(&'static str, Array2<bool>); 4],
+}
+
+/// Runs the reference, the paper's method and DRT on the built-in scene `name` at `width`.
+fn measure(name: &str, width: u32, high: u32, settings: &Settings) -> crate::Result<Measured> {
+    let mut s = Scene::load_or_builtin(Path::new(name))?;
+    let aspect = s.camera.height as f64 / s.camera.width as f64;
+    s.camera.width = width;
+    s.camera.height = ((width as f64 * aspect).round() as u32).max(1);
+    let r = Renderer::new(&s);
+    eprintln!("{name}: high-sample reference…");
+    let truth = r.render_reference(high, 1_000_003)?;
+    let t = Instant::now();
+    let p = stages(&s, settings)?;
+    let t_paper = t.elapsed().as_secs_f64();
+    let e_paper = rmse(&p.merged.rgb, &truth);
+    let mut drt = vec![];
+    let mut n = 1u32;
+    while n <= 256 {
+        let t = Instant::now();
+        let img = r.render_reference(n, 7)?;
+        let dt = t.elapsed().as_secs_f64();
+        drt.push((dt, rmse(&img, &truth), n));
+        n *= 2;
+    }
+    // Regions from the instantaneous coverage α0 and the true time band α1 (the fraction of
+    // the exposure a moving object is the primary surface, by the reference's own sampling).
+    let (h, w) = truth[0].dim();
+    let mut a0 = Array2::<f64>::zeros((h, w));
+    for l in &p.layers[1..] {
+        a0 += &l.coverage;
+    }
+    let a1 = &r.moving_coverage(high.min(256), 1_000_003)?;
+    let region = |f: &dyn Fn(f64, f64) -> bool| Array2::from_shape_fn((h, w), |ix| f(a0[ix], a1[ix]));
+    let interior = region(&|x, y| x >= 0.999 && y >= 0.999);
+    let covered = region(&|x, y| x <= 1e-3 && y > 1e-3);
+    let revealed = region(&|x, y| x > 1e-3 && y < 0.999);
+    let still = region(&|x, y| x <= 1e-3 && y <= 1e-3);
+    Ok(Measured {
+        truth,
+        t_paper,
+        e_paper,
+        drt,
+        regions: [
+            ("moving object interior", interior),
+            ("covered background", covered),
+            ("revealed background", revealed),
+            ("no moving silhouette (shadows, reflections)", still),
+        ],
+        paper: p,
+        scene: s,
+    })
+}
+
+/// The scene's conclusion line and summary-table row.
+fn verdict(name: &str, m: &Measured) -> (String, String) {
+    let (drt, t_paper, e_paper) = (&m.drt, m.t_paper, m.e_paper);
+    let (mut conclusions, mut summary) = (String::new(), String::new());
+    let equal = time_at_error(drt, e_paper);
+    let e256 = drt.last().map_or(f64::NAN, |d| d.1);
+    let _ = writeln!(
+        conclusions,
+        "- **{name}**: {}",
+        match equal {
+            Some((t, n)) if (t / t_paper - 1.0).abs() < 0.2 => format!(
+                "a tie in time (DRT with N ≈ {n:.1} matches the paper's RMSE {e_paper:.5} in {:.2}× its time, \
+                 within this machine's timing noise), and the paper's method is at its error floor: DRT at \
+                 N = 256 reaches {e256:.5}.",
+                t / t_paper
+            ),
+            Some((t, n)) if t > t_paper => format!(
+                "the paper's method wins: DRT needs N ≈ {n:.1} and {:.1}× the time to match its RMSE {e_paper:.5}; \
+                 past that DRT keeps improving (N = 256: {e256:.5}) while the paper's method stays at its floor.",
+                t / t_paper
+            ),
+            Some((t, n)) => format!(
+                "DRT wins: N ≈ {n:.1} already matches the paper's RMSE {e_paper:.5}, in {:.2}× its time — the \
+                 paper's method is at its error floor here.",
+                t / t_paper
+            ),
+            None => format!("DRT does not reach the paper's RMSE {e_paper:.5} by N = 256 ({e256:.5})."),
+        }
+    );
+    let _ = writeln!(
+        summary,
+        "| {name} | {t_paper:.3} s | {e_paper:.5} | {} | {} | {} | {e256:.5} |",
+        equal.map_or("—".into(), |e| format!("{:.1}", e.1)),
+        equal.map_or("not reached by N = 256".into(), |e| format!("{:.3} s", e.0)),
+        equal.map_or(
+            "> ".to_string() + &format!("{:.1}×", drt.last().unwrap().0 / t_paper),
+            |e| format!("{:.1}×", e.0 / t_paper)
+        ),
+    );
+    (conclusions, summary)
+}
+
+/// The scene's chart (written into `out/speed-vs-error/`) and its section of the page.
+fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Result<String> {
+    let (drt, t_paper, e_paper, truth, p, s) = (&m.drt, m.t_paper, m.e_paper, &m.truth, &m.paper, &m.scene);
+    let mut details = String::new();
+    let mut chart = LineChart {
+        title: format!("{name}: wall time against RMSE ({width} px wide)"),
+        x_label: "wall time (s)".into(),
+        y_label: "RMSE vs reference".into(),
+        series: vec![
+            Series {
+                label: "distribution ray tracing, N = 1 … 256".into(),
+                points: drt.iter().map(|d| (d.0, d.1)).collect(),
+                colour: palette(0),
+                dashed: false,
+            },
+            Series {
+                label: "paper's method".into(),
+                points: vec![(t_paper, e_paper)],
+                colour: palette(1),
+                dashed: true,
+            },
+        ],
+        log_x: true,
+        log_y: true,
+    };
+    let mut closed = String::new();
+    if let Some(exact) = crate::report::closed_form::disc_exposure(&s, s.camera.samples as usize) {
+        let ex = [exact.clone(), exact.clone(), exact];
+        let e_truth = rmse(&truth, &ex);
+        let e_p = rmse(&p.merged.rgb, &ex);
+        closed = format!(
+            "Against the closed form: paper's method {e_p:.5}, high-sample reference {e_truth:.5} (its own error).\n\n"
+        );
+        chart.series.push(Series {
+            label: "paper's method vs closed form".into(),
+            points: vec![(t_paper, e_p)],
+            colour: palette(2),
+            dashed: true,
+        });
+    }
+    crate::io::write_atomic(&out.join(format!("speed-vs-error/{name}.png")), &chart.png(800, 500)?)?;
+    let mut rows = String::new();
+    for (label, mask) in &m.regions {
+        let (e, count) = masked_rmse(&p.merged.rgb, &truth, mask);
+        let (e0, _) = masked_rmse(&p.instantaneous, &truth, mask);
+        let _ = writeln!(rows, "| {label} | {count} | {e:.5} | {e0:.5} |");
+    }
+    let _ = write!(
+        details,
+        "## {name}\n\n![](speed-vs-error/{name}.png)\n\n{closed}| N | DRT time | DRT RMSE |\n|---|---|---|\n{}\n\
+         Paper's method: {t_paper:.3} s, RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
+         error beside it):\n\n| region | pixels | paper's RMSE | instantaneous RMSE |\n|---|---|---|---|\n{rows}\n",
+        drt.iter()
+            .map(|d| format!("| {} | {:.3} s | {:.5} |", d.2, d.0, d.1))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    eprintln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
+    Ok(details)
+}
 
 /// Log-log interpolation of the DRT time at which its RMSE reaches `target`.
 fn time_at_error(points: &[(f64, f64, u32)], target: f64) -> Option<(f64, f64)> {
@@ -65,133 +231,12 @@ pub fn run(out: &Path, width: u32, high: u32, costs: &Costs) -> crate::Result<()
     let mut details = String::new();
     let mut conclusions = String::from("\n");
     for name in ["fig7", "fig8", "disc", "crossing"] {
-        let mut s = Scene::load_or_builtin(Path::new(name))?;
-        let aspect = s.camera.height as f64 / s.camera.width as f64;
-        s.camera.width = width;
-        s.camera.height = ((width as f64 * aspect).round() as u32).max(1);
-        let r = Renderer::new(&s);
-        eprintln!("{name}: high-sample reference…");
-        let truth = r.render_reference(high, 1_000_003)?;
-        let t = Instant::now();
-        let p = stages(&s, &settings)?;
-        let t_paper = t.elapsed().as_secs_f64();
-        let e_paper = rmse(&p.merged.rgb, &truth);
-        let mut drt = vec![];
-        let mut n = 1u32;
-        while n <= 256 {
-            let t = Instant::now();
-            let img = r.render_reference(n, 7)?;
-            let dt = t.elapsed().as_secs_f64();
-            drt.push((dt, rmse(&img, &truth), n));
-            n *= 2;
-        }
-        // Regions from the instantaneous coverage α0 and the true time band α1 (the fraction of
-        // the exposure a moving object is the primary surface, by the reference's own sampling).
-        let (h, w) = truth[0].dim();
-        let mut a0 = Array2::<f64>::zeros((h, w));
-        for l in &p.layers[1..] {
-            a0 += &l.coverage;
-        }
-        let a1 = &r.moving_coverage(high.min(256), 1_000_003)?;
-        let region = |f: &dyn Fn(f64, f64) -> bool| Array2::from_shape_fn((h, w), |ix| f(a0[ix], a1[ix]));
-        let interior = region(&|x, y| x >= 0.999 && y >= 0.999);
-        let covered = region(&|x, y| x <= 1e-3 && y > 1e-3);
-        let revealed = region(&|x, y| x > 1e-3 && y < 0.999);
-        let still = region(&|x, y| x <= 1e-3 && y <= 1e-3);
-        let equal = time_at_error(&drt, e_paper);
-        let e256 = drt.last().map_or(f64::NAN, |d| d.1);
-        let _ = writeln!(
-            conclusions,
-            "- **{name}**: {}",
-            match equal {
-                Some((t, n)) if (t / t_paper - 1.0).abs() < 0.2 => format!(
-                    "a tie in time (DRT with N ≈ {n:.1} matches the paper's RMSE {e_paper:.5} in {:.2}× its time, \
-                     within this machine's timing noise), and the paper's method is at its error floor: DRT at \
-                     N = 256 reaches {e256:.5}.",
-                    t / t_paper
-                ),
-                Some((t, n)) if t > t_paper => format!(
-                    "the paper's method wins: DRT needs N ≈ {n:.1} and {:.1}× the time to match its RMSE {e_paper:.5}; \
-                     past that DRT keeps improving (N = 256: {e256:.5}) while the paper's method stays at its floor.",
-                    t / t_paper
-                ),
-                Some((t, n)) => format!(
-                    "DRT wins: N ≈ {n:.1} already matches the paper's RMSE {e_paper:.5}, in {:.2}× its time — the \
-                     paper's method is at its error floor here.",
-                    t / t_paper
-                ),
-                None => format!("DRT does not reach the paper's RMSE {e_paper:.5} by N = 256 ({e256:.5})."),
-            }
-        );
-        let _ = writeln!(
-            summary,
-            "| {name} | {t_paper:.3} s | {e_paper:.5} | {} | {} | {} | {e256:.5} |",
-            equal.map_or("—".into(), |e| format!("{:.1}", e.1)),
-            equal.map_or("not reached by N = 256".into(), |e| format!("{:.3} s", e.0)),
-            equal.map_or(
-                "> ".to_string() + &format!("{:.1}×", drt.last().unwrap().0 / t_paper),
-                |e| format!("{:.1}×", e.0 / t_paper)
-            ),
-        );
-        let mut chart = LineChart {
-            title: format!("{name}: wall time against RMSE ({width} px wide)"),
-            x_label: "wall time (s)".into(),
-            y_label: "RMSE vs reference".into(),
-            series: vec![
-                Series {
-                    label: "distribution ray tracing, N = 1 … 256".into(),
-                    points: drt.iter().map(|d| (d.0, d.1)).collect(),
-                    colour: palette(0),
-                    dashed: false,
-                },
-                Series {
-                    label: "paper's method".into(),
-                    points: vec![(t_paper, e_paper)],
-                    colour: palette(1),
-                    dashed: true,
-                },
-            ],
-            log_x: true,
-            log_y: true,
-        };
-        let mut closed = String::new();
-        if let Some(exact) = crate::report::closed_form::disc_exposure(&s, s.camera.samples as usize) {
-            let ex = [exact.clone(), exact.clone(), exact];
-            let e_truth = rmse(&truth, &ex);
-            let e_p = rmse(&p.merged.rgb, &ex);
-            closed = format!(
-                "Against the closed form: paper's method {e_p:.5}, high-sample reference {e_truth:.5} (its own error).\n\n"
-            );
-            chart.series.push(Series {
-                label: "paper's method vs closed form".into(),
-                points: vec![(t_paper, e_p)],
-                colour: palette(2),
-                dashed: true,
-            });
-        }
-        crate::io::write_atomic(&out.join(format!("speed-vs-error/{name}.png")), &chart.png(800, 500)?)?;
-        let mut rows = String::new();
-        for (label, mask) in [
-            ("moving object interior", &interior),
-            ("covered background", &covered),
-            ("revealed background", &revealed),
-            ("no moving silhouette (shadows, reflections)", &still),
-        ] {
-            let (e, count) = masked_rmse(&p.merged.rgb, &truth, mask);
-            let (e0, _) = masked_rmse(&p.instantaneous, &truth, mask);
-            let _ = writeln!(rows, "| {label} | {count} | {e:.5} | {e0:.5} |");
-        }
-        let _ = write!(
-            details,
-            "## {name}\n\n![](speed-vs-error/{name}.png)\n\n{closed}| N | DRT time | DRT RMSE |\n|---|---|---|\n{}\n\
-             Paper's method: {t_paper:.3} s, RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
-             error beside it):\n\n| region | pixels | paper's RMSE | instantaneous RMSE |\n|---|---|---|---|\n{rows}\n",
-            drt.iter()
-                .map(|d| format!("| {} | {:.3} s | {:.5} |", d.2, d.0, d.1))
-                .collect::<Vec<_>>()
-                .join("\n"),
-        );
-        eprintln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
+        let m = measure(name, width, high, &settings)?;
+        let (conclusion, row) = verdict(name, &m);
+        conclusions += &conclusion;
+        summary += &row;
+        details += &scene_details(&out, name, width, &m)?;
+        eprintln!("{name}: paper {:.3} s / {:.5}", m.t_paper, m.e_paper);
     }
     md += &summary;
     md += &conclusions;

@@ -1,7 +1,7 @@
 //! Every value of a scene checked against its domain before anything is rendered, naming the
 //! field (the caller adds the file, line and column).
 
-use super::{Limits, Scene, Shape};
+use super::{Limits, Object, Scene, Shape};
 use crate::error::{Error, Result};
 use crate::geometry::{cross, norm, sub};
 
@@ -13,13 +13,35 @@ impl Scene {
 
     /// Checks every value's domain under `limits`, naming the field.
     pub fn validate_with(&self, limits: &Limits) -> Result<()> {
-        let cap = limits.max_resolution;
-        let finite3 = |f: &str, v: [f64; 3]| -> Result<()> {
-            for (i, x) in v.iter().enumerate() {
-                crate::error::finite(&format!("{f}[{i}]"), *x)?;
+        self.validate_camera(limits.max_resolution)?;
+        if self.max_depth > 64 {
+            return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
+        }
+        finite3("background", self.background)?;
+        for (i, l) in self.lights.iter().enumerate() {
+            finite3(&format!("lights[{i}].position"), l.position)?;
+            finite3(&format!("lights[{i}].colour"), l.colour)?;
+            if l.colour.iter().any(|x| *x < 0.0) {
+                return Err(Error::invalid(
+                    format!("lights[{i}].colour"),
+                    format!("{:?}", l.colour),
+                    "non-negative intensities",
+                ));
             }
-            Ok(())
-        };
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            validate_object(i, o)?;
+        }
+        self.shutter.compile("shutter")?;
+        if let Some(t) = self.time {
+            crate::error::finite("time", t)?;
+        }
+        Ok(())
+    }
+
+    /// The camera: finite placement, a field of view in (0, 180), a resolution within `cap`,
+    /// a sane sample count, a non-degenerate basis, a thin lens focused beyond its focal length.
+    fn validate_camera(&self, cap: u32) -> Result<()> {
         let c = &self.camera;
         finite3("camera.position", c.position)?;
         finite3("camera.look-at", c.look_at)?;
@@ -70,110 +92,102 @@ impl Scene {
         if let Some(m) = &c.motion {
             m.validate("camera.motion")?;
         }
-        if self.max_depth > 64 {
-            return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
-        }
-        finite3("background", self.background)?;
-        for (i, l) in self.lights.iter().enumerate() {
-            finite3(&format!("lights[{i}].position"), l.position)?;
-            finite3(&format!("lights[{i}].colour"), l.colour)?;
-            if l.colour.iter().any(|x| *x < 0.0) {
-                return Err(Error::invalid(
-                    format!("lights[{i}].colour"),
-                    format!("{:?}", l.colour),
-                    "non-negative intensities",
-                ));
-            }
-        }
-        for (i, o) in self.objects.iter().enumerate() {
-            let f = |k: &str| format!("objects[{i}].{k}");
-            match &o.shape {
-                Shape::Sphere { centre, radius } => {
-                    finite3(&f("shape.centre"), *centre)?;
-                    crate::error::positive(&f("shape.radius"), *radius)?;
-                }
-                Shape::Plane { point, normal } => {
-                    finite3(&f("shape.point"), *point)?;
-                    finite3(&f("shape.normal"), *normal)?;
-                    if norm(*normal) == 0.0 {
-                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
-                    }
-                }
-                Shape::Box { min, max } => {
-                    finite3(&f("shape.min"), *min)?;
-                    finite3(&f("shape.max"), *max)?;
-                    if (0..3).any(|k| max[k] <= min[k]) {
-                        return Err(Error::invalid(
-                            f("shape.max"),
-                            format!("{max:?}"),
-                            format!("every component greater than min = {min:?}"),
-                        ));
-                    }
-                }
-                Shape::Disc { centre, normal, radius } => {
-                    finite3(&f("shape.centre"), *centre)?;
-                    finite3(&f("shape.normal"), *normal)?;
-                    if norm(*normal) == 0.0 {
-                        return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
-                    }
-                    crate::error::positive(&f("shape.radius"), *radius)?;
-                }
-                Shape::Mesh { scale, .. } => {
-                    crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
-                }
-                Shape::Triangle { vertices } => {
-                    for (k, v) in vertices.iter().enumerate() {
-                        finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
-                    }
-                    if norm(cross(sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]))) == 0.0 {
-                        return Err(Error::invalid(
-                            f("shape.vertices"),
-                            format!("{vertices:?}"),
-                            "three vertices that are not collinear",
-                        ));
-                    }
-                }
-            }
-            let m = &o.material;
-            finite3(&f("material.colour"), m.colour)?;
-            for (k, v) in [
-                ("ambient", m.ambient),
-                ("diffuse", m.diffuse),
-                ("specular", m.specular),
-                ("reflection", m.reflection),
-                ("transmission", m.transmission),
-            ] {
-                crate::error::non_negative(&f(&format!("material.{k}")), v)?;
-            }
-            crate::error::non_negative(&f("material.exponent"), m.exponent)?;
-            crate::error::positive(&f("material.ior"), m.ior)?;
-            if let Some(ch) = &m.checker {
-                crate::error::positive(&f("material.checker.scale"), ch.scale)?;
-                finite3(&f("material.checker.colour"), ch.colour)?;
-            }
-            if m.texture.is_some() && !matches!(o.shape, Shape::Sphere { .. } | Shape::Box { .. }) {
-                return Err(Error::invalid(
-                    f("material.texture"),
-                    m.texture.as_deref().unwrap_or_default(),
-                    "a texture only on a sphere or a box",
-                ));
-            }
-            if let Some(mo) = &o.motion {
-                mo.validate(&f("motion"))?;
-            }
-            if let Some(t) = &o.transform {
-                finite3(&f("transform.axis"), t.axis)?;
-                finite3(&f("transform.translate"), t.translate)?;
-                crate::error::finite(&f("transform.degrees"), t.degrees)?;
-                if norm(t.axis) == 0.0 {
-                    return Err(Error::invalid(f("transform.axis"), "[0, 0, 0]", "a non-zero axis"));
-                }
-            }
-        }
-        self.shutter.compile("shutter")?;
-        if let Some(t) = self.time {
-            crate::error::finite("time", t)?;
-        }
         Ok(())
     }
+}
+
+/// `v`'s three components finite, naming `f[k]`.
+fn finite3(f: &str, v: [f64; 3]) -> Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        crate::error::finite(&format!("{f}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+/// Object `i`: its shape's geometry, its material's coefficients, its motion and placement.
+fn validate_object(i: usize, o: &Object) -> Result<()> {
+    let f = |k: &str| format!("objects[{i}].{k}");
+    match &o.shape {
+        Shape::Sphere { centre, radius } => {
+            finite3(&f("shape.centre"), *centre)?;
+            crate::error::positive(&f("shape.radius"), *radius)?;
+        }
+        Shape::Plane { point, normal } => {
+            finite3(&f("shape.point"), *point)?;
+            finite3(&f("shape.normal"), *normal)?;
+            if norm(*normal) == 0.0 {
+                return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+            }
+        }
+        Shape::Box { min, max } => {
+            finite3(&f("shape.min"), *min)?;
+            finite3(&f("shape.max"), *max)?;
+            if (0..3).any(|k| max[k] <= min[k]) {
+                return Err(Error::invalid(
+                    f("shape.max"),
+                    format!("{max:?}"),
+                    format!("every component greater than min = {min:?}"),
+                ));
+            }
+        }
+        Shape::Disc { centre, normal, radius } => {
+            finite3(&f("shape.centre"), *centre)?;
+            finite3(&f("shape.normal"), *normal)?;
+            if norm(*normal) == 0.0 {
+                return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
+            }
+            crate::error::positive(&f("shape.radius"), *radius)?;
+        }
+        Shape::Mesh { scale, .. } => {
+            crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
+        }
+        Shape::Triangle { vertices } => {
+            for (k, v) in vertices.iter().enumerate() {
+                finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
+            }
+            if norm(cross(sub(vertices[1], vertices[0]), sub(vertices[2], vertices[0]))) == 0.0 {
+                return Err(Error::invalid(
+                    f("shape.vertices"),
+                    format!("{vertices:?}"),
+                    "three vertices that are not collinear",
+                ));
+            }
+        }
+    }
+    let m = &o.material;
+    finite3(&f("material.colour"), m.colour)?;
+    for (k, v) in [
+        ("ambient", m.ambient),
+        ("diffuse", m.diffuse),
+        ("specular", m.specular),
+        ("reflection", m.reflection),
+        ("transmission", m.transmission),
+    ] {
+        crate::error::non_negative(&f(&format!("material.{k}")), v)?;
+    }
+    crate::error::non_negative(&f("material.exponent"), m.exponent)?;
+    crate::error::positive(&f("material.ior"), m.ior)?;
+    if let Some(ch) = &m.checker {
+        crate::error::positive(&f("material.checker.scale"), ch.scale)?;
+        finite3(&f("material.checker.colour"), ch.colour)?;
+    }
+    if m.texture.is_some() && !matches!(o.shape, Shape::Sphere { .. } | Shape::Box { .. }) {
+        return Err(Error::invalid(
+            f("material.texture"),
+            m.texture.as_deref().unwrap_or_default(),
+            "a texture only on a sphere or a box",
+        ));
+    }
+    if let Some(mo) = &o.motion {
+        mo.validate(&f("motion"))?;
+    }
+    if let Some(t) = &o.transform {
+        finite3(&f("transform.axis"), t.axis)?;
+        finite3(&f("transform.translate"), t.translate)?;
+        crate::error::finite(&f("transform.degrees"), t.degrees)?;
+        if norm(t.axis) == 0.0 {
+            return Err(Error::invalid(f("transform.axis"), "[0, 0, 0]", "a non-zero axis"));
+        }
+    }
+    Ok(())
 }
