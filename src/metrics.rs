@@ -58,3 +58,8 @@ pub fn max_abs_diff<'a, 'b>(a: impl IntoIterator<Item = &'a f64>, b: impl IntoIt
 pub fn max_abs<'a>(a: impl IntoIterator<Item = &'a f64>) -> f64 {
     a.into_iter().map(|x| x.abs()).fold(0.0, f64::max)
 }
+
+/// The largest `|a − b|` over every pixel of every paired band.
+pub fn max_abs_diff_bands(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| max_abs_diff(x, y)).fold(0.0, f64::max)
+}

@@ -1,14 +1,12 @@
 //! The command line: bad input exits with status 2, names the field and the value, and leaves
 //! no output file; good input writes what it says.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
 
 fn blurlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_blurlab"))
-        .args(args)
-        .output()
-        .expect("runs");
+    let out = common::blurlab_command().args(args).output().expect("runs");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into(),
@@ -155,9 +153,8 @@ fn specs_lists_every_kind() {
     }
 }
 
-#[test]
-fn blur_round_trips_bit_depths_and_refuses_bad_input() {
-    let dir = temp_dir("blur");
+/// The built-in chart at 8 and 16 bits in `dir`: `(chart.png, chart16.png)`.
+fn charts(dir: &std::path::Path) -> (PathBuf, PathBuf) {
     let chart = dir.join("chart.png");
     let chart16 = dir.join("chart16.png");
     assert_eq!(
@@ -177,6 +174,13 @@ fn blur_round_trips_bit_depths_and_refuses_bad_input() {
         .0,
         0
     );
+    (chart, chart16)
+}
+
+#[test]
+fn blur_round_trips_bit_depths() {
+    let dir = temp_dir("blur");
+    let (chart, chart16) = charts(&dir);
     let out = dir.join("out.png");
     let (code, _, err) = blurlab(&[
         "blur",
@@ -251,6 +255,12 @@ fn blur_round_trips_bit_depths_and_refuses_bad_input() {
     for f in ["image-spectrum.png", "psf-transfer.png", "product-spectrum.png"] {
         assert!(spectra.join(f).exists(), "{f}");
     }
+}
+
+#[test]
+fn blur_refuses_bad_input() {
+    let dir = temp_dir("blur-bad");
+    let (chart, _) = charts(&dir);
     // Bad input: exit 2, field named, nothing written.
     let bad_out = dir.join("bad.png");
     let bad_out_s = bad_out.to_str().unwrap();
@@ -359,4 +369,59 @@ fn blur_round_trips_bit_depths_and_refuses_bad_input() {
         assert!(err.contains(field), "{args:?}: {err}");
         assert!(!bad_out.exists());
     }
+}
+
+#[test]
+fn a_malformed_calibration_file_is_refused_naming_the_key() {
+    let dir = temp_dir("calibration");
+    let chart = dir.join("chart.png");
+    assert_eq!(
+        blurlab(&["chart", "--out", chart.to_str().unwrap(), "--size", "32"]).0,
+        0
+    );
+    let good = "overhead = 1.8e-5\nper-output = 2.2e-10\ndirect = 1.0e-10\nseparable = 1.1e-10\nrunning = 2.7e-10\n\
+                running-prefix = 2.5e-9\nfft = 1.2e-10\nfft32 = 7.8e-11\noverlap-add = 1.4e-10\n";
+    let cases = [
+        (good.replace("fft = 1.2e-10", "fft = -1.0"), "fft"),
+        (good.replace("fft32 = 7.8e-11", "fft32 = nan"), "fft32"),
+        (good.replace("running-prefix = 2.5e-9\n", ""), "running-prefix"),
+        (format!("{good}typo = 1.0\n"), "typo"),
+        (good.replace("direct = 1.0e-10", "direct = \"fast\""), "direct"),
+    ];
+    let out = dir.join("out.png");
+    for (text, key) in cases {
+        let file = dir.join("calibration.toml");
+        std::fs::write(&file, &text).unwrap();
+        let o = common::blurlab_command()
+            .env("BLURLAB_CALIBRATION", &file)
+            .args([
+                "blur",
+                chart.to_str().unwrap(),
+                "--motion",
+                "uniform:length=4",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(err.contains(key), "{key}: {err}");
+        assert!(!out.exists(), "{key}: output written");
+    }
+    // The same file, valid, is used.
+    std::fs::write(dir.join("calibration.toml"), good).unwrap();
+    let o = common::blurlab_command()
+        .env("BLURLAB_CALIBRATION", dir.join("calibration.toml"))
+        .args([
+            "blur",
+            chart.to_str().unwrap(),
+            "--motion",
+            "uniform:length=4",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }

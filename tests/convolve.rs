@@ -19,10 +19,7 @@ fn image(w: usize, h: usize, seed: u64) -> Array2<f64> {
 }
 
 fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
-    a.iter()
-        .zip(b)
-        .flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs()))
-        .fold(0.0, f64::max)
+    blurlab::metrics::max_abs_diff_bands(a, b)
 }
 
 /// The planner's error prediction for `engine` (relative to the peak), as the test's bound.
@@ -393,4 +390,10 @@ fn planner_prefers_what_the_kernel_allows() {
     );
     assert_ne!(p.choice, EngineKind::FFT32, "{}", p.explain());
     assert!(p.explain().contains("chosen"));
+}
+
+#[test]
+fn calibration_files_round_trip() {
+    let text = toml::to_string(&Costs::default()).unwrap();
+    assert_eq!(Costs::parse(&text, "t").unwrap(), Costs::default());
 }

@@ -1,6 +1,7 @@
 //! Rasterised PSFs: closed-form cell integrals, energy, non-negativity, shift invariance, the
 //! hard cases of NOTES §7, and convergence under supersampling at the predicted rate.
 
+use blurlab::metrics::max_abs_diff;
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options, Psf};
 use blurlab::transfer::grid::{disc_area_quadrature, exact_weights};
@@ -23,7 +24,7 @@ fn row(p: &Psf) -> Vec<f64> {
 
 fn max_gap(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    max_abs_diff(a.iter(), b)
 }
 
 /// Cell `n` of a 1D PSF covers displacements `[n − o, n + 1 − o]` (origin `o`).
@@ -92,11 +93,7 @@ fn oblique_uniform_and_discs_match_independent_closed_forms() {
             let p = psf::build(&model, &opts).unwrap();
             let t = Transfer::for_model(&model).unwrap();
             let w = exact_weights(&t, p.origin(), p.pitch(), p.size()).unwrap();
-            let gap = w
-                .iter()
-                .zip(p.weights())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let gap = max_abs_diff(w.iter(), p.weights());
             assert!(gap <= 1e-12, "{specs:?} {phase:?}: {gap:e}");
         }
     }
@@ -216,11 +213,7 @@ fn short_shutter_openings_are_exact() {
     let model = Model::from_specs(&["uniform:length=10", "multi:count=3,period=0.3,open=0.001"]).unwrap();
     let t = Transfer::for_model(&model).unwrap();
     let w = exact_weights(&t, p.origin(), p.pitch(), p.size()).unwrap();
-    let gap = w
-        .iter()
-        .zip(p.weights())
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let gap = max_abs_diff(w.iter(), p.weights());
     assert!(gap < 1e-12);
 }
 
@@ -249,12 +242,7 @@ fn drift_plus_vibration_with_momentary_stops() {
         .collect();
     let poly = build(&[&format!("keyframes:points=[{}]", pts.join(","))]);
     assert_eq!(poly.size(), psf.size());
-    let gap = poly
-        .weights()
-        .iter()
-        .zip(psf.weights())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let gap = max_abs_diff(poly.weights().iter(), psf.weights());
     // The polyline is within h² max|p''| / 8 = 5.5e-8 px of the path; that moves at most
     // 5.5e-8 px / (speed at the edge) of time across a cell edge. The speed at an edge is not
     // bounded below (the stops), so the check is loose (measured: 2.8e-9).
@@ -267,12 +255,7 @@ fn trapezoid_and_table_shutters_agree() {
     // The same trapezoid written as a tabulated curve gives the same PSF.
     let a = build(&["accel:length=12", "trapezoid:open=0.2,close=0.3"]);
     let b = build(&["accel:length=12", "table:points=[[0,0],[0.2,1],[0.7,1],[1,0]]"]);
-    let gap = a
-        .weights()
-        .iter()
-        .zip(b.weights())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let gap = max_abs_diff(a.weights().iter(), b.weights());
     assert!(gap < 1e-14);
 }
 

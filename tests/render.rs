@@ -2,6 +2,8 @@
 //! Snell's law and total internal reflection, determinism, and scene-file errors that name the
 //! file, line, column and field.
 
+mod common;
+
 use blurlab::geometry::{dot, normalise};
 use blurlab::render::{intersect, reflect, refract, Ray, Renderer};
 use blurlab::scene::{Scene, Shape};
@@ -169,12 +171,7 @@ fn render_command_writes_png_and_refuses_bad_scenes() {
     let scene = dir.join("s.toml");
     std::fs::write(&scene, LIT_PLANE).unwrap();
     let out = dir.join("img.png");
-    let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
-            .args(args)
-            .output()
-            .unwrap()
-    };
+    let run = |args: &[&str]| common::blurlab_command().args(args).output().unwrap();
     let o = run(&["render", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(image::open(&out).unwrap().width(), 9);

@@ -2,6 +2,9 @@
 //! textures, fixed transforms, the thin lens, camera motion, the resolution cap, and the `disc`
 //! scene's reference against its closed form.
 
+mod common;
+
+use blurlab::metrics::max_abs_diff;
 use blurlab::render::{Ray, Renderer};
 use blurlab::scene::{Limits, Scene};
 use std::path::{Path, PathBuf};
@@ -173,7 +176,7 @@ fn missing_or_bad_assets_are_refused_naming_the_field() {
         assert!(err.contains(needle) && err.contains("s.toml:"), "{needle}: {err}");
         // The CLI refuses it with exit status 2 and writes nothing.
         let out = dir.join("never.png");
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
+        let o = common::blurlab_command()
             .args(["render", path.to_str().unwrap(), "--out", out.to_str().unwrap()])
             .output()
             .unwrap();
@@ -352,11 +355,7 @@ material = {{ colour = [1.0, 0.5, 0.2], ambient = 1.0, diffuse = 0.0, specular =
     .unwrap();
     let a = Renderer::new(&cam).render_reference(8, 3).unwrap();
     let b = Renderer::new(&obj).render_reference(8, 3).unwrap();
-    let gap = a[0]
-        .iter()
-        .zip(b[0].iter())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let gap = max_abs_diff(a[0].iter(), b[0].iter());
     assert!(gap < 1e-12, "{gap}");
     assert!(
         a[0] != Renderer::new(&cam).render()[0],

@@ -2,7 +2,10 @@
 //! of the instantaneous image, the paper's method against the reference within a derived bound,
 //! the end-to-end command, the demo, and bad input.
 
+mod common;
+
 use blurlab::blur::merge::{merge, Blurred};
+use blurlab::metrics::max_abs_diff;
 use blurlab::scene::Scene;
 use ndarray::Array2;
 use std::path::Path;
@@ -97,11 +100,7 @@ fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
         let b: Vec<Blurred> = layers.iter().map(unblurred).collect();
         let m = merge(&b[0], &b[1..]);
         for (k, band) in inst.iter().enumerate() {
-            let gap = m.rgb[k]
-                .iter()
-                .zip(band.iter())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let gap = max_abs_diff(m.rgb[k].iter(), band.iter());
             assert!(gap < 1e-12, "{name}: band {k} off by {gap}");
         }
     }
@@ -123,23 +122,13 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     let n = 64;
     let reference = blurlab::render::Renderer::new(&s).render_reference(n, 5).unwrap();
     let bound = 2.0 / l + 2.0 / n as f64 + 5e-6;
-    let worst = |img: &[Array2<f64>]| {
-        img[0]
-            .iter()
-            .zip(reference[0].iter())
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    };
+    let worst = |img: &[Array2<f64>]| max_abs_diff(img[0].iter(), reference[0].iter());
     let paper = worst(&p.merged.rgb);
     assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
     // Against the closed form itself (the chord of the image circle through each pixel centre,
     // over the motion length): the same argument without the reference's 2/N.
     let exact = blurlab::report::closed_form::disc_exposure(&s, 1).expect("the disc scene has a closed form");
-    let closed = p.merged.rgb[0]
-        .iter()
-        .zip(exact.iter())
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let closed = max_abs_diff(p.merged.rgb[0].iter(), exact.iter());
     assert!(
         closed <= 2.0 / l + 5e-6,
         "against the closed form: {closed} > {}",
@@ -154,10 +143,7 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
 }
 
 fn blurlab_cmd(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_blurlab"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::blurlab_command().args(args).output().unwrap()
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 use super::merge::{composite_slices, Blurred};
 use super::regions::{object_jobs, stationary_jobs, Job};
-use super::{LayerReport, Settings};
+use super::settings::{LayerReport, Settings};
 use crate::convolve::{convolve_auto, Boundary, Kernel, Rect};
 use crate::error::Result;
 use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf};

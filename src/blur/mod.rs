@@ -18,68 +18,16 @@ pub mod layer;
 pub mod merge;
 pub mod overscan;
 pub mod regions;
+pub mod settings;
 
 pub use merge::{merge, Blurred, Merged};
 pub use overscan::overscan;
+pub use settings::{LayerReport, Settings};
 
-use crate::convolve::planner::Costs;
 use crate::error::{positive, Result};
 use crate::render::{layers, FirstPass, Layer, Projector};
 use crate::scene::Scene;
 use ndarray::Array2;
-
-/// Processor settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settings {
-    /// Convolution error tolerance relative to each band's peak (the planner's budget).
-    pub tolerance: f64,
-    /// Largest space-variance figure (pixels) for which one PSF serves the whole object.
-    pub max_variance: f64,
-    /// Side of a region (pixels) when an object is split.
-    pub region: usize,
-    /// Time steps of the image paths.
-    pub path_steps: usize,
-    /// Focal-plane shutter cut-off `d` (cycles per pixel), if any.
-    pub focal_plane: Option<f64>,
-    /// Largest border rendered around the frame for content moving into it, pixels.
-    pub max_overscan: usize,
-    /// The planner's time constants (the CLI reads them from a calibration file; the library
-    /// never reads files for them, so results depend only on the arguments).
-    pub costs: Costs,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            tolerance: 5e-6,
-            max_variance: 0.5,
-            region: 24,
-            path_steps: 256,
-            focal_plane: None,
-            max_overscan: 128,
-            costs: Costs::default(),
-        }
-    }
-}
-
-/// How one layer was blurred.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LayerReport {
-    /// Object index (`None`: the stationary layer).
-    pub object: Option<usize>,
-    /// Object name.
-    pub name: String,
-    /// Space-variance figure, pixels.
-    pub variance: f64,
-    /// Regions blurred (1: one PSF for the object).
-    pub regions: usize,
-    /// Largest PSF `(width, height)` used.
-    pub psf_size: (usize, usize),
-    /// Engines the planner chose (distinct, in order of first use).
-    pub engines: Vec<String>,
-    /// Path length of the reference point, pixels.
-    pub travel: f64,
-}
 
 /// Everything stage 2 produced, cropped back to the frame.
 #[derive(Debug, Clone)]

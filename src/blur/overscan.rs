@@ -2,7 +2,7 @@
 //! during the exposure is in the layers stage 2 blurs.
 
 use super::regions::FAR;
-use super::Settings;
+use super::settings::Settings;
 use crate::error::Result;
 use crate::geometry::{norm, sub};
 use crate::render::Projector;

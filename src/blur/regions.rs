@@ -3,7 +3,7 @@
 //! stationary layer under a moving camera (parallax), and depth slices of those regions under a
 //! thin lens (THEORY §6.2).
 
-use super::{LayerReport, Settings};
+use super::settings::{LayerReport, Settings};
 use crate::convolve::Rect;
 use crate::error::Result;
 use crate::render::{Layer, Projector};

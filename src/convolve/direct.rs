@@ -1,10 +1,11 @@
 //! Dense direct convolution: every kernel cell, zero or not. The f64 reference the other
 //! engines are tested against; error per output ≤ γ_K Σ|w| max|x| (K cells).
 
-use super::planner::{gamma, Costs, KernelFacts, Shape};
-use super::{accumulate, Engine, Problem};
+use super::engine::Engine;
+use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::problem::Problem;
 use crate::error::Result;
-use ndarray::Array2;
+use ndarray::{Array2, ArrayView2};
 
 /// Dense direct engine.
 #[derive(Debug, Clone, Copy, Default)]
@@ -28,4 +29,34 @@ impl Engine for Direct {
             .map(|pad| accumulate(pad.view(), &cells, p.kernel.size(), (p.out.w, p.out.h)))
             .collect())
     }
+}
+
+/// Valid convolution of one padded band, accumulating `w · shifted row` per kernel cell: the
+/// shared inner loop of `direct` and `sparse` (contiguous rows, so it vectorises). Output rows
+/// are independent and computed in parallel; each row's sum order is fixed, so results are
+/// bit-identical for any thread count.
+pub(super) fn accumulate(
+    pad: ArrayView2<f64>,
+    cells: &[(usize, usize, f64)],
+    kernel_size: (usize, usize),
+    out_size: (usize, usize),
+) -> Array2<f64> {
+    use rayon::prelude::*;
+    let (kw, kh) = kernel_size;
+    let (ow, oh) = out_size;
+    let mut out = Array2::<f64>::zeros((oh, ow));
+    out.axis_iter_mut(ndarray::Axis(0))
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(oy, mut row)| {
+            let orow = row.as_slice_mut().expect("contiguous");
+            for &(j, i, w) in cells {
+                let src = pad.row(oy + kh - 1 - j);
+                let src = &src.as_slice().expect("contiguous")[kw - 1 - i..kw - 1 - i + ow];
+                for (o, s) in orow.iter_mut().zip(src) {
+                    *o += w * s;
+                }
+            }
+        });
+    out
 }

@@ -8,8 +8,9 @@
 //! (THEORY §7.2) from the source's and kernel's norms; `tests/convolve.rs` checks measured
 //! errors against it, on a 4096² image in f32.
 
-use super::planner::{nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
-use super::{Engine, Problem};
+use super::engine::Engine;
+use super::model::{nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
+use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
 use ndarray::Array2;

@@ -4,11 +4,12 @@
 //! with moderate PSFs the transforms stay small (cache-resident) and the work is `O(N log B)`
 //! instead of `O(N log N)`. Tiles are computed in parallel and added in a fixed order.
 
+use super::engine::Engine;
 use super::fft::fft_size as fast_size;
 use super::fft::relative;
 use super::fft::Convolver;
-use super::planner::{nlogn, Costs, KernelFacts, Shape, EPS64};
-use super::{Engine, Problem};
+use super::model::{nlogn, Costs, KernelFacts, Shape, EPS64};
+use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
 use ndarray::{s, Array2};

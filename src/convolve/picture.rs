@@ -2,8 +2,11 @@
 //! (so transparent pixels carry no colour into their neighbours), convolved by one engine, and
 //! un-premultiplied afterwards.
 
+use super::kernel::Kernel;
 use super::planner::{Costs, Plan};
-use super::{convolve, plan_for, Boundary, EngineKind, Kernel, Problem};
+use super::problem::{Boundary, Problem};
+use super::registry::EngineKind;
+use super::{convolve, plan_for};
 use crate::error::Result;
 use crate::io::Picture;
 use ndarray::Array2;

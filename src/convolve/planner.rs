@@ -14,179 +14,12 @@
 //! §7.2), from the source's and the kernel's norms. Each engine states its own model in
 //! [`super::Engine::estimate`].
 
-use super::running::decompose;
-use super::separable::rank1;
-use super::{EngineKind, Kernel};
-use crate::error::{Error, Result};
-use crate::spectrum::Norms;
-use serde::{Deserialize, Serialize};
+pub use super::model::{gamma, nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
+
+use super::kernel::Kernel;
+use super::registry::EngineKind;
+use crate::error::Result;
 use std::fmt::Write as _;
-use std::path::Path;
-
-/// Per-engine time constants (seconds per unit of the time model).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "kebab-case")]
-pub struct Costs {
-    /// Fixed cost of any engine.
-    pub overhead: f64,
-    /// Per output cell and band, any engine (allocating and writing the output).
-    pub per_output: f64,
-    /// Per output cell and kernel cell summed (`direct` sums every cell, `sparse` the non-zero
-    /// ones: they share one inner loop, hence one constant).
-    pub direct: f64,
-    /// Per cell of each 1D pass.
-    pub separable: f64,
-    /// Per output cell and run.
-    pub running: f64,
-    /// Per padded source cell (the running engine's prefix sums).
-    pub running_prefix: f64,
-    /// Per `nm log₂(nm)` of an f64 transform.
-    pub fft: f64,
-    /// Per `nm log₂(nm)` of an f32 transform.
-    pub fft32: f64,
-    /// Per `nm log₂(nm)` of an overlap-add tile transform.
-    pub overlap_add: f64,
-}
-
-impl Default for Costs {
-    /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12).
-    fn default() -> Self {
-        Costs {
-            overhead: 1.8e-5,
-            per_output: 2.2e-10,
-            direct: 1.0e-10,
-            separable: 1.1e-10,
-            running: 2.7e-10,
-            running_prefix: 2.5e-9,
-            fft: 1.2e-10,
-            fft32: 7.8e-11,
-            overlap_add: 1.4e-10,
-        }
-    }
-}
-
-impl Costs {
-    /// The constants with their calibration-file keys, in file order.
-    pub fn entries(&self) -> [(&'static str, f64); 9] {
-        [
-            ("overhead", self.overhead),
-            ("per-output", self.per_output),
-            ("direct", self.direct),
-            ("separable", self.separable),
-            ("running", self.running),
-            ("running-prefix", self.running_prefix),
-            ("fft", self.fft),
-            ("fft32", self.fft32),
-            ("overlap-add", self.overlap_add),
-        ]
-    }
-
-    /// Parses a calibration file's text (`source` names it in errors): every one of the nine
-    /// keys must be present, known, and a finite positive number of seconds. The library never
-    /// looks for this file itself; the CLI reads it and hands the result on.
-    pub fn parse(text: &str, source: &str) -> Result<Costs> {
-        let c: Costs = toml::from_str(text).map_err(|e| Error::Parse {
-            spec: source.to_string(),
-            message: e.message().to_string(),
-        })?;
-        for (k, v) in c.entries() {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(
-                    format!("{source}: {k}"),
-                    v,
-                    "a finite positive number of seconds",
-                ));
-            }
-        }
-        Ok(c)
-    }
-
-    /// Reads and parses a calibration file (see [`Costs::parse`]).
-    pub fn load(path: &Path) -> Result<Costs> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
-        Costs::parse(&text, &path.display().to_string())
-    }
-}
-
-/// What the planner knows of a problem.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Shape {
-    /// Output window `(w, h)`.
-    pub out: (usize, usize),
-    /// Bands.
-    pub bands: usize,
-    /// The padded source's norms (largest over the bands).
-    pub source: Norms,
-}
-
-impl Shape {
-    /// A 1×1 single-band problem of peak 1 (for questions that do not depend on the image).
-    pub fn unit() -> Shape {
-        Shape {
-            out: (1, 1),
-            bands: 1,
-            source: Norms {
-                peak: 1.0,
-                l1: 1.0,
-                l2: 1.0,
-            },
-        }
-    }
-
-    /// Padded source size `(pw, ph)` for a kernel of `(kw, kh)`.
-    pub fn padded(&self, kernel: (usize, usize)) -> (usize, usize) {
-        (self.out.0 + kernel.0 - 1, self.out.1 + kernel.1 - 1)
-    }
-
-    /// Output cells per band.
-    pub fn cells(&self) -> f64 {
-        (self.out.0 * self.out.1) as f64
-    }
-}
-
-/// Kernel facts the models need (computed once).
-#[derive(Debug, Clone, PartialEq)]
-pub struct KernelFacts {
-    /// `(kw, kh)`.
-    pub size: (usize, usize),
-    /// Non-zero weights.
-    pub nonzeros: usize,
-    /// Rank-1 factors' non-zeros `(row, column)` and L1 residual, if rank 1.
-    pub rank1: Option<(usize, usize, f64)>,
-    /// Runs and interior deviation, if made of constant runs.
-    pub runs: Option<(usize, f64)>,
-    /// `Σ|w|`.
-    pub l1: f64,
-    /// `(Σ w²)^½`.
-    pub l2: f64,
-}
-
-impl KernelFacts {
-    /// Analyses a kernel.
-    pub fn of(k: &Kernel) -> KernelFacts {
-        let l1 = k.l1();
-        let (c, r, res) = rank1(k);
-        let rank = (res <= 1e-12 * l1.max(f64::MIN_POSITIVE)).then(|| {
-            (
-                r.iter().filter(|x| **x != 0.0).count(),
-                c.iter().filter(|x| **x != 0.0).count(),
-                res,
-            )
-        });
-        let runs = decompose(k).map(|(runs, _, dev)| (runs.len(), dev));
-        KernelFacts {
-            size: k.size(),
-            nonzeros: k.nonzeros(),
-            rank1: rank,
-            runs,
-            l1,
-            l2: k.weights.iter().map(|w| w * w).sum::<f64>().sqrt(),
-        }
-    }
-}
 
 /// One engine's prediction.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,21 +43,6 @@ pub struct Plan {
     pub choice: EngineKind,
     /// Why.
     pub reason: String,
-}
-
-/// Unit roundoff of f64.
-pub const EPS64: f64 = f64::EPSILON / 2.0;
-/// Unit roundoff of f32.
-pub const EPS32: f64 = f32::EPSILON as f64 / 2.0;
-
-/// `γ_n = n ε / (1 − n ε)` (Higham's constant for a sum of `n` f64 terms).
-pub fn gamma(terms: f64) -> f64 {
-    terms * EPS64 / (1.0 - terms * EPS64)
-}
-
-/// `N log₂ N` for an `n × m` transform (at least `N`).
-pub fn nlogn(n: usize, m: usize) -> f64 {
-    (n * m) as f64 * ((n * m) as f64).log2().max(1.0)
 }
 
 /// Asks every engine of the registry for its prediction on `shape` and `kernel` and picks the
@@ -330,7 +148,7 @@ fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
 /// the running engine's two constants from a 1-run and a 33-run kernel; every other engine's
 /// constant from one kernel it supports, after subtracting the common base cost.
 pub fn calibrate() -> Result<Costs> {
-    use super::{Boundary, Problem};
+    use super::problem::{Boundary, Problem};
     use ndarray::Array2;
     keep_freed_memory();
     let psf = |specs: &[&str]| -> Result<Kernel> {

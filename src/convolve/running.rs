@@ -10,8 +10,10 @@
 //! is non-negative the output is clamped at 0, which only removes that last rounding (the exact
 //! sum is ≥ 0).
 
-use super::planner::{Costs, KernelFacts, Shape, EPS64};
-use super::{Engine, Kernel, Problem};
+use super::engine::Engine;
+use super::kernel::{decompose, Run};
+use super::model::{Costs, KernelFacts, Shape, EPS64};
+use super::problem::Problem;
 use crate::error::{Error, Result};
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -19,87 +21,6 @@ use rayon::prelude::*;
 /// Running-sum engine.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Running;
-
-/// One run along the scan axis: cells `first..=last` of kernel line `line`, interior weight
-/// `inner`, end weights `w_first`, `w_last`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Run {
-    /// Kernel row (or column, for column runs).
-    pub line: usize,
-    /// First cell along the run.
-    pub first: usize,
-    /// Last cell along the run.
-    pub last: usize,
-    /// Weight of the first cell.
-    pub w_first: f64,
-    /// Weight of the last cell (equal to `w_first` for a single cell).
-    pub w_last: f64,
-    /// Weight of every interior cell.
-    pub inner: f64,
-}
-
-/// A kernel as runs: `(runs, along_rows, L1 deviation of the interior weights from `inner`)`.
-pub fn decompose(k: &Kernel) -> Option<(Vec<Run>, bool, f64)> {
-    let by = |rows: bool| -> Option<(Vec<Run>, f64)> {
-        let w = if rows {
-            k.weights.clone()
-        } else {
-            k.weights.t().to_owned()
-        };
-        let mut runs = vec![];
-        let mut dev = 0.0;
-        for (line, row) in w.outer_iter().enumerate() {
-            let nz: Vec<usize> = row
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, _)| i)
-                .collect();
-            let (Some(&first), Some(&last)) = (nz.first(), nz.last()) else {
-                continue;
-            };
-            if last - first + 1 != nz.len() {
-                return None; // gaps: not one run
-            }
-            let inner = if last > first + 1 {
-                row.slice(ndarray::s![first + 1..last]).mean().unwrap()
-            } else {
-                0.0
-            };
-            let d: f64 = if last > first + 1 {
-                row.slice(ndarray::s![first + 1..last])
-                    .iter()
-                    .map(|v| (v - inner).abs())
-                    .sum()
-            } else {
-                0.0
-            };
-            if d > 1e-12 * row.iter().map(|v| v.abs()).sum::<f64>() {
-                return None; // interior not constant
-            }
-            dev += d;
-            runs.push(Run {
-                line,
-                first,
-                last,
-                w_first: row[first],
-                w_last: row[last],
-                inner,
-            });
-        }
-        Some((runs, dev))
-    };
-    match (by(true), by(false)) {
-        (Some((a, da)), Some((b, db))) => Some(if a.len() <= b.len() {
-            (a, true, da)
-        } else {
-            (b, false, db)
-        }),
-        (Some((a, da)), None) => Some((a, true, da)),
-        (None, Some((b, db))) => Some((b, false, db)),
-        (None, None) => None,
-    }
-}
 
 /// TwoSum: `a + b = s + e` exactly.
 fn two_sum(a: f64, b: f64) -> (f64, f64) {

@@ -3,8 +3,10 @@
 //! factorisation is accepted when its residual is below `1e-12 Σ|w|`, and that residual is part
 //! of the error model.
 
-use super::planner::{gamma, Costs, KernelFacts, Shape};
-use super::{Engine, Kernel, Problem};
+use super::engine::Engine;
+use super::kernel::rank1;
+use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::problem::Problem;
 use crate::error::{Error, Result};
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -12,31 +14,6 @@ use rayon::prelude::*;
 /// Separable engine.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Separable;
-
-/// `(column factor c, row factor r, L1 residual)` of the best rank-1 fit through the row of
-/// largest norm.
-pub fn rank1(k: &Kernel) -> (Vec<f64>, Vec<f64>, f64) {
-    let w = &k.weights;
-    let (best, _) = w
-        .outer_iter()
-        .enumerate()
-        .map(|(j, r)| (j, r.iter().map(|x| x * x).sum::<f64>()))
-        .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-    let r: Vec<f64> = w.row(best).to_vec();
-    let rr: f64 = r.iter().map(|x| x * x).sum();
-    let c: Vec<f64> = w
-        .outer_iter()
-        .map(|row| {
-            if rr > 0.0 {
-                row.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>() / rr
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let residual = w.indexed_iter().map(|((j, i), x)| (x - c[j] * r[i]).abs()).sum();
-    (c, r, residual)
-}
 
 impl Engine for Separable {
     fn name(&self) -> &'static str {

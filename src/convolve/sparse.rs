@@ -1,8 +1,10 @@
 //! Direct convolution over the non-zero weights only: motion PSFs are thin curves, so the cost
 //! grows with the path length, not the bounding box's area. Same error as `direct` (fewer terms).
 
-use super::planner::{gamma, Costs, KernelFacts, Shape};
-use super::{accumulate, Engine, Problem};
+use super::direct::accumulate;
+use super::engine::Engine;
+use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::problem::Problem;
 use crate::error::Result;
 use ndarray::Array2;
 

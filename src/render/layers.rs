@@ -2,7 +2,8 @@
 //! layer (what the scene without its moving objects shows) and one layer per moving object,
 //! each with R, G, B, coverage, depth and the gain and loss bands of its indirect appearances.
 
-use super::samples::{Sample, SampleKind};
+use super::samples::Sample;
+use super::shade::SampleKind;
 use ndarray::Array2;
 
 /// A layer: R, G, B, coverage and depth (see [`layers`]).

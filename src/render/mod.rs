@@ -24,7 +24,8 @@ mod shade;
 pub use camera::{concentric_disc, Frame, Projector};
 pub use intersect::{intersect, reflect, refract, Hit, Ray, T_MIN};
 pub use layers::{layers, layers_exr, Layer};
-pub use samples::{to_csv, FirstPass, Sample, SampleKind};
+pub use samples::{to_csv, FirstPass, Sample};
+pub use shade::SampleKind;
 
 use crate::geometry::{add, scale, Rigid, V3};
 use crate::scene::Scene;

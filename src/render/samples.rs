@@ -16,7 +16,7 @@
 //! paper's grouping "by the motion path of their object") and whether that object is seen
 //! directly. [`super::layers`] turns them into the stationary layer and one layer per moving object.
 
-use super::shade::Branch;
+use super::shade::{Branch, SampleKind};
 use super::Renderer;
 use crate::error::Result;
 use crate::geometry::{add, scale, V3};
@@ -25,22 +25,6 @@ use ndarray::Array2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-
-/// The type of a shading-tree node (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SampleKind {
-    /// Local shading of the surface a primary ray sees.
-    Opaque,
-    /// Local shading of a surface seen through mirror reflection.
-    Reflected,
-    /// Local shading of a surface seen through refraction.
-    Transmitted,
-    /// The stationary surface behind a moving object.
-    Hidden,
-    /// Light a shadow removed (diffuse + specular), with the casting object's id.
-    Shadow,
-}
 
 /// One node of a pixel's shading tree.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -4,10 +4,25 @@
 //! samples of a pixel add up to its value by construction.
 
 use super::intersect::{intersect, reflect, refract, Hit, Ray};
-use super::samples::SampleKind;
 use super::Renderer;
 use crate::geometry::{add, dot, mul, norm, normalise, scale, sub, Rigid, V3};
 use crate::scene::{Material, Shape};
+
+/// The type of a shading-tree node (see `samples`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleKind {
+    /// Local shading of the surface a primary ray sees.
+    Opaque,
+    /// Local shading of a surface seen through mirror reflection.
+    Reflected,
+    /// Local shading of a surface seen through refraction.
+    Transmitted,
+    /// The stationary surface behind a moving object.
+    Hidden,
+    /// Light a shadow removed (diffuse + specular), with the casting object's id.
+    Shadow,
+}
 
 /// A shading-tree node as [`Renderer`]'s tree walk hands it out.
 pub(super) struct Node {

@@ -9,6 +9,7 @@
 
 use crate::convolve::planner::{self, Costs};
 use crate::convolve::{Boundary, EngineKind, Kernel, Problem};
+use crate::metrics::max_abs_diff;
 use crate::plot::{palette, LineChart, Series};
 use crate::psf::spec::Model;
 use crate::psf::{self, Options};
@@ -436,12 +437,7 @@ fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
             }
             let t = time(&p, est.engine, 3);
             let outp = est.engine.engine().run(&p)?;
-            let err = outp[0]
-                .iter()
-                .zip(reference[0].iter())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-                / p.max_abs;
+            let err = max_abs_diff(outp[0].iter(), reference[0].iter()) / p.max_abs;
             pts[i].push((t * 1e3, err.max(1e-18)));
             let _ = writeln!(
                 md,

@@ -8,6 +8,7 @@
 //! cell integrals have a closed form the weights themselves are also compared (required ≤ 1e-12).
 
 use crate::error::Result;
+use crate::metrics::max_abs_diff;
 use crate::plot::{MtfChart, Series};
 use crate::psf::spec::Model;
 use crate::psf::{self, Options, Psf};
@@ -170,12 +171,7 @@ pub fn run_case(case: &Case) -> Result<CaseResult> {
     }
     let weight_gap = Transfer::for_model(&model)
         .and_then(|t| exact_weights(&t, psf.origin(), psf.pitch(), psf.size()))
-        .map(|w| {
-            w.iter()
-                .zip(psf.weights().iter())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        });
+        .map(|w| max_abs_diff(w.iter(), psf.weights().iter()));
     Ok(CaseResult {
         case: case.clone(),
         method: grid.method(),

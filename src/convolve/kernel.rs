@@ -1,0 +1,155 @@
+//! A convolution kernel (a rasterised PSF on the pixel grid) and the structure the cheaper
+//! engines exploit: a rank-1 factorisation (`separable`) and constant runs (`running`), both
+//! found from the weights, not declared.
+
+use crate::error::{Error, Result};
+use crate::psf::Psf;
+use ndarray::Array2;
+
+/// A convolution kernel: dense f64 weights and the cell holding displacement zero.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernel {
+    /// Weights `[row, column]`.
+    pub weights: Array2<f64>,
+    /// `(column, row)` of displacement zero.
+    pub anchor: (usize, usize),
+}
+
+impl Kernel {
+    /// The kernel of a PSF on the pixel grid (`pitch` 1).
+    pub fn from_psf(psf: &Psf) -> Result<Kernel> {
+        if psf.pitch() != 1.0 {
+            return Err(Error::invalid(
+                "psf.pitch",
+                psf.pitch(),
+                "a PSF rasterised on the pixel grid (supersample = 1)",
+            ));
+        }
+        let o = psf.origin();
+        Ok(Kernel {
+            weights: psf.weights().clone(),
+            anchor: (o[0].floor() as usize, o[1].floor() as usize),
+        })
+    }
+
+    /// `(width, height)`.
+    pub fn size(&self) -> (usize, usize) {
+        (self.weights.ncols(), self.weights.nrows())
+    }
+
+    /// Non-zero weights.
+    pub fn nonzeros(&self) -> usize {
+        self.weights.iter().filter(|w| **w != 0.0).count()
+    }
+
+    /// `Σ |w|`.
+    pub fn l1(&self) -> f64 {
+        self.weights.iter().map(|w| w.abs()).sum()
+    }
+}
+
+/// `(column factor c, row factor r, L1 residual)` of the best rank-1 fit through the row of
+/// largest norm.
+pub fn rank1(k: &Kernel) -> (Vec<f64>, Vec<f64>, f64) {
+    let w = &k.weights;
+    let (best, _) = w
+        .outer_iter()
+        .enumerate()
+        .map(|(j, r)| (j, r.iter().map(|x| x * x).sum::<f64>()))
+        .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+    let r: Vec<f64> = w.row(best).to_vec();
+    let rr: f64 = r.iter().map(|x| x * x).sum();
+    let c: Vec<f64> = w
+        .outer_iter()
+        .map(|row| {
+            if rr > 0.0 {
+                row.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>() / rr
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let residual = w.indexed_iter().map(|((j, i), x)| (x - c[j] * r[i]).abs()).sum();
+    (c, r, residual)
+}
+
+/// One run along the scan axis: cells `first..=last` of kernel line `line`, interior weight
+/// `inner`, end weights `w_first`, `w_last`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run {
+    /// Kernel row (or column, for column runs).
+    pub line: usize,
+    /// First cell along the run.
+    pub first: usize,
+    /// Last cell along the run.
+    pub last: usize,
+    /// Weight of the first cell.
+    pub w_first: f64,
+    /// Weight of the last cell (equal to `w_first` for a single cell).
+    pub w_last: f64,
+    /// Weight of every interior cell.
+    pub inner: f64,
+}
+
+/// A kernel as runs: `(runs, along_rows, L1 deviation of the interior weights from `inner`)`.
+pub fn decompose(k: &Kernel) -> Option<(Vec<Run>, bool, f64)> {
+    let by = |rows: bool| -> Option<(Vec<Run>, f64)> {
+        let w = if rows {
+            k.weights.clone()
+        } else {
+            k.weights.t().to_owned()
+        };
+        let mut runs = vec![];
+        let mut dev = 0.0;
+        for (line, row) in w.outer_iter().enumerate() {
+            let nz: Vec<usize> = row
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v != 0.0)
+                .map(|(i, _)| i)
+                .collect();
+            let (Some(&first), Some(&last)) = (nz.first(), nz.last()) else {
+                continue;
+            };
+            if last - first + 1 != nz.len() {
+                return None; // gaps: not one run
+            }
+            let inner = if last > first + 1 {
+                row.slice(ndarray::s![first + 1..last]).mean().unwrap()
+            } else {
+                0.0
+            };
+            let d: f64 = if last > first + 1 {
+                row.slice(ndarray::s![first + 1..last])
+                    .iter()
+                    .map(|v| (v - inner).abs())
+                    .sum()
+            } else {
+                0.0
+            };
+            if d > 1e-12 * row.iter().map(|v| v.abs()).sum::<f64>() {
+                return None; // interior not constant
+            }
+            dev += d;
+            runs.push(Run {
+                line,
+                first,
+                last,
+                w_first: row[first],
+                w_last: row[last],
+                inner,
+            });
+        }
+        Some((runs, dev))
+    };
+    match (by(true), by(false)) {
+        (Some((a, da)), Some((b, db))) => Some(if a.len() <= b.len() {
+            (a, true, da)
+        } else {
+            (b, false, db)
+        }),
+        (Some((a, da)), None) => Some((a, true, da)),
+        (None, Some((b, db))) => Some((b, false, db)),
+        (None, None) => None,
+    }
+}

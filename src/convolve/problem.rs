@@ -1,0 +1,190 @@
+//! One convolution problem as every engine receives it: the bands, the kernel, the boundary
+//! rule, the region of interest, and the padded source window built once, so boundary handling
+//! and regions of interest cannot differ between engines.
+
+use super::kernel::Kernel;
+use crate::error::{Error, Result};
+use crate::spectrum::Norms;
+use ndarray::{s, Array2};
+use serde::{Deserialize, Serialize};
+
+/// What lies past the image's edges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Boundary {
+    /// Zeros (the default): energy that leaves the image is lost, nothing comes in. Right for
+    /// the paper's per-object layers, which are zero outside the object.
+    #[default]
+    Zero,
+    /// The nearest edge pixel repeated.
+    Clamp,
+    /// Mirror about the edge, edge pixel repeated (`… b a | a b c … x y | y x …`, SciPy's
+    /// `reflect`, half-sample symmetric).
+    Reflect,
+    /// Periodic.
+    Wrap,
+}
+
+impl Boundary {
+    /// Maps index `i` (any integer) into `0..n`, or `None` for zero padding.
+    pub fn map(self, i: i64, n: usize) -> Option<usize> {
+        let n = n as i64;
+        if (0..n).contains(&i) {
+            return Some(i as usize);
+        }
+        match self {
+            Boundary::Zero => None,
+            Boundary::Clamp => Some(i.clamp(0, n - 1) as usize),
+            Boundary::Wrap => Some(i.rem_euclid(n) as usize),
+            Boundary::Reflect => {
+                let p = i.rem_euclid(2 * n);
+                Some(if p < n { p } else { 2 * n - 1 - p } as usize)
+            }
+        }
+    }
+}
+
+/// A rectangle of pixels `[x0, x0 + w) × [y0, y0 + h)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rect {
+    /// Left column.
+    pub x0: usize,
+    /// Top row.
+    pub y0: usize,
+    /// Width.
+    pub w: usize,
+    /// Height.
+    pub h: usize,
+}
+
+/// One convolution problem: bands, kernel, boundary, output window, and the padded source.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The kernel.
+    pub kernel: Kernel,
+    /// Output window in image coordinates.
+    pub out: Rect,
+    /// Image size `(width, height)`.
+    pub image: (usize, usize),
+    /// Per band, the source window `(out.h + kh − 1) × (out.w + kw − 1)`: the output window grown
+    /// by the kernel, filled by the boundary rule and the region of interest.
+    pub padded: Vec<Array2<f64>>,
+    /// Largest `|value|` of the source (for error models).
+    pub max_abs: f64,
+    /// The padded source's norms (largest over the bands), for the FFT error bound.
+    pub norms: Norms,
+}
+
+impl Problem {
+    /// Sets up a problem. `roi`: only this part of the input is blurred (zero elsewhere); with
+    /// zero boundaries the output window shrinks to the ROI grown by the kernel's support.
+    pub fn new(bands: &[Array2<f64>], kernel: Kernel, boundary: Boundary, roi: Option<Rect>) -> Result<Problem> {
+        let first = bands
+            .first()
+            .ok_or_else(|| Error::invalid("image", "no bands", "at least one band"))?;
+        let (h, w) = first.dim();
+        if h == 0 || w == 0 {
+            return Err(Error::invalid("image", format!("{w}×{h}"), "a non-empty image"));
+        }
+        for (b, band) in bands.iter().enumerate() {
+            if band.dim() != (h, w) {
+                return Err(Error::invalid(
+                    format!("band[{b}]"),
+                    format!("{}×{}", band.ncols(), band.nrows()),
+                    format!("the size of band 0, {w}×{h}"),
+                ));
+            }
+            if let Some(v) = band.iter().find(|v| !v.is_finite()) {
+                return Err(Error::invalid(format!("band[{b}]"), v, "finite pixel values"));
+            }
+        }
+        let (kw, kh) = kernel.size();
+        let (ax, ay) = (kernel.anchor.0 as i64, kernel.anchor.1 as i64);
+        let roi = roi.unwrap_or(Rect { x0: 0, y0: 0, w, h });
+        if roi.w == 0 || roi.h == 0 || roi.x0 + roi.w > w || roi.y0 + roi.h > h {
+            return Err(Error::invalid(
+                "roi",
+                format!("{roi:?}"),
+                format!("a non-empty rectangle inside the {w}×{h} image"),
+            ));
+        }
+        let full = roi == Rect { x0: 0, y0: 0, w, h };
+        let out = if boundary == Boundary::Zero {
+            // Output can be non-zero only where the ROI's content lands: ROI + [−a, k−1−a].
+            let x0 = (roi.x0 as i64 - ax).max(0) as usize;
+            let y0 = (roi.y0 as i64 - ay).max(0) as usize;
+            let x1 = ((roi.x0 + roi.w) as i64 + kw as i64 - 1 - ax).clamp(0, w as i64) as usize;
+            let y1 = ((roi.y0 + roi.h) as i64 + kh as i64 - 1 - ay).clamp(0, h as i64) as usize;
+            Rect {
+                x0,
+                y0,
+                w: x1.saturating_sub(x0).max(1),
+                h: y1.saturating_sub(y0).max(1),
+            }
+        } else {
+            Rect { x0: 0, y0: 0, w, h }
+        };
+        let (pw, ph) = (out.w + kw - 1, out.h + kh - 1);
+        // pad(py, px) = src(out.y0 + py − (kh − 1 − ay), out.x0 + px − (kw − 1 − ax)).
+        let (oy, ox) = (
+            out.y0 as i64 - (kh as i64 - 1 - ay),
+            out.x0 as i64 - (kw as i64 - 1 - ax),
+        );
+        let xs: Vec<Option<usize>> = (0..pw).map(|px| boundary.map(ox + px as i64, w)).collect();
+        let inside =
+            |y: usize, x: usize| full || (x >= roi.x0 && x < roi.x0 + roi.w && y >= roi.y0 && y < roi.y0 + roi.h);
+        let mut max_abs = 0.0f64;
+        let padded = bands
+            .iter()
+            .map(|band| {
+                let mut p = Array2::zeros((ph, pw));
+                for py in 0..ph {
+                    let Some(y) = boundary.map(oy + py as i64, h) else {
+                        continue;
+                    };
+                    for (px, x) in xs.iter().enumerate() {
+                        if let Some(x) = *x {
+                            if inside(y, x) {
+                                let v = band[[y, x]];
+                                p[[py, px]] = v;
+                                max_abs = max_abs.max(v.abs());
+                            }
+                        }
+                    }
+                }
+                p
+            })
+            .collect();
+        let norms = Norms::of(&padded);
+        Ok(Problem {
+            kernel,
+            out,
+            image: (w, h),
+            padded,
+            max_abs,
+            norms,
+        })
+    }
+
+    /// Output cells per band.
+    pub fn output_cells(&self) -> usize {
+        self.out.w * self.out.h
+    }
+
+    /// Places per-band window results into full-size images (zero outside the window).
+    pub fn assemble(&self, windows: Vec<Array2<f64>>) -> Vec<Array2<f64>> {
+        let (w, h) = self.image;
+        windows
+            .into_iter()
+            .map(|win| {
+                let mut full = Array2::zeros((h, w));
+                full.slice_mut(s![
+                    self.out.y0..self.out.y0 + self.out.h,
+                    self.out.x0..self.out.x0 + self.out.w
+                ])
+                .assign(&win);
+                full
+            })
+            .collect()
+    }
+}
