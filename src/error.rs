@@ -1,5 +1,5 @@
 //! One error type for the library. Input errors name the field, the value and what was
-//! expected; the CLI maps them to exit status 2 (NOTES-independent project rule).
+//! expected; the CLI maps them to exit status 2 (the project's rule for bad input).
 
 use std::path::PathBuf;
 

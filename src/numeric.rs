@@ -1,4 +1,4 @@
-//! Stable numeric primitives (NOTES.md §7): `sinpi`, `sinc`, the Dirichlet kernel, the Fresnel
+//! Stable numeric primitives (THEORY §2.3): `sinpi`, `sinc`, the Dirichlet kernel, the Fresnel
 //! transfer function of uniform acceleration, Bessel-based transfer functions and compensated sums.
 //!
 //! Special functions come from `spec_math` (a port of Cephes, accurate to a few ulp for the
@@ -33,7 +33,7 @@ pub fn sinc(x: f64) -> f64 {
 }
 
 /// Dirichlet kernel `D_K(x) = sin(πKx) / (K sin(πx))`, the transfer function of `K` equally
-/// spaced unit impulses (multiple exposure, NOTES §3). At integers `x = m` it is the limit
+/// spaced unit impulses (multiple exposure, THEORY §2.3). At integers `x = m` it is the limit
 /// `(−1)^{(K−1)m}`. Evaluated as `(−1)^{(K−1)m} sinc(K r) / sinc(r)` with `x = m + r`,
 /// `|r| ≤ 1/2`, which never divides by anything smaller than `2/π`.
 pub fn dirichlet(k: u32, x: f64) -> f64 {
@@ -50,7 +50,7 @@ pub fn fresnel(x: f64) -> (f64, f64) {
 }
 
 /// `∫₀¹ exp(−j π z² s² / 2) ds = (C(z) − j S(z)) / z` for `z ≥ 0`: the transfer function of
-/// uniform acceleration from rest (NOTES §3) with `z = 2√(uL)`. A series is used for `z < 0.25`
+/// uniform acceleration from rest (THEORY §2.3) with `z = 2√(uL)`. A series is used for `z < 0.25`
 /// (the quotient form loses digits there); relative error below 1e-15.
 pub fn fresnel_transfer(z: f64) -> Complex64 {
     let z = z.abs();

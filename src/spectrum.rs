@@ -1,4 +1,4 @@
-//! Numeric transfer functions: the zero-padded real FFT of a [`Psf`] (NOTES §6). Padding past the
+//! Numeric transfer functions: the zero-padded real FFT of a [`Psf`] (THEORY §3.1). Padding past the
 //! PSF's support means the DFT samples the PSF's DTFT exactly (no wrap-around), so the only error
 //! is the FFT's rounding, bounded by [`Spectrum::rounding_bound`].
 

@@ -289,3 +289,54 @@ fn the_readme_module_map_matches_the_tree() {
         "README module map: not listed {missing:?}, listed but absent {stale:?}"
     );
 }
+
+#[test]
+fn every_theory_citation_points_into_docs_theory() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let theory = std::fs::read_to_string(root.join("docs/THEORY.md")).unwrap();
+    let headings: BTreeSet<String> = theory
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .filter_map(|l| l.split_whitespace().find(|w| w.starts_with('§')))
+        .map(|w| w.trim_start_matches('§').to_string())
+        .collect();
+    let mut files: Vec<PathBuf> = sources().into_iter().map(|s| s.path).collect();
+    files.push(root.join("README.md"));
+    for dir in ["src/bin/blurlab", "tests", "analysis"] {
+        for e in std::fs::read_dir(root.join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                files.push(p);
+            }
+        }
+    }
+    let mut bad = vec![];
+    for p in files.into_iter().filter(|p| !p.ends_with("architecture.rs")) {
+        let text = std::fs::read_to_string(&p).unwrap();
+        // Citations may wrap: `THEORY` at a line's end and `§n` on the next doc line.
+        let flat = text.replace("\n//! ", " ").replace("\n/// ", " ");
+        for (i, _) in flat.match_indices('§') {
+            let before = &flat[..i];
+            let section: String = flat[i + '§'.len_utf8()..]
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || *c == '.')
+                .collect();
+            let section = section.trim_end_matches('.').to_string();
+            // A run such as "§2.3 and §4" or "§2–§4" cites THEORY once, at its start.
+            let cited_theory =
+                before.rsplit("THEORY").next().is_some_and(|gap| gap.len() < 40) || before.ends_with('–');
+            if !cited_theory {
+                bad.push(format!("{}: `§{section}` does not cite THEORY", p.display()));
+            } else if !headings.contains(&section) {
+                bad.push(format!(
+                    "{}: THEORY §{section} has no heading in docs/THEORY.md",
+                    p.display()
+                ));
+            }
+        }
+        if text.contains("NOTES") {
+            bad.push(format!("{}: cites NOTES, a file outside the repository", p.display()));
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}

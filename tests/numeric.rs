@@ -1,5 +1,5 @@
 //! Special functions and stable primitives against tabulated values and the hard points of
-//! NOTES §7. Tabulated values: Abramowitz & Stegun tables 7.7 (Fresnel), 9.1 (Bessel), to the
+//! THEORY §2.3. Tabulated values: Abramowitz & Stegun tables 7.7 (Fresnel), 9.1 (Bessel), to the
 //! digits printed there; the tolerance is half a unit in the last tabulated digit.
 
 use blurlab::numeric::*;

@@ -1,5 +1,5 @@
 //! Rasterised PSFs: closed-form cell integrals, energy, non-negativity, shift invariance, the
-//! hard cases of NOTES §7, and convergence under supersampling at the predicted rate.
+//! hard cases of THEORY §2.3, and convergence under supersampling at the predicted rate.
 
 use blurlab::metrics::max_abs_diff;
 use blurlab::psf::spec::Model;

@@ -294,7 +294,7 @@ fn thin_lens_rays_spread_over_the_circle_of_confusion() {
     let lens = s.camera.lens.unwrap();
     let f = r.camera().frame(0.0);
     // A ray from the aperture's rim through pixel (x, y) meets the plane at depth z at a point
-    // whose pinhole image lies the circle-of-confusion radius away from (x, y) (NOTES §5).
+    // whose pinhole image lies the circle-of-confusion radius away from (x, y) (THEORY §4.2).
     for (x, y, z) in [
         (24.0, 18.0, 2.0),
         (5.5, 30.25, 9.0),

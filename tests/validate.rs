@@ -1,4 +1,4 @@
-//! The validation cases all pass, and the pixel-grid transfer function behaves as NOTES §6 says.
+//! The validation cases all pass, and the pixel-grid transfer function behaves as THEORY §3 says.
 
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
@@ -27,7 +27,7 @@ fn every_validation_case_passes() {
 
 #[test]
 fn point_at_a_pixel_centre_has_unit_grid_transfer() {
-    // NOTES §6: p[0] = 1 and Σ_k sinc(u + k) (with the pixel-centre phases) = 1.
+    // THEORY §3.1: p[0] = 1 and Σ_k sinc(u + k) (with the pixel-centre phases) = 1.
     let (p, b) = alias_sum(&Transfer::Delta, [0.5, 0.5], 1.0, 0.3, -0.2, 16).unwrap();
     assert!((p.re - 1.0).abs() < 1e-15 && p.im.abs() < 1e-15 && b == 0.0);
 }

@@ -1,4 +1,4 @@
-//! The time-and-depth buffer (NOTES §1, paper section 4): merges the stationary image with every
+//! The time-and-depth buffer (THEORY §6.4, the paper's section 4): merges the stationary image with every
 //! blurred moving layer, pixel by pixel.
 //!
 //! Per pixel, with the stationary surface at depth `z_s` and moving layer `i` covering the pixel

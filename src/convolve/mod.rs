@@ -2,7 +2,8 @@
 //! bands with a [`Kernel`] (a rasterised PSF on the pixel grid), and a [`planner`] that predicts
 //! each engine's time and error and picks one.
 //!
-//! Definition (a point at pixel `p` spreads to `p + d`): `out(y, x) = Σ k(dy, dx) src(y−dy, x−dx)`,
+//! Definition (the paper's discrete convolution (2-10); a point at pixel `p` spreads to `p + d`):
+//! `out(y, x) = Σ k(dy, dx) src(y−dy, x−dx)`,
 //! where `src` is the image extended past its edges by the [`Boundary`] rule and masked to the
 //! region of interest. Every engine receives the same padded source window (built once by
 //! [`Problem`]) and computes a *valid* convolution of it, so boundary handling and regions of

@@ -1,6 +1,6 @@
 //! Running sums for kernels made of runs of constant weight: a uniform straight motion PSF, at
 //! any angle, is in each row (for shallow lines; each column for steep ones) a run of cells of
-//! equal weight with fractional weights at the two ends (NOTES §3: the cell integrals of a
+//! equal weight with fractional weights at the two ends (THEORY §2.3: the cell integrals of a
 //! segment). Each run costs two prefix-sum lookups and two end terms per output, whatever its
 //! length, so the cost per pixel is `O(runs)`: constant for axis-aligned motion, and the minor
 //! axis extent (not the length) for oblique motion.

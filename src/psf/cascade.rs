@@ -1,4 +1,4 @@
-//! Cascade of PSFs (NOTES §2, figure 5): discrete convolution, so the pixel-grid transfer
+//! Cascade of PSFs (THEORY §1, the paper's figure 5): discrete convolution, so the pixel-grid transfer
 //! functions multiply exactly. Each factor carries its own pixel aperture; rasterise with
 //! `supersample > 1` to approach the continuous cascade (the extra apertures tend to 1 as
 //! `sinc(u/s)`).

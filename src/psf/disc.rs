@@ -1,5 +1,5 @@
-//! Defocus disc (NOTES §5) with exact disc/cell overlap areas, and the between-the-lens shutter's
-//! moving defocused point (NOTES §4): `∫ s(t) Disc_{R c(t)}(x − d(t)) dt / E`.
+//! Defocus disc (THEORY §4.2) with exact disc/cell overlap areas, and the between-the-lens shutter's
+//! moving defocused point (THEORY §4.1): `∫ s(t) Disc_{R c(t)}(x − d(t)) dt / E`.
 
 use super::path::Path;
 use super::raster::{Options, Psf};

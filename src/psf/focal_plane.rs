@@ -1,4 +1,4 @@
-//! The focal-plane shutter as the paper quotes Shack (NOTES §4): transfer function
+//! The focal-plane shutter as the paper quotes Shack (THEORY §4.3, the paper's (3-16)): transfer function
 //! `H(u) = max(0, 1 − |u|/d)` along the slit's travel (x), PSF `d · sinc²(d x)`.
 //!
 //! Units: `d` is the cutoff frequency in cycles per pixel (the paper's "slit width over aperture

@@ -1,4 +1,4 @@
-//! Motion PSFs by integrating time into pixels (NOTES §3): `w[cell] = ∫_{t: x(t) ∈ cell} s(t) dt / E`.
+//! Motion PSFs by integrating time into pixels (THEORY §2.2; the paper's (3-9) is the density it integrates): `w[cell] = ∫_{t: x(t) ∈ cell} s(t) dt / E`.
 //!
 //! The exposure is cut at the shutter's openings, the path's breakpoints and its velocity zeros
 //! (closed form per path kind, so every piece is monotone per axis). Sums of paths have no

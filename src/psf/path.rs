@@ -1,4 +1,4 @@
-//! Image-plane motion paths `p(t)` in pixels over time (NOTES §3), with position, velocity and
+//! Image-plane motion paths `p(t)` in pixels over time (THEORY §2.1; the paper's r'(t), (3-2)), with position, velocity and
 //! the two facts the exact rasteriser needs: where the path stops being smooth (breakpoints) and
 //! a bound on its second derivative per axis (to prove that each axis is monotone on a piece).
 //!

@@ -1,4 +1,4 @@
-//! Shutter transmittance `s(t) ∈ [0, 1]` over the exposure (NOTES §4, paper §3.2).
+//! Shutter transmittance `s(t) ∈ [0, 1]` over the exposure (THEORY §4.1, the paper's section 3.2).
 //!
 //! Every shutter compiles to pieces on which `s` is a polynomial of degree ≤ 2 (box, trapezoid,
 //! multiple exposure and tabulated curves are piecewise linear; the between-the-lens shutter's

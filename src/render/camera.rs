@@ -173,7 +173,7 @@ impl<'a> Projector<'a> {
         ])
     }
 
-    /// Object `i`'s image path `r'(t)`: its reference point projected through the (moving) camera
+    /// Object `i`'s image path `r'(t)` (the paper's (3-3), THEORY §5.1): its reference point projected through the (moving) camera
     /// at `steps + 1` evenly spaced times over the exposure, as `(t, x, y)`; and its space-variance figure: the largest
     /// distance in pixels between an outline point's image displacement and the reference
     /// point's (both measured from the scene's instant). `None` for unbounded shapes or points

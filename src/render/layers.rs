@@ -32,7 +32,7 @@ pub struct Layer {
 
 /// Groups samples into the stationary layer (what the scene without its moving objects shows:
 /// stationary samples, hidden samples, and the light moving objects' shadows removed) and one
-/// layer per moving object (the samples whose path reaches it first), NOTES §1. Coverage and
+/// layer per moving object (the samples whose path reaches it first), THEORY §6.1. Coverage and
 /// depth come from primary samples only (an opaque sample, or a direct hidden one for the
 /// stationary layer): exactly one per sub-pixel sample, so the stationary layer covers every
 /// pixel once. Samples of an object seen indirectly go to its layer's `gain` bands, the stationary

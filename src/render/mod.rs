@@ -1,4 +1,4 @@
-//! Stage 1: a Whitted ray tracer (NOTES §1): recursive reflection and refraction to a depth
+//! Stage 1: a Whitted ray tracer (THEORY §5.2; the paper's (4-1)): recursive reflection and refraction to a depth
 //! limit, hard shadows, ambient + diffuse + Phong specular, and per-pixel stratified
 //! supersampling with a box pixel filter (the pixel footprint the PSF engine assumes).
 //!

@@ -1,4 +1,4 @@
-//! The stage-1/stage-2 interface (NOTES §1): the typed samples of every pixel's shading tree, and
+//! The stage-1/stage-2 interface (THEORY §5.2, §6.1): the typed samples of every pixel's shading tree, and
 //! the layers built from them (the stationary layer, and one per moving object).
 //!
 //! Sample kinds: `opaque` (the local shading — ambient, diffuse, specular — of the surface a

@@ -25,13 +25,13 @@ pub struct Camera {
     #[serde(default = "default_samples")]
     pub samples: u32,
     /// Thin lens: the distribution-ray-traced reference samples its aperture, and stage 2 adds
-    /// the matching defocus disc (NOTES §5). Instantaneous images are pinhole images.
+    /// the matching defocus disc (THEORY §4.2). Instantaneous images are pinhole images.
     pub lens: Option<Lens>,
     /// Rigid motion of the camera over the exposure (position and orientation), as for objects.
     pub motion: Option<Motion>,
 }
 
-/// A thin lens (NOTES §5). The field of view fixes the film's size; the lens fixes the blur.
+/// A thin lens (THEORY §4.2). The field of view fixes the film's size; the lens fixes the blur.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct Lens {
@@ -50,7 +50,7 @@ impl Lens {
     }
 
     /// Radius in pixels of the circle of confusion of a point at depth `z`, for a film of
-    /// `height` pixels spanning vertical field of view `fov` degrees: NOTES §5's diameter
+    /// `height` pixels spanning vertical field of view `fov` degrees: THEORY §4.2's diameter
     /// `(F/N)·|z − z_f|/z · F/(z_f − F)` over the pixel pitch `2 v tan(fov/2) / height` with the
     /// image distance `v = F z_f / (z_f − F)`, which simplifies to
     /// `(F/N)·|z − z_f| / z · height / (2 z_f tan(fov/2))`.

@@ -192,7 +192,7 @@ impl Shape {
     }
 }
 
-/// Whitted's material terms (NOTES §1): `I = Ia + Id + Is + Ir + It`.
+/// Whitted's material terms (THEORY §5.2; the paper's (4-1)): `I = Ia + Id + Is + Ir + It`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {

@@ -1,4 +1,4 @@
-//! The pixel-grid transfer function (NOTES §6): what the DTFT of a *rasterised* PSF must equal.
+//! The pixel-grid transfer function (THEORY §3): what the DTFT of a *rasterised* PSF must equal.
 //!
 //! Two independent ways to compute it, both against the analytic model and never against the
 //! rasteriser's code:

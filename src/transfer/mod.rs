@@ -1,5 +1,5 @@
-//! Analytic transfer functions `H(u, v)` of the continuous PSFs (NOTES §3 to §5), frequencies in
-//! cycles per pixel, phase relative to displacement zero, and the pixel-grid version (NOTES §6)
+//! Analytic transfer functions `H(u, v)` of the continuous PSFs (THEORY §2.3 and §4; the paper's (3-14) for uniform motion, (3-16) for the focal plane), frequencies in
+//! cycles per pixel, phase relative to displacement zero, and the pixel-grid version (THEORY §3)
 //! in [`grid`].
 
 pub mod dtft;
@@ -17,7 +17,7 @@ use std::f64::consts::PI;
 pub enum Transfer {
     /// `H = 1` (no blur).
     Delta,
-    /// Box shutter, uniform motion from 0 to `a` (px): `sinc(ξ) e^{−jπξ}`, `ξ = u aₓ + v a_y` (3-15).
+    /// Box shutter, uniform motion from 0 to `a` (px): `sinc(ξ) e^{−jπξ}`, `ξ = u aₓ + v a_y`: the paper's (3-14) (its PSF is (3-15)).
     Uniform {
         /// Displacement over the exposure, px.
         a: [f64; 2],
@@ -59,7 +59,7 @@ pub enum Transfer {
         /// Radius, px.
         radius: f64,
     },
-    /// Focal-plane shutter triangle `max(0, 1 − |u|/d)` (NOTES §4), `d` in cycles per pixel.
+    /// Focal-plane shutter triangle `max(0, 1 − |u|/d)` (THEORY §4.3, the paper's (3-16)), `d` in cycles per pixel.
     FocalPlane {
         /// Cutoff `d`.
         cutoff: f64,
@@ -140,7 +140,7 @@ pub struct Envelope {
 }
 
 /// `sup_{x ≥ 2} √x |J1(x)| ≤ √(2 (J1(2)² + Y1(2)²))`, since `x (J1² + Y1²)` decreases for order
-/// `> 1/2` (Watson §13.74); so `|jinc(x)| ≤ C x^{−3/2}` for `x ≥ 2` with `C` twice that.
+/// `> 1/2` (Watson, *A Treatise on the Theory of Bessel Functions*, section 13.74); so `|jinc(x)| ≤ C x^{−3/2}` for `x ≥ 2` with `C` twice that.
 fn jinc_constant() -> f64 {
     let (j, y) = (bessel_j1(2.0), bessel_y1(2.0));
     2.0 * (2.0 * (j * j + y * y)).sqrt()
