@@ -3,7 +3,7 @@
 //! sums with large kernels on large images would take minutes). Filter with e.g.
 //! `cargo bench --bench convolve -- 'running/uniform'`.
 
-use blurlab::convolve::planner::{plan, Costs, KernelFacts, Shape};
+use blurlab::convolve::planner::Costs;
 use blurlab::convolve::{Boundary, Kernel, Problem};
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
@@ -17,7 +17,9 @@ fn kernel(spec: &str) -> Kernel {
 
 fn bench(c: &mut Criterion) {
     blurlab::convolve::planner::keep_freed_memory();
-    let costs = Costs::load_or_default();
+    // The shipped constants (benches, like the library, read no calibration file): they only
+    // decide which engines are worth timing.
+    let costs = Costs::default();
     let families = [
         ("uniform", "uniform:length={}"),
         ("curved", "accel:length={},angle=25"),
@@ -37,15 +39,7 @@ fn bench(c: &mut Criterion) {
                     };
                     let k = kernel(&pattern.replace("{}", &param.to_string()));
                     let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None).unwrap();
-                    let est = plan(
-                        Shape {
-                            out: (p.out.w, p.out.h),
-                            bands,
-                        },
-                        &KernelFacts::of(&k),
-                        f64::INFINITY,
-                        &costs,
-                    );
+                    let est = blurlab::convolve::plan_for(&p, f64::INFINITY, &costs);
                     let mut g = c.benchmark_group(format!("{family}/{size}²/{bands}b"));
                     g.sample_size(10)
                         .warm_up_time(Duration::from_millis(200))

@@ -1,5 +1,5 @@
 //! Stage 2, the motion-blur processor (THEORY §6, the paper's figure 6): stage 1's layers,
-//! each moving layer blurred with its own PSF, merged by the time-and-depth buffer ([`merge`]).
+//! each moving layer blurred with its own PSF, merged by the time-and-depth buffer ([`merge()`]).
 //!
 //! Per moving object the PSF is the motion PSF of its image path `r'(t)` (its reference point
 //! projected through the moving camera at [`Settings::path_steps`] times, joined piecewise
@@ -9,9 +9,9 @@
 //! convolved together through the planner on the layer's region of interest only. A moving
 //! camera or a thin lens blurs the stationary layer too, by regions ([`regions`]).
 //!
-//! Inside the folder: [`overscan`] (how much border stage 1 renders) → [`regions`] (which
+//! Inside the folder: [`overscan`](mod@overscan) (how much border stage 1 renders) → [`regions`] (which
 //! rectangles of a layer get which path and circle of confusion) → [`layer`] (kernels, the
-//! window, the convolutions) → [`merge`] (the time-and-depth buffer and the depth-of-field
+//! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
 //! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer.
 
 pub mod layer;
@@ -42,12 +42,12 @@ pub struct Processed {
     pub merged: Merged,
     /// Per layer, how it was blurred.
     pub reports: Vec<LayerReport>,
-    /// Pixels rendered around the frame (see [`overscan`]).
+    /// Pixels rendered around the frame (see [`overscan()`]).
     pub margin: usize,
 }
 
 /// Stage 2 on stage 1's output: `first` must come from a renderer of `scene` with the margin
-/// [`overscan`] asks for (`Renderer::with_margin(scene, overscan(scene, settings)?)`).
+/// [`overscan()`] asks for (`Renderer::with_margin(scene, overscan(scene, settings)?)`).
 pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<Processed> {
     positive("tolerance", settings.tolerance)?;
     positive("max-variance", settings.max_variance)?;

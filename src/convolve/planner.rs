@@ -12,7 +12,7 @@
 //! rank-1 residual; running `4 ε` per run plus the interior-weight deviation; FFT, f32 FFT and
 //! overlap-add the one derived FFT bound, [`crate::spectrum::fft_convolution_bound`] (THEORY
 //! §7.2), from the source's and the kernel's norms. Each engine states its own model in
-//! [`super::Engine::estimate`].
+//! [`crate::convolve::Engine::estimate`].
 
 pub use super::model::{gamma, nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
 

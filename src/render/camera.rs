@@ -148,7 +148,7 @@ impl<'a> Projector<'a> {
     }
 
     /// Image position `(x, y)` in pixels of world point `p` at the instant (`None` behind the
-    /// camera): the inverse of [`Renderer::camera_ray`].
+    /// camera): the inverse of [`Projector::camera_ray`].
     pub fn project(&self, p: V3) -> Option<[f64; 2]> {
         self.project_from(&self.frame(self.instant), p)
     }

@@ -26,7 +26,7 @@ pub struct Layer {
     pub gain: [Array2<f64>; 3],
     /// Stationary light the object takes away: what a mirror showed where the object's
     /// reflection now is, and the light its shadows remove. Blurred like `gain` and subtracted
-    /// after the merge (see [`crate::composite`]). Zero for the stationary layer.
+    /// after the merge (see `blur::merge`). Zero for the stationary layer.
     pub loss: [Array2<f64>; 3],
 }
 

@@ -346,7 +346,7 @@ fn planner_against_fastest(out: &Path, costs: &Costs, md: &mut String) -> R<()> 
             for spec in kernels {
                 let k = kernel(spec)?;
                 let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None)?;
-                let plan = predictions(&p, TOLERANCE, &costs);
+                let plan = predictions(&p, TOLERANCE, costs);
                 let best_pred = plan
                     .estimates
                     .iter()
@@ -430,7 +430,7 @@ fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
         let k = kernel(spec)?;
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
         let reference = EngineKind::DIRECT.engine().run(&p)?;
-        let plan = predictions(&p, f64::INFINITY, &costs);
+        let plan = predictions(&p, f64::INFINITY, costs);
         for (i, est) in plan.estimates.iter().enumerate() {
             if !est.supported {
                 continue;

@@ -151,9 +151,9 @@ fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Res
         log_y: true,
     };
     let mut closed = String::new();
-    if let Some(exact) = crate::report::closed_form::disc_exposure(&s, s.camera.samples as usize) {
+    if let Some(exact) = crate::report::closed_form::disc_exposure(s, s.camera.samples as usize) {
         let ex = [exact.clone(), exact.clone(), exact];
-        let e_truth = rmse(&truth, &ex);
+        let e_truth = rmse(truth, &ex);
         let e_p = rmse(&p.merged.rgb, &ex);
         closed = format!(
             "Against the closed form: paper's method {e_p:.5}, high-sample reference {e_truth:.5} (its own error).\n\n"
@@ -168,8 +168,8 @@ fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Res
     crate::io::write_atomic(&out.join(format!("speed-vs-error/{name}.png")), &chart.png(800, 500)?)?;
     let mut rows = String::new();
     for (label, mask) in &m.regions {
-        let (e, count) = masked_rmse(&p.merged.rgb, &truth, mask);
-        let (e0, _) = masked_rmse(&p.instantaneous, &truth, mask);
+        let (e, count) = masked_rmse(&p.merged.rgb, truth, mask);
+        let (e0, _) = masked_rmse(&p.instantaneous, truth, mask);
         let _ = writeln!(rows, "| {label} | {count} | {e:.5} | {e0:.5} |");
     }
     let _ = write!(

@@ -123,7 +123,7 @@ pub enum Shape {
         file: String,
         /// Uniform scale applied to the file's coordinates (> 0, default 1).
         scale: Option<f64>,
-        /// The loaded mesh with its BVH (filled in by [`Scene::load_assets`]).
+        /// The loaded mesh with its BVH (filled in by [`super::Scene::load_assets`]).
         #[serde(skip)]
         mesh: Option<Arc<Mesh>>,
     },
@@ -218,7 +218,7 @@ pub struct Material {
     /// file) or `builtin:dice`; it multiplies `colour` (set `colour = [1, 1, 1]` for the image
     /// as it is).
     pub texture: Option<String>,
-    /// The loaded texture (filled in by [`Scene::load_assets`]).
+    /// The loaded texture (filled in by [`super::Scene::load_assets`]).
     #[serde(skip)]
     pub loaded: Option<Arc<Texture>>,
 }
