@@ -389,10 +389,10 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
         (good.replace("direct = 1.0e-10", "direct = \"fast\""), "direct"),
     ];
     let out = dir.join("out.png");
-    for (text, key) in cases {
-        let file = dir.join("calibration.toml");
-        std::fs::write(&file, &text).unwrap();
-        let o = common::blurlab_command()
+    let file = dir.join("calibration.toml");
+    let blur_with = |text: &str| {
+        std::fs::write(&file, text).unwrap();
+        common::blurlab_command()
             .env("BLURLAB_CALIBRATION", &file)
             .args([
                 "blur",
@@ -403,25 +403,16 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
                 out.to_str().unwrap(),
             ])
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    for (text, key) in cases {
+        let o = blur_with(&text);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{key}: {err}");
         assert!(err.contains(key), "{key}: {err}");
         assert!(!out.exists(), "{key}: output written");
     }
     // The same file, valid, is used.
-    std::fs::write(dir.join("calibration.toml"), good).unwrap();
-    let o = common::blurlab_command()
-        .env("BLURLAB_CALIBRATION", dir.join("calibration.toml"))
-        .args([
-            "blur",
-            chart.to_str().unwrap(),
-            "--motion",
-            "uniform:length=4",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = blur_with(good);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }

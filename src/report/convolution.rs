@@ -8,7 +8,7 @@
 //! or as part of `blurlab report`.
 
 use crate::convolve::planner::{self, Costs};
-use crate::convolve::{Boundary, EngineKind, Kernel, Problem};
+use crate::convolve::{Boundary, EngineKind, Kernel, Problem, ENGINES};
 use crate::metrics::max_abs_diff;
 use crate::plot::{palette, LineChart, Series};
 use crate::psf::spec::Model;
@@ -130,6 +130,16 @@ fn engine_series(pts: &[Vec<(f64, f64)>], dots: bool) -> Vec<Series> {
 
 const TOLERANCE: f64 = 5e-6;
 
+/// A Markdown table header: `first`, then one column per engine.
+fn engine_table_header(first: &str) -> String {
+    let names: Vec<&str> = EngineKind::all().iter().map(|e| e.name()).collect();
+    format!(
+        "| {first} | {} |\n|---|{}\n",
+        names.join(" | "),
+        "---|".repeat(names.len())
+    )
+}
+
 /// Writes `convolution.md` and its charts into `out`.
 pub fn report(out: &Path) -> R<()> {
     let threads = rayon::current_num_threads();
@@ -178,16 +188,8 @@ fn crossovers(out: &Path, costs: &Costs, md: &mut String) -> R<Option<(f64, f64)
     let _ = writeln!(md, "## Time against PSF length (1024², 1 band)\n");
     let mut running_ratio = None;
     for (fi, (name, pattern, lengths)) in families.iter().enumerate() {
-        let mut table = format!(
-            "| length (px) | {} |\n|---|{}\n",
-            EngineKind::all()
-                .iter()
-                .map(|e| e.name())
-                .collect::<Vec<_>>()
-                .join(" | "),
-            "---|".repeat(7)
-        );
-        let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
+        let mut table = engine_table_header("length (px)");
+        let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; ENGINES.len()];
         for &len in lengths {
             let spec = pattern.replace("{}", &format!("{}", if fi == 2 { len / 2.0 } else { len }));
             let k = kernel(&spec)?;
@@ -279,16 +281,8 @@ fn size_growth(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     // 2. Time against image size.
     let _ = writeln!(md, "## Time against image size (uniform motion 32 px at 30°, 1 band)\n");
     let k = kernel("uniform:length=32,angle=30")?;
-    let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
-    let mut table = format!(
-        "| size | {} |\n|---|{}\n",
-        EngineKind::all()
-            .iter()
-            .map(|e| e.name())
-            .collect::<Vec<_>>()
-            .join(" | "),
-        "---|".repeat(7)
-    );
+    let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; ENGINES.len()];
+    let mut table = engine_table_header("size");
     for size in [256usize, 512, 1024, 2048, 4096] {
         let im = image(size, size, 3);
         let p = Problem::new(std::slice::from_ref(&im), k.clone(), Boundary::Zero, None)?;
@@ -425,7 +419,7 @@ fn planner_against_fastest(out: &Path, costs: &Costs, md: &mut String) -> R<()> 
 fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     let img = image(1024, 1024, 1);
     let _ = writeln!(md, "\n## Speed against error (1024², 1 band)\n\nError: max |engine − direct f64| relative to the peak; the planner's predicted error bound beside it.\n\n| PSF | engine | time | measured error | predicted bound |\n|---|---|---|---|---|");
-    let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; 7];
+    let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; ENGINES.len()];
     for spec in ["disc:radius=8", "uniform:length=64,angle=30", "uniform:length=256"] {
         let k = kernel(spec)?;
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;

@@ -27,6 +27,8 @@ struct Measured {
     truth: Vec<Array2<f64>>,
     paper: Processed,
     t_paper: f64,
+    /// Fastest and slowest of the paper's runs.
+    t_range: (f64, f64),
     e_paper: f64,
     drt: Vec<(f64, f64, u32)>,
     regions: [(&'static str, Array2<bool>); 4],
@@ -41,9 +43,17 @@ fn measure(name: &str, width: u32, high: u32, settings: &Settings) -> crate::Res
     let r = Renderer::new(&s);
     eprintln!("{name}: high-sample reference…");
     let truth = r.render_reference(high, 1_000_003)?;
-    let t = Instant::now();
-    let p = stages(&s, settings)?;
-    let t_paper = t.elapsed().as_secs_f64();
+    // The paper's method is fast enough to time PAPER_RUNS times: the median, and the range.
+    let mut times = Vec::with_capacity(PAPER_RUNS);
+    let mut p = None;
+    for _ in 0..PAPER_RUNS {
+        let t = Instant::now();
+        p = Some(stages(&s, settings)?);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let p = p.expect("at least one run");
+    times.sort_by(f64::total_cmp);
+    let (t_paper, t_range) = (times[PAPER_RUNS / 2], (times[0], times[PAPER_RUNS - 1]));
     let e_paper = rmse(&p.merged.rgb, &truth);
     let mut drt = vec![];
     let mut n = 1u32;
@@ -70,6 +80,7 @@ fn measure(name: &str, width: u32, high: u32, settings: &Settings) -> crate::Res
     Ok(Measured {
         truth,
         t_paper,
+        t_range,
         e_paper,
         drt,
         regions: [
@@ -175,16 +186,21 @@ fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Res
     let _ = write!(
         details,
         "## {name}\n\n![](speed-vs-error/{name}.png)\n\n{closed}| N | DRT time | DRT RMSE |\n|---|---|---|\n{}\n\
-         Paper's method: {t_paper:.3} s, RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
+         Paper's method: {t_paper:.3} s (median of {PAPER_RUNS} runs, {:.3}–{:.3} s), RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
          error beside it):\n\n| region | pixels | paper's RMSE | instantaneous RMSE |\n|---|---|---|---|\n{rows}\n",
         drt.iter()
             .map(|d| format!("| {} | {:.3} s | {:.5} |", d.2, d.0, d.1))
             .collect::<Vec<_>>()
             .join("\n"),
+        m.t_range.0,
+        m.t_range.1,
     );
     eprintln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
     Ok(details)
 }
+
+/// Runs of the paper's method per scene (its time is their median).
+const PAPER_RUNS: usize = 5;
 
 /// Log-log interpolation of the DRT time at which its RMSE reaches `target`.
 fn time_at_error(points: &[(f64, f64, u32)], target: f64) -> Option<(f64, f64)> {
@@ -218,7 +234,7 @@ pub fn run(out: &Path, width: u32, high: u32, costs: &Costs) -> crate::Result<()
     })?;
     let mut md = format!(
         "# Speed against error\n\nRegenerate with `cargo run --release --bin speed-vs-error` \
-         (this run: {width} px wide, high-sample reference N = {high}, {} threads). Wall times are one run \
+         (this run: {width} px wide, high-sample reference N = {high}, {} threads). The paper's time is the median of 5 runs; DRT times are one run \
          each on a shared machine (±30 %). Error: RMSE in linear light against the high-sample reference \
          (`disc`: also against its closed form). DRT = distribution ray tracing in time with N stratified \
          samples per pixel.\n\n",

@@ -1,13 +1,14 @@
 //! One function per subcommand (except the scene commands, in `render.rs`): parse what the
 //! arguments say, call the library, write the files, print one line per file.
 
-use crate::args::{extension, motion_angle, EngineChoice, RasterArgs};
+use crate::args::{extension, motion_angle, parse_engine, EngineChoice, RasterArgs};
 use crate::calibration;
 use blurlab::convolve::{blur_picture, Boundary, Kernel};
 use blurlab::error::{finite, positive, Error, Result};
 use blurlab::io;
 use blurlab::psf::{self, Model};
 use blurlab::report::{demo as demo_report, validate as validation};
+use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -120,26 +121,36 @@ pub fn mtf(
 }
 
 /// The arguments of `blurlab blur`.
+#[derive(Args)]
 pub struct BlurArgs {
     /// Input image.
     pub input: PathBuf,
-    /// Motion path spec.
+    /// Motion path spec (see `blurlab specs`).
+    #[arg(long)]
     pub motion: String,
-    /// Shutter spec.
+    /// Shutter spec (default box over [0, 1]).
+    #[arg(long)]
     pub shutter: Option<String>,
-    /// Engine (or the planner's choice).
+    /// Convolution engine: auto, direct, sparse, separable, running, fft, fft32 or overlap-add.
+    #[arg(long, default_value = "auto", value_parser = parse_engine)]
     pub engine: EngineChoice,
-    /// Error tolerance relative to the peak.
+    /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
+    /// predicted to meet it; default: below half a 16-bit step).
+    #[arg(long, default_value_t = 5e-6)]
     pub tolerance: f64,
-    /// Boundary rule.
+    /// What lies past the image's edges.
+    #[arg(long, value_enum, default_value_t = Boundary::Zero)]
     pub boundary: Boundary,
-    /// Output image.
+    /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
+    #[arg(long)]
     pub out: PathBuf,
-    /// Folder for figure 4's panels.
+    /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
+    #[arg(long)]
     pub spectra: Option<PathBuf>,
-    /// Print the planner's predictions.
+    /// Print every engine's predicted time and error and why the winner won.
+    #[arg(long)]
     pub explain: bool,
-    /// Rasterisation options.
+    #[command(flatten)]
     pub raster: RasterArgs,
 }
 

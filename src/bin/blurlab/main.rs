@@ -8,9 +8,10 @@ mod calibration;
 mod commands;
 mod render;
 
-use args::{parse_engine, EngineChoice, RasterArgs};
-use blurlab::convolve::Boundary;
+use args::RasterArgs;
 use clap::{Parser, Subcommand};
+use commands::BlurArgs;
+use render::RenderArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -82,37 +83,7 @@ enum Command {
         raster: RasterArgs,
     },
     /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
-    Blur {
-        /// Input image.
-        input: PathBuf,
-        /// Motion path spec (see `blurlab specs`).
-        #[arg(long)]
-        motion: String,
-        /// Shutter spec (default box over [0, 1]).
-        #[arg(long)]
-        shutter: Option<String>,
-        /// Convolution engine: auto, direct, sparse, separable, running, fft, fft32 or overlap-add.
-        #[arg(long, default_value = "auto", value_parser = parse_engine)]
-        engine: EngineChoice,
-        /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
-        /// predicted to meet it; default: below half a 16-bit step).
-        #[arg(long, default_value_t = 5e-6)]
-        tolerance: f64,
-        /// What lies past the image's edges.
-        #[arg(long, value_enum, default_value_t = Boundary::Zero)]
-        boundary: Boundary,
-        /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
-        #[arg(long)]
-        out: PathBuf,
-        /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
-        #[arg(long)]
-        spectra: Option<PathBuf>,
-        /// Print every engine's predicted time and error and why the winner won.
-        #[arg(long)]
-        explain: bool,
-        #[command(flatten)]
-        raster: RasterArgs,
-    },
+    Blur(BlurArgs),
     /// Measure the convolution cost model's constants on this machine and store them.
     Calibrate {
         /// Where to store them (default: $BLURLAB_CALIBRATION, else ~/.config/blurlab/calibration.toml).
@@ -124,37 +95,7 @@ enum Command {
     /// reference, an error map and RMSE/PSNR; PNGs (sRGB), `render.exr` (linear, multi-layer,
     /// with the time band and depth) and `summary.json`. With `--out FILE.png|.exr`, only the
     /// instantaneous image (and `<stem>-reference.<ext>`).
-    Render {
-        /// Scene file (TOML) or built-in scene name (`blurlab scenes`).
-        scene: PathBuf,
-        /// Output folder, or a single .png/.exr image.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Time samples per sub-pixel sample for the reference image (1..=4096).
-        #[arg(long)]
-        reference: Option<u32>,
-        /// Seed of the reference's time jitter.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
-        #[arg(long)]
-        samples: Option<PathBuf>,
-        /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and
-        /// `object-<id>`, channels R, G, B, coverage and Z (depth).
-        #[arg(long)]
-        layers: Option<PathBuf>,
-        /// Largest accepted image width or height (pixels).
-        #[arg(long, default_value_t = blurlab::scene::MAX_RESOLUTION)]
-        max_resolution: u32,
-        /// Largest space-variance figure (pixels) for one PSF per object; past it, the object is
-        /// blurred piecewise with regional PSFs.
-        #[arg(long, default_value_t = 0.5)]
-        max_variance: f64,
-        /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
-        /// object's PSF (THEORY §4.3).
-        #[arg(long, value_name = "D")]
-        focal_plane: Option<f64>,
-    },
+    Render(RenderArgs),
     /// List the built-in scenes; with --write DIR also write them as TOML files.
     Scenes {
         /// Folder to write `<name>.toml` into.
@@ -220,51 +161,9 @@ fn main() -> ExitCode {
             points,
             raster,
         } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
-        Command::Blur {
-            input,
-            motion,
-            shutter,
-            engine,
-            tolerance,
-            boundary,
-            out,
-            spectra,
-            explain,
-            raster,
-        } => commands::blur(&commands::BlurArgs {
-            input,
-            motion,
-            shutter,
-            engine,
-            tolerance,
-            boundary,
-            out,
-            spectra,
-            explain,
-            raster,
-        }),
+        Command::Blur(a) => commands::blur(&a),
         Command::Calibrate { out } => commands::calibrate(out),
-        Command::Render {
-            scene,
-            out,
-            reference,
-            seed,
-            samples,
-            layers,
-            max_resolution,
-            max_variance,
-            focal_plane,
-        } => render::render(&render::RenderArgs {
-            scene,
-            out,
-            reference,
-            seed,
-            samples,
-            layers,
-            max_resolution,
-            max_variance,
-            focal_plane,
-        }),
+        Command::Render(a) => render::render(&a),
         Command::Scenes { write } => render::scenes(write.as_deref()),
         Command::Paths { scene, steps } => render::paths(&scene, steps),
         Command::Chart { out, size, bits } => commands::chart(&out, size, bits),

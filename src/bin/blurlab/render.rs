@@ -8,28 +8,41 @@ use blurlab::io;
 use blurlab::pipeline::{self, Summary};
 use blurlab::render::{layers as build_layers, layers_exr, to_csv, Projector, Renderer};
 use blurlab::scene::{Limits, Scene, BUILTIN};
+use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// The arguments of `blurlab render`.
+#[derive(Args)]
 pub struct RenderArgs {
-    /// Scene file or built-in name.
+    /// Scene file (TOML) or built-in scene name (`blurlab scenes`).
     pub scene: PathBuf,
-    /// Output folder, or one `.png`/`.exr` image.
+    /// Output folder, or a single .png/.exr image.
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Reference time samples.
+    /// Time samples per sub-pixel sample for the reference image (1..=4096).
+    #[arg(long)]
     pub reference: Option<u32>,
-    /// Reference seed.
+    /// Seed of the reference's time jitter.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Typed samples CSV (image mode).
+    /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
+    #[arg(long)]
     pub samples: Option<PathBuf>,
-    /// Layers EXR (image mode).
+    /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and
+    /// `object-<id>`, channels R, G, B, coverage and Z (depth).
+    #[arg(long)]
     pub layers: Option<PathBuf>,
-    /// Resolution cap.
+    /// Largest accepted image width or height (pixels).
+    #[arg(long, default_value_t = blurlab::scene::MAX_RESOLUTION)]
     pub max_resolution: u32,
-    /// Space-variance tolerance, pixels.
+    /// Largest space-variance figure (pixels) for one PSF per object; past it, the object is
+    /// blurred piecewise with regional PSFs.
+    #[arg(long, default_value_t = 0.5)]
     pub max_variance: f64,
-    /// Focal-plane shutter cut-off, cycles per pixel.
+    /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
+    /// object's PSF (THEORY §4.3).
+    #[arg(long, value_name = "D")]
     pub focal_plane: Option<f64>,
 }
 
