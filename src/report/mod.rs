@@ -141,14 +141,24 @@ fn write_index(out: &Path, status: &[(&str, String)]) -> Result<()> {
     Ok(())
 }
 
-/// The checkout's commit (`git describe --always --dirty`), or `unknown` outside a checkout.
+/// The checkout's commit, with `-dirty` when files outside `reports/` (the outputs themselves)
+/// differ from it; `unknown` outside a checkout.
 fn source_version() -> String {
-    std::process::Command::new("git")
-        .args(["describe", "--always", "--dirty", "--abbrev=7"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+    };
+    let Some(head) = git(&["rev-parse", "--short=7", "HEAD"]).filter(|o| o.status.success()) else {
+        return "unknown".into();
+    };
+    let head = String::from_utf8_lossy(&head.stdout).trim().to_string();
+    let clean = git(&["diff", "--quiet", "HEAD", "--", ".", ":(exclude)reports"]).is_some_and(|o| o.status.success());
+    if clean {
+        head
+    } else {
+        format!("{head}-dirty")
+    }
 }
