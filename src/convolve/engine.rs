@@ -9,7 +9,8 @@ use ndarray::Array2;
 
 /// A convolution engine: computes, for every band, the valid convolution of `padded` with the
 /// kernel (an `out.h × out.w` window), and predicts its own time and error, so the planner needs
-/// nothing engine-specific. Adding an engine is its file and one line in [`super::ENGINES`].
+/// nothing engine-specific. Adding an engine is its file (with its
+/// `mod` line) and one line in [`super::ENGINES`]; the planner does not change.
 pub trait Engine: Send + Sync {
     /// Short name, as used on the command line.
     fn name(&self) -> &'static str;

@@ -8,7 +8,8 @@
 //! region of interest. Every engine receives the same padded source window (built once by
 //! [`Problem`]) and computes a *valid* convolution of it, so boundary handling and regions of
 //! interest cannot differ between engines. Each engine predicts its own time and error
-//! ([`Engine::estimate`]); adding an engine is one file and one line in [`ENGINES`].
+//! ([`Engine::estimate`]); adding an engine is one file (with its
+//! `mod` line) and one line in [`ENGINES`].
 
 mod direct;
 mod engine;
