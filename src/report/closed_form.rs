@@ -1,5 +1,9 @@
 //! Closed-form exposures, for the scenes that have one: the yardsticks the paper's method and the
 //! reference are checked against.
+//!
+//! Why a test oracle lives in the library: the speed-against-error report measures both methods
+//! against it too, and tests reach it from here, so one closed form serves both. It shares only
+//! the camera's projection with what it checks (`render::Projector`), never the tracer or stage 2.
 
 use crate::geometry::norm;
 use crate::psf::ShutterSpec;
