@@ -48,9 +48,15 @@ pub fn npy_bytes(values: &Array2<f64>) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
-/// An array as CSV (one row per line, full precision).
-pub fn csv_bytes(values: &Array2<f64>) -> Vec<u8> {
+/// An array as CSV: `comments` first, each as a `# ` line (numpy's `loadtxt` skips them;
+/// pandas with `comment="#"`), then one row per line at full precision.
+pub fn csv_bytes(values: &Array2<f64>, comments: &[String]) -> Vec<u8> {
     let mut s = String::new();
+    for c in comments {
+        s.push_str("# ");
+        s.push_str(c);
+        s.push('\n');
+    }
     for row in values.outer_iter() {
         let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
         s.push_str(&line.join(","));

@@ -1,8 +1,10 @@
-//! Progress bars on stderr (indicatif) for long jobs: off in the library unless the program
-//! turns them on ([`enable`]; the CLI does), and shown only once a job has run for a second, so
-//! quick jobs and tests print nothing.
+//! Progress on stderr for long jobs: off in the library unless the program turns it on
+//! ([`enable`]; the CLI does), and shown only once a job has run for a second, so quick jobs and
+//! tests print nothing. On a terminal it is a bar (indicatif); otherwise (a log file, CI) it is
+//! one line per tenth of the job, so a long command is never silent.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
@@ -17,6 +19,13 @@ pub struct Bar {
     bar: indicatif::ProgressBar,
     start: Instant,
     shown: AtomicBool,
+    /// Print lines instead of drawing (stderr is not a terminal).
+    lines: bool,
+    label: String,
+    len: u64,
+    done: AtomicU64,
+    /// Tenths of the job already reported as lines.
+    reported: AtomicU64,
 }
 
 /// Delay before a bar appears.
@@ -36,17 +45,51 @@ impl Bar {
             bar,
             start: Instant::now(),
             shown: AtomicBool::new(!ENABLED.load(Ordering::Relaxed)),
+            lines: !std::io::stderr().is_terminal(),
+            label: label.to_string(),
+            len: len.max(1),
+            done: AtomicU64::new(0),
+            reported: AtomicU64::new(0),
         }
     }
 
     /// Advances by `n` steps; past [`DELAY`] the bar starts drawing on stderr.
     pub fn inc(&self, n: u64) {
+        if self.lines {
+            self.line(n);
+            return;
+        }
         self.bar.inc(n);
         if !self.shown.load(Ordering::Relaxed)
             && self.start.elapsed() > DELAY
             && !self.shown.swap(true, Ordering::Relaxed)
         {
             self.bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+    }
+}
+
+impl Bar {
+    /// Without a terminal: once past [`DELAY`], one line each time the job passes a tenth.
+    fn line(&self, n: u64) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        let tenth = (10 * done / self.len).min(10);
+        let enabled = ENABLED.load(Ordering::Relaxed);
+        if !enabled || self.start.elapsed() <= DELAY {
+            return;
+        }
+        let before = self.reported.fetch_max(tenth, Ordering::Relaxed);
+        if tenth > before {
+            // Progress is best effort: a closed stderr is not an error of the job.
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "{}: {done}/{} ({} %) after {:.1} s",
+                self.label,
+                self.len,
+                100 * done.min(self.len) / self.len,
+                self.start.elapsed().as_secs_f64()
+            );
         }
     }
 }

@@ -100,6 +100,9 @@ fn psf_writes_npy_with_sidecar_png_and_csv() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("p.json")).unwrap()).unwrap();
     assert!((json["sum"].as_f64().unwrap() - 1.0).abs() < 1e-12);
     assert_eq!(json["model"]["motion"]["kind"], "uniform");
+    // Named like the array: `shape` is numpy's [rows, columns], `size` names width and height.
+    assert_eq!(json["shape"], serde_json::json!([11, 18]));
+    assert_eq!(json["size"], serde_json::json!({"width": 18, "height": 11}));
     for ext in ["png", "csv"] {
         let f = dir.join(format!("p.{ext}"));
         let (code, _, err) = blurlab(&["psf", "accel:length=12", "--out", f.to_str().unwrap()]);
@@ -107,7 +110,14 @@ fn psf_writes_npy_with_sidecar_png_and_csv() {
         assert!(std::fs::metadata(&f).unwrap().len() > 0);
     }
     let csv = std::fs::read_to_string(dir.join("p.csv")).unwrap();
-    let total: f64 = csv.trim().split(',').map(|x| x.trim().parse::<f64>().unwrap()).sum();
+    // A `#` header says what the numbers are and where displacement zero is; then the rows.
+    let (header, rows): (Vec<&str>, Vec<&str>) = csv.lines().partition(|l| l.starts_with('#'));
+    assert!(header.iter().any(|l| l.contains("origin")), "{header:?}");
+    let total: f64 = rows
+        .iter()
+        .flat_map(|r| r.split(','))
+        .map(|x| x.trim().parse::<f64>().unwrap())
+        .sum();
     assert!((total - 1.0).abs() < 1e-12);
 }
 

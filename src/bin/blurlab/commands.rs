@@ -65,7 +65,7 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: u32) -> Resu
             io::write_atomic(&out.with_extension("json"), json.as_bytes())?;
         }
         "png" => io::write_atomic(out, &io::heatmap_png(p.weights(), zoom)?)?,
-        _ => io::write_atomic(out, &io::csv_bytes(p.weights()))?,
+        _ => io::write_atomic(out, &io::csv_bytes(p.weights(), &psf::csv_header(&p, specs)))?,
     }
     println!(
         "{}: {}×{} cells, origin ({}, {}), sum {:.15}, L1 error bound {:.2e}",

@@ -41,8 +41,8 @@ enum Command {
     /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
     /// MTF gallery. Exit status 1 if any case fails.
     Validate {
-        /// Output folder.
-        #[arg(long, default_value = "reports")]
+        /// Output folder (`blurlab report` writes the checkout's `reports/`).
+        #[arg(long, default_value = "validation")]
         out: PathBuf,
     },
     /// Rasterise a PSF and write it as .npy (with a .json sidecar), .png (heat map) or .csv.
