@@ -426,3 +426,38 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
     let o = blur_with(good);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// The chunk types of a PNG file, in order.
+fn png_chunks(bytes: &[u8]) -> Vec<String> {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (mut i, mut out) = (8, vec![]);
+    while i + 8 <= bytes.len() {
+        let n = u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+        out.push(String::from_utf8_lossy(&bytes[i + 4..i + 8]).to_string());
+        i += 12 + n;
+    }
+    out
+}
+
+#[test]
+fn pngs_say_they_are_srgb_at_8_and_16_bits() {
+    let dir = temp_dir("srgb");
+    for bits in ["8", "16"] {
+        let f = dir.join(format!("c{bits}.png"));
+        let (code, _, err) = blurlab(&["chart", "--out", f.to_str().unwrap(), "--size", "32", "--bits", bits]);
+        assert_eq!(code, 0, "{err}");
+        let bytes = std::fs::read(&f).unwrap();
+        let chunks = png_chunks(&bytes);
+        // sRGB, with the gAMA and cHRM fallbacks for old readers, before the image data.
+        let idat = chunks.iter().position(|c| c == "IDAT").unwrap();
+        for c in ["sRGB", "gAMA", "cHRM"] {
+            let at = chunks
+                .iter()
+                .position(|x| x == c)
+                .unwrap_or_else(|| panic!("{bits}-bit: no {c} in {chunks:?}"));
+            assert!(at < idat, "{c} after IDAT");
+        }
+        // The bit depth in IHDR is the one asked for.
+        assert_eq!(bytes[24].to_string(), bits, "IHDR bit depth");
+    }
+}
