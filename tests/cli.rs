@@ -461,3 +461,57 @@ fn pngs_say_they_are_srgb_at_8_and_16_bits() {
         assert_eq!(bytes[24].to_string(), bits, "IHDR bit depth");
     }
 }
+
+#[test]
+fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let dir = temp_dir("examples");
+    // `chart` first: `blur`'s example blurs the chart it writes.
+    let commands = [
+        "chart",
+        "demo",
+        "validate",
+        "psf",
+        "mtf",
+        "blur",
+        "calibrate",
+        "render",
+        "scenes",
+        "paths",
+        "specs",
+        "report",
+    ];
+    for cmd in commands {
+        let (code, help, err) = blurlab(&[cmd, "--help"]);
+        assert_eq!(code, 0, "{cmd}: {err}");
+        let examples: Vec<&str> = help
+            .split("Examples:")
+            .nth(1)
+            .unwrap_or_else(|| panic!("`{cmd} --help` has no examples"))
+            .lines()
+            .map(str::trim)
+            .filter(|l| l.starts_with("blurlab "))
+            .collect();
+        assert!(!examples.is_empty(), "`{cmd} --help` has no examples");
+        for e in examples {
+            assert!(readme.contains(&format!("`{e}`")), "README does not show `{e}`");
+            // The long ones have their own tests: `demo --small` in tests/stage2.rs, and
+            // `report` takes minutes (README: about 10).
+            if cmd == "demo" || cmd == "report" {
+                continue;
+            }
+            let args: Vec<&str> = e.split_whitespace().skip(1).collect();
+            let o = common::blurlab_command()
+                .args(&args)
+                .current_dir(&dir)
+                .output()
+                .unwrap();
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "`{e}`: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+}

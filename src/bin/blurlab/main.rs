@@ -15,6 +15,33 @@ use render::RenderArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `blurlab demo --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_DEMO: &str = "Examples:\n  blurlab demo --out /tmp/demo\n  blurlab demo --small";
+/// `blurlab validate --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation";
+/// `blurlab psf --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.npy\n  blurlab psf uniform:length=12,angle=30 --out psf.csv";
+/// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 --out mtf.png --csv mtf.csv";
+/// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_BLUR: &str =
+    "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain";
+/// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
+/// `blurlab render --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_RENDER: &str =
+    "Examples:\n  blurlab render fig8 --reference 16\n  blurlab render whitted --out whitted.png --samples samples.csv";
+/// `blurlab scenes --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_SCENES: &str = "Examples:\n  blurlab scenes --write my-scenes";
+/// `blurlab paths --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_PATHS: &str = "Examples:\n  blurlab paths fig7 --steps 4";
+/// `blurlab chart --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_CHART: &str = "Examples:\n  blurlab chart --out chart.png --bits 16";
+/// `blurlab specs --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_SPECS: &str = "Examples:\n  blurlab specs";
+/// `blurlab report --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_REPORT: &str = "Examples:\n  blurlab report --only figures,speed-vs-error";
+
 #[derive(Parser)]
 #[command(
     name = "blurlab",
@@ -30,6 +57,7 @@ struct Cli {
 enum Command {
     /// The paper end to end: figures 4, 7 (a–d) and 8 (a–b) with references and error maps, the
     /// validation table and the MTF gallery, into one folder with a Markdown page (README.md).
+    #[command(after_help = EXAMPLES_DEMO)]
     Demo {
         /// Output folder.
         #[arg(long, default_value = "demo")]
@@ -40,12 +68,14 @@ enum Command {
     },
     /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
     /// MTF gallery. Exit status 1 if any case fails.
+    #[command(after_help = EXAMPLES_VALIDATE)]
     Validate {
         /// Output folder (`blurlab report` writes the checkout's `reports/`).
         #[arg(long, default_value = "validation")]
         out: PathBuf,
     },
     /// Rasterise a PSF and write it as .npy (with a .json sidecar), .png (heat map) or .csv.
+    #[command(after_help = EXAMPLES_PSF)]
     Psf {
         /// Component specs (see `blurlab specs`).
         #[arg(required = true)]
@@ -60,6 +90,7 @@ enum Command {
         zoom: u32,
     },
     /// Plot analytic (continuous and pixel-grid) and numeric MTFs of a PSF along a direction.
+    #[command(after_help = EXAMPLES_MTF)]
     Mtf {
         /// Component specs (see `blurlab specs`).
         #[arg(required = true)]
@@ -83,8 +114,10 @@ enum Command {
         raster: RasterArgs,
     },
     /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
+    #[command(after_help = EXAMPLES_BLUR)]
     Blur(BlurArgs),
     /// Measure the convolution cost model's constants on this machine and store them.
+    #[command(after_help = EXAMPLES_CALIBRATE)]
     Calibrate {
         /// Where to store them (default: $BLURLAB_CALIBRATION, else ~/.config/blurlab/calibration.toml).
         #[arg(long)]
@@ -95,14 +128,17 @@ enum Command {
     /// reference, an error map and RMSE/PSNR; PNGs (sRGB), `render.exr` (linear, multi-layer,
     /// with the time band and depth) and `summary.json`. With `--out FILE.png|.exr`, only the
     /// instantaneous image (and `<stem>-reference.<ext>`).
+    #[command(after_help = EXAMPLES_RENDER)]
     Render(RenderArgs),
     /// List the built-in scenes; with --write DIR also write them as TOML files.
+    #[command(after_help = EXAMPLES_SCENES)]
     Scenes {
         /// Folder to write `<name>.toml` into.
         #[arg(long)]
         write: Option<PathBuf>,
     },
     /// Print every moving object's image path r'(t) and its space-variance figure (pixels).
+    #[command(after_help = EXAMPLES_PATHS)]
     Paths {
         /// Scene file or built-in scene name.
         scene: PathBuf,
@@ -111,6 +147,7 @@ enum Command {
         steps: usize,
     },
     /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
+    #[command(after_help = EXAMPLES_CHART)]
     Chart {
         /// Output image (.png or .exr).
         #[arg(long)]
@@ -123,11 +160,13 @@ enum Command {
         bits: u8,
     },
     /// Print the spec language: component kinds and their keys.
+    #[command(after_help = EXAMPLES_SPECS)]
     Specs,
     /// Regenerate every report under --out (default `reports/`) from this build, with an index
     /// README.md: validation and MTF gallery, the paper's figures, speed against error,
     /// convolution, and the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot
     /// run). About 10 minutes on 2 cores (measured: 8 min).
+    #[command(after_help = EXAMPLES_REPORT)]
     Report {
         /// Output folder.
         #[arg(long, default_value = "reports")]
