@@ -320,18 +320,23 @@ pub fn picture_bytes(p: &Picture, path: &Path) -> Result<Vec<u8>> {
     let err = |e: image::ImageError| Error::Unsupported(format!("image encoding: {e}"));
     match ext.as_str() {
         "exr" => {
-            let img = image::Rgba32FImage::from_fn(w as u32, h as u32, |x, y| {
+            // Linear f32 R, G, B, and an A channel only when the picture has one.
+            let rgb = |x: u32, y: u32| {
                 let (x, y) = (x as usize, y as usize);
-                image::Rgba([
-                    sample(0, y, x) as f32,
-                    sample(1, y, x) as f32,
-                    sample(2, y, x) as f32,
-                    alpha(y, x) as f32,
-                ])
-            });
-            image::DynamicImage::ImageRgba32F(img)
-                .write_to(&mut buf, image::ImageFormat::OpenExr)
-                .map_err(err)?;
+                [sample(0, y, x) as f32, sample(1, y, x) as f32, sample(2, y, x) as f32]
+            };
+            let img = match &p.alpha {
+                Some(_) => {
+                    image::DynamicImage::ImageRgba32F(image::Rgba32FImage::from_fn(w as u32, h as u32, |x, y| {
+                        let [r, g, b] = rgb(x, y);
+                        image::Rgba([r, g, b, alpha(y as usize, x as usize) as f32])
+                    }))
+                }
+                None => image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_fn(w as u32, h as u32, |x, y| {
+                    image::Rgb(rgb(x, y))
+                })),
+            };
+            img.write_to(&mut buf, image::ImageFormat::OpenExr).map_err(err)?;
         }
         "png" => {
             let enc = |v: f64, bits: u32| (linear_to_srgb(v) * ((1u32 << bits) - 1) as f64).round();

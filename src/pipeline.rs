@@ -169,8 +169,8 @@ pub const ERROR_MAP_MAX: f64 = 0.25;
 
 /// Writes a run's files into `dir`: `instantaneous.png`, `blurred.png`, and with a reference
 /// `reference.png` and `error.png` (per-pixel RMS error of the blurred image, black 0 → yellow
-/// [`ERROR_MAP_MAX`]); `render.exr` with layers `instantaneous`, `blurred` (R, G, B, `time`, `Z`)
-/// and `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
+/// [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
+/// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
 /// `summary.json`.
 pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
@@ -181,15 +181,8 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
         ("blurred.png".into(), png(&images.blurred, Path::new("b.png"))?),
     ];
     let err = images.reference.as_ref().map(|r| error_map(&images.blurred, r));
+    // The main result first: tools that read one part of a multi-part file (OpenCV) see it.
     let mut layers: Vec<crate::io::NamedLayer> = vec![
-        (
-            "instantaneous".into(),
-            vec![
-                ("R", &images.instantaneous[0]),
-                ("G", &images.instantaneous[1]),
-                ("B", &images.instantaneous[2]),
-            ],
-        ),
         (
             "blurred".into(),
             vec![
@@ -198,6 +191,14 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
                 ("B", &images.blurred[2]),
                 ("time", &images.time),
                 ("Z", &images.depth),
+            ],
+        ),
+        (
+            "instantaneous".into(),
+            vec![
+                ("R", &images.instantaneous[0]),
+                ("G", &images.instantaneous[1]),
+                ("B", &images.instantaneous[2]),
             ],
         ),
     ];

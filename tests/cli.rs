@@ -242,9 +242,10 @@ fn blur_round_trips_bit_depths() {
         .0,
         0
     );
+    // Linear f32, and no alpha channel the input did not have.
     assert!(matches!(
         image::open(&exr).unwrap(),
-        image::DynamicImage::ImageRgba32F(_)
+        image::DynamicImage::ImageRgb32F(_)
     ));
     // Spectra panels.
     let spectra = dir.join("spectra");

@@ -187,7 +187,8 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
         .iter()
         .map(|l| l.attributes.layer_name.as_ref().unwrap().to_string())
         .collect();
-    assert_eq!(names, ["instantaneous", "blurred", "reference", "error"]);
+    // The main result first (readers of one part, such as OpenCV, see it).
+    assert_eq!(names, ["blurred", "instantaneous", "reference", "error"]);
     // Zero exposure and a bad reference count: exit 2, field named, nothing written.
     std::fs::write(&scene, src.replace("length = 1.0", "length = 0.0")).unwrap();
     let bad = dir.join("bad");
