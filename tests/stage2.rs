@@ -251,6 +251,13 @@ fn the_demo_runs_small_and_writes_its_page() {
     ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
+    // One page, one title: the validation table is inlined without its own page heading.
+    let titles: Vec<&str> = md.lines().filter(|l| l.starts_with("# ")).collect();
+    assert_eq!(titles.len(), 1, "{titles:?}");
+    // Every image and page the demo's page links to is in the folder.
+    for link in md.split("](").skip(1).filter_map(|s| s.split(')').next()) {
+        assert!(dir.join(link).is_file(), "broken link {link}");
+    }
 }
 
 #[test]

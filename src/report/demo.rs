@@ -155,9 +155,19 @@ fn scaled(name: &str, size: Size) -> Result<Scene> {
     Ok(s)
 }
 
+/// Where the demo's validation table and MTF gallery go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Validation<'a> {
+    /// Into `validation/` beside the page (a demo folder that stands alone).
+    Write,
+    /// Not written: the page links to the ones already in this folder (relative to the page),
+    /// as `blurlab report` does for `reports/figures/` (`..`: `reports/validation.md`).
+    LinkTo(&'a str),
+}
+
 /// Writes the whole demo into `dir` and returns the Markdown page's text (also written as
 /// `dir/README.md`) and whether every validation case passed. `costs`: the planner's constants.
-pub fn run(dir: &Path, size: Size, costs: &Costs) -> Result<(String, bool)> {
+pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Result<(String, bool)> {
     let start = std::time::Instant::now();
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
         path: dir.to_path_buf(),
@@ -215,17 +225,27 @@ pub fn run(dir: &Path, size: Size, costs: &Costs) -> Result<(String, bool)> {
          depth order changes during the exposure; each layer has one mean depth, so the merge cannot \
          change their order mid-exposure (the paper's known limitation).\n\n"
     );
-    // Validation and MTF gallery.
+    // Validation and MTF gallery: the table on the page (no second page heading), the files
+    // beside it or linked.
     let results = crate::report::validate::run_all()?;
-    let vdir = dir.join("validation");
-    crate::report::validate::write_reports(&vdir, &results)?;
+    let folder = match validation {
+        Validation::Write => {
+            crate::report::validate::write_reports(&dir.join("validation"), &results)?;
+            "validation"
+        }
+        Validation::LinkTo(rel) => rel,
+    };
     let passed = results.iter().filter(|r| r.passed()).count();
+    let table: String = crate::report::validate::report(&results)
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let _ = write!(
         md,
-        "## PSF validation and MTF gallery\n\n{passed} of {} cases pass: [validation table](validation/validation.md), \
-         [MTF gallery](validation/mtf-gallery.md).\n\n{}\n",
+        "## PSF validation and MTF gallery\n\n{passed} of {} cases pass ([validation page]({folder}/validation.md) \
+         with what each column means, [MTF gallery]({folder}/mtf-gallery.md)):\n\n{table}\n",
         results.len(),
-        crate::report::validate::report(&results)
     );
     let _ = writeln!(
         md,

@@ -75,7 +75,13 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
                 ok &= pass;
                 "regenerated".into()
             }),
-            "figures" => demo::run(&out.join("figures"), demo::Size::FULL, costs).map(|(_, pass)| {
+            "figures" => demo::run(
+                &out.join("figures"),
+                demo::Size::FULL,
+                costs,
+                demo::Validation::LinkTo(".."),
+            )
+            .map(|(_, pass)| {
                 ok &= pass;
                 "regenerated".into()
             }),

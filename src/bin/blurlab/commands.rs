@@ -30,7 +30,7 @@ pub fn demo(out: &Path, small: bool) -> Result<ExitCode> {
     };
     let costs = calibration::costs()?;
     let start = std::time::Instant::now();
-    let (_, passed) = demo_report::run(out, size, &costs)?;
+    let (_, passed) = demo_report::run(out, size, &costs, demo_report::Validation::Write)?;
     println!(
         "wrote {} ({:.1} s on {} threads)",
         out.join("README.md").display(),
