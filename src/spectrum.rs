@@ -176,28 +176,6 @@ pub struct Norms {
     pub l2: f64,
 }
 
-impl Norms {
-    /// The largest peak, L1 and L2 norm over `bands`.
-    pub fn of<'a>(bands: impl IntoIterator<Item = &'a ndarray::Array2<f64>>) -> Norms {
-        let mut n = Norms {
-            peak: 0.0,
-            l1: 0.0,
-            l2: 0.0,
-        };
-        for b in bands {
-            let (mut l1, mut l2) = (0.0f64, 0.0f64);
-            for v in b {
-                n.peak = n.peak.max(v.abs());
-                l1 += v.abs();
-                l2 += v * v;
-            }
-            n.l1 = n.l1.max(l1);
-            n.l2 = n.l2.max(l2.sqrt());
-        }
-        n
-    }
-}
-
 /// A bound on `max |ŷ − y|` of a circular convolution `y = F⁻¹(F x ⊙ F k)` of `N` cells computed
 /// by FFT in arithmetic of unit roundoff `u` (THEORY §7.2): with `c = c_N` of [`fft_constant`]
 /// and `e = (1 + c√N)`, the product's error `E ≤ √N (c ‖k‖₁‖x‖₂ + c e ‖x‖₁‖k‖₂ + √2 γ₂ (1 + c) e

@@ -29,7 +29,7 @@ fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: En
     let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
     let direct = est.estimates.iter().find(|e| e.engine == EngineKind::DIRECT).unwrap();
     // The comparison is against `direct`, which has its own (tiny) error.
-    (e.error + direct.error) * p.max_abs.max(f64::MIN_POSITIVE)
+    (e.error + direct.error) * p.norms.peak.max(f64::MIN_POSITIVE)
 }
 
 /// The norms of a band of `cells` values uniform in [0, 1) (mean 1/2, mean square 1/3).

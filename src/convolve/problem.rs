@@ -69,9 +69,8 @@ pub struct Problem {
     /// Per band, the source window `(out.h + kh − 1) × (out.w + kw − 1)`: the output window grown
     /// by the kernel, filled by the boundary rule and the region of interest.
     pub padded: Vec<Array2<f64>>,
-    /// Largest `|value|` of the source (for error models).
-    pub max_abs: f64,
-    /// The padded source's norms (largest over the bands), for the FFT error bound.
+    /// The padded source's norms (largest over the bands): its peak `max |x|` scales every
+    /// engine's relative error, its L1 and L2 norms enter the FFT error bound.
     pub norms: Norms,
 }
 
@@ -133,10 +132,16 @@ impl Problem {
         let xs: Vec<Option<usize>> = (0..pw).map(|px| boundary.map(ox + px as i64, w)).collect();
         let inside =
             |y: usize, x: usize| full || (x >= roi.x0 && x < roi.x0 + roi.w && y >= roi.y0 && y < roi.y0 + roi.h);
-        let mut max_abs = 0.0f64;
+        // The source's norms (largest over the bands), gathered while the window is filled.
+        let mut norms = Norms {
+            peak: 0.0,
+            l1: 0.0,
+            l2: 0.0,
+        };
         let padded = bands
             .iter()
             .map(|band| {
+                let (mut l1, mut l2) = (0.0f64, 0.0f64);
                 let mut p = Array2::zeros((ph, pw));
                 for py in 0..ph {
                     let Some(y) = boundary.map(oy + py as i64, h) else {
@@ -147,21 +152,23 @@ impl Problem {
                             if inside(y, x) {
                                 let v = band[[y, x]];
                                 p[[py, px]] = v;
-                                max_abs = max_abs.max(v.abs());
+                                norms.peak = norms.peak.max(v.abs());
+                                l1 += v.abs();
+                                l2 += v * v;
                             }
                         }
                     }
                 }
+                norms.l1 = norms.l1.max(l1);
+                norms.l2 = norms.l2.max(l2.sqrt());
                 p
             })
             .collect();
-        let norms = Norms::of(&padded);
         Ok(Problem {
             kernel,
             out,
             image: (w, h),
             padded,
-            max_abs,
             norms,
         })
     }

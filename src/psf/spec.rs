@@ -67,6 +67,9 @@ fn split_top_level(s: &str) -> Vec<&str> {
     parts.into_iter().map(str::trim).filter(|p| !p.is_empty()).collect()
 }
 
+/// How a spec in TOML inline-table syntax starts.
+const INLINE_TABLE: char = '{';
+
 /// Parses one component spec into a TOML table with a `kind` key.
 pub fn parse_table(spec: &str) -> Result<toml::Table> {
     let err = |message: String| Error::Parse {
@@ -74,7 +77,7 @@ pub fn parse_table(spec: &str) -> Result<toml::Table> {
         message,
     };
     let trimmed = spec.trim();
-    if trimmed.starts_with('{') {
+    if trimmed.starts_with(INLINE_TABLE) {
         let doc = format!("v = {trimmed}");
         let t: toml::Table = toml::from_str(&doc).map_err(|e| err(e.message().to_string()))?;
         return match t.get("v") {

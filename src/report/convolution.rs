@@ -431,7 +431,7 @@ fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
             }
             let t = time(&p, est.engine, 3);
             let outp = est.engine.engine().run(&p)?;
-            let err = max_abs_diff(outp[0].iter(), reference[0].iter()) / p.max_abs;
+            let err = max_abs_diff(outp[0].iter(), reference[0].iter()) / p.norms.peak;
             pts[i].push((t * 1e3, err.max(1e-18)));
             let _ = writeln!(
                 md,
