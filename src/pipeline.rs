@@ -167,9 +167,28 @@ fn png(bands: &[Array2<f64>], path: &Path) -> Result<Vec<u8>> {
 /// The largest error-map value shown as the brightest colour.
 pub const ERROR_MAP_MAX: f64 = 0.25;
 
+/// The error map as a figure: each pixel's RMS error over R, G, B (linear light), black 0 to pale
+/// yellow [`ERROR_MAP_MAX`], with pixel axes and a colour bar. The exact values are the `error`
+/// layer of `render.exr`.
+fn error_png(error: &Array2<f64>) -> Result<Vec<u8>> {
+    use crate::plot::{Axis, ColourMap, MapScale, Ramp};
+    let (h, w) = error.dim();
+    ColourMap {
+        values: error,
+        zoom: 1,
+        title: "|blurred − reference| per pixel".into(),
+        x: Axis::pixels(w, "x (pixels)"),
+        y: Axis::pixels(h, "y (pixels, down)"),
+        scale: MapScale::Linear { max: ERROR_MAP_MAX },
+        ramp: Ramp::Inferno,
+        bar_label: "RMS error over R, G, B (linear light; brighter clips)".into(),
+    }
+    .png()
+}
+
 /// Writes a run's files into `dir`: `instantaneous.png`, `blurred.png`, and with a reference
-/// `reference.png` and `error.png` (per-pixel RMS error of the blurred image, black 0 → yellow
-/// [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
+/// `reference.png` and `error.png` (per-pixel RMS error of the blurred image as a figure with a
+/// colour bar: black 0 → yellow [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
 /// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
 /// `summary.json`.
 pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
@@ -204,7 +223,7 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
     ];
     if let (Some(r), Some(e)) = (&images.reference, &err) {
         files.push(("reference.png".into(), png(r, Path::new("r.png"))?));
-        files.push(("error.png".into(), io::error_png(e, ERROR_MAP_MAX)?));
+        files.push(("error.png".into(), error_png(e)?));
         layers.push(("reference".into(), vec![("R", &r[0]), ("G", &r[1]), ("B", &r[2])]));
         layers.push(("error".into(), vec![("Y", e)]));
     }

@@ -467,16 +467,16 @@ fn pngs_say_they_are_srgb_at_8_and_16_bits() {
 fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let dir = temp_dir("examples");
-    // `chart` first: `blur`'s example blurs the chart it writes.
+    // `chart` and `render` before `blur`: its examples blur the chart and a layer of the render.
     let commands = [
         "chart",
         "demo",
         "validate",
         "psf",
         "mtf",
+        "render",
         "blur",
         "calibrate",
-        "render",
         "scenes",
         "paths",
         "specs",

@@ -59,12 +59,42 @@ pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &crate::psf::Psf, b
     let f = Spectrum::of_array(l.view(), nx, ny, 1.0).magnitude();
     let hmag = Spectrum::of_array(psf.weights().view(), nx, ny, 1.0).magnitude();
     let product = &f * &hmag;
-    io::write_atomic(&dir.join("image-spectrum.png"), &io::spectrum_png(&f)?)?;
-    io::write_atomic(&dir.join("psf-transfer.png"), &io::spectrum_png(&hmag)?)?;
-    io::write_atomic(&dir.join("product-spectrum.png"), &io::spectrum_png(&product)?)?;
+    let panels = [
+        ("image-spectrum.png", "|F|: the image's spectrum", &f),
+        ("psf-transfer.png", "|H|: the PSF's transfer function", &hmag),
+        ("product-spectrum.png", "|F·H|: their product", &product),
+    ];
+    for (name, title, values) in panels {
+        io::write_atomic(&dir.join(name), &spectrum_png(values, title)?)?;
+    }
     let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
-    io::write_atomic(&dir.join("blurred-spectrum.png"), &io::spectrum_png(&blurred_lum)?)?;
+    io::write_atomic(
+        &dir.join("blurred-spectrum.png"),
+        &spectrum_png(&blurred_lum, "|G|: the blurred image's spectrum")?,
+    )?;
     Ok(())
+}
+
+/// One log-magnitude spectrum panel of figure 4: DC in the centre, axes in cycles per pixel, a
+/// colour bar of `|X|` relative to the panel's peak over six decades.
+fn spectrum_png(magnitude: &ndarray::Array2<f64>, title: &str) -> Result<Vec<u8>> {
+    use crate::plot::{Axis, ColourMap, MapScale, Ramp};
+    let (h, w) = magnitude.dim();
+    let peak = magnitude.iter().cloned().fold(0.0, f64::max);
+    ColourMap {
+        values: &ColourMap::centred(magnitude),
+        zoom: 1,
+        title: title.into(),
+        x: Axis::frequencies(w, "u (cycles per pixel)"),
+        y: Axis::frequencies(h, "v (cycles per pixel, down)"),
+        scale: MapScale::Log {
+            max: peak,
+            decades: 6.0,
+        },
+        ramp: Ramp::Grey,
+        bar_label: format!("magnitude relative to the peak ({peak:.3e}), log scale"),
+    }
+    .png()
 }
 
 fn figure4(dir: &Path, size: Size, costs: &Costs) -> Result<String> {

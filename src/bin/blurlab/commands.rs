@@ -64,7 +64,7 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: u32) -> Resu
             io::write_atomic(out, &bytes)?;
             io::write_atomic(&out.with_extension("json"), json.as_bytes())?;
         }
-        "png" => io::write_atomic(out, &io::heatmap_png(p.weights(), zoom)?)?,
+        "png" => io::write_atomic(out, &psf::heatmap_png(&p, specs, zoom)?)?,
         _ => io::write_atomic(out, &io::csv_bytes(p.weights(), &psf::csv_header(&p, specs)))?,
     }
     println!(
@@ -125,6 +125,10 @@ pub fn mtf(
 pub struct BlurArgs {
     /// Input image.
     pub input: PathBuf,
+    /// Layer of an OpenEXR input to blur: a part's name, or `part.prefix` for channels named
+    /// `prefix.R` … (default: the first layer with R, G, B or Y channels; the one read is named).
+    #[arg(long)]
+    pub layer: Option<String>,
     /// Motion path spec (see `blurlab specs`).
     #[arg(long)]
     pub motion: String,
@@ -169,7 +173,15 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
     extension("out", &a.out, &["png", "exr"])?;
     positive("tolerance", a.tolerance)?;
     let costs = calibration::costs()?;
-    let picture = io::read_picture(&a.input)?;
+    let (picture, layer) = io::read_picture_layer(&a.input, a.layer.as_deref())?;
+    if let Some(name) = layer {
+        let shown = if name.is_empty() {
+            "the unnamed layer".to_string()
+        } else {
+            format!("layer `{name}`")
+        };
+        println!("read {shown} of {}", a.input.display());
+    }
     let psf = psf::build(&model, &opts)?;
     let kernel = Kernel::from_psf(&psf)?;
     let (blurred, plan) = blur_picture(&picture, &kernel, a.boundary, a.engine.0, a.tolerance, &costs)?;

@@ -24,8 +24,7 @@ const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count
 /// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 --out mtf.png --csv mtf.csv";
 /// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
-const EXAMPLES_BLUR: &str =
-    "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain";
+const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
 /// `blurlab render --help`: its examples (the README's, checked by `tests/cli.rs`).

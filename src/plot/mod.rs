@@ -1,10 +1,15 @@
-//! MTF charts with plotters, text drawn from the Noto Sans font compiled into the binary (no
+//! Charts and colour maps with plotters, text drawn from the Noto Sans font compiled into the binary (no
 //! fontconfig or freetype on the machine). Bitmaps are drawn into a buffer and encoded by `io`.
 
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::sync::Once;
+
+mod maps;
+mod text;
+
+pub use maps::{Axis, ColourMap, MapScale, Ramp, MAX_MAP_SIDE};
 
 static FONT: Once = Once::new();
 
@@ -51,17 +56,29 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
 fn render_png(
     width: u32,
     height: u32,
-    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> std::result::Result<(), String>,
+    draw: impl FnOnce(DrawingArea<text::Glyphs<BitMapBackend<'_>>, Shift>) -> std::result::Result<(), String>,
+) -> Result<Vec<u8>> {
+    let buf = render_rgb(width, height, draw)?;
+    let img =
+        image::RgbImage::from_raw(width, height, buf).ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
+    crate::io::encode_png(&img)
+}
+
+/// Draws into an RGB buffer (`width × height × 3` bytes, rows top to bottom), text by
+/// [`text::Glyphs`].
+fn render_rgb(
+    width: u32,
+    height: u32,
+    draw: impl FnOnce(DrawingArea<text::Glyphs<BitMapBackend<'_>>, Shift>) -> std::result::Result<(), String>,
 ) -> Result<Vec<u8>> {
     register_font();
     let mut buf = vec![0u8; (width * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        draw(root).map_err(plot_err)?;
+        let backend = text::Glyphs::new(BitMapBackend::with_buffer(&mut buf, (width, height)))
+            .ok_or_else(|| Error::Unsupported("the embedded font does not parse".into()))?;
+        draw(backend.into_drawing_area()).map_err(plot_err)?;
     }
-    let img =
-        image::RgbImage::from_raw(width, height, buf).ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
-    crate::io::encode_png(&img)
+    Ok(buf)
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &MtfChart) -> std::result::Result<(), String>
@@ -124,24 +141,29 @@ where
         .draw()
         .map_err(e)?;
 
-    let floor = 1e-18;
-    let emax = chart
+    // The error panel plots log₁₀ of each value on a linear axis, so every decade gets a tick
+    // and a label (plotters' log axis labels only some decades of a wide range).
+    let floor = -18.0f64;
+    let top = chart
         .errors
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite())
+        .filter(|v| v.is_finite() && *v > 0.0)
         .fold(1e-15f64, f64::max)
-        * 10.0;
+        .log10()
+        .ceil()
+        + 1.0;
     let mut c = ChartBuilder::on(&lower)
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(56)
-        .build_cartesian_2d(0f64..xmax, (floor..emax).log_scale())
+        .build_cartesian_2d(0f64..xmax, floor..top)
         .map_err(e)?;
     c.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc("error")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .y_labels((top - floor) as usize + 1)
+        .y_label_formatter(&|v| decade_label(*v))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
@@ -152,11 +174,7 @@ where
             filled: false,
             stroke_width: 2,
         };
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .map(|&(x, y)| (x, if y.is_finite() { y.max(floor) } else { emax }))
-            .collect();
+        let pts: Vec<(f64, f64)> = s.points.iter().map(|&(x, y)| (x, log_or(y, floor, top))).collect();
         c.draw_series(LineSeries::new(pts, style))
             .map_err(e)?
             .label(s.label.as_str())
@@ -170,6 +188,27 @@ where
         .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// `log₁₀ y`, with values ≤ 0 at `floor` and non-finite ones at `top`.
+fn log_or(y: f64, floor: f64, top: f64) -> f64 {
+    if !y.is_finite() {
+        top
+    } else if y > 0.0 {
+        y.log10().max(floor)
+    } else {
+        floor
+    }
+}
+
+/// The tick label of the exponent `v` of a log axis drawn linearly: `1e-15` on a whole decade,
+/// the value itself between decades.
+fn decade_label(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("1e{}", v.round() as i64)
+    } else {
+        format!("{:.1e}", 10f64.powf(v))
+    }
 }
 
 impl MtfChart {

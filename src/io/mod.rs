@@ -1,0 +1,79 @@
+//! Files: atomic writes (temp file in the same folder, then rename, so a failure never leaves a
+//! partial output), `.npy` (float64, C order, rows are y), CSV, sRGB PNG and OpenEXR pictures.
+
+use crate::error::{Error, Result};
+use ndarray::Array2;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+mod exr;
+mod picture;
+mod png;
+
+pub use self::exr::{exr_layer_names, multilayer_exr, NamedLayer};
+pub use self::png::{encode_png, encode_srgb_png};
+pub use picture::{
+    linear_to_srgb, picture_bytes, read_picture, read_picture_layer, srgb_to_linear, test_chart, Encoding, Picture,
+};
+
+/// Largest accepted image side.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes `bytes` to `path` atomically, creating the parent folder if needed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| io_err(path, "not a file name"))?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(path, e));
+    }
+    Ok(())
+}
+
+/// An array as `.npy` bytes (float64, shape `(rows, cols)`).
+pub fn npy_bytes(values: &Array2<f64>) -> Result<Vec<u8>> {
+    use ndarray_npy::WriteNpyExt;
+    let mut buf = vec![];
+    values
+        .write_npy(&mut buf)
+        .map_err(|e| Error::Unsupported(format!("npy encoding: {e}")))?;
+    Ok(buf)
+}
+
+/// An array as CSV: `comments` first, each as a `# ` line (numpy's `loadtxt` skips them;
+/// pandas with `comment="#"`), then one row per line at full precision.
+pub fn csv_bytes(values: &Array2<f64>, comments: &[String]) -> Vec<u8> {
+    let mut s = String::new();
+    for c in comments {
+        s.push_str("# ");
+        s.push_str(c);
+        s.push('\n');
+    }
+    for row in values.outer_iter() {
+        let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s.into_bytes()
+}

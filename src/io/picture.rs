@@ -1,0 +1,313 @@
+//! Pictures in linear light: reading PNG (decoded from sRGB) and OpenEXR, writing them back at
+//! the precision they came in, and the built-in test chart.
+
+use super::png::encode_srgb_png;
+use super::MAX_IMAGE_SIDE;
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// How an image's samples were stored, so it is written back at the same precision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// 8-bit sRGB (PNG).
+    Srgb8,
+    /// 16-bit sRGB (PNG).
+    Srgb16,
+    /// 32-bit float, linear (OpenEXR).
+    LinearF32,
+}
+
+/// An image in linear light: one band per colour channel (1 or 3), plus alpha if present.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Picture {
+    /// Colour bands, linear light, `[row, column]`.
+    pub bands: Vec<ndarray::Array2<f64>>,
+    /// Alpha (coverage), if the file had it.
+    pub alpha: Option<ndarray::Array2<f64>>,
+    /// Storage the image came from.
+    pub encoding: Encoding,
+}
+
+/// sRGB transfer function, decode (IEC 61966-2-1).
+pub fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// sRGB transfer function, encode.
+pub fn linear_to_srgb(l: f64) -> f64 {
+    let l = l.clamp(0.0, 1.0);
+    if l <= 0.0031308 {
+        12.92 * l
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Reads a PNG (8 or 16 bit, grey or RGB, with or without alpha) or an OpenEXR file (its first
+/// layer that holds a picture) into linear light.
+pub fn read_picture(path: &Path) -> Result<Picture> {
+    Ok(read_picture_layer(path, None)?.0)
+}
+
+/// Reads a picture as [`read_picture`] does; from an OpenEXR file, the layer named `layer` (a
+/// part's name, or `part.prefix` for channels named `prefix.R` …), or without one the first layer
+/// that holds a picture. Returns the name of the layer read (`None` for a PNG). Naming a layer
+/// of a PNG, or one the file lacks, is an error that lists the file's layers.
+pub fn read_picture_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, Option<String>)> {
+    let mut magic = [0u8; 4];
+    let is_exr = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok()
+        && magic == super::exr::MAGIC;
+    match (is_exr, layer) {
+        (true, _) => read_exr_layer(path, layer).map(|(p, n)| (p, Some(n))),
+        (false, Some(l)) => Err(Error::invalid(
+            "layer",
+            l,
+            "no --layer: the input is not an OpenEXR file",
+        )),
+        (false, None) => read_png(path).map(|p| (p, None)),
+    }
+}
+
+/// The named (or first) picture layer of an OpenEXR file.
+fn read_exr_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, String)> {
+    let layers = super::exr::read_layers(path)?;
+    let names: Vec<&str> = layers
+        .iter()
+        .filter(|l| l.picture_channels().is_some())
+        .map(|l| l.name.as_str())
+        .collect();
+    let listed = || {
+        names
+            .iter()
+            .map(|n| {
+                if n.is_empty() {
+                    "\"\" (unnamed)".to_string()
+                } else {
+                    format!("`{n}`")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let found = match layer {
+        Some(want) => layers.iter().find(|l| l.name == want && l.picture_channels().is_some()),
+        None => layers.iter().find(|l| l.picture_channels().is_some()),
+    };
+    let Some(found) = found else {
+        return Err(match layer {
+            Some(want) => Error::invalid(
+                "layer",
+                want,
+                format!("a layer of {} with R, G, B or Y: {}", path.display(), listed()),
+            ),
+            None => Error::invalid(
+                "input",
+                path.display(),
+                "an OpenEXR file with a layer of R, G, B or Y channels",
+            ),
+        });
+    };
+    let super::exr::PictureChannels { colour, alpha } =
+        found.picture_channels().expect("found among the layers that have them");
+    let (w, h) = found.size;
+    let band = |v: &[f64]| ndarray::Array2::from_shape_vec((h, w), v.to_vec());
+    let shape = |_| Error::invalid("input", path.display(), "channels of the layer's size");
+    let bands = colour
+        .into_iter()
+        .map(|c| band(c).map_err(shape))
+        .collect::<Result<Vec<_>>>()?;
+    let alpha = alpha.map(|a| band(a).map_err(shape)).transpose()?;
+    let picture = Picture {
+        bands,
+        alpha,
+        encoding: Encoding::LinearF32,
+    };
+    Ok((picture, found.name.clone()))
+}
+
+/// A PNG (or any format the `image` crate decodes) in linear light.
+fn read_png(path: &Path) -> Result<Picture> {
+    let img = image::ImageReader::open(path)
+        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+        .with_guessed_format()
+        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+        .decode()
+        .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(Error::invalid(
+            "input",
+            format!("{w}×{h}"),
+            format!("an image with sides in 1..={MAX_IMAGE_SIDE}"),
+        ));
+    }
+    use image::DynamicImage as D;
+    let encoding = match &img {
+        D::ImageRgb32F(_) | D::ImageRgba32F(_) => Encoding::LinearF32,
+        D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => Encoding::Srgb16,
+        _ => Encoding::Srgb8,
+    };
+    let colour = img.color();
+    let (grey, has_alpha) = (colour.channel_count() <= 2, colour.has_alpha());
+    let rgba = img.to_rgba32f();
+    let decode = |v: f32| {
+        if encoding == Encoding::LinearF32 {
+            v as f64
+        } else {
+            srgb_to_linear(v as f64)
+        }
+    };
+    let n = if grey { 1 } else { 3 };
+    let bands = (0..n)
+        .map(|c| {
+            ndarray::Array2::from_shape_fn((h as usize, w as usize), |(y, x)| {
+                decode(rgba.get_pixel(x as u32, y as u32)[c])
+            })
+        })
+        .collect();
+    let alpha = has_alpha.then(|| {
+        ndarray::Array2::from_shape_fn((h as usize, w as usize), |(y, x)| {
+            rgba.get_pixel(x as u32, y as u32)[3] as f64
+        })
+    });
+    Ok(Picture { bands, alpha, encoding })
+}
+
+/// Encodes a picture in the format of `path`'s extension (`png` at the picture's bit depth, or
+/// `exr` as linear f32).
+pub fn picture_bytes(p: &Picture, path: &Path) -> Result<Vec<u8>> {
+    let (h, w) = p.bands[0].dim();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let grey = p.bands.len() == 1;
+    let sample = |c: usize, y: usize, x: usize| p.bands[if grey { 0 } else { c }][[y, x]];
+    let alpha = |y: usize, x: usize| p.alpha.as_ref().map_or(1.0, |a| a[[y, x]].clamp(0.0, 1.0));
+    let mut buf = std::io::Cursor::new(vec![]);
+    let err = |e: image::ImageError| Error::Unsupported(format!("image encoding: {e}"));
+    match ext.as_str() {
+        "exr" => {
+            // Linear f32 R, G, B, and an A channel only when the picture has one.
+            let rgb = |x: u32, y: u32| {
+                let (x, y) = (x as usize, y as usize);
+                [sample(0, y, x) as f32, sample(1, y, x) as f32, sample(2, y, x) as f32]
+            };
+            let img = match &p.alpha {
+                Some(_) => {
+                    image::DynamicImage::ImageRgba32F(image::Rgba32FImage::from_fn(w as u32, h as u32, |x, y| {
+                        let [r, g, b] = rgb(x, y);
+                        image::Rgba([r, g, b, alpha(y as usize, x as usize) as f32])
+                    }))
+                }
+                None => image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_fn(w as u32, h as u32, |x, y| {
+                    image::Rgb(rgb(x, y))
+                })),
+            };
+            img.write_to(&mut buf, image::ImageFormat::OpenExr).map_err(err)?;
+        }
+        "png" => {
+            let enc = |v: f64, bits: u32| (linear_to_srgb(v) * ((1u32 << bits) - 1) as f64).round();
+            let alpha_q = |v: f64, bits: u32| (v * ((1u32 << bits) - 1) as f64).round();
+            let dynimg = match (p.encoding == Encoding::Srgb8, grey, p.alpha.is_some()) {
+                (true, true, false) => {
+                    image::DynamicImage::ImageLuma8(image::GrayImage::from_fn(w as u32, h as u32, |x, y| {
+                        image::Luma([enc(sample(0, y as usize, x as usize), 8) as u8])
+                    }))
+                }
+                (true, _, _) => {
+                    image::DynamicImage::ImageRgba8(image::RgbaImage::from_fn(w as u32, h as u32, |x, y| {
+                        let (x, y) = (x as usize, y as usize);
+                        image::Rgba([
+                            enc(sample(0, y, x), 8) as u8,
+                            enc(sample(1, y, x), 8) as u8,
+                            enc(sample(2, y, x), 8) as u8,
+                            alpha_q(alpha(y, x), 8) as u8,
+                        ])
+                    }))
+                }
+                (false, true, false) => {
+                    image::DynamicImage::ImageLuma16(image::ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
+                        image::Luma([enc(sample(0, y as usize, x as usize), 16) as u16])
+                    }))
+                }
+                (false, _, _) => {
+                    image::DynamicImage::ImageRgba16(image::ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
+                        let (x, y) = (x as usize, y as usize);
+                        image::Rgba([
+                            enc(sample(0, y, x), 16) as u16,
+                            enc(sample(1, y, x), 16) as u16,
+                            enc(sample(2, y, x), 16) as u16,
+                            alpha_q(alpha(y, x), 16) as u16,
+                        ])
+                    }))
+                }
+            };
+            // Drop an alpha channel the input did not have.
+            let dynimg = if p.alpha.is_none() && !grey {
+                match dynimg {
+                    image::DynamicImage::ImageRgba8(_) => image::DynamicImage::ImageRgb8(dynimg.to_rgb8()),
+                    image::DynamicImage::ImageRgba16(_) => image::DynamicImage::ImageRgb16(dynimg.to_rgb16()),
+                    other => other,
+                }
+            } else {
+                dynimg
+            };
+            buf.get_mut().extend(encode_srgb_png(&dynimg)?);
+        }
+        _ => return Err(Error::invalid("out", path.display(), "a file ending in .png or .exr")),
+    }
+    Ok(buf.into_inner())
+}
+
+/// A built-in test chart in linear light: a 36-spoke Siemens star (all orientations and
+/// frequencies), a slanted edge and a coloured checkerboard quadrant, so that any blur shows.
+pub fn test_chart(size: usize, encoding: Encoding) -> Picture {
+    let s = size.max(16) as f64;
+    let mk = |c: usize| {
+        ndarray::Array2::from_shape_fn((size.max(16), size.max(16)), |(y, x)| {
+            let (fx, fy) = ((x as f64 + 0.5) / s, (y as f64 + 0.5) / s);
+            if fx < 0.5 && fy < 0.5 {
+                // Siemens star centred in the top-left quadrant.
+                let (dx, dy) = (fx - 0.25, fy - 0.25);
+                let r = dx.hypot(dy);
+                if r > 0.23 {
+                    0.18
+                } else if (dy.atan2(dx) * 18.0 / std::f64::consts::PI).rem_euclid(2.0) < 1.0 {
+                    0.9
+                } else {
+                    0.02
+                }
+            } else if fx >= 0.5 && fy < 0.5 {
+                // Slanted edge (5° off vertical).
+                if (fx - 0.75) * 5f64.to_radians().cos() + (fy - 0.25) * 5f64.to_radians().sin() < 0.0 {
+                    0.8
+                } else {
+                    0.05
+                }
+            } else {
+                // Coloured checkerboard, 16 squares across the bottom half.
+                let (i, j) = ((fx * 16.0) as usize, (fy * 16.0) as usize);
+                let on = (i + j) % 2 == 0;
+                let colours = [[0.7, 0.1, 0.05], [0.05, 0.5, 0.1], [0.1, 0.15, 0.7]];
+                if on {
+                    colours[(i / 2 + j / 2) % 3][c]
+                } else {
+                    0.03
+                }
+            }
+        })
+    };
+    Picture {
+        bands: (0..3).map(mk).collect(),
+        alpha: None,
+        encoding,
+    }
+}
