@@ -1,6 +1,7 @@
 //! Colour maps a reader can read without the text: the values drawn cell for cell, with axes in
 //! the map's own units and a labelled colour bar that says what each colour means.
 
+use super::axes::{short, Ticks};
 use super::{render_rgb, text::Glyphs};
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -247,13 +248,13 @@ impl ColourMap<'_> {
                 c.plotting_area().get_pixel_range()
             }
             MapScale::Log { decades, .. } => {
-                let mut c = bar.build_cartesian_2d(-decades..0.0, 0.0..1.0).map_err(e)?;
+                let ticks = Ticks::log(10f64.powf(-decades), 1.0);
+                let mut c = bar.build_cartesian_2d(ticks.clone(), 0.0..1.0).map_err(e)?;
                 c.configure_mesh()
                     .disable_mesh()
                     .disable_y_axis()
                     .x_desc(self.bar_label.as_str())
-                    .x_labels(decades as usize + 1)
-                    .x_label_formatter(&|v| super::decade_label(*v))
+                    .x_label_formatter(&|v| ticks.label(*v))
                     .label_style(label)
                     .draw()
                     .map_err(e)?;
@@ -272,18 +273,6 @@ impl ColourMap<'_> {
 struct Areas {
     map: (Range<i32>, Range<i32>),
     bar: (Range<i32>, Range<i32>),
-}
-
-/// A number in a few characters: `0`, `0.25`, `1.5e-3`.
-fn short(v: f64) -> String {
-    if v.abs() < 1e-12 {
-        "0".into()
-    } else if (1e-3..1e4).contains(&v.abs()) {
-        let s = format!("{v:.4}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        format!("{v:.1e}")
-    }
 }
 
 /// Writes `colour(dx, dy)` into the RGB buffer over the pixel ranges `(xs, ys)`.

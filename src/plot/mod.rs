@@ -6,8 +6,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::sync::Once;
 
+mod axes;
 mod maps;
 mod text;
+
+use axes::Ticks;
 
 pub use maps::{Axis, ColourMap, MapScale, Ramp, MAX_MAP_SIDE};
 
@@ -141,9 +144,9 @@ where
         .draw()
         .map_err(e)?;
 
-    // The error panel plots log₁₀ of each value on a linear axis, so every decade gets a tick
-    // and a label (plotters' log axis labels only some decades of a wide range).
-    let floor = -18.0f64;
+    // The error panel plots log₁₀ of each value on a linear axis with a tick every decade
+    // (see `axes`).
+    let floor = 1e-18f64;
     let top = chart
         .errors
         .iter()
@@ -153,17 +156,17 @@ where
         .log10()
         .ceil()
         + 1.0;
+    let y = Ticks::log(floor, 10f64.powf(top));
     let mut c = ChartBuilder::on(&lower)
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(56)
-        .build_cartesian_2d(0f64..xmax, floor..top)
+        .build_cartesian_2d(0f64..xmax, y.clone())
         .map_err(e)?;
     c.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc("error")
-        .y_labels((top - floor) as usize + 1)
-        .y_label_formatter(&|v| decade_label(*v))
+        .y_label_formatter(&|v| y.label(*v))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
@@ -198,16 +201,6 @@ fn log_or(y: f64, floor: f64, top: f64) -> f64 {
         y.log10().max(floor)
     } else {
         floor
-    }
-}
-
-/// The tick label of the exponent `v` of a log axis drawn linearly: `1e-15` on a whole decade,
-/// the value itself between decades.
-fn decade_label(v: f64) -> String {
-    if (v - v.round()).abs() < 1e-9 {
-        format!("1e{}", v.round() as i64)
-    } else {
-        format!("{:.1e}", 10f64.powf(v))
     }
 }
 
@@ -267,73 +260,64 @@ where
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| format!("{x:?}");
     root.fill(&WHITE).map_err(e)?;
-    let (x0, x1) = range(
-        chart.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
-        chart.log_x,
-    );
-    let (y0, y1) = range(
-        chart.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
-        chart.log_y,
-    );
-    let mut b = ChartBuilder::on(&root);
-    b.caption(&chart.title, ("sans-serif", 18))
+    let axis = |values: Vec<f64>, log: bool| {
+        let (lo, hi) = range(values.into_iter(), log);
+        if log {
+            Ticks::log(lo, hi)
+        } else {
+            Ticks::linear(lo, hi, 8)
+        }
+    };
+    let points = || chart.series.iter().flat_map(|s| s.points.iter());
+    let x = axis(points().map(|p| p.0).collect(), chart.log_x);
+    let y = axis(points().map(|p| p.1).collect(), chart.log_y);
+    let mut c = ChartBuilder::on(&root)
+        .caption(&chart.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
-        .y_label_area_size(64);
-    macro_rules! body {
-        ($c:expr) => {{
-            let mut c = $c;
-            c.configure_mesh()
-                .x_desc(chart.x_label.as_str())
-                .y_desc(chart.y_label.as_str())
-                .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(e)?;
-            for s in &chart.series {
-                let col = RGBColor(s.colour.0, s.colour.1, s.colour.2);
-                let style = ShapeStyle {
-                    color: col.to_rgba(),
-                    filled: s.dashed,
-                    stroke_width: 2,
-                };
-                let pts: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| {
-                        p.0.is_finite() && p.1.is_finite() && (!chart.log_x || p.0 > 0.0) && (!chart.log_y || p.1 > 0.0)
-                    })
-                    .collect();
-                if s.dashed {
-                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
-                } else {
-                    c.draw_series(LineSeries::new(pts.clone(), style)).map_err(e)?;
-                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, style)))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-                }
-            }
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(e)?;
-        }};
+        .y_label_area_size(64)
+        .build_cartesian_2d(x.clone(), y.clone())
+        .map_err(e)?;
+    c.configure_mesh()
+        .x_desc(chart.x_label.as_str())
+        .y_desc(chart.y_label.as_str())
+        .x_label_formatter(&|v| x.label(*v))
+        .y_label_formatter(&|v| y.label(*v))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    for s in &chart.series {
+        let col = RGBColor(s.colour.0, s.colour.1, s.colour.2);
+        let style = ShapeStyle {
+            color: col.to_rgba(),
+            filled: s.dashed,
+            stroke_width: 2,
+        };
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter_map(|p| Some((x.place(p.0)?, y.place(p.1)?)))
+            .collect();
+        if s.dashed {
+            c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))
+                .map_err(e)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
+        } else {
+            c.draw_series(LineSeries::new(pts.clone(), style)).map_err(e)?;
+            c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, style)))
+                .map_err(e)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
     }
-    match (chart.log_x, chart.log_y) {
-        (true, true) => body!(b
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(e)?),
-        (true, false) => body!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(e)?),
-        (false, true) => body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(e)?),
-        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
-    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }

@@ -190,7 +190,10 @@ mod tests {
             .map(|p| p.0)
             .min()
             .unwrap();
-        assert!((l_left - expected).abs() <= 1, "`l` ink at {l_left}, font says {expected}");
+        assert!(
+            (l_left - expected).abs() <= 1,
+            "`l` ink at {l_left}, font says {expected}"
+        );
         // Without the bearing the ink would start at the pen: the test tells the two apart.
         assert!(font.h_side_bearing(l) >= 2.0, "the case needs a visible bearing");
     }
