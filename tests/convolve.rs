@@ -22,14 +22,20 @@ fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
     blurlab::metrics::max_abs_diff_bands(a, b)
 }
 
-/// The planner's error prediction for `engine` (relative to the peak), as the test's bound.
-fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
-    let p = Problem::new(bands, k.clone(), boundary, None).unwrap();
+/// `engine`'s error model on this problem, in the source's units: the summation bound
+/// `γₙ ‖k‖₁ max|x|` of the exact-sum engines, or the derived FFT bound of THEORY §7.2 (see
+/// `the_planner_reports_the_derived_error_models`, which checks the planner uses exactly these).
+fn engine_bound(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, roi: Option<Rect>, engine: EngineKind) -> f64 {
+    let p = Problem::new(bands, k.clone(), boundary, roi).unwrap();
     let est = plan_for(&p, 1.0, &Costs::default());
     let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
-    let direct = est.estimates.iter().find(|e| e.engine == EngineKind::DIRECT).unwrap();
-    // The comparison is against `direct`, which has its own (tiny) error.
-    (e.error + direct.error) * p.norms.peak.max(f64::MIN_POSITIVE)
+    e.error * p.norms.peak.max(f64::MIN_POSITIVE)
+}
+
+/// The bound on `|engine − direct|`: both engines' models, since `direct` has its own (tiny)
+/// error.
+fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
+    engine_bound(bands, k, boundary, None, engine) + engine_bound(bands, k, boundary, None, EngineKind::DIRECT)
 }
 
 /// The norms of a band of `cells` values uniform in [0, 1) (mean 1/2, mean square 1/3).
@@ -98,14 +104,20 @@ fn energy_is_conserved_when_nothing_leaves_the_image() {
                 continue;
             }
             let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
-            // f32 transforms: every output within the derived FFT bound, so the sum within
-            // the bound times the number of outputs.
-            let slack = if engine == EngineKind::FFT32 {
-                model_error(std::slice::from_ref(&img), &k, Boundary::Zero, engine) * out[0].len() as f64
-            } else {
-                1e-12 * total
-            };
-            assert!((out[0].sum() - total).abs() <= slack, "{} {specs:?}", engine.name());
+            // Σ out = Σw · Σ in exactly; each output is within the engine's model, the weights
+            // sum to 1 within |Σw − 1|, and the two sums here add γ_N of their absolute sums.
+            let n = out[0].len() as f64;
+            let weights = k.weights.sum();
+            let got = out[0].sum();
+            let slack = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine) * n
+                + (weights - 1.0).abs() * total
+                + planner::gamma(n) * (out[0].mapv(f64::abs).sum() + total);
+            assert!(
+                (got - total).abs() <= slack,
+                "{} {specs:?}: {:e} > {slack:e}",
+                engine.name(),
+                (got - total).abs()
+            );
         }
     }
 }
@@ -126,7 +138,8 @@ fn psf_longer_than_the_image_does_not_wrap() {
         EngineKind::DIRECT,
     ] {
         let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
-        let tol = if engine == EngineKind::FFT32 { 1e-6 } else { 1e-15 };
+        // The expected values are the kernel's own weights: the engine's model alone.
+        let tol = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine);
         for x in 0..32 {
             let expected = if x >= 2 { k.weights[[0, x - 2]] } else { 0.0 };
             assert!((out[0][[1, x]] - expected).abs() <= tol, "{} x = {x}", engine.name());
@@ -156,8 +169,15 @@ fn boundary_modes_do_what_they_say() {
             }
             let out = convolve(std::slice::from_ref(&img), &k, b, None, engine).unwrap();
             let got: Vec<f64> = out[0].row(0).to_vec();
+            // The expected values are exact, so the limit is the engine's own error model
+            // alone (its bound with the exact answer in place of `direct`).
+            let bound = engine_bound(std::slice::from_ref(&img), &k, b, None, engine);
             for (g, e) in got.iter().zip(expected) {
-                assert!((g - e).abs() < 1e-6, "{b:?} {}: {got:?}", engine.name());
+                assert!(
+                    (g - e).abs() <= bound,
+                    "{b:?} {}: {got:?}, bound {bound:e}",
+                    engine.name()
+                );
             }
         }
     }
@@ -192,7 +212,17 @@ fn region_of_interest_blurs_only_its_content() {
         EngineKind::RUNNING,
     ] {
         let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine).unwrap();
-        assert!(max_diff(&out, &full) < 1e-14, "{}", engine.name());
+        // Against `direct` on the masked image: each side within its own model.
+        let bound = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine)
+            + engine_bound(
+                std::slice::from_ref(&masked),
+                &k,
+                Boundary::Zero,
+                None,
+                EngineKind::DIRECT,
+            );
+        let d = max_diff(&out, &full);
+        assert!(d <= bound, "{}: {d:e} > {bound:e}", engine.name());
     }
     // The output window is the ROI grown by the kernel's support only.
     let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, Some(roi)).unwrap();
@@ -325,71 +355,100 @@ fn bad_input_is_refused() {
     .is_err());
 }
 
-#[test]
-fn planner_prefers_what_the_kernel_allows() {
-    let c = Costs::default();
-    // A long horizontal line on a large image: running sums (cost independent of length).
-    let line = KernelFacts::of(&kernel(&["uniform:length=500"]));
-    let p = plan(
-        Shape {
-            out: (2048, 2048),
-            bands: 4,
-            source: noise_norms(2048 * 2048),
-        },
-        &line,
-        1e-6,
-        &c,
-    );
-    assert!(
-        [
-            EngineKind::RUNNING,
-            EngineKind::SEPARABLE,
-            EngineKind::FFT32,
-            EngineKind::FFT,
-            EngineKind::OVERLAP_ADD
-        ]
-        .contains(&p.choice),
-        "{}",
+/// The planner's choice on `spec` over an `out²` image of `bands` uniform-noise bands, checked
+/// against its documented rule: the fastest predicted engine among those that support the kernel
+/// and whose predicted error meets `tolerance`; a tie between `direct` and `sparse` (a kernel
+/// without zero weights) goes to `sparse`; with none eligible, `direct`.
+fn checked_choice(spec: &str, out: usize, bands: usize, tolerance: f64) -> planner::Plan {
+    let facts = KernelFacts::of(&kernel(&[spec]));
+    let shape = Shape {
+        out: (out, out),
+        bands,
+        source: noise_norms(out * out),
+    };
+    let p = plan(shape, &facts, tolerance, &Costs::default());
+    let best = p
+        .estimates
+        .iter()
+        .filter(|e| e.supported && e.error <= tolerance)
+        .min_by(|a, b| {
+            let rank = |e: &planner::Estimate| (e.time, e.engine == EngineKind::DIRECT);
+            rank(a).partial_cmp(&rank(b)).unwrap()
+        })
+        .map_or(EngineKind::DIRECT, |e| e.engine);
+    assert_eq!(
+        p.choice,
+        best,
+        "{spec}: not the fastest eligible engine\n{}",
         p.explain()
     );
-    assert_ne!(p.choice, EngineKind::DIRECT);
-    // A tiny kernel: a direct sum.
-    let tiny = KernelFacts::of(&kernel(&["uniform:length=1.5"]));
-    let p = plan(
-        Shape {
-            out: (256, 256),
-            bands: 1,
-            source: noise_norms(256 * 256),
-        },
-        &tiny,
-        1e-6,
-        &c,
-    );
-    assert!(
-        [
-            EngineKind::DIRECT,
-            EngineKind::SPARSE,
-            EngineKind::SEPARABLE,
-            EngineKind::RUNNING
-        ]
-        .contains(&p.choice),
-        "{}",
-        p.explain()
-    );
-    // A tolerance f32 cannot meet excludes fft32.
-    let disc = KernelFacts::of(&kernel(&["disc:radius=20"]));
-    let p = plan(
-        Shape {
-            out: (2048, 2048),
-            bands: 1,
-            source: noise_norms(2048 * 2048),
-        },
-        &disc,
-        1e-9,
-        &c,
-    );
-    assert_ne!(p.choice, EngineKind::FFT32, "{}", p.explain());
     assert!(p.explain().contains("chosen"));
+    p
+}
+
+#[test]
+fn the_planner_reports_the_derived_error_models() {
+    // The bounds the tests above hold each engine to come from the planner; here they are
+    // rebuilt from their derivations. Exact sums (Higham's inner-product bound): an output of n
+    // products is within γₙ Σ|w||x| ≤ γₙ ‖w‖₁ max|x|. Transforms: THEORY §7.2's bound at the
+    // transform's size N, which lies between the padded image's cells and four times them (each
+    // side rounds up to a fast size below twice it), and the bound grows with N.
+    let img = image(300, 200, 23);
+    for spec in ["disc:radius=4", "uniform:length=30,angle=15", "accel:length=12"] {
+        let k = kernel(&[spec]);
+        let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
+        let est = plan_for(&p, 1.0, &Costs::default());
+        let error = |e: EngineKind| est.estimates.iter().find(|x| x.engine == e).unwrap().error;
+        let (l1, nnz, cells) = (k.l1(), k.nonzeros() as f64, k.weights.len() as f64);
+        let gamma = |n: f64| n * planner::EPS64 / (1.0 - n * planner::EPS64);
+        assert_eq!(error(EngineKind::DIRECT), gamma(cells) * l1, "{spec}: direct");
+        assert_eq!(error(EngineKind::SPARSE), gamma(nnz) * l1, "{spec}: sparse");
+        let l2 = k.weights.mapv(|w| w * w).sum().sqrt();
+        let padded = (p.out.w + k.size().0 - 1) * (p.out.h + k.size().1 - 1);
+        let peak = p.norms.peak;
+        let at = |n: usize| blurlab::spectrum::fft_convolution_bound(n, planner::EPS64, p.norms, l1, l2, false) / peak;
+        let fft = error(EngineKind::FFT);
+        assert!(
+            at(padded) <= fft && fft <= at(4 * padded),
+            "{spec}: fft {fft:e} outside [{:e}, {:e}]",
+            at(padded),
+            at(4 * padded)
+        );
+    }
+}
+
+#[test]
+fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
+    // Each case names the one engine the shipped cost constants make fastest, with why:
+    // - a 500 px line on 2048² × 4: running sums cost one run per output (plus a prefix pass)
+    //   where the sums cost 500 cells per output and the transforms N log N;
+    // - a 1.5 px line on 256²: its grid has a zero cell, so the sparse sum does less work than
+    //   direct's, and both beat a transform's set-up;
+    // - a radius-20 disc on 2048² at 1e-9: the f64 transforms' derived bounds (≈ 1e-9 × peak
+    //   for N ≈ 2²² cells) miss the tolerance, so only the exact sums remain, and sparse skips
+    //   the disc's zero corners;
+    // - the same at 1e-4: every transform is eligible, and overlap-add's small tiles beat one
+    //   full-frame FFT.
+    let cases = [
+        ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
+        ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
+        ("disc:radius=20", 2048, 1, 1e-9, EngineKind::SPARSE),
+        ("disc:radius=20", 2048, 1, 1e-4, EngineKind::OVERLAP_ADD),
+    ];
+    for (spec, out, bands, tolerance, expected) in cases {
+        let p = checked_choice(spec, out, bands, tolerance);
+        assert_eq!(p.choice, expected, "{spec} at {tolerance:e}\n{}", p.explain());
+    }
+    // At 1e-9 the transforms are excluded by their error, not by their time.
+    let p = checked_choice("disc:radius=20", 2048, 1, 1e-9);
+    let fft = p.estimates.iter().find(|e| e.engine == EngineKind::FFT).unwrap();
+    assert!(fft.error > 1e-9 && fft.time < p.estimates.iter().find(|e| e.engine == p.choice).unwrap().time);
+    // The rule holds over a spread of kernels, sizes and tolerances.
+    for spec in ["uniform:length=9,angle=30", "accel:length=40", "disc:radius=3", "still"] {
+        for (out, tolerance) in [(64, 1e-12), (512, 1e-6), (2048, 1e-3), (4096, 1e-1)] {
+            checked_choice(spec, out, 3, tolerance);
+        }
+    }
 }
 
 #[test]
