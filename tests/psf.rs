@@ -230,8 +230,7 @@ fn drift_plus_vibration_with_momentary_stops() {
     let psf = build(&[&spec]);
     assert!((psf.sum() - 1.0).abs() < 1e-12);
     assert!(psf.weights().iter().all(|w| *w >= 0.0));
-    // Compare with the same motion sampled as a dense polyline (exact for the polyline; the
-    // polyline's time-position gap is ≤ h² max|p''|/8 = 2e-9 px for 2^16 steps).
+    // Compare with the same motion sampled as a dense polyline (rasterised exactly too).
     let n = 1 << 16;
     let pts: Vec<String> = (0..=n)
         .map(|i| {
@@ -243,11 +242,39 @@ fn drift_plus_vibration_with_momentary_stops() {
     let poly = build(&[&format!("keyframes:points=[{}]", pts.join(","))]);
     assert_eq!(poly.size(), psf.size());
     let gap = max_abs_diff(poly.weights().iter(), psf.weights());
-    // The polyline is within h² max|p''| / 8 = 5.5e-8 px of the path; that moves at most
-    // 5.5e-8 px / (speed at the edge) of time across a cell edge. The speed at an edge is not
-    // bounded below (the stops), so the check is loose (measured: 2.8e-9).
+    // The derived limit. The polyline interpolates x(t) = v t − a sin(2πt/p) at steps of
+    // h = 2⁻¹⁶, so it is within δ = h² max|x''| / 8 = h² v (2π/p) / 8 ≈ 5.5e-8 px of the path
+    // (v = 2πa/p makes max|x''| = v·2π/p). A cell's weight is the time the path spends in it,
+    // so the two weights of a cell differ by at most the time the path spends within δ of the
+    // cell's two edges. x' = v (1 − cos 2πt/p) ≥ 0, so x is monotone and that time is exactly
+    // x⁻¹(e + δ) − x⁻¹(e − δ), found by bisection; it is largest where an edge meets one of
+    // the stops (x' = 0 at t = k p). Both PSFs are exact to below 1e-12 (`error_bound`).
+    let h = 1.0 / n as f64;
+    let delta = h * h * v * (2.0 * std::f64::consts::PI / p) / 8.0;
+    let x = |t: f64| v * t - a * (2.0 * std::f64::consts::PI * t / p).sin();
+    let inverse = |target: f64| {
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if x(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    };
+    let near_edge = |e: f64| inverse(e + delta) - inverse(e - delta);
+    let ox = psf.origin()[0];
+    let limit = (0..psf.size().0)
+        .map(|j| near_edge(j as f64 - ox) + near_edge(j as f64 + 1.0 - ox))
+        .fold(0.0, f64::max)
+        + psf.error_bound()
+        + poly.error_bound()
+        + 1e-12;
     assert!(psf.error_bound() < 1e-12, "unproven time {:e}", psf.error_bound());
-    assert!(gap < 1e-4, "gap {gap:e}");
+    assert!(gap <= limit, "gap {gap:e} > derived {limit:e}");
+    eprintln!("polyline against the exact path: gap {gap:.2e}, derived limit {limit:.2e}");
 }
 
 #[test]
@@ -413,11 +440,44 @@ proptest! {
         let b = psf::build(&model0, &Options { phase: phase_b, ..Options::default() }).unwrap();
         // Same physical cells: index offset = origin difference minus δ, an integer.
         let off = [0, 1].map(|k| (a.origin()[k] - b.origin()[k] + delta[k]).round() as i64);
+        // The derived limit. The two PSFs differ only by rounding in the displacement: each is
+        // a difference of two positions evaluated within 8 ulps of the path's extent L (a few
+        // operations per path kind), and the test's δ and phase sums add 4 more, so the path
+        // sits within ε = 32 u (1 + L) px of where the other PSF puts it. That moves, across
+        // each cell edge, at most the exposure the path spends within ε of the edge: tiny where
+        // it crosses at speed, up to about √ε at a stop on an edge. That exposure is measured
+        // exactly: the cumulative column (row) sums of b rasterised with its phase moved by ±ε.
+        let extent = b.size().0.max(b.size().1) as f64;
+        let eps = 32.0 * f64::EPSILON / 2.0 * (1.0 + extent);
+        let moved = |dx: f64, dy: f64| -> Result<Psf, TestCaseError> {
+            let phase = [phase_b[0] + dx, phase_b[1] + dy];
+            prop_assume!(phase.iter().all(|p| (0.0..1.0).contains(p)));
+            let m = psf::build(&model0, &Options { phase, ..Options::default() }).unwrap();
+            prop_assume!(m.size() == b.size());
+            Ok(m)
+        };
+        let strips = |minus: &Psf, plus: &Psf, axis: usize| -> Vec<f64> {
+            // Marginal over the other axis: per column for x (axis 0), per row for y.
+            let (m, p) = (minus.weights().sum_axis(ndarray::Axis(axis)), plus.weights().sum_axis(ndarray::Axis(axis)));
+            let (mut cm, mut cp) = (0.0, 0.0);
+            let mut out = vec![0.0];
+            for k in 0..m.len() {
+                cm += m[k];
+                cp += p[k];
+                out.push((cp - cm).abs());
+            }
+            out
+        };
+        let (xm, xp, ym, yp) = (moved(-eps, 0.0)?, moved(eps, 0.0)?, moved(0.0, -eps)?, moved(0.0, eps)?);
+        let (sx, sy) = (strips(&xm, &xp, 0), strips(&ym, &yp, 1));
+        let proven: f64 = [&a, &b, &xm, &xp, &ym, &yp].iter().map(|p| p.error_bound()).sum::<f64>() + 1e-13;
         for ((j, i), &wa) in a.weights().indexed_iter() {
             let (ib, jb) = (i as i64 - off[0], j as i64 - off[1]);
-            let wb = if ib >= 0 && jb >= 0 && (ib as usize) < b.size().0 && (jb as usize) < b.size().1 { b.weights()[[jb as usize, ib as usize]] } else { 0.0 };
-            // Position rounding ~1e-15 px moves at most that much time between neighbours.
-            prop_assert!((wa - wb).abs() <= 1e-9, "cell ({i}, {j}): {wa} vs {wb}");
+            let inside = ib >= 0 && jb >= 0 && (ib as usize) < b.size().0 && (jb as usize) < b.size().1;
+            let wb = if inside { b.weights()[[jb as usize, ib as usize]] } else { 0.0 };
+            let edge = |s: &[f64], k: i64| s[k.clamp(0, s.len() as i64 - 1) as usize];
+            let limit = edge(&sx, ib) + edge(&sx, ib + 1) + edge(&sy, jb) + edge(&sy, jb + 1) + proven;
+            prop_assert!((wa - wb).abs() <= limit, "cell ({i}, {j}): {wa} vs {wb}, limit {limit:e}");
         }
     }
 }
