@@ -94,36 +94,57 @@ fn analytic_transfer_functions_at_their_hard_points() {
 
 #[test]
 fn named_closed_forms_match_the_time_average() {
-    // H(u) = (1/E) ∫ s(t) e^{−j2πu d(t)} dt evaluated by a 20k-point midpoint rule on each shutter
-    // piece (error ≤ h² max|f''|/24 per piece, below 1e-7 here: in time the integrand is smooth,
-    // even for acceleration from rest, whose singularity is in x, not in t) against each named closed form.
-    for specs in [
-        &["uniform:length=20", "trapezoid:ramp=0.3"][..],
-        &["uniform:length=20", "multi:count=5,period=0.4,open=0.2"],
-        &["harmonic:amplitude=5,period=0.5,phase=40"],
-        &["accel:length=10"],
-    ] {
+    // H(u) = (1/E) ∫ s(t) e^{−j2πu d(t)} dt by a 20k-point midpoint rule on each shutter piece,
+    // against each named closed form. The derived limit: the midpoint rule's error on a piece
+    // [t0, t1] is ≤ (t1 − t0) h² max|f''| / 24 with f = s e^{−jωd}, ω = 2πu, and
+    // |f''| ≤ |s''| + 2|s'| ω|d'| + |s| (ω²|d'|² + ω|d''|). These shutters are piecewise linear
+    // (s'' = 0, checked), and each case gives max|d'| and max|d''| of its path: uniform L and 0;
+    // harmonic 2πA/P and A(2π/P)²; acceleration from rest (d = L t²) 2L and 2L. Add 1e-11 for
+    // the closed forms' own evaluation and the 20k-term sums' rounding.
+    use std::f64::consts::PI;
+    let cases: [(&[&str], f64, f64); 4] = [
+        (&["uniform:length=20", "trapezoid:ramp=0.3"], 20.0, 0.0),
+        (&["uniform:length=20", "multi:count=5,period=0.4,open=0.2"], 20.0, 0.0),
+        (
+            &["harmonic:amplitude=5,period=0.5,phase=40"],
+            2.0 * PI * 5.0 / 0.5,
+            5.0 * (2.0 * PI / 0.5).powi(2),
+        ),
+        (&["accel:length=10"], 20.0, 20.0),
+    ];
+    for (specs, d1, d2) in cases {
         let model = Model::from_specs(specs).unwrap();
         let t = Transfer::for_model(&model).unwrap();
         let path = model.motion.clone().unwrap().compile("motion").unwrap();
         let shutter = model.shutter.clone().unwrap_or_default().compile("shutter").unwrap();
         let p0 = path.position(shutter.window().0);
         for u in [0.03, 0.11, 0.37] {
+            let w = 2.0 * PI * u;
             let mut acc = num_complex::Complex64::new(0.0, 0.0);
-            // Midpoint rule per shutter piece (s is smooth on each piece).
+            let mut limit = 1e-11;
             for piece in shutter.pieces() {
                 let n = 20_000;
                 let h = (piece.t1 - piece.t0) / n as f64;
+                let (s0, s1) = (piece.value(piece.t0), piece.value(piece.t1));
+                let mid = piece.value(0.5 * (piece.t0 + piece.t1));
+                assert!(
+                    (mid - 0.5 * (s0 + s1)).abs() < 1e-12,
+                    "{specs:?}: a piece is not linear"
+                );
+                let slope = (s1 - s0).abs() / (piece.t1 - piece.t0);
+                let f2 = 2.0 * slope * w * d1 + s0.abs().max(s1.abs()) * (w * w * d1 * d1 + w * d2);
+                limit += (piece.t1 - piece.t0) * h * h * f2 / 24.0 / shutter.total();
                 for i in 0..n {
                     let tm = piece.t0 + (i as f64 + 0.5) * h;
                     let d = path.position(tm)[0] - p0[0];
-                    acc += num_complex::Complex64::from_polar(piece.value(tm) * h, -2.0 * std::f64::consts::PI * u * d);
+                    acc += num_complex::Complex64::from_polar(piece.value(tm) * h, -2.0 * PI * u * d);
                 }
             }
             acc /= shutter.total();
+            let gap = (acc - t.eval(u, 0.0)).norm();
             assert!(
-                (acc - t.eval(u, 0.0)).norm() < 1e-5,
-                "{specs:?} u = {u}: {acc} vs {}",
+                gap <= limit,
+                "{specs:?} u = {u}: {acc} vs {}, gap {gap:e} > {limit:e}",
                 t.eval(u, 0.0)
             );
         }
