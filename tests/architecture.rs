@@ -13,6 +13,7 @@ const FLOORS: &[(&str, u32)] = &[
     ("geometry", 1),
     ("metrics", 1),
     ("progress", 1),
+    ("stats", 1),
     ("io", 2),
     ("plot", 3),
     ("psf", 4),

@@ -275,33 +275,39 @@ fn reference_converges_at_the_stratified_rate() {
     // Per pixel the integrand is piecewise smooth in time with a few jumps (an edge passing the
     // pixel). With jittered stratification each smooth stratum contributes variance O(N⁻⁴)
     // (N⁻³ in all: RMS N^{-3/2}), but the stratum holding a jump J contributes J² p(1−p)/N²
-    // (p: where in the stratum the jump falls), so pixels crossed by an edge converge as N⁻¹ and
-    // dominate the image's RMSE. Against a 1024-sample reference (its own error ~ 1/1024,
-    // 16× below the N = 64 error), the fitted exponent between N = 4 and N = 64 must be within
-    // 0.3 of 1.
-    let scene = moving_scene(32, 20);
+    // (p: where in the stratum the jump falls), so edge pixels converge as N⁻¹ and smooth ones
+    // as N^{-3/2}: the image's RMSE² = A N⁻² + B N⁻³ with A, B ≥ 0, whose exponent between
+    // N = 4 and N = 64 lies in [1, 1.5] whatever the mix. The 1024-sample truth has its own
+    // error, independent of the seeds', which lowers the fitted exponent by at most
+    // ½ ln(1 + (e₁₀₂₄/e₆₄)²) / ln 16 with e₁₀₂₄/e₆₄ ≤ 64/1024 (the slower rate): 0.0014. The
+    // exponent is fitted per seed; its mean's 99.9 % Student-t interval must meet that range.
+    //
+    // The derivation needs few jumps per pixel and exposure (at most one per stratum once N ≥ 4).
+    // The scene's spinning box breaks that: its checkered faces turn through grazing angles,
+    // where a ray's hit point sweeps many squares in one exposure, strata hold several jumps
+    // and those pixels converge nearer N^{-1/2} (measured with it: exponent 0.87 ± 0.08, and
+    // RMSE 1.7e-3 at N = 128 against 5.3e-4 without it). So the box is left out here: the
+    // ball, its shadow and its reflection keep the assumption.
+    let mut scene = moving_scene(32, 20);
+    scene.objects.retain(|o| o.name != "spinning box");
     let r = Renderer::new(&scene);
     let truth = r.render_reference(1024, 99).unwrap();
-    let rmse = |n: u32| {
-        // Average the squared error over 4 seeds to steady the estimate.
-        let mut acc = 0.0;
-        let mut count = 0.0;
-        for seed in 0..4 {
-            let img = r.render_reference(n, seed).unwrap();
-            for (a, b) in img.iter().zip(&truth) {
-                for (x, y) in a.iter().zip(b.iter()) {
-                    acc += (x - y) * (x - y);
-                    count += 1.0;
-                }
-            }
-        }
-        (acc / count).sqrt()
-    };
-    let (e4, e64) = (rmse(4), rmse(64));
-    let slope = (e4 / e64).ln() / 16f64.ln();
+    let rmse = |n: u32, seed: u64| blurlab::metrics::rmse(&r.render_reference(n, seed).unwrap(), &truth);
+    let slopes: Vec<f64> = (0..8)
+        .map(|seed| (rmse(4, seed) / rmse(64, seed)).ln() / 16f64.ln())
+        .collect();
+    let fit = blurlab::stats::MeanInterval::of(&slopes, 0.999).unwrap();
+    let (lo, hi) = fit.bounds();
+    let bias = 0.5 * (1.0 + (64.0f64 / 1024.0).powi(2)).ln() / 16f64.ln();
     assert!(
-        (slope - 1.0).abs() <= 0.3,
-        "RMSE {e4:e} at N=4, {e64:e} at N=64: exponent {slope:.2}"
+        hi >= 1.0 - bias && lo <= 1.5,
+        "fitted exponent {:.3} ± {:.3} (99.9 %) outside [1, 1.5]: {slopes:?}",
+        fit.mean,
+        fit.half_width
+    );
+    eprintln!(
+        "reference convergence exponent {:.3} ± {:.3} (99.9 %, 8 seeds)",
+        fit.mean, fit.half_width
     );
 }
 
@@ -350,6 +356,26 @@ fn builtin_scenes_load_render_and_move() {
             img.iter().all(|b| b.iter().all(|v| v.is_finite() && *v >= 0.0)),
             "{name}"
         );
+        // Frozen (no object or camera motion, a pinhole), the exposure is the instant: every
+        // one of the reference's n²N terms is the instant's sub-pixel value, so the two differ
+        // only by the order of the sums, γ_{n²N} of the pixel's value.
+        let mut frozen = s.clone();
+        frozen.objects.iter_mut().for_each(|o| o.motion = None);
+        frozen.camera.motion = None;
+        frozen.camera.lens = None;
+        let fr = Renderer::new(&frozen);
+        let (still, time_samples) = (fr.render(), 3u32);
+        let exposed = fr.render_reference(time_samples, 1).unwrap();
+        let terms = (s.camera.samples * s.camera.samples * time_samples) as f64 + 2.0;
+        let gamma = terms * f64::EPSILON / 2.0 / (1.0 - terms * f64::EPSILON / 2.0);
+        for (a, b) in still.iter().zip(&exposed) {
+            for (x, y) in a.iter().zip(b.iter()) {
+                assert!(
+                    (x - y).abs() <= gamma * x.abs().max(y.abs()),
+                    "{name}: frozen exposure {y} vs instant {x}"
+                );
+            }
+        }
         if !["whitted"].contains(name) {
             assert!(
                 s.objects.iter().any(|o| o.motion.is_some()),
