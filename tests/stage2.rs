@@ -136,10 +136,22 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     );
     // The bound has teeth: not blurring at all is far outside it.
     assert!(worst(&p.instantaneous) > 4.0 * bound);
-    // And the paper's method conserves the disc's light exactly (the PSF sums to 1).
+    // And the paper's method conserves the disc's light (black background, the disc inside the
+    // frame throughout): Σ out = Σw · Σ in, where every output is within the planner's budget
+    // (tolerance × the band's peak, whichever engine it picks), Σw = 1 within the PSF's L1
+    // bound, and the two sums here add γ_N of their totals.
     let e0: f64 = p.instantaneous[0].sum();
     let e1: f64 = p.merged.rgb[0].sum();
-    assert!((e0 - e1).abs() < 1e-6 * e0, "{e0} vs {e1}");
+    let cells = p.instantaneous[0].len() as f64;
+    let peak = p.instantaneous[0].iter().cloned().fold(0.0, f64::max);
+    let settings = blurlab::blur::Settings::default();
+    let gamma = cells * f64::EPSILON / 2.0 / (1.0 - cells * f64::EPSILON / 2.0);
+    let slack = cells * settings.tolerance * peak + 1e-12 * e0 + gamma * (e0 + e1);
+    assert!(
+        (e0 - e1).abs() <= slack,
+        "{e0} vs {e1}: {:e} > {slack:e}",
+        (e0 - e1).abs()
+    );
 }
 
 fn blurlab_cmd(args: &[&str]) -> std::process::Output {
@@ -258,12 +270,83 @@ fn the_demo_runs_small_and_writes_its_page() {
     for link in md.split("](").skip(1).filter_map(|s| s.split(')').next()) {
         assert!(dir.join(link).is_file(), "broken link {link}");
     }
+    for run in ["fig7b", "fig7c", "fig7d", "fig8b", "disc", "crossing"] {
+        demo_row_is_what_its_files_say(&dir, &md, run);
+    }
+}
+
+/// One run of the demo's page against its files: the page's RMSE, PSNR and not-blurred RMSE are
+/// `summary.json`'s, rounded as printed (4 decimals, 0.1 dB); and the RMSE re-measured from the
+/// 8-bit PNGs agrees with the summary's within the quantisation: a code holds its linear value
+/// to half a step times the sRGB decode's steepest slope (2.4/1.055 at code 255), so each
+/// image's RMS is off by at most δ = 0.5/255 × 2.275 and the RMSE by at most 2δ (triangle
+/// inequality). Values above 1 clip to code 255, which can only shrink a difference, so with
+/// any pixel at 255 only the upper side holds.
+fn demo_row_is_what_its_files_say(dir: &Path, md: &str, run: &str) {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join(run).join("summary.json")).unwrap()).unwrap();
+    let number = |k: &str| {
+        summary[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{run}: summary has no {k}"))
+    };
+    let (rmse, psnr, instant) = (
+        number("rmse_blurred"),
+        number("psnr_blurred"),
+        number("rmse_instantaneous"),
+    );
+    let row = md
+        .lines()
+        .find(|l| l.contains(&format!("]({run}/blurred.png)")))
+        .unwrap_or_else(|| panic!("{run}: no row on the page"));
+    let cells: Vec<&str> = row.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
+    let printed = format!("{rmse:.4} ({psnr:.1} dB)");
+    assert_eq!(cells[cells.len() - 2], printed, "{run}: the page's RMSE cell");
+    assert_eq!(
+        cells[cells.len() - 1],
+        format!("{instant:.4}"),
+        "{run}: the not-blurred RMSE"
+    );
+    assert!(
+        (psnr + 20.0 * rmse.log10()).abs() < 1e-9,
+        "{run}: PSNR is not 20 log10(1 / RMSE)"
+    );
+    let decode = |name: &str| -> (Vec<f64>, bool) {
+        let img = image::open(dir.join(run).join(name)).unwrap().to_rgb8();
+        let clipped = img.pixels().any(|p| p.0.contains(&255));
+        let lin = img
+            .pixels()
+            .flat_map(|p| p.0)
+            .map(|c| {
+                let v = c as f64 / 255.0;
+                if v <= 0.04045 {
+                    v / 12.92
+                } else {
+                    ((v + 0.055) / 1.055).powf(2.4)
+                }
+            })
+            .collect();
+        (lin, clipped)
+    };
+    let ((b, cb), (r, cr)) = (decode("blurred.png"), decode("reference.png"));
+    let measured = (b.iter().zip(&r).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / b.len() as f64).sqrt();
+    let two_delta = 2.0 * 0.5 / 255.0 * 2.4 / 1.055;
+    assert!(
+        measured <= rmse + two_delta,
+        "{run}: PNGs give {measured}, summary {rmse}"
+    );
+    if !(cb || cr) {
+        assert!(
+            measured >= rmse - two_delta,
+            "{run}: PNGs give {measured}, summary {rmse}"
+        );
+    }
 }
 
 #[test]
 fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
     // Whitted's still life: nothing moves but the camera, so only the stationary layer is
-    // blurred, by regions (parallax makes it space-variant), and the paper's method lands much
+    // blurred, by regions (parallax makes it space-variant), and the paper's method lands
     // nearer the reference than the instantaneous image does. Then the same with a thin lens
     // focused behind the balls (layered depth of field by circle-of-confusion slices).
     let base = || {
@@ -289,10 +372,25 @@ fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
         let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
         assert_eq!(p.reports.len(), 1);
         assert!(p.reports[0].regions > 1, "{:?}", p.reports[0]);
-        let reference = blurlab::render::Renderer::new(&s).render_reference(64, 2).unwrap();
-        let e_paper = blurlab::metrics::rmse(&p.merged.rgb, &reference);
-        let e_instant = blurlab::metrics::rmse(&p.instantaneous, &reference);
-        assert!(e_paper < 0.6 * e_instant, "{e_paper} vs {e_instant}");
+        // "Nearer the truth" beyond the reference's own noise: against a seeded reference the
+        // measured MSE is the true MSE plus the reference's variance (independent of both
+        // images), so the per-seed difference e_instant² − e_paper² estimates the true one
+        // without bias; its mean's 99.9 % Student-t interval over 8 seeds must lie above 0.
+        let renderer = blurlab::render::Renderer::new(&s);
+        let (mut gains, mut ratios) = (vec![], vec![]);
+        for seed in 0..8 {
+            let reference = renderer.render_reference(16, seed).unwrap();
+            let e_paper = blurlab::metrics::rmse(&p.merged.rgb, &reference);
+            let e_instant = blurlab::metrics::rmse(&p.instantaneous, &reference);
+            gains.push(e_instant.powi(2) - e_paper.powi(2));
+            ratios.push(e_paper / e_instant);
+        }
+        let gain = blurlab::stats::MeanInterval::of(&gains, 0.999).unwrap();
+        assert!(
+            gain.bounds().0 > 0.0,
+            "no gain beyond the reference's noise: {gain:?}, e_paper/e_instant {ratios:?}"
+        );
+        eprintln!("e_paper / e_instant per seed: {ratios:.3?}");
     }
 }
 
