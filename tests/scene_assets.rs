@@ -20,6 +20,70 @@ fn differing(a: &ndarray::Array2<f64>, b: &ndarray::Array2<f64>) -> usize {
     a.iter().zip(b.iter()).filter(|(x, y)| (*x - *y).abs() > 1e-9).count()
 }
 
+/// The least distance between the ray `o + s d` (s ≥ 0, |d| = 1) and the segment `[a, b]`
+/// (alternating exact projections: the problem is convex, so it converges).
+fn ray_segment_distance(o: [f64; 3], d: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let dot = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+    let at = |p: [f64; 3], v: [f64; 3], t: f64| [p[0] + t * v[0], p[1] + t * v[1], p[2] + t * v[2]];
+    let e = sub(b, a);
+    let (mut s, mut t) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        s = dot(sub(at(a, e, t), o), d).max(0.0);
+        t = (dot(sub(at(o, d, s), a), e) / dot(e, e)).clamp(0.0, 1.0);
+    }
+    let gap = sub(at(o, d, s), at(a, e, t));
+    dot(gap, gap).sqrt()
+}
+
+/// Checks that images `a` and `b` of scene `s` (one sample per pixel) agree to 1e-9 except at
+/// pixels whose ray passes within ε of one of `edges`: two intersection routines that agree in
+/// exact arithmetic can disagree only where a ray meets a surface's boundary to within their
+/// rounding, a few ulps of the hit distance (≈ 8 units here, ulp 1.8e-15); ε = 1e-12 leaves
+/// 500×. Returns how many pixels differ.
+fn differences_only_at_edges(
+    s: &Scene,
+    a: &ndarray::Array2<f64>,
+    b: &ndarray::Array2<f64>,
+    edges: &[([f64; 3], [f64; 3])],
+) -> usize {
+    assert_eq!(s.camera.samples, 1, "one ray per pixel");
+    let r = Renderer::new(s);
+    let frame = r.camera().frame(r.camera().instant());
+    let mut count = 0;
+    for ((j, i), x) in a.indexed_iter() {
+        if (x - b[[j, i]]).abs() <= 1e-9 {
+            continue;
+        }
+        count += 1;
+        let ray = r.camera().ray_from(&frame, i as f64 + 0.5, j as f64 + 0.5, None);
+        let nearest = edges
+            .iter()
+            .map(|(p, q)| ray_segment_distance(ray.origin, ray.dir, *p, *q))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest <= 1e-12,
+            "pixel ({i}, {j}) differs ({x} vs {}) with no edge within 1e-12 (nearest {nearest:e})",
+            b[[j, i]]
+        );
+    }
+    count
+}
+
+/// The 12 edges of the axis-aligned box `[min, max]`.
+fn box_edges(min: [f64; 3], max: [f64; 3]) -> Vec<([f64; 3], [f64; 3])> {
+    let corner = |k: usize| [0, 1, 2].map(|a| if k >> a & 1 == 1 { max[a] } else { min[a] });
+    let mut out = vec![];
+    for k in 0..8usize {
+        for a in 0..3 {
+            if k >> a & 1 == 0 {
+                out.push((corner(k), corner(k | 1 << a)));
+            }
+        }
+    }
+    out
+}
+
 /// A small deterministic generator (SplitMix64) for test geometry.
 struct Rng(u64);
 impl Rng {
@@ -119,10 +183,33 @@ fn an_obj_cube_renders_as_the_box_it_describes() {
     )
     .unwrap();
     let (im, ib) = (Renderer::new(&m).render(), Renderer::new(&b).render());
-    // Same surfaces, same flat normals: pixels agree except where a ray grazes a triangle edge
-    // (the two intersection routines round differently there).
-    let differ = differing(&im[0], &ib[0]);
-    assert!(differ * 100 < im[0].len(), "{differ} pixels differ");
+    // Same surfaces, same flat normals: pixels agree except where a ray grazes an edge of a
+    // triangle (the cube's edges and its faces' diagonals; every pair of a face's corners).
+    let vertices: Vec<[f64; 3]> = CUBE_OBJ
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let mut edges = vec![];
+    for face in CUBE_OBJ.lines().filter_map(|l| l.strip_prefix("f ")) {
+        let idx: Vec<usize> = face
+            .split_whitespace()
+            .map(|x| x.parse::<usize>().unwrap() - 1)
+            .collect();
+        for (k, &p) in idx.iter().enumerate() {
+            for &q in &idx[k + 1..] {
+                edges.push((vertices[p], vertices[q]));
+            }
+        }
+    }
+    let differ = differences_only_at_edges(&m, &im[0], &ib[0], &edges);
+    eprintln!(
+        "OBJ cube against the box: {differ} of {} pixels differ, each at an edge",
+        im[0].len()
+    );
     assert!(im[0].iter().any(|v| *v > 0.3), "the cube is lit");
     // Its reference point is the bounding box's centre.
     assert_eq!(m.objects[0].shape.reference_point(), Some([0.0, 1.0, 0.0]));
@@ -277,9 +364,13 @@ fn a_transform_places_the_box() {
     )
     .unwrap();
     let (a, b) = (Renderer::new(&rotated).render(), Renderer::new(&plain).render());
-    // cos 90° is 6e-17 in floating point: edge pixels may round differently, nothing else.
-    let differ = differing(&a[1], &b[1]);
-    assert!(differ * 100 < a[1].len(), "{differ} pixels differ");
+    // cos 90° is 6e-17 in floating point: only pixels whose ray meets an edge of the box to
+    // within rounding may differ.
+    let differ = differences_only_at_edges(&plain, &a[1], &b[1], &box_edges([-2.0, 0.5, -1.0], [2.0, 1.5, 1.0]));
+    eprintln!(
+        "rotated box against the plain one: {differ} of {} pixels differ, each at an edge",
+        a[1].len()
+    );
     assert!(a[1].iter().any(|v| *v > 0.2));
 }
 
@@ -408,12 +499,100 @@ fn every_builtin_scene_emits_the_sample_types_it_should() {
         let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
         s.camera.width = 64;
         s.camera.height = 48;
+        s.camera.samples = 1;
         let samples = Renderer::new(&s).samples().unwrap();
         for k in *kinds {
             assert!(samples.iter().any(|p| p.kind == *k), "{name} has {k:?} samples");
         }
         if *name == "whitted" {
             assert!(samples.iter().all(|p| p.kind != Hidden), "nothing moves in whitted");
+        }
+        hidden_samples_are_the_stationary_scene(name, &s, &samples);
+        shadow_samples_are_the_light_their_caster_removes(name, &s, &samples);
+    }
+}
+
+/// A primary ray that meets a moving object (weight 1: one sample per pixel) leaves a hidden
+/// sample that is what the scene without its moving objects shows on that ray: the same value
+/// to rounding (1e-12; the same arithmetic on the same surfaces).
+fn hidden_samples_are_the_stationary_scene(name: &str, s: &Scene, samples: &[blurlab::render::Sample]) {
+    let mut stationary = s.clone();
+    stationary.objects.retain(|o| o.motion.is_none());
+    let still = Renderer::new(&stationary).render();
+    let mut checked = 0;
+    for h in samples
+        .iter()
+        .filter(|p| p.kind == blurlab::render::SampleKind::Hidden && p.direct && p.weight == 1.0)
+    {
+        for k in 0..3 {
+            let want = still[k][[h.y as usize, h.x as usize]];
+            assert!(
+                (h.rgb[k] - want).abs() <= 1e-12,
+                "{name}: hidden sample at ({}, {}) band {k}: {} vs the stationary scene's {want}",
+                h.x,
+                h.y,
+                h.rgb[k]
+            );
+        }
+        checked += 1;
+    }
+    let has_movers = s.objects.iter().any(|o| o.motion.is_some());
+    assert!(!has_movers || checked > 0, "{name}: no direct hidden sample checked");
+}
+
+/// A shadow sample is the light its caster takes away from the surface a primary ray sees. In
+/// a scene of only that surface and the caster, the caster is the only thing that can block a
+/// shadow ray, so the surface's local shading (its opaque sample) without the caster exceeds
+/// the one with it by exactly the shadow samples the caster leaves there (to rounding, 1e-12).
+/// The full scene's shadow sample names the first blocking object in scene order, and that
+/// object blocks the same ray in the pair.
+fn shadow_samples_are_the_light_their_caster_removes(name: &str, s: &Scene, samples: &[blurlab::render::Sample]) {
+    use blurlab::render::SampleKind::{Opaque, Shadow};
+    use std::collections::BTreeMap;
+    let primary = |all: &[blurlab::render::Sample], x: u32, y: u32, kind| {
+        all.iter()
+            .filter(|p| p.x == x && p.y == y && p.kind == kind && p.weight == 1.0)
+            .copied()
+            .collect::<Vec<_>>()
+    };
+    // Group the primary surfaces' shadows by (receiver, caster): one pair of renders each.
+    let mut pairs: BTreeMap<(usize, usize), Vec<(u32, u32)>> = BTreeMap::new();
+    for sh in samples.iter().filter(|p| p.kind == Shadow && p.weight == 1.0) {
+        if let ([o], Some(caster)) = (primary(samples, sh.x, sh.y, Opaque).as_slice(), sh.object) {
+            if let Some(receiver) = o.object {
+                pairs.entry((receiver, caster)).or_default().push((sh.x, sh.y));
+            }
+        }
+    }
+    let has_shadows = samples.iter().any(|p| p.kind == Shadow);
+    assert!(
+        !has_shadows || !pairs.is_empty(),
+        "{name}: no shadow on a primary surface checked"
+    );
+    for ((receiver, caster), pixels) in pairs {
+        let only = |keep: &[usize]| {
+            let mut t = s.clone();
+            t.objects = keep.iter().map(|&k| s.objects[k].clone()).collect();
+            Renderer::new(&t).samples().unwrap()
+        };
+        let (with, without) = (only(&[receiver, caster]), only(&[receiver]));
+        for (x, y) in pixels {
+            let (a, b) = (primary(&with, x, y, Opaque), primary(&without, x, y, Opaque));
+            let lost: Vec<f64> = (0..3)
+                .map(|k| primary(&with, x, y, Shadow).iter().map(|p| p.rgb[k]).sum())
+                .collect();
+            assert!(
+                a.len() == 1 && b.len() == 1,
+                "{name}: ({x}, {y}) lost its primary surface"
+            );
+            for k in 0..3 {
+                let gained = b[0].rgb[k] - a[0].rgb[k];
+                assert!((gained - lost[k]).abs() <= 1e-12, "{name}: object {caster} on {receiver} at ({x}, {y}) band {k}: removing it adds {gained}, its shadow samples say {}", lost[k]);
+            }
+            assert!(
+                lost.iter().any(|v| *v > 0.0),
+                "{name}: ({x}, {y}) the caster casts nothing in the pair"
+            );
         }
     }
 }
