@@ -15,11 +15,6 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Pixels of two bands that differ by more than 1e-9.
-fn differing(a: &ndarray::Array2<f64>, b: &ndarray::Array2<f64>) -> usize {
-    a.iter().zip(b.iter()).filter(|(x, y)| (*x - *y).abs() > 1e-9).count()
-}
-
 /// The least distance between the ray `o + s d` (s ≥ 0, |d| = 1) and the segment `[a, b]`
 /// (alternating exact projections: the problem is convex, so it converges).
 fn ray_segment_distance(o: [f64; 3], d: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -524,8 +519,8 @@ fn hidden_samples_are_the_stationary_scene(name: &str, s: &Scene, samples: &[blu
         .iter()
         .filter(|p| p.kind == blurlab::render::SampleKind::Hidden && p.direct && p.weight == 1.0)
     {
-        for k in 0..3 {
-            let want = still[k][[h.y as usize, h.x as usize]];
+        for (k, band) in still.iter().enumerate() {
+            let want = band[[h.y as usize, h.x as usize]];
             assert!(
                 (h.rgb[k] - want).abs() <= 1e-12,
                 "{name}: hidden sample at ({}, {}) band {k}: {} vs the stationary scene's {want}",
@@ -585,9 +580,12 @@ fn shadow_samples_are_the_light_their_caster_removes(name: &str, s: &Scene, samp
                 a.len() == 1 && b.len() == 1,
                 "{name}: ({x}, {y}) lost its primary surface"
             );
-            for k in 0..3 {
+            for (k, lost) in lost.iter().enumerate() {
                 let gained = b[0].rgb[k] - a[0].rgb[k];
-                assert!((gained - lost[k]).abs() <= 1e-12, "{name}: object {caster} on {receiver} at ({x}, {y}) band {k}: removing it adds {gained}, its shadow samples say {}", lost[k]);
+                assert!(
+                    (gained - lost).abs() <= 1e-12,
+                    "{name}: object {caster} on {receiver} at ({x}, {y}) band {k}: removing it adds {gained}, its shadow samples say {lost}"
+                );
             }
             assert!(
                 lost.iter().any(|v| *v > 0.0),
