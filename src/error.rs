@@ -24,6 +24,18 @@ pub enum Error {
         /// What went wrong, naming the key where known.
         message: String,
     },
+    /// A file's text does not parse as what it should hold: where (`file:line:column`), the
+    /// field's dotted path when known, and what was wrong.
+    #[error("{at}: {}{message}", if field.is_empty() { String::new() } else { format!("`{field}`: ") })]
+    Syntax {
+        /// `file:line:column`.
+        at: String,
+        /// Dotted path of the field, e.g. `camera.width` (empty where the text broke before
+        /// any field).
+        field: String,
+        /// What went wrong.
+        message: String,
+    },
     /// The PSF's bounding box is larger than the configured cap.
     #[error("PSF extent {extent} px along {axis} exceeds the cap `max-extent` = {cap} px")]
     TooLarge {

@@ -190,7 +190,8 @@ fn error_png(error: &Array2<f64>) -> Result<Vec<u8>> {
 /// `reference.png` and `error.png` (per-pixel RMS error of the blurred image as a figure with a
 /// colour bar: black 0 → yellow [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
 /// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
-/// `summary.json`.
+/// `summary.json`. The files are written as a set (all or none), and any of [`RUN_FILES`] an
+/// earlier run left that this one does not write is removed.
 pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
         (
@@ -232,12 +233,27 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
     }
     let json = serde_json::to_string_pretty(summary).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
     files.push(("summary.json".into(), json.into_bytes()));
-    std::fs::create_dir_all(dir).map_err(|e| crate::Error::Io {
-        path: dir.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    for (name, bytes) in files {
-        io::write_atomic(&dir.join(name), &bytes)?;
+    let set: Vec<(std::path::PathBuf, Vec<u8>)> = files.into_iter().map(|(n, b)| (dir.join(n), b)).collect();
+    io::write_set(&set)?;
+    // A folder reused from an earlier run keeps nothing this run did not write.
+    for stale in RUN_FILES {
+        let path = dir.join(stale);
+        if !set.iter().any(|(p, _)| *p == path) && path.is_file() {
+            std::fs::remove_file(&path).map_err(|e| crate::Error::Io {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        }
     }
     Ok(())
 }
+
+/// Every file [`write`] may put in a run's folder.
+pub const RUN_FILES: [&str; 6] = [
+    "instantaneous.png",
+    "blurred.png",
+    "reference.png",
+    "error.png",
+    "render.exr",
+    "summary.json",
+];

@@ -114,9 +114,22 @@ fn floor(module: &str) -> u32 {
 #[test]
 fn every_module_uses_only_the_floors_above_it() {
     let mut wrong = vec![];
-    for s in sources() {
+    let all = sources();
+    // `#[macro_export]` macros live at the crate root (`crate::outln!`): each counts as a use
+    // of the module that defines it.
+    let macros: BTreeMap<String, String> = all
+        .iter()
+        .flat_map(|s| {
+            code(&s.text)
+                .filter_map(|l| l.trim_start().strip_prefix("macro_rules! "))
+                .map(|m| (m.trim_end_matches([' ', '{']).to_string(), s.top.clone()))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    for s in &all {
         for line in code(&s.text) {
             for used in after(line, "crate::") {
+                let used = macros.get(&used).cloned().unwrap_or(used);
                 if used == s.top || used == "Error" || used == "Result" {
                     continue;
                 }

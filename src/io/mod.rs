@@ -9,12 +9,14 @@ use std::path::{Path, PathBuf};
 mod exr;
 mod picture;
 mod png;
+mod stdout;
 
 pub use self::exr::{exr_layer_names, multilayer_exr, NamedLayer};
 pub use self::png::{encode_png, encode_srgb_png};
 pub use picture::{
     linear_to_srgb, picture_bytes, read_picture, read_picture_layer, srgb_to_linear, test_chart, Encoding, Picture,
 };
+pub use stdout::{stdout_failure, write_stdout};
 
 /// Largest accepted image side.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -28,27 +30,72 @@ pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Writes `bytes` to `path` atomically, creating the parent folder if needed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_set(&[(path.to_path_buf(), bytes.to_vec())])
+}
+
+/// Writes several files as a set: every file goes to a temporary file beside it first, and only
+/// when all of them are written are they renamed into place; if any write fails, the temporary
+/// files are removed and no file of the set changes. Temporary files an interrupted earlier run
+/// left beside these names are removed first.
+pub fn write_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    let mut written: Vec<(PathBuf, &Path)> = vec![];
+    let result = (|| {
+        for (path, bytes) in files {
+            written.push((write_temp(path, bytes)?, path.as_path()));
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        for (tmp, _) in &written {
+            let _ = std::fs::remove_file(tmp);
+        }
+        return Err(e);
+    }
+    for (i, (tmp, path)) in written.iter().enumerate() {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            for (rest, _) in &written[i..] {
+                let _ = std::fs::remove_file(rest);
+            }
+            return Err(io_err(path, e));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to a temporary file beside `path` (`.<name>.tmp<pid>`, synced), after removing
+/// any `.<name>.tmp*` an interrupted run left there; returns the temporary file's path.
+fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    if dir.is_file() {
+        return Err(io_err(path, format!("{} is a file, not a folder", dir.display())));
+    }
     std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
     let name = path
         .file_name()
         .ok_or_else(|| io_err(path, "not a file name"))?
         .to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let stale = format!(".{name}.tmp");
+    if let Ok(entries) = std::fs::read_dir(&dir) {
+        for entry in entries.flatten() {
+            if entry.file_name().to_string_lossy().starts_with(&stale) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+    let tmp = dir.join(format!("{stale}{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        f.sync_all()
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(io_err(path, e));
     }
-    Ok(())
+    Ok(tmp)
 }
 
 /// An array as `.npy` bytes (float64, shape `(rows, cols)`).

@@ -44,6 +44,16 @@ impl Size {
 /// Figure 4's panels into `dir`: log-magnitude spectra (luminance) of the image, of the PSF's
 /// transfer function and of their product, on the image's grid, and of the blurred image.
 pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &crate::psf::Psf, blurred: &io::Picture) -> Result<()> {
+    let files = spectra_files(picture, psf, blurred)?;
+    io::write_set(&files.into_iter().map(|(n, b)| (dir.join(n), b)).collect::<Vec<_>>())
+}
+
+/// Figure 4's panels as `(file name, PNG bytes)`: see [`write_spectra`].
+pub fn spectra_files(
+    picture: &io::Picture,
+    psf: &crate::psf::Psf,
+    blurred: &io::Picture,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
     use crate::spectrum::Spectrum;
     let lum = |bands: &[ndarray::Array2<f64>]| -> ndarray::Array2<f64> {
         if bands.len() == 3 {
@@ -64,15 +74,16 @@ pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &crate::psf::Psf, b
         ("psf-transfer.png", "|H|: the PSF's transfer function", &hmag),
         ("product-spectrum.png", "|F·H|: their product", &product),
     ];
+    let mut files = vec![];
     for (name, title, values) in panels {
-        io::write_atomic(&dir.join(name), &spectrum_png(values, title)?)?;
+        files.push((name, spectrum_png(values, title)?));
     }
     let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
-    io::write_atomic(
-        &dir.join("blurred-spectrum.png"),
-        &spectrum_png(&blurred_lum, "|G|: the blurred image's spectrum")?,
-    )?;
-    Ok(())
+    files.push((
+        "blurred-spectrum.png",
+        spectrum_png(&blurred_lum, "|G|: the blurred image's spectrum")?,
+    ));
+    Ok(files)
 }
 
 /// One log-magnitude spectrum panel of figure 4: DC in the centre, axes in cycles per pixel, a

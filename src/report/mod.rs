@@ -143,7 +143,7 @@ fn write_index(out: &Path, status: &[(&str, String)]) -> Result<()> {
            speed-vs-error`, `analysis/peers`, `cargo run --release -- demo --out reports/figures`, \
            `cargo run --release -- validate`.\n";
     io::write_atomic(&out.join("README.md"), md.as_bytes())?;
-    println!("wrote {}", out.join("README.md").display());
+    crate::outln!("wrote {}", out.join("README.md").display());
     Ok(())
 }
 

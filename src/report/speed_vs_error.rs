@@ -264,6 +264,6 @@ pub fn run(out: &Path, width: u32, high: u32, costs: &Costs) -> crate::Result<()
            hidden samples); *no moving silhouette*, α₀ = α = 0, where only moving shadows and reflections err.\n\n";
     md += &details;
     crate::io::write_atomic(&out.join("speed-vs-error.md"), md.as_bytes())?;
-    println!("wrote {}", out.join("speed-vs-error.md").display());
+    crate::outln!("wrote {}", out.join("speed-vs-error.md").display());
     Ok(())
 }

@@ -95,11 +95,16 @@ impl Scene {
 
     /// [`Scene::parse`] under `limits`.
     pub fn parse_with(src: &str, path: &Path, limits: &Limits) -> Result<Scene> {
-        let mut scene: Scene = toml::from_str(src).map_err(|e| {
-            let (l, c) = e.span().map(|s| line_col(src, s.start)).unwrap_or((0, 0));
-            Error::Parse {
-                spec: format!("{}:{l}:{c}", path.display()),
-                message: e.message().to_string(),
+        // serde_path_to_error tracks the field being read, so a type error names it
+        // (`camera.width`) as well as its line and column.
+        let mut scene: Scene = serde_path_to_error::deserialize(toml::Deserializer::new(src)).map_err(|e| {
+            let field = e.path().to_string();
+            let inner = e.into_inner();
+            let (l, c) = inner.span().map(|s| line_col(src, s.start)).unwrap_or((0, 0));
+            Error::Syntax {
+                at: format!("{}:{l}:{c}", path.display()),
+                field: if field == "." { String::new() } else { field },
+                message: inner.message().trim().replace('\n', "; "),
             }
         })?;
         scene.validate_with(limits).map_err(|e| at(path, src, e))?;

@@ -31,7 +31,7 @@ pub fn demo(out: &Path, small: bool) -> Result<ExitCode> {
     let costs = calibration::costs()?;
     let start = std::time::Instant::now();
     let (_, passed) = demo_report::run(out, size, &costs, demo_report::Validation::Write)?;
-    println!(
+    blurlab::outln!(
         "wrote {} ({:.1} s on {} threads)",
         out.join("README.md").display(),
         start.elapsed().as_secs_f64(),
@@ -61,13 +61,15 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: u32) -> Resu
         "npy" => {
             let bytes = io::npy_bytes(p.weights())?;
             let json = psf::sidecar_json(&p, &model, specs)?;
-            io::write_atomic(out, &bytes)?;
-            io::write_atomic(&out.with_extension("json"), json.as_bytes())?;
+            io::write_set(&[
+                (out.to_path_buf(), bytes),
+                (out.with_extension("json"), json.into_bytes()),
+            ])?;
         }
         "png" => io::write_atomic(out, &psf::heatmap_png(&p, specs, zoom)?)?,
         _ => io::write_atomic(out, &io::csv_bytes(p.weights(), &psf::csv_header(&p, specs)))?,
     }
-    println!(
+    blurlab::outln!(
         "{}: {}×{} cells, origin ({}, {}), sum {:.15}, L1 error bound {:.2e}",
         out.display(),
         p.size().0,
@@ -99,13 +101,17 @@ pub fn mtf(
     if !(2..=100_000).contains(&points) {
         return Err(Error::invalid("points", points, "between 2 and 100000"));
     }
+    extension("out", out, if svg { &["svg"] } else { &["png"] })?;
     let (_, rows) = validation::mtf_rows(&model, &opts, angle, points)?;
     let chart = validation::mtf_chart(&model.describe(), &rows, angle);
-    if svg {
-        io::write_atomic(out, chart.svg(900, 640)?.as_bytes())?;
-    } else {
-        io::write_atomic(out, &chart.png(900, 640)?)?;
-    }
+    let mut set = vec![(
+        out.to_path_buf(),
+        if svg {
+            chart.svg(900, 640)?.into_bytes()
+        } else {
+            chart.png(900, 640)?
+        },
+    )];
     if let Some(path) = csv {
         let mut s = String::from("u,v,analytic,grid,numeric,bound\n");
         for r in &rows {
@@ -114,9 +120,10 @@ pub fn mtf(
                 r.0, r.1, r.2, r.3, r.4, r.5
             ));
         }
-        io::write_atomic(path, s.as_bytes())?;
+        set.push((path.to_path_buf(), s.into_bytes()));
     }
-    println!("wrote {}", out.display());
+    io::write_set(&set)?;
+    blurlab::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -172,6 +179,13 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
     }
     extension("out", &a.out, &["png", "exr"])?;
     positive("tolerance", a.tolerance)?;
+    if same_file(&a.input, &a.out) {
+        return Err(Error::invalid(
+            "out",
+            a.out.display(),
+            "a file other than the input (blurring in place would destroy it)",
+        ));
+    }
     let costs = calibration::costs()?;
     let (picture, layer) = io::read_picture_layer(&a.input, a.layer.as_deref())?;
     if let Some(name) = layer {
@@ -180,7 +194,7 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
         } else {
             format!("layer `{name}`")
         };
-        println!("read {shown} of {}", a.input.display());
+        blurlab::outln!("read {shown} of {}", a.input.display());
     }
     let psf = psf::build(&model, &opts)?;
     let kernel = Kernel::from_psf(&psf)?;
@@ -191,13 +205,25 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
             eprintln!("engine forced: `{}`", e.name());
         }
     }
-    let bytes = io::picture_bytes(&blurred, &a.out)?;
+    let mut set = vec![(a.out.clone(), io::picture_bytes(&blurred, &a.out)?)];
     if let Some(dir) = &a.spectra {
-        demo_report::write_spectra(dir, &picture, &psf, &blurred)?;
+        set.extend(
+            demo_report::spectra_files(&picture, &psf, &blurred)?
+                .into_iter()
+                .map(|(n, b)| (dir.join(n), b)),
+        );
     }
-    io::write_atomic(&a.out, &bytes)?;
-    println!("wrote {}", a.out.display());
+    io::write_set(&set)?;
+    blurlab::outln!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `a` and `b` name one file (both exist and resolve to the same path).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 /// `blurlab calibrate`: measure the planner's constants and store them.
@@ -213,8 +239,8 @@ pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
         format!("# blurlab cost model constants (seconds per model unit), measured by `blurlab calibrate`\n{text}")
             .as_bytes(),
     )?;
-    print!("{text}");
-    println!("wrote {}", path.display());
+    blurlab::out!("{text}");
+    blurlab::outln!("wrote {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -234,6 +260,6 @@ pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
     };
     let bytes = io::picture_bytes(&io::test_chart(size, encoding), out)?;
     io::write_atomic(out, &bytes)?;
-    println!("wrote {}", out.display());
+    blurlab::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -56,7 +56,7 @@ struct Cli {
 enum Command {
     /// The paper end to end: figures 4, 7 (a–d) and 8 (a–b) with references and error maps, the
     /// validation table and the MTF gallery, into one folder with a Markdown page (README.md).
-    #[command(after_help = EXAMPLES_DEMO)]
+    #[command(after_help = EXAMPLES_DEMO, allow_negative_numbers = true)]
     Demo {
         /// Output folder.
         #[arg(long, default_value = "demo")]
@@ -67,14 +67,14 @@ enum Command {
     },
     /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
     /// MTF gallery. Exit status 1 if any case fails.
-    #[command(after_help = EXAMPLES_VALIDATE)]
+    #[command(after_help = EXAMPLES_VALIDATE, allow_negative_numbers = true)]
     Validate {
         /// Output folder (`blurlab report` writes the checkout's `reports/`).
         #[arg(long, default_value = "validation")]
         out: PathBuf,
     },
     /// Rasterise a PSF and write it as .npy (with a .json sidecar), .png (heat map) or .csv.
-    #[command(after_help = EXAMPLES_PSF)]
+    #[command(after_help = EXAMPLES_PSF, allow_negative_numbers = true)]
     Psf {
         /// Component specs (see `blurlab specs`).
         #[arg(required = true)]
@@ -89,7 +89,7 @@ enum Command {
         zoom: u32,
     },
     /// Plot analytic (continuous and pixel-grid) and numeric MTFs of a PSF along a direction.
-    #[command(after_help = EXAMPLES_MTF)]
+    #[command(after_help = EXAMPLES_MTF, allow_negative_numbers = true)]
     Mtf {
         /// Component specs (see `blurlab specs`).
         #[arg(required = true)]
@@ -113,10 +113,10 @@ enum Command {
         raster: RasterArgs,
     },
     /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
-    #[command(after_help = EXAMPLES_BLUR)]
+    #[command(after_help = EXAMPLES_BLUR, allow_negative_numbers = true)]
     Blur(BlurArgs),
     /// Measure the convolution cost model's constants on this machine and store them.
-    #[command(after_help = EXAMPLES_CALIBRATE)]
+    #[command(after_help = EXAMPLES_CALIBRATE, allow_negative_numbers = true)]
     Calibrate {
         /// Where to store them (default: $BLURLAB_CALIBRATION, else ~/.config/blurlab/calibration.toml).
         #[arg(long)]
@@ -127,17 +127,17 @@ enum Command {
     /// reference, an error map and RMSE/PSNR; PNGs (sRGB), `render.exr` (linear, multi-layer,
     /// with the time band and depth) and `summary.json`. With `--out FILE.png|.exr`, only the
     /// instantaneous image (and `<stem>-reference.<ext>`).
-    #[command(after_help = EXAMPLES_RENDER)]
+    #[command(after_help = EXAMPLES_RENDER, allow_negative_numbers = true)]
     Render(RenderArgs),
     /// List the built-in scenes; with --write DIR also write them as TOML files.
-    #[command(after_help = EXAMPLES_SCENES)]
+    #[command(after_help = EXAMPLES_SCENES, allow_negative_numbers = true)]
     Scenes {
         /// Folder to write `<name>.toml` into.
         #[arg(long)]
         write: Option<PathBuf>,
     },
     /// Print every moving object's image path r'(t) and its space-variance figure (pixels).
-    #[command(after_help = EXAMPLES_PATHS)]
+    #[command(after_help = EXAMPLES_PATHS, allow_negative_numbers = true)]
     Paths {
         /// Scene file or built-in scene name.
         scene: PathBuf,
@@ -146,7 +146,7 @@ enum Command {
         steps: usize,
     },
     /// Write the built-in test chart (Siemens star, slanted edge, colour checkerboard).
-    #[command(after_help = EXAMPLES_CHART)]
+    #[command(after_help = EXAMPLES_CHART, allow_negative_numbers = true)]
     Chart {
         /// Output image (.png or .exr).
         #[arg(long)]
@@ -159,13 +159,13 @@ enum Command {
         bits: u8,
     },
     /// Print the spec language: component kinds and their keys.
-    #[command(after_help = EXAMPLES_SPECS)]
+    #[command(after_help = EXAMPLES_SPECS, allow_negative_numbers = true)]
     Specs,
     /// Regenerate every report under --out (default `reports/`) from this build, with an index
     /// README.md: validation and MTF gallery, the paper's figures, speed against error,
     /// convolution, and the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot
     /// run). About 10 minutes on 2 cores (measured: 8 min).
-    #[command(after_help = EXAMPLES_REPORT)]
+    #[command(after_help = EXAMPLES_REPORT, allow_negative_numbers = true)]
     Report {
         /// Output folder.
         #[arg(long, default_value = "reports")]
@@ -206,9 +206,14 @@ fn main() -> ExitCode {
         Command::Paths { scene, steps } => render::paths(&scene, steps),
         Command::Chart { out, size, bits } => commands::chart(&out, size, bits),
         Command::Specs => {
-            print!("{}", blurlab::psf::spec::HELP);
+            blurlab::out!("{}", blurlab::psf::spec::HELP);
             Ok(ExitCode::SUCCESS)
         }
+    };
+    // A stdout that failed (not a reader that went away) is an I/O failure, exit 1.
+    let result = match (result, blurlab::io::stdout_failure()) {
+        (Ok(_), Some(e)) => Err(e),
+        (r, _) => r,
     };
     match result {
         Ok(code) => code,

@@ -54,15 +54,31 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
             return Err(Error::invalid("reference", n, "1..=4096 time samples"));
         }
     }
-    let is_image = a
+    let ext = a
         .out
         .as_ref()
         .and_then(|o| o.extension())
-        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
-    if is_image {
-        render_image(a)
-    } else {
-        render_folder(a)
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("png" | "exr") => render_image(a),
+        // A name with an extension is a file the user wants, not a folder to make.
+        Some(other) => Err(Error::invalid(
+            "out",
+            a.out.as_ref().map(|o| o.display().to_string()).unwrap_or_default(),
+            format!("a folder (a name without an extension) or a .png/.exr image, not .{other}"),
+        )),
+        None => {
+            for (field, given) in [("samples", &a.samples), ("layers", &a.layers)] {
+                if let Some(p) = given {
+                    return Err(Error::invalid(
+                        field,
+                        p.display(),
+                        "no value in folder mode: it applies with --out FILE.png|.exr",
+                    ));
+                }
+            }
+            render_folder(a)
+        }
     }
 }
 
@@ -95,19 +111,22 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         },
     };
     if scene.objects.iter().all(|o| !o.moves()) && scene.camera.motion.is_none() {
-        println!("nothing moves in this scene: the blurred image is the instantaneous image");
+        blurlab::outln!("nothing moves in this scene: the blurred image is the instantaneous image");
     }
     let (images, summary) = pipeline::compute(&scene, &name, &opts)?;
     pipeline::write(&dir, &images, &summary, true)?;
     print_summary(&name, &summary, a.reference);
-    println!("wrote {}", dir.display());
+    blurlab::outln!("wrote {}", dir.display());
     Ok(ExitCode::SUCCESS)
 }
 
 fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
-    println!(
+    blurlab::outln!(
         "{name}: {}×{} on {} threads; paper's method {:.2} s",
-        summary.width, summary.height, summary.threads, summary.seconds_paper
+        summary.width,
+        summary.height,
+        summary.threads,
+        summary.seconds_paper
     );
     for l in summary.layers.iter().filter(|l| l.regions > 0) {
         let how = if l.regions == 1 {
@@ -115,7 +134,7 @@ fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
         } else {
             format!("{} regional PSFs", l.regions)
         };
-        println!(
+        blurlab::outln!(
             "  {:<14} travel {:6.1} px, space variance {:6.2} px: {how}, PSF ≤ {}×{}, engines {}",
             l.name,
             l.travel,
@@ -131,7 +150,7 @@ fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
         summary.psnr_blurred,
         summary.rmse_instantaneous,
     ) {
-        println!(
+        blurlab::outln!(
             "  reference ({} time samples) {t:.2} s; RMSE blurred {e:.5} ({p:.1} dB), instantaneous {e0:.5}",
             reference.unwrap_or(0)
         );
@@ -180,28 +199,33 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
     } else {
         None
     };
-    io::write_atomic(&out, &still)?;
-    println!(
+    // Every file of the run is encoded first and written as a set.
+    let mut set = vec![(out.clone(), still)];
+    let mut notes = vec![format!(
         "wrote {} ({t_still:.2} s, {} threads)",
         out.display(),
         rayon::current_num_threads()
-    );
+    )];
     if let (Some(path), Some(typed)) = (&a.samples, &typed) {
-        io::write_atomic(path, to_csv(typed).as_bytes())?;
-        println!("wrote {} ({} samples)", path.display(), typed.len());
+        set.push((path.clone(), to_csv(typed).into_bytes()));
+        notes.push(format!("wrote {} ({} samples)", path.display(), typed.len()));
     }
     if let (Some(path), Some(typed)) = (&a.layers, &typed) {
         let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
         let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
         let layers = build_layers(typed, &moving, w, h);
-        io::write_atomic(path, &layers_exr(&layers)?)?;
-        println!("wrote {} ({} layers)", path.display(), layers.len());
+        set.push((path.clone(), layers_exr(&layers)?));
+        notes.push(format!("wrote {} ({} layers)", path.display(), layers.len()));
     }
     if let Some((bytes, t)) = reference {
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("render");
         let path = out.with_file_name(format!("{stem}-reference.{ext}"));
-        io::write_atomic(&path, &bytes)?;
-        println!("wrote {} ({t:.2} s)", path.display());
+        set.push((path.clone(), bytes));
+        notes.push(format!("wrote {} ({t:.2} s)", path.display()));
+    }
+    io::write_set(&set)?;
+    for n in notes {
+        blurlab::outln!("{n}");
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -209,7 +233,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
 /// `blurlab scenes`: list the built-in scenes, optionally writing them as TOML.
 pub fn scenes(write: Option<&Path>) -> Result<ExitCode> {
     for (name, what, src) in BUILTIN {
-        println!("{name:10} {what}");
+        blurlab::outln!("{name:10} {what}");
         if let Some(dir) = write {
             io::write_atomic(&dir.join(format!("{name}.toml")), src.as_bytes())?;
         }
@@ -234,13 +258,13 @@ pub fn paths(scene: &Path, steps: usize) -> Result<ExitCode> {
                     .iter()
                     .map(|p| format!("t={:.3}: ({:.2}, {:.2})", p[0], p[1], p[2]))
                     .collect();
-                println!(
+                blurlab::outln!(
                     "object {i} `{}`: space variance {variance:.3} px\n  {}",
                     o.name,
                     pts.join("\n  ")
                 );
             }
-            None => println!(
+            None => blurlab::outln!(
                 "object {i} `{}`: no image path (unbounded, or behind the camera)",
                 o.name
             ),

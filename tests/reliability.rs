@@ -1,0 +1,213 @@
+//! Bad input and hostile environments, as a table: each case's exit status (2 bad input, 1 I/O
+//! failure), the field its message names, and that it leaves no output behind; stdout that is
+//! closed or full; multi-file outputs written as a set; stale files of an earlier run removed.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("blurlab-rel-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(dir: &Path, args: &[&str]) -> (i32, String) {
+    let o = common::blurlab_command().args(args).current_dir(dir).output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into())
+}
+
+/// Files under `dir` (recursively), relative, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut out = vec![];
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.path().is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push(e.path().strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn bad_input_corpus() {
+    let dir = temp_dir("corpus");
+    std::fs::write(dir.join("chart.png"), []).unwrap();
+    assert_eq!(run(&dir, &["chart", "--out", "c.png", "--size", "32"]).0, 0);
+    std::fs::write(
+        dir.join("neg.toml"),
+        "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.0, 0.0]\nfov = 38\nwidth = -1\nheight = 16\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("spin.toml"), "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.0, 0.0]\nfov = 38\nwidth = 16\nheight = 16\nspin = 3\n").unwrap();
+    let before = files(&dir);
+    // (arguments, exit status, what the message must contain)
+    let cases: &[(&[&str], i32, &[&str])] = &[
+        // Negative numbers are values, validated and named (not "unexpected argument").
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--tolerance",
+                "-1",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["tolerance", "-1"],
+        ),
+        (&["render", "fig8", "--seed", "-1"], 2, &["--seed", "-1"]),
+        (&["paths", "fig7", "--steps", "-1"], 2, &["--steps", "-1"]),
+        (&["chart", "--size", "-1", "--out", "n.png"], 2, &["--size", "-1"]),
+        (
+            &["mtf", "uniform:length=3", "--points", "-5", "--out", "m.png"],
+            2,
+            &["--points", "-5"],
+        ),
+        (
+            &["psf", "harmonic:amplitude=2,period=-1", "--out", "p.npy"],
+            2,
+            &["motion.period", "-1"],
+        ),
+        (
+            &["psf", "uniform:length=3", "--supersample", "-2", "--out", "p.npy"],
+            2,
+            &["--supersample", "-2"],
+        ),
+        // Scene-file type errors name the file, line, column and field.
+        (
+            &["render", "neg.toml", "--out", "r"],
+            2,
+            &["neg.toml:5:9", "camera.width", "-1"],
+        ),
+        (
+            &["render", "spin.toml", "--out", "r"],
+            2,
+            &["spin.toml:7:1", "camera.spin", "unknown field"],
+        ),
+        // Outputs that cannot be what was asked for.
+        (&["render", "disc", "--out", "o.jpg"], 2, &["out", "o.jpg"]),
+        (
+            &["render", "disc", "--out", "folder", "--samples", "s.csv"],
+            2,
+            &["samples", "folder mode"],
+        ),
+        (
+            &["render", "disc", "--out", "folder", "--layers", "l.exr"],
+            2,
+            &["layers", "folder mode"],
+        ),
+        (
+            &["blur", "c.png", "--motion", "uniform:length=3", "--out", "c.png"],
+            2,
+            &["out", "c.png", "input"],
+        ),
+        (
+            &["mtf", "uniform:length=3", "--svg", "--out", "m.png"],
+            2,
+            &["out", "m.png", ".svg"],
+        ),
+        (
+            &["mtf", "uniform:length=3", "--out", "m.svg"],
+            2,
+            &["out", "m.svg", ".png"],
+        ),
+    ];
+    for (args, status, needles) in cases {
+        let (code, err) = run(&dir, args);
+        assert_eq!(code, *status, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
+        }
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(files(&dir), before, "{args:?} left files behind");
+    }
+}
+
+#[test]
+fn closed_or_full_stdout_does_not_panic() {
+    // The reader goes away: the command ends quietly, status 0.
+    for args in [&["paths", "fig7"][..], &["specs"], &["scenes"]] {
+        let mut child = common::blurlab_command()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A full device is an I/O failure: status 1, stdout named.
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let o = common::blurlab_command().arg("specs").stdout(full).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains("stdout") && !err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn multi_file_outputs_are_written_as_a_set() {
+    let dir = temp_dir("set");
+    std::fs::write(dir.join("a-file"), "not a folder").unwrap();
+    assert_eq!(run(&dir, &["chart", "--out", "c.png", "--size", "32"]).0, 0);
+    let before = files(&dir);
+    // The second file of each set cannot be written (its folder would be inside a file): exit
+    // 1, the path named, and the first file not written either.
+    let cases: &[&[&str]] = &[
+        &["mtf", "uniform:length=3", "--out", "m.png", "--csv", "a-file/m.csv"],
+        &[
+            "blur",
+            "c.png",
+            "--motion",
+            "uniform:length=3",
+            "--out",
+            "b.png",
+            "--spectra",
+            "a-file/spectra",
+        ],
+        &["psf", "uniform:length=3", "--out", "a-file/p.npy"],
+        &["render", "disc", "--out", "r.png", "--samples", "a-file/s.csv"],
+    ];
+    for args in cases {
+        let (code, err) = run(&dir, args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains("a-file"), "{args:?}: {err}");
+        assert_eq!(files(&dir), before, "{args:?} left part of its set");
+    }
+    // validate with its gallery folder blocked by a file writes nothing.
+    std::fs::create_dir_all(dir.join("v")).unwrap();
+    std::fs::write(dir.join("v/mtf"), "blocks the gallery").unwrap();
+    let (code, err) = run(&dir, &["validate", "--out", "v"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(!dir.join("v/validation.md").exists() && !dir.join("v/mtf-gallery.md").exists());
+}
+
+#[test]
+fn a_reused_folder_keeps_only_this_runs_files_and_no_stale_temporaries() {
+    let dir = temp_dir("stale");
+    let (code, err) = run(&dir, &["render", "disc", "--out", "run", "--reference", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.join("run/reference.png").is_file() && dir.join("run/error.png").is_file());
+    // A temporary file an interrupted run left beside an output.
+    std::fs::write(dir.join("run/.summary.json.tmp4242"), "half written").unwrap();
+    let (code, err) = run(&dir, &["render", "disc", "--out", "run"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        files(&dir.join("run")),
+        ["blurred.png", "instantaneous.png", "render.exr", "summary.json"],
+        "the reference and error map of the first run are gone, and so is the temporary file"
+    );
+}
