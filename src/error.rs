@@ -37,10 +37,10 @@ pub enum Error {
         message: String,
     },
     /// The PSF's bounding box is larger than the configured cap.
-    #[error("PSF extent {extent} px along {axis} exceeds the cap `max-extent` = {cap} px")]
+    #[error("PSF extent {} px along {axis} exceeds the cap `max-extent` = {cap} px", number_text(*extent))]
     TooLarge {
-        /// Extent in grid cells.
-        extent: usize,
+        /// Extent in pixels, as computed (`inf` when it overflows).
+        extent: f64,
         /// "x" or "y".
         axis: &'static str,
         /// The cap in force.
@@ -72,6 +72,15 @@ impl Error {
     /// Whether the error is the caller's input (exit status 2) rather than the environment's.
     pub fn is_input_error(&self) -> bool {
         !matches!(self, Error::Io { .. })
+    }
+}
+
+/// A number as a reader wants it: whole numbers below 10¹⁵ in full, others in scientific notation.
+fn number_text(x: f64) -> String {
+    if x.is_finite() && x.fract() == 0.0 && x.abs() < 1e15 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:e}")
     }
 }
 

@@ -6,7 +6,7 @@
 //! | floor | modules | what they own |
 //! |---|---|---|
 //! | 0 | [`error`] | the one error type |
-//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`stats`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, confidence intervals, progress bars |
+//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`stats`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, confidence intervals, the memory budget, progress bars |
 //! | 2 | [`io`], [`plot`] | files (atomic writes, PNG, EXR, NPY, CSV) and charts, on plain arrays |
 //! | 3 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
 //! | 4 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
@@ -30,6 +30,7 @@
 
 pub mod error;
 
+pub mod budget;
 pub mod geometry;
 pub mod metrics;
 pub mod numeric;

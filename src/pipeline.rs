@@ -116,6 +116,9 @@ pub fn stages(scene: &Scene, settings: &Settings) -> Result<Processed> {
 
 /// Runs the scene without writing anything.
 pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Summary)> {
+    if let Some(n) = opts.reference {
+        Renderer::new(scene).check_reference(n)?;
+    }
     let start = std::time::Instant::now();
     let p = stages(scene, &opts.settings)?;
     let seconds_paper = start.elapsed().as_secs_f64();

@@ -14,6 +14,7 @@ const FLOORS: &[(&str, u32)] = &[
     ("metrics", 1),
     ("progress", 1),
     ("stats", 1),
+    ("budget", 1),
     ("io", 2),
     ("plot", 3),
     ("psf", 4),

@@ -134,6 +134,84 @@ fn bad_input_corpus() {
 }
 
 #[test]
+fn work_past_the_budget_is_refused_before_it_starts() {
+    let dir = temp_dir("budget");
+    assert_eq!(run(&dir, &["chart", "--out", "big.png", "--size", "1024"]).0, 0);
+    let wide = "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.0, 0.0]\nfov = 38\nwidth = 2000\nheight = 1000\nsamples = 2\n";
+    std::fs::write(dir.join("wide.toml"), wide).unwrap();
+    std::fs::write(dir.join("huge.toml"), wide.replace("samples = 2", "samples = 64")).unwrap();
+    let before = files(&dir);
+    let cases: &[(&[&str], &[&str])] = &[
+        // Memory: predicted from sizes alone, against --max-memory.
+        (
+            &["--max-memory", "16MiB", "chart", "--out", "c.png", "--size", "2048"],
+            &["size", "2048", "memory budget"],
+        ),
+        (
+            &[
+                "--max-memory",
+                "16MiB",
+                "blur",
+                "big.png",
+                "--motion",
+                "uniform:length=3",
+                "--out",
+                "o.png",
+            ],
+            &["input", "1024×1024", "memory budget"],
+        ),
+        (
+            &["--max-memory", "1GiB", "render", "huge.toml", "--out", "r"],
+            &["camera", "64²", "memory budget"],
+        ),
+        (&["--max-memory", "lots", "specs"], &["max-memory", "lots"]),
+        // Work: PSFs whose pieces or cells would run out of memory, references of absurd length.
+        (
+            &["psf", "harmonic:amplitude=2,period=1e-8", "--out", "p.npy"],
+            &["motion", "turning points"],
+        ),
+        (
+            &["psf", "arc:radius=2,sweep=1e12", "--out", "p.npy"],
+            &["motion", "turning points"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=5",
+                "multi:count=100000000,period=0.01,open=0.005",
+                "--out",
+                "p.npy",
+            ],
+            &["shutter.count", "100000000"],
+        ),
+        (
+            &["psf", "disc:radius=2000", "--supersample", "64", "--out", "p.npy"],
+            &["supersample", "64", "cells"],
+        ),
+        (
+            &["psf", "uniform:length=1e300", "--out", "p.npy"],
+            &["1e300", "max-extent"],
+        ),
+        (
+            &["render", "wide.toml", "--out", "r", "--reference", "4096"],
+            &["reference", "4096", "primary rays"],
+        ),
+        (
+            &["render", "wide.toml", "--out", "r.png", "--reference", "4096"],
+            &["reference", "4096", "primary rays"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let (code, err) = run(&dir, args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
+        }
+        assert_eq!(files(&dir), before, "{args:?} left files behind");
+    }
+}
+
+#[test]
 fn closed_or_full_stdout_does_not_panic() {
     // The reader goes away: the command ends quietly, status 0.
     for args in [&["paths", "fig7"][..], &["specs"], &["scenes"]] {

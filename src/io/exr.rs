@@ -61,7 +61,10 @@ pub(crate) fn read_layers(path: &Path) -> Result<Vec<ExrLayer>> {
     let bad =
         |e: ::exr::error::Error| Error::invalid("input", path.display(), format!("a readable OpenEXR file ({e})"));
     let meta = ::exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
+    let mut bytes = 0.0;
     for h in &meta.headers {
+        // Per channel and pixel: the file's f32 (or f16/u32) samples, the f64 copy, the band.
+        bytes += h.layer_size.width() as f64 * h.layer_size.height() as f64 * h.channels.list.len() as f64 * 20.0;
         let (w, ht) = (h.layer_size.width(), h.layer_size.height());
         if h.deep || w == 0 || ht == 0 || w > MAX_IMAGE_SIDE as usize || ht > MAX_IMAGE_SIDE as usize {
             let what = if h.deep {
@@ -76,6 +79,7 @@ pub(crate) fn read_layers(path: &Path) -> Result<Vec<ExrLayer>> {
             ));
         }
     }
+    crate::budget::check("input", path.display(), bytes)?;
     let image = ::exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()

@@ -133,10 +133,30 @@ fn read_exr_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, String)>
 
 /// A PNG (or any format the `image` crate decodes) in linear light.
 fn read_png(path: &Path) -> Result<Picture> {
-    let img = image::ImageReader::open(path)
-        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
-        .with_guessed_format()
-        .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+    let open = || {
+        image::ImageReader::open(path)
+            .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))?
+            .with_guessed_format()
+            .map_err(|e| Error::invalid("input", path.display(), format!("a readable image file ({e})")))
+    };
+    // The header's size first, checked against the memory budget: decoding takes up to 8
+    // bytes a pixel, the f32 RGBA copy 16, and the f64 bands and alpha 32.
+    let (w, h) = open()?
+        .into_dimensions()
+        .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
+    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(Error::invalid(
+            "input",
+            format!("{} ({w}×{h})", path.display()),
+            format!("an image with sides in 1..={MAX_IMAGE_SIDE}"),
+        ));
+    }
+    crate::budget::check(
+        "input",
+        format!("{} ({w}×{h})", path.display()),
+        w as f64 * h as f64 * 56.0,
+    )?;
+    let img = open()?
         .decode()
         .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
     let (w, h) = (img.width(), img.height());

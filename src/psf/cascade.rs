@@ -25,7 +25,7 @@ pub fn cascade(a: &Psf, b: &Psf, opts: &Options) -> Result<Psf> {
         let px = (extent as f64 * a.pitch()).ceil() as usize;
         if px > opts.max_extent {
             return Err(Error::TooLarge {
-                extent: px,
+                extent: px as f64,
                 axis,
                 cap: opts.max_extent,
             });

@@ -102,6 +102,30 @@ impl Splitter<'_> {
     }
 }
 
+/// Most turning points (velocity zeros) a path may have in the exposure: each becomes a piece
+/// of the rasteriser's work, so a vibration of period 1e-8 over an exposure of 1 is refused up
+/// front instead of running out of memory.
+pub const MAX_TURNING_POINTS: f64 = 1e6;
+
+/// Refuses a path with more than [`MAX_TURNING_POINTS`] turning points in the open intervals.
+fn check_turning_points(path: &Path, shutter: &Shutter) -> Result<()> {
+    let n: f64 = shutter
+        .open_intervals()
+        .iter()
+        .map(|&(a, b)| path.turning_count(a, b))
+        .sum();
+    if n.is_finite() && n <= MAX_TURNING_POINTS {
+        return Ok(());
+    }
+    Err(crate::Error::invalid(
+        "motion",
+        format!("{n:.3e} turning points in the exposure"),
+        format!(
+            "at most {MAX_TURNING_POINTS:.0e} (a longer harmonic period, a smaller arc sweep or a shorter exposure)"
+        ),
+    ))
+}
+
 /// The exposure's open intervals cut into pieces on which each axis of the path is monotone
 /// (at breakpoints and velocity zeros: closed-form where the path has them, bracketed and
 /// bisected for sums), with whatever could not be resolved within the budget.
@@ -154,6 +178,7 @@ fn monotone_pieces<'a>(path: &'a Path, shutter: &Shutter) -> Splitter<'a> {
 
 /// Rasterises `path` over `shutter`, displacement measured from `path(reference)`.
 pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &Options) -> Result<Psf> {
+    check_turning_points(path, shutter)?;
     let sp = monotone_pieces(path, shutter);
     let p_ref = path.position(reference);
     let disp = |t: f64| {

@@ -18,6 +18,18 @@ impl Path {
         }
     }
 
+    /// An upper bound on how many times in `(a, b)` a velocity component changes sign (what
+    /// [`Path::critical_times`] would list), computed without listing them.
+    pub fn turning_count(&self, a: f64, b: f64) -> f64 {
+        match self {
+            Path::Harmonic { omega, .. } => 2.0 * (omega.abs() * (b - a) / PI + 1.0),
+            Path::Arc { omega, .. } => 2.0 * (omega.abs() * (b - a) / (PI / 2.0) + 1.0),
+            Path::Sum(ps) => ps.iter().map(|p| p.turning_count(a, b)).sum(),
+            Path::Keyframed { times, .. } => 2.0 * times.len() as f64 + 2.0,
+            _ => 2.0,
+        }
+    }
+
     /// Times in `(a, b)` where a velocity component changes sign, in closed form, appended to
     /// `out`. Returns `false` for sums, whose velocity zeros have no closed form (the rasteriser
     /// then proves monotonicity with [`Path::accel_bound`] instead). Between breakpoints and these

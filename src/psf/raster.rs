@@ -71,11 +71,7 @@ impl Options {
             let extent_px = ((b - a) / s).ceil() + 1.0;
             if !(extent_px.is_finite()) || extent_px > self.max_extent as f64 {
                 return Err(Error::TooLarge {
-                    extent: if extent_px.is_finite() {
-                        extent_px as usize
-                    } else {
-                        usize::MAX
-                    },
+                    extent: extent_px,
                     axis: if k == 0 { "x" } else { "y" },
                     cap: self.max_extent,
                 });
@@ -86,9 +82,26 @@ impl Options {
             first[k] = a as i64;
             count[k] = (b - a) as usize + 1;
         }
+        let cells = count[0] as f64 * count[1] as f64;
+        if cells > MAX_CELLS as f64 {
+            return Err(Error::invalid(
+                "supersample",
+                self.supersample,
+                format!(
+                    "a PSF grid of at most {MAX_CELLS} cells ({} MiB): {}×{} cells would take {:.0} MiB",
+                    (MAX_CELLS * 8) >> 20,
+                    count[0],
+                    count[1],
+                    cells * 8.0 / f64::from(1 << 20)
+                ),
+            ));
+        }
         Ok((first, count))
     }
 }
+
+/// Most cells a PSF grid may have (1 GiB of f64 weights), checked before it is allocated.
+pub const MAX_CELLS: usize = 1 << 27;
 
 /// A rasterised PSF: non-negative f64 weights summing to 1.
 #[derive(Debug, Clone, PartialEq)]

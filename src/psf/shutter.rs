@@ -10,6 +10,9 @@
 use crate::error::{non_negative, positive, Error, Result};
 use serde::{Deserialize, Serialize};
 
+/// Most openings a multiple-exposure shutter may have (each is a piece of every PSF's work).
+pub const MAX_OPENINGS: u32 = 100_000;
+
 /// A shutter as written in a spec. Times are in the exposure's units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
@@ -263,8 +266,12 @@ impl ShutterSpec {
                 open,
             } => {
                 let t0 = opt(f("start"), *start, 0.0)?;
-                if *count == 0 {
-                    return Err(Error::invalid(f("count"), 0, "at least 1 opening"));
+                if *count == 0 || *count > MAX_OPENINGS {
+                    return Err(Error::invalid(
+                        f("count"),
+                        count,
+                        format!("1 to {MAX_OPENINGS} openings"),
+                    ));
                 }
                 let period = positive(&f("period"), *period)?;
                 let open = positive(&f("open"), *open)?;

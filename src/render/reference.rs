@@ -15,6 +15,24 @@ impl<'a> Renderer<'a> {
         })
     }
 
+    /// Refuses a reference of `time_samples` that would trace more than [`MAX_REFERENCE_RAYS`]
+    /// primary rays, before any is traced.
+    pub fn check_reference(&self, time_samples: u32) -> crate::error::Result<()> {
+        let n = self.scene.camera.samples as f64;
+        let (w, h) = self.size();
+        let rays = (w * h) as f64 * n * n * time_samples.max(1) as f64;
+        if rays > MAX_REFERENCE_RAYS {
+            return Err(crate::Error::invalid(
+                "reference",
+                time_samples,
+                format!(
+                    "at most {MAX_REFERENCE_RAYS:.1e} primary rays: {w}×{h} pixels × {n}² sub-pixel samples × {time_samples} times is {rays:.2e}"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The true time band: per pixel, the fraction of the exposure (and of the pixel) in which
     /// the primary surface is a moving object, estimated with the same time samples as
     /// [`Renderer::render_reference`]. The yardstick for the paper's time band, and how the
@@ -40,6 +58,7 @@ impl<'a> Renderer<'a> {
         let shutter = self.scene.exposure()?;
         let n = self.scene.camera.samples as usize;
         let nt = time_samples.max(1) as usize;
+        self.check_reference(time_samples)?;
         let w = self.size().0 as u64;
         Ok(self.per_pixel(label, |i, j| {
             let mut acc = [0.0; 3];
@@ -67,6 +86,10 @@ impl<'a> Renderer<'a> {
         }))
     }
 }
+
+/// Most primary rays a reference render may trace (minutes of work on a few cores), checked
+/// before it starts.
+pub const MAX_REFERENCE_RAYS: f64 = 4.0e9;
 
 /// A uniform number in `[0, 1)` from `(seed, a, b)` (SplitMix64 finaliser over a mixed key).
 fn unit_hash(seed: u64, a: u64, b: u64) -> f64 {

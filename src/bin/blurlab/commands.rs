@@ -197,6 +197,12 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
         blurlab::outln!("read {shown} of {}", a.input.display());
     }
     let psf = psf::build(&model, &opts)?;
+    // The padded bands, the output and a transform's buffers: about four f64 copies of each
+    // band grown by the kernel.
+    let (h, w) = picture.bands[0].dim();
+    let (kw, kh) = psf.size();
+    let padded = ((w + kw) * (h + kh)) as f64 * picture.bands.len() as f64;
+    blurlab::budget::check("input", format!("{} ({w}×{h})", a.input.display()), padded * 8.0 * 4.0)?;
     let kernel = Kernel::from_psf(&psf)?;
     let (blurred, plan) = blur_picture(&picture, &kernel, a.boundary, a.engine.0, a.tolerance, &costs)?;
     if a.explain {
@@ -258,6 +264,8 @@ pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
         16 => io::Encoding::Srgb16,
         b => return Err(Error::invalid("bits", b, "8 or 16")),
     };
+    // Three f64 bands, the encoder's buffer and the encoded file: about 48 bytes a pixel.
+    blurlab::budget::check("size", size, (size * size) as f64 * 48.0)?;
     let bytes = io::picture_bytes(&io::test_chart(size, encoding), out)?;
     io::write_atomic(out, &bytes)?;
     blurlab::outln!("wrote {}", out.display());

@@ -48,6 +48,10 @@ const EXAMPLES_REPORT: &str = "Examples:\n  blurlab report --only figures,speed-
     about = "Renders, models and verifies motion blur (Potmesil & Chakravarty 1983)"
 )]
 struct Cli {
+    /// Memory budget for one command (e.g. 512MiB, 8GiB; default half the machine's memory):
+    /// work predicted to need more is refused up front (exit 2).
+    #[arg(long, global = true, value_name = "SIZE")]
+    max_memory: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -180,6 +184,15 @@ enum Command {
 fn main() -> ExitCode {
     blurlab::progress::enable();
     let cli = Cli::parse();
+    if let Some(text) = &cli.max_memory {
+        match blurlab::budget::parse_size(text) {
+            Ok(bytes) => blurlab::budget::set_memory_budget(bytes),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
     let result = match cli.command {
         Command::Demo { out, small } => commands::demo(&out, small),
         Command::Report { out, only } => commands::report(&out, &only),

@@ -173,6 +173,9 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
     };
     let scene = Scene::load_or_builtin_with(&a.scene, &limits)?;
     let renderer = Renderer::new(&scene);
+    if let Some(n) = a.reference {
+        renderer.check_reference(n)?;
+    }
     let encode = |bands| {
         io::picture_bytes(
             &io::Picture {

@@ -1,0 +1,107 @@
+//! The memory budget every large allocation is checked against before it is made: half of the
+//! machine's memory by default (from `/proc/meminfo`; 8 GiB where that cannot be read), or what
+//! the caller sets (the CLI's `--max-memory`). A request past it is bad input naming the field,
+//! the value and the predicted size, not an allocation failure that aborts the process.
+
+use crate::error::{Error, Result};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The budget in bytes; 0 means "not set yet" (the default is computed on first use).
+static BUDGET: AtomicU64 = AtomicU64::new(0);
+
+/// The budget when the machine's memory cannot be read.
+pub const FALLBACK: u64 = 8 << 30;
+
+/// Sets the budget (bytes, at least 1 MiB).
+pub fn set_memory_budget(bytes: u64) {
+    BUDGET.store(bytes.max(1 << 20), Ordering::Relaxed);
+}
+
+/// The budget in bytes.
+pub fn memory_budget() -> u64 {
+    match BUDGET.load(Ordering::Relaxed) {
+        0 => {
+            let b = machine_memory().map_or(FALLBACK, |m| m / 2);
+            BUDGET.store(b, Ordering::Relaxed);
+            b
+        }
+        b => b,
+    }
+}
+
+/// Total memory from `/proc/meminfo` (Linux), if readable.
+fn machine_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses work predicted to need `bytes` (as f64, so an overflowing product still compares)
+/// when that exceeds the budget, naming `field` and `value`.
+pub fn check(field: &str, value: impl std::fmt::Display, bytes: f64) -> Result<()> {
+    let budget = memory_budget();
+    if bytes.is_finite() && bytes <= budget as f64 {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        field,
+        value,
+        format!(
+            "work within the memory budget of {} (predicted {}; `--max-memory` changes the budget)",
+            size_text(budget as f64),
+            size_text(bytes)
+        ),
+    ))
+}
+
+/// Parses a size: a number of bytes, or with a suffix `KiB`, `MiB`, `GiB`, `TiB` (or `K`, `M`,
+/// `G`, `T`, powers of 1024).
+pub fn parse_size(text: &str) -> Result<u64> {
+    let t = text.trim();
+    let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let scale: u64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1,
+        "k" | "kib" => 1 << 10,
+        "m" | "mib" => 1 << 20,
+        "g" | "gib" => 1 << 30,
+        "t" | "tib" => 1 << 40,
+        _ => return Err(Error::invalid("max-memory", text, "a size such as 512MiB or 8GiB")),
+    };
+    let n: f64 = number
+        .parse()
+        .map_err(|_| Error::invalid("max-memory", text, "a size such as 512MiB or 8GiB"))?;
+    let bytes = n * scale as f64;
+    if !(bytes.is_finite() && bytes >= (1u64 << 20) as f64 && bytes < 1.8e19) {
+        return Err(Error::invalid("max-memory", text, "a size from 1MiB up"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Bytes in MiB or GiB, for messages.
+pub fn size_text(bytes: f64) -> String {
+    if !bytes.is_finite() {
+        "more than can be counted".into()
+    } else if bytes >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", bytes / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", bytes / (1u64 << 20) as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_with_binary_suffixes() {
+        assert_eq!(parse_size("512MiB").unwrap(), 512 << 20);
+        assert_eq!(parse_size("8G").unwrap(), 8 << 30);
+        assert_eq!(parse_size("1.5GiB").unwrap(), 3 << 29);
+        assert_eq!(parse_size("1048576").unwrap(), 1 << 20);
+        assert!(parse_size("12 parsecs").is_err());
+        assert!(parse_size("-1G").is_err());
+        assert!(parse_size("10").is_err(), "below 1 MiB");
+    }
+}
