@@ -238,6 +238,8 @@ fn results_do_not_depend_on_the_thread_count() {
         (&["disc:radius=4"], EngineKind::OVERLAP_ADD),
         (&["uniform:length=30"], EngineKind::SEPARABLE),
         (&["disc:radius=4"], EngineKind::DIRECT),
+        (&["disc:radius=4"], EngineKind::SPARSE),
+        (&["disc:radius=4"], EngineKind::FFT32),
     ] {
         let k = kernel(specs);
         let one = rayon::ThreadPoolBuilder::new()
@@ -246,11 +248,11 @@ fn results_do_not_depend_on_the_thread_count() {
             .unwrap()
             .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
         let four = rayon::ThreadPoolBuilder::new()
-            .num_threads(4)
+            .num_threads(2)
             .build()
             .unwrap()
             .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
-        assert!(one[0] == four[0], "{} differs between 1 and 4 threads", engine.name());
+        assert!(one[0] == four[0], "{} differs between 1 and 2 threads", engine.name());
     }
 }
 

@@ -47,6 +47,23 @@ fn bad_input_corpus() {
     )
     .unwrap();
     std::fs::write(dir.join("spin.toml"), "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.0, 0.0]\nfov = 38\nwidth = 16\nheight = 16\nspin = 3\n").unwrap();
+    let ball = "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.7, 0.0]\nfov = 38\nwidth = 32\nheight = 24\n\n[[lights]]\nposition = [-3.0, 6.0, 6.0]\ncolour = [1.0, 1.0, 1.0]\n\n[[objects]]\nname = \"ball\"\nshape = { kind = \"sphere\", centre = [-2.0, 0.8, 0.0], radius = 0.8 }\nmaterial = { colour = [0.9, 0.3, 0.2], ambient = 0.1, diffuse = 0.8, specular = 0.5, exponent = 40, reflection = 0.1, transmission = 0.0, ior = 1.0 }\nmotion = { kind = \"linear\", velocity = [2.5, 0.0, 0.0] }\n";
+    std::fs::write(dir.join("vast.toml"), ball.replace("radius = 0.8", "radius = 1e308")).unwrap();
+    std::fs::write(
+        dir.join("late.toml"),
+        format!("shutter = {{ kind = \"box\", start = 1e300, length = 1.0 }}\n{ball}"),
+    )
+    .unwrap();
+    exr::prelude::write_rgb_file(dir.join("nan.exr"), 4, 4, |x, y| {
+        let v = if (x, y) == (2, 1) { f32::NAN } else { 0.5 };
+        (v, v, v)
+    })
+    .unwrap();
+    std::fs::write(
+        dir.join("nan.toml"),
+        ball.replace("ior = 1.0 }", "ior = 1.0, texture = \"nan.exr\" }"),
+    )
+    .unwrap();
     let before = files(&dir);
     // (arguments, exit status, what the message must contain)
     let cases: &[(&[&str], i32, &[&str])] = &[

@@ -446,3 +446,27 @@ fn a_margin_renders_the_frame_bit_for_bit_and_sees_beyond_it() {
         .unwrap();
     assert!((p[0] - q[0] - 9.0).abs() < 1e-12 && (p[1] - q[1] - 9.0).abs() < 1e-12);
 }
+
+#[test]
+fn stage_two_is_bit_identical_for_one_and_two_threads() {
+    // Every built-in scene with motion through both stages (regions, engines, merge): the
+    // blurred image, time band and depth do not depend on how rayon splits the work.
+    for name in ["fig7", "fig8", "crossing", "moving"] {
+        let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
+        s.camera.width = 48;
+        s.camera.height = 36;
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap())
+        };
+        let (a, b) = (run(1), run(2));
+        assert!(
+            a.merged.rgb == b.merged.rgb,
+            "{name}: RGB differs between 1 and 2 threads"
+        );
+        assert!(a.merged.time == b.merged.time, "{name}: the time band differs");
+    }
+}

@@ -66,6 +66,20 @@ impl Texture {
             other => other,
         })?;
         let (h, w) = pic.bands[0].dim();
+        // A texel that is not a finite non-negative light level would put NaN or ∞ in every
+        // pixel that sees it.
+        if let Some(((y, x), v)) = pic
+            .bands
+            .iter()
+            .flat_map(|b| b.indexed_iter())
+            .find(|(_, v)| !(v.is_finite() && **v >= 0.0 && **v <= 1e100))
+        {
+            return Err(Error::invalid(
+                field,
+                format!("{} (texel ({x}, {y}) = {v})", path.display()),
+                "a texture of finite, non-negative values",
+            ));
+        }
         let band = |c: usize| &pic.bands[c.min(pic.bands.len() - 1)];
         let rgb = (0..h * w).map(|k| [0, 1, 2].map(|c| band(c)[(k / w, k % w)])).collect();
         Ok(Texture::Image {

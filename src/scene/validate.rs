@@ -5,7 +5,54 @@ use super::{Limits, Object, Scene, Shape};
 use crate::error::{Error, Result};
 use crate::geometry::{cross, norm, sub};
 
+/// Largest magnitude of any number in a scene: its square, and the products of two such, stay
+/// finite, so intersection and shading cannot overflow into ∞ or NaN.
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+/// The first number in `v` (a scene as JSON, so keys are the file's own) whose magnitude exceeds
+/// [`MAX_MAGNITUDE`], with its dotted path.
+fn oversized(v: &serde_json::Value, path: &str) -> Option<(String, f64)> {
+    use serde_json::Value;
+    let join = |k: &str| {
+        if path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match v {
+        Value::Number(n) => n
+            .as_f64()
+            .filter(|x| x.abs() > MAX_MAGNITUDE)
+            .map(|x| (path.to_string(), x)),
+        Value::Array(items) => items.iter().enumerate().find_map(|(i, x)| {
+            // A vector's components share its field name: `camera.position`.
+            let inner = if matches!(x, Value::Number(_)) {
+                path.to_string()
+            } else {
+                format!("{path}[{i}]")
+            };
+            oversized(x, &inner)
+        }),
+        Value::Object(map) => map.iter().find_map(|(k, x)| oversized(x, &join(k))),
+        _ => None,
+    }
+}
+
 impl Scene {
+    /// Refuses any number past [`MAX_MAGNITUDE`], naming its field.
+    fn validate_magnitudes(&self) -> Result<()> {
+        let tree = serde_json::to_value(self).map_err(|e| Error::Unsupported(e.to_string()))?;
+        match oversized(&tree, "") {
+            Some((field, x)) => Err(Error::invalid(
+                field,
+                format!("{x:e}"),
+                format!("a magnitude of at most {MAX_MAGNITUDE:e} (squares of larger values overflow)"),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Checks every value's domain under the default [`Limits`], naming the field.
     pub fn validate(&self) -> Result<()> {
         self.validate_with(&Limits::default())
@@ -13,6 +60,7 @@ impl Scene {
 
     /// Checks every value's domain under `limits`, naming the field.
     pub fn validate_with(&self, limits: &Limits) -> Result<()> {
+        self.validate_magnitudes()?;
         self.validate_camera(limits.max_resolution)?;
         if self.max_depth > 64 {
             return Err(Error::invalid("max-depth", self.max_depth, "at most 64"));
