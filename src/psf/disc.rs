@@ -52,14 +52,19 @@ fn splat_disc(w: &mut Array2<f64>, c: [f64; 2], r: f64, scale: f64) {
         w[[j, i]] += scale;
         return;
     }
-    let norm = scale / (std::f64::consts::PI * r * r);
+    // Areas in units of the radius (a unit disc against the cell's corners relative to the
+    // centre, divided by r): the fractions are scale-free, so a radius of 1e-158 px, whose
+    // square underflows, still splits its mass exactly.
+    let norm = scale / std::f64::consts::PI;
     let i0 = ((c[0] - r).floor().max(0.0)) as usize;
     let i1 = ((c[0] + r).floor().max(0.0) as usize).min(nx - 1);
     let j0 = ((c[1] - r).floor().max(0.0)) as usize;
     let j1 = ((c[1] + r).floor().max(0.0) as usize).min(ny - 1);
     for j in j0..=j1 {
         for i in i0..=i1 {
-            let a = disc_cell_area(c, r, i as f64, i as f64 + 1.0, j as f64, j as f64 + 1.0);
+            let (x0, y0) = ((i as f64 - c[0]) / r, (j as f64 - c[1]) / r);
+            let (x1, y1) = ((i as f64 + 1.0 - c[0]) / r, (j as f64 + 1.0 - c[1]) / r);
+            let a = disc_cell_area([0.0, 0.0], 1.0, x0, x1, y0, y1);
             if a > 0.0 {
                 w[[j, i]] += a * norm;
             }
@@ -83,6 +88,9 @@ impl DiscSpec {
         Ok(Psf::new(w, origin, 1.0 / s, 0.0))
     }
 }
+
+/// Most cell updates the between-the-lens disc's time quadrature may make (seconds of work).
+pub const MAX_MOVING_DISC_WORK: f64 = 1e8;
 
 /// The between-the-lens shutter's moving defocused point. Time is integrated by adaptive Simpson
 /// quadrature of the whole weight array (exact disc areas at every node) until the L1 change
@@ -131,13 +139,33 @@ pub(super) fn rasterise_moving_disc(
     let total = shutter.total();
     let mut acc = Array2::<f64>::zeros((count[1], count[0]));
     let mut estimate = 0.0;
+    // Every quadrature node costs a pass over the whole grid: refuse a disc whose nodes would
+    // pass MAX_MOVING_DISC_WORK cells in all, before it runs for minutes.
+    let cells = (count[0] * count[1]) as f64;
+    let mut nodes = 0.0f64;
+    let mut spend = |n: f64| -> Result<()> {
+        nodes += n;
+        if nodes * cells > MAX_MOVING_DISC_WORK {
+            return Err(crate::Error::invalid(
+                "disc.radius",
+                r,
+                format!(
+                    "a between-the-lens disc whose time quadrature stays within {MAX_MOVING_DISC_WORK:.0e} cell updates ({}×{} cells × {nodes:.0} nodes so far; a smaller radius, slower blades or a shorter path)",
+                    count[0], count[1]
+                ),
+            ));
+        }
+        Ok(())
+    };
     for piece in shutter.pieces() {
+        spend(3.0)?;
         let tol = 1e-9 * shutter.integral(piece.t0, piece.t1) / total;
         let fa = eval(piece.t0, piece);
         let fb = eval(piece.t1, piece);
         let fm = eval(0.5 * (piece.t0 + piece.t1), piece);
         let mut stack = vec![(piece.t0, piece.t1, fa, fm, fb, tol, 0u32)];
         while let Some((a, b, fa, fm, fb, tol, depth)) = stack.pop() {
+            spend(2.0)?;
             let h = b - a;
             let (l, rr) = (0.5 * (a + 0.5 * (a + b)), 0.5 * (0.5 * (a + b) + b));
             let fl = eval(l, piece);

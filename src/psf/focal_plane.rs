@@ -45,6 +45,15 @@ impl FocalPlaneSpec {
             ));
         }
         let w = positive("focal-plane.half-width", self.half_width.unwrap_or(256.0))?;
+        // The PSF d sinc²(d x) has its main lobe within |x| < 1/d: truncated inside it, it is
+        // no longer the focal-plane shutter's (and its cell integrals underflow as d → 0).
+        if d * w < 1.0 {
+            return Err(Error::invalid(
+                "focal-plane.half-width",
+                w,
+                format!("at least the main lobe's half-width 1/cutoff = {} px", 1.0 / d),
+            ));
+        }
         Ok((d, w))
     }
 

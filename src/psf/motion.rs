@@ -126,6 +126,28 @@ fn check_turning_points(path: &Path, shutter: &Shutter) -> Result<()> {
     ))
 }
 
+/// Most grid-line crossings (travel in grid cells, both axes) a path may make in the exposure:
+/// the rasteriser solves each one, so a 300 px vibration repeated 10⁵ times is refused up front.
+pub const MAX_CROSSINGS: f64 = 2e7;
+
+/// Refuses a path that would cross more than [`MAX_CROSSINGS`] grid lines in the open intervals.
+fn check_travel(path: &Path, shutter: &Shutter, opts: &Options) -> Result<()> {
+    let travel: f64 = shutter
+        .open_intervals()
+        .iter()
+        .map(|&(a, b)| path.travel_bound(a, b))
+        .sum();
+    let crossings = travel * opts.scale();
+    if crossings.is_finite() && crossings <= MAX_CROSSINGS {
+        return Ok(());
+    }
+    Err(crate::Error::invalid(
+        "motion",
+        format!("{travel:.3e} px of travel in the exposure"),
+        format!("at most {MAX_CROSSINGS:.0e} grid-line crossings (a shorter exposure, a smaller amplitude or a longer period)"),
+    ))
+}
+
 /// The exposure's open intervals cut into pieces on which each axis of the path is monotone
 /// (at breakpoints and velocity zeros: closed-form where the path has them, bracketed and
 /// bisected for sums), with whatever could not be resolved within the budget.
@@ -197,6 +219,7 @@ pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &O
         }
     }
     let (first, count) = opts.layout(lo, hi)?;
+    check_travel(path, shutter, opts)?;
     let s = opts.scale();
     let origin = [s * opts.phase[0] - first[0] as f64, s * opts.phase[1] - first[1] as f64];
     let grid = |t: f64, k: usize| -> f64 { origin[k] + s * disp(t)[k] };

@@ -18,6 +18,27 @@ impl Path {
         }
     }
 
+    /// An upper bound on the distance (px, both axes added) the path travels in `[a, b]`:
+    /// ∫ |vₓ| + |v_y| dt, from the largest speed of each kind of path.
+    pub fn travel_bound(&self, a: f64, b: f64) -> f64 {
+        let t = (b - a).abs();
+        let l1 = |v: [f64; 2]| v[0].abs() + v[1].abs();
+        match self {
+            Path::Polynomial { v0, a: acc } => (l1(*v0) + l1(*acc) * a.abs().max(b.abs())) * t,
+            Path::Harmonic { amp, omega, .. } => l1(*amp) * omega.abs() * t,
+            Path::Arc { radius, omega, .. } => 2.0 * radius * omega.abs() * t,
+            Path::Keyframed { points, .. } => {
+                // Cubic Hermite segments with monotone slopes stay within their keyframes' box.
+                points
+                    .windows(2)
+                    .map(|w| (w[1][0] - w[0][0]).abs() + (w[1][1] - w[0][1]).abs())
+                    .sum::<f64>()
+                    * 2.0
+            }
+            Path::Sum(ps) => ps.iter().map(|p| p.travel_bound(a, b)).sum(),
+        }
+    }
+
     /// An upper bound on how many times in `(a, b)` a velocity component changes sign (what
     /// [`Path::critical_times`] would list), computed without listing them.
     pub fn turning_count(&self, a: f64, b: f64) -> f64 {

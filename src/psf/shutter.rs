@@ -161,6 +161,17 @@ fn ramps(
 ) -> Result<Vec<Piece>> {
     let o = non_negative(&f("open"), open)?;
     let c = non_negative(&f("close"), close)?;
+    // A ramp's slope is 1/ramp: one far shorter than the exposure overflows it (1e-320 gives
+    // ∞) and differs from a box by less than rounding anyway.
+    for (name, r) in [("open", o), ("close", c)] {
+        if r > 0.0 && r < 1e-9 * len {
+            return Err(Error::invalid(
+                f(name),
+                r,
+                format!("0 (a box) or at least 1e-9 of the length {len}"),
+            ));
+        }
+    }
     if o + c > len * (1.0 + 1e-12) {
         return Err(Error::invalid(
             f("open"),
