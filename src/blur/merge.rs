@@ -62,12 +62,15 @@ impl Blurred {
     /// origin relative to that rectangle.
     pub fn crop(&self, x0: usize, y0: usize, w: usize, h: usize) -> Blurred {
         let (a0, b0, a1, b1) = self.span();
-        let (cx0, cy0) = (a0.max(x0), b0.max(y0));
+        // The intersection, kept inside the layer's own window so that a layer wholly outside
+        // the rectangle (an object that left the frame) crops to an empty window, not a slice
+        // past its end.
+        let (cx0, cy0) = (a0.max(x0).min(a1), b0.max(y0).min(b1));
         let (cx1, cy1) = (a1.min(x0 + w).max(cx0), b1.min(y0 + h).max(cy0));
         let cut = |a: &Array2<f64>| a.slice(ndarray::s![cy0 - b0..cy1 - b0, cx0 - a0..cx1 - a0]).to_owned();
         let cut3 = |a: &[Array2<f64>; 3]| [cut(&a[0]), cut(&a[1]), cut(&a[2])];
         Blurred {
-            origin: (cx0 - x0, cy0 - y0),
+            origin: (cx0.saturating_sub(x0).min(w), cy0.saturating_sub(y0).min(h)),
             rgb: cut3(&self.rgb),
             time: cut(&self.time),
             depth: cut(&self.depth),

@@ -186,21 +186,31 @@ impl<'a> Projector<'a> {
         let Some(reference) = o.shape.reference_point() else {
             return Ok(None);
         };
-        let at = |t: f64, p: V3| self.project_from(&self.frame(t), o.pose(t).apply(p));
-        let (Some(r0), outline) = (at(t_ref, reference), o.shape.outline_points()) else {
-            return Ok(None);
+        // A point that leaves the half-space in front of the camera has no image: the image
+        // path, and the paper's method with it, is undefined, so the scene is refused.
+        let behind = |t: f64| {
+            crate::error::Error::invalid(
+                format!("objects[{i}].motion"),
+                format!("a pose at t = {t} that puts part of the object behind the camera"),
+                "a motion that keeps the object in front of the camera for the whole exposure (its image path is undefined behind it)",
+            )
         };
+        let at = |t: f64, p: V3| {
+            self.project_from(&self.frame(t), o.pose(t).apply(p))
+                .filter(|q| q[0].is_finite() && q[1].is_finite())
+                .ok_or_else(|| behind(t))
+        };
+        let outline = o.shape.outline_points();
+        let r0 = at(t_ref, reference)?;
         let mut path = vec![];
         let mut variance = 0.0f64;
         let steps = steps.max(1);
         for k in 0..=steps {
             let t = w0 + (w1 - w0) * k as f64 / steps as f64;
-            let Some(r) = at(t, reference) else { return Ok(None) };
+            let r = at(t, reference)?;
             path.push([t, r[0], r[1]]);
             for q in &outline {
-                let (Some(q0), Some(q1)) = (at(t_ref, *q), at(t, *q)) else {
-                    return Ok(None);
-                };
+                let (q0, q1) = (at(t_ref, *q)?, at(t, *q)?);
                 let dx = (q1[0] - q0[0]) - (r[0] - r0[0]);
                 let dy = (q1[1] - q0[1]) - (r[1] - r0[1]);
                 variance = variance.max(dx.hypot(dy));
