@@ -18,6 +18,10 @@ use crate::transfer::Transfer;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Most cell visits an MTF section may make (each of its frequencies is an exact DTFT over every
+/// cell): a few seconds of work.
+pub const MAX_SECTION_WORK: f64 = 4e9;
+
 /// The bar the rasterised weights must meet against their closed form.
 pub const WEIGHT_TOLERANCE: f64 = 1e-12;
 
@@ -238,6 +242,18 @@ pub type MtfRow = (f64, f64, f64, f64, f64, f64);
 /// the numeric `|P|` (exact DTFT of the rasterised PSF, equal to the zero-padded FFT on its grid).
 pub fn mtf_rows(model: &Model, opts: &Options, angle_deg: f64, n: usize) -> Result<(Psf, Vec<MtfRow>)> {
     let psf = psf::build(model, opts)?;
+    // Each frequency's exact DTFT visits every cell: refuse a section that would take minutes.
+    let work = psf.weights().len() as f64 * n as f64;
+    if work > MAX_SECTION_WORK {
+        return Err(crate::Error::invalid(
+            "points",
+            n,
+            format!(
+                "a section within {MAX_SECTION_WORK:.0e} cell visits: {} cells × {n} frequencies is {work:.2e} (fewer points or a coarser grid)",
+                psf.weights().len()
+            ),
+        ));
+    }
     let transfer = Transfer::for_model(model);
     let grid = GridTransfer::for_model(model, opts)?;
     let (c, s) = (

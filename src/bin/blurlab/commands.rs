@@ -52,10 +52,15 @@ pub fn validate(out: &Path) -> Result<ExitCode> {
 }
 
 /// `blurlab psf`: `.npy` with a JSON sidecar, a `.png` heat map, or `.csv`.
-pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: u32) -> Result<ExitCode> {
+pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>) -> Result<ExitCode> {
     let model = raster.model(specs)?;
     let opts = raster.options()?;
     let ext = extension("out", out, &["npy", "png", "csv"])?;
+    let zoom = match (ext.as_str(), zoom) {
+        ("png", z) => z.unwrap_or(8),
+        (_, Some(z)) => return Err(Error::invalid("zoom", z, "no value unless --out is a .png heat map")),
+        (_, None) => 8,
+    };
     let p = psf::build(&model, &opts)?;
     match ext.as_str() {
         "npy" => {

@@ -88,9 +88,9 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         raster: RasterArgs,
-        /// Screen pixels per cell in PNG heat maps.
-        #[arg(long, default_value_t = 8)]
-        zoom: u32,
+        /// Screen pixels per cell in PNG heat maps (default 8; only with --out FILE.png).
+        #[arg(long)]
+        zoom: Option<u32>,
     },
     /// Plot analytic (continuous and pixel-grid) and numeric MTFs of a PSF along a direction.
     #[command(after_help = EXAMPLES_MTF, allow_negative_numbers = true)]

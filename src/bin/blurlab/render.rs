@@ -23,9 +23,9 @@ pub struct RenderArgs {
     /// Time samples per sub-pixel sample for the reference image (1..=4096).
     #[arg(long)]
     pub reference: Option<u32>,
-    /// Seed of the reference's time jitter.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of the reference's time jitter (default 1; only with --reference).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
     #[arg(long)]
     pub samples: Option<PathBuf>,
@@ -53,6 +53,13 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
         if !(1..=4096).contains(&n) {
             return Err(Error::invalid("reference", n, "1..=4096 time samples"));
         }
+    }
+    if let (Some(seed), None) = (a.seed, a.reference) {
+        return Err(Error::invalid(
+            "seed",
+            seed,
+            "no value without --reference (it seeds the reference's jitter)",
+        ));
     }
     let ext = a
         .out
@@ -102,7 +109,7 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
     };
     let opts = pipeline::Options {
         reference: a.reference,
-        seed: a.seed,
+        seed: a.seed.unwrap_or(1),
         settings: Settings {
             max_variance: positive("max-variance", a.max_variance)?,
             focal_plane,
@@ -192,7 +199,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
     let reference = match a.reference {
         Some(n) => {
             let start = std::time::Instant::now();
-            let bytes = encode(renderer.render_reference(n, a.seed)?)?;
+            let bytes = encode(renderer.render_reference(n, a.seed.unwrap_or(1))?)?;
             Some((bytes, start.elapsed().as_secs_f64()))
         }
         None => None,
