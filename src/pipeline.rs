@@ -251,7 +251,7 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
     Ok(())
 }
 
-/// Every file [`write`] may put in a run's folder.
+/// Every file [`write()`] may put in a run's folder.
 pub const RUN_FILES: [&str; 6] = [
     "instantaneous.png",
     "blurred.png",
