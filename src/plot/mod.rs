@@ -177,7 +177,11 @@ where
             filled: false,
             stroke_width: 2,
         };
-        let pts: Vec<(f64, f64)> = s.points.iter().map(|&(x, y)| (x, log_or(y, floor, top))).collect();
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .map(|&(x, v)| (x, log_or(v, floor.log10(), top)))
+            .collect();
         c.draw_series(LineSeries::new(pts, style))
             .map_err(e)?
             .label(s.label.as_str())
@@ -344,4 +348,42 @@ pub fn palette(i: usize) -> (u8, u8, u8) {
         (23, 190, 207),
     ];
     P[i % P.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The error panel draws its curves inside the panel: a constant error of 1e-15 in pure red
+    /// must colour pixels of the lower panel's plotting area, not its top edge only.
+    #[test]
+    fn error_curves_land_inside_the_lower_panel() {
+        let flat = |v: f64| (0..50).map(|i| (i as f64 / 100.0, v)).collect::<Vec<_>>();
+        let chart = MtfChart {
+            title: "t".into(),
+            x_label: "u".into(),
+            curves: vec![Series {
+                label: "c".into(),
+                points: flat(0.5),
+                colour: (0, 0, 255),
+                dashed: false,
+            }],
+            errors: vec![Series {
+                label: "e".into(),
+                points: flat(1e-15),
+                colour: (255, 0, 0),
+                dashed: false,
+            }],
+        };
+        let (w, h) = (400u32, 400u32);
+        let img = image::load_from_memory(&chart.png(w, h).unwrap()).unwrap().to_rgb8();
+        // The lower panel spans rows 62 %…100 %; its axis runs 1e-18…1e-14, so 1e-15 sits about
+        // three quarters of the way up, well inside.
+        let red_rows: Vec<u32> = (h * 62 / 100..h)
+            // The left 40 %: the legend, with its own red sample line, sits at the right.
+            .filter(|&y| (0..w * 2 / 5).any(|x| img.get_pixel(x, y).0 == [255, 0, 0]))
+            .collect();
+        let (top, bottom) = (h * 62 / 100 + 20, h - 40);
+        assert!(red_rows.iter().any(|&y| y > top && y < bottom), "red rows {red_rows:?}");
+    }
 }
