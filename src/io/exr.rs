@@ -122,16 +122,6 @@ pub(crate) fn read_layers(path: &Path) -> Result<Vec<ExrLayer>> {
     Ok(layers)
 }
 
-/// The names of the layers of the OpenEXR file at `path` that hold a picture (R, G, B or Y
-/// channels), in file order; `""` names an unnamed layer.
-pub fn exr_layer_names(path: &Path) -> Result<Vec<String>> {
-    Ok(read_layers(path)?
-        .into_iter()
-        .filter(|l| l.picture_channels().is_some())
-        .map(|l| l.name)
-        .collect())
-}
-
 /// The channels of a layer that make a picture.
 pub(crate) struct PictureChannels<'a> {
     /// R, G, B, or Y alone.

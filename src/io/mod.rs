@@ -11,7 +11,7 @@ mod picture;
 mod png;
 mod stdout;
 
-pub use self::exr::{exr_layer_names, multilayer_exr, NamedLayer};
+pub use self::exr::{multilayer_exr, NamedLayer};
 pub use self::png::{encode_png, encode_srgb_png};
 pub use picture::{
     linear_to_srgb, picture_bytes, read_picture, read_picture_layer, srgb_to_linear, test_chart, Encoding, Picture,
@@ -30,7 +30,7 @@ pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Writes `bytes` to `path` atomically, creating the parent folder if needed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_set(&[(path.to_path_buf(), bytes.to_vec())])
+    write_all_or_none(&[(path, bytes)])
 }
 
 /// Writes several files as a set: every file goes to a temporary file beside it first, and only
@@ -38,10 +38,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// files are removed and no file of the set changes. Temporary files an interrupted earlier run
 /// left beside these names are removed first.
 pub fn write_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    let borrowed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
+    write_all_or_none(&borrowed)
+}
+
+/// [`write_set`] over borrowed paths and bytes (so a single write copies nothing).
+fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut written: Vec<(PathBuf, &Path)> = vec![];
     let result = (|| {
-        for (path, bytes) in files {
-            written.push((write_temp(path, bytes)?, path.as_path()));
+        for &(path, bytes) in files {
+            written.push((write_temp(path, bytes)?, path));
         }
         Ok(())
     })();
