@@ -27,7 +27,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            blurlab::errln!("error: {e}");
             std::process::ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }

@@ -22,7 +22,7 @@ fn main() -> std::process::ExitCode {
     match blurlab::report::speed_vs_error::run(&out, width, high, &blurlab::convolve::planner::Costs::default()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            blurlab::errln!("error: {e}");
             std::process::ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }

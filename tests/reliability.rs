@@ -306,3 +306,65 @@ fn a_reused_folder_keeps_only_this_runs_files_and_no_stale_temporaries() {
         "the reference and error map of the first run are gone, and so is the temporary file"
     );
 }
+
+#[test]
+fn a_panic_is_one_line_and_status_101() {
+    let o = common::blurlab_command()
+        .arg("specs")
+        .env("BLURLAB_PANIC_FOR_TEST", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(101), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line, not Rust's panic message: {err}");
+    assert!(
+        err.starts_with("error: internal error") && err.contains("main.rs"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_signal_stops_the_run_with_status_130_and_no_files() {
+    let dir = temp_dir("signal");
+    // A reference render long enough to be interrupted: 256 × 192 pixels × 4096 rays.
+    let child = common::blurlab_command()
+        .args(["render", "fig8", "--out", "run", "--reference", "4096"])
+        .current_dir(&dir)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_until_it_catches_sigterm(child.id());
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(
+        files(&dir),
+        Vec::<String>::new(),
+        "nothing written, no temporaries left"
+    );
+}
+
+/// Waits (up to 60 s) until process `pid` has a handler for SIGTERM, read from the caught-signal
+/// mask in `/proc/PID/status`, so the test does not depend on how fast the machine starts it.
+fn wait_until_it_catches_sigterm(pid: u32) {
+    const SIGTERM: u32 = 15;
+    for _ in 0..6000 {
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+        let caught = status
+            .lines()
+            .find_map(|l| l.strip_prefix("SigCgt:"))
+            .and_then(|hex| u64::from_str_radix(hex.trim(), 16).ok())
+            .unwrap_or(0);
+        if caught & (1 << (SIGTERM - 1)) != 0 {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("process {pid} never installed its SIGTERM handler");
+}

@@ -5,18 +5,19 @@ use crate::error::{Error, Result};
 use ndarray::Array2;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
+mod console;
 mod exr;
 mod picture;
 mod png;
-mod stdout;
 
 pub use self::exr::{multilayer_exr, NamedLayer};
 pub use self::png::{encode_png, encode_srgb_png};
+pub use console::{stdout_failure, write_stderr, write_stdout};
 pub use picture::{
     linear_to_srgb, picture_bytes, read_picture, read_picture_layer, srgb_to_linear, test_chart, Encoding, Picture,
 };
-pub use stdout::{stdout_failure, write_stdout};
 
 /// Largest accepted image side.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -26,6 +27,28 @@ pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
+}
+
+/// Temporary files this process has created and not yet renamed or removed, so that a signal or
+/// a panic can remove them ([`remove_temporaries`]).
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Removes every temporary file this process still has open for an unfinished write; for the
+/// CLI's signal handler and panic hook, so that an interrupted run leaves nothing behind (a
+/// `kill -9` cannot be caught: the next write beside the same name removes what it left).
+pub fn remove_temporaries() {
+    for tmp in pending().drain(..) {
+        let _ = std::fs::remove_file(tmp);
+    }
+}
+
+/// Forgets `tmp` once it has been renamed into place or removed.
+fn settled(tmp: &Path) {
+    pending().retain(|p| p != tmp);
 }
 
 /// Writes `bytes` to `path` atomically, creating the parent folder if needed.
@@ -54,13 +77,17 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
     if let Err(e) = result {
         for (tmp, _) in &written {
             let _ = std::fs::remove_file(tmp);
+            settled(tmp);
         }
         return Err(e);
     }
     for (i, (tmp, path)) in written.iter().enumerate() {
-        if let Err(e) = std::fs::rename(tmp, path) {
+        let renamed = std::fs::rename(tmp, path);
+        settled(tmp);
+        if let Err(e) = renamed {
             for (rest, _) in &written[i..] {
                 let _ = std::fs::remove_file(rest);
+                settled(rest);
             }
             return Err(io_err(path, e));
         }
@@ -92,6 +119,7 @@ fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         }
     }
     let tmp = dir.join(format!("{stale}{}", std::process::id()));
+    pending().push(tmp.clone());
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -99,6 +127,7 @@ fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
+        settled(&tmp);
         return Err(io_err(path, e));
     }
     Ok(tmp)
@@ -129,4 +158,28 @@ pub fn csv_bytes(values: &Array2<f64>, comments: &[String]) -> Vec<u8> {
         s.push('\n');
     }
     s.into_bytes()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporaries_of_unfinished_writes_are_removed_and_finished_ones_forgotten() {
+        let dir = std::env::temp_dir().join(format!("blurlab-io-pending-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let tmp = write_temp(&dir.join("half.bin"), b"abc").unwrap();
+        assert!(tmp.is_file() && pending().contains(&tmp));
+        write_atomic(&dir.join("whole.bin"), b"abc").unwrap();
+        remove_temporaries();
+        assert!(!tmp.exists(), "the unfinished write's temporary is gone");
+        assert!(!pending().contains(&tmp));
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert_eq!(left, ["whole.bin"], "the finished write is untouched");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -143,7 +143,7 @@ fn engine_table_header(first: &str) -> String {
 /// Writes `convolution.md` and its charts into `out`.
 pub fn report(out: &Path) -> R<()> {
     let threads = rayon::current_num_threads();
-    eprintln!("calibrating …");
+    crate::errln!("calibrating …");
     let costs = planner::calibrate()?;
     let mut md = String::new();
     let _ = writeln!(md, "# Convolution engines: cost, crossovers, planner and error\n");
@@ -202,7 +202,7 @@ fn crossovers(out: &Path, costs: &Costs, md: &mut String) -> R<Option<(f64, f64)
             }
             let _ = write!(table, "| {len} |{cells}");
             table.push('\n');
-            eprintln!("{name} {len}");
+            crate::errln!("{name} {len}");
         }
         let file = format!("convolution-length-{fi}.png");
         let s = engine_series(&pts, false);
@@ -294,7 +294,7 @@ fn size_growth(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
         }
         let _ = write!(table, "| {size}² |{cells}");
         table.push('\n');
-        eprintln!("size {size}");
+        crate::errln!("size {size}");
     }
     let s = engine_series(&pts, false);
     chart(
@@ -362,7 +362,7 @@ fn planner_against_fastest(out: &Path, costs: &Costs, md: &mut String) -> R<()> 
                 let (fastest, tbest) = measured.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
                 let tchoice = measured.iter().find(|m| m.0 == plan.choice).unwrap().1;
                 rows.push((size, bands, spec, plan.choice, tchoice, fastest, tbest));
-                eprintln!(
+                crate::errln!(
                     "planner {size} {bands} {spec}: {} {:.2} ms vs {} {:.2} ms",
                     plan.choice.name(),
                     tchoice * 1e3,

@@ -69,7 +69,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
             continue;
         }
         let start = std::time::Instant::now();
-        eprintln!("report: {name}…");
+        crate::errln!("report: {name}…");
         let result: Result<String> = match *name {
             "validation" => validate::regenerate(out).map(|pass| {
                 ok &= pass;

@@ -41,7 +41,7 @@ fn measure(name: &str, width: u32, high: u32, settings: &Settings) -> crate::Res
     s.camera.width = width;
     s.camera.height = ((width as f64 * aspect).round() as u32).max(1);
     let r = Renderer::new(&s);
-    eprintln!("{name}: high-sample reference…");
+    crate::errln!("{name}: high-sample reference…");
     let truth = r.render_reference(high, 1_000_003)?;
     // The paper's method is fast enough to time PAPER_RUNS times: the median, and the range.
     let mut times = Vec::with_capacity(PAPER_RUNS);
@@ -195,7 +195,7 @@ fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Res
         m.t_range.0,
         m.t_range.1,
     );
-    eprintln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
+    crate::errln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
     Ok(details)
 }
 
@@ -252,7 +252,7 @@ pub fn run(out: &Path, width: u32, high: u32, costs: &Costs) -> crate::Result<()
         conclusions += &conclusion;
         summary += &row;
         details += &scene_details(&out, name, width, &m)?;
-        eprintln!("{name}: paper {:.3} s / {:.5}", m.t_paper, m.e_paper);
+        crate::errln!("{name}: paper {:.3} s / {:.5}", m.t_paper, m.e_paper);
     }
     md += &summary;
     md += &conclusions;

@@ -211,9 +211,9 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
     let kernel = Kernel::from_psf(&psf)?;
     let (blurred, plan) = blur_picture(&picture, &kernel, a.boundary, a.engine.0, a.tolerance, &costs)?;
     if a.explain {
-        eprint!("{}", plan.explain());
+        blurlab::err!("{}", plan.explain());
         if let Some(e) = a.engine.0 {
-            eprintln!("engine forced: `{}`", e.name());
+            blurlab::errln!("engine forced: `{}`", e.name());
         }
     }
     let mut set = vec![(a.out.clone(), io::picture_bytes(&blurred, &a.out)?)];

@@ -181,14 +181,56 @@ enum Command {
     },
 }
 
+/// Exit status of an interrupted run (SIGINT, SIGTERM or SIGHUP): 128 + SIGINT, as shells
+/// report it.
+const INTERRUPTED: i32 = 130;
+
+/// The last resort for a bug: a panic prints one line naming where it happened (instead of
+/// Rust's multi-line message), removes this run's temporary files, and the process exits with
+/// status 101. Every input error is an `Error` long before this; the hook is never how bad input
+/// is reported.
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let message = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown cause".into());
+        let place = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        blurlab::io::remove_temporaries();
+        blurlab::errln!("error: internal error (a bug in blurlab; please report it): {message}{place}");
+    }));
+}
+
+/// On SIGINT, SIGTERM or SIGHUP, removes the temporary files of unfinished writes and exits with
+/// [`INTERRUPTED`], so an interrupted run leaves no `.name.tmp*` behind (the handler runs on
+/// ctrlc's own thread, where taking the registry's lock is safe).
+fn install_signal_handler() {
+    let _ = ctrlc::set_handler(|| {
+        blurlab::io::remove_temporaries();
+        blurlab::errln!("error: interrupted");
+        std::process::exit(INTERRUPTED);
+    });
+}
+
 fn main() -> ExitCode {
+    install_panic_hook();
+    install_signal_handler();
     blurlab::progress::enable();
     let cli = Cli::parse();
+    // The one way to reach the panic hook on purpose, so `tests/reliability.rs` can check it.
+    if std::env::var_os("BLURLAB_PANIC_FOR_TEST").is_some() {
+        panic!("BLURLAB_PANIC_FOR_TEST is set");
+    }
     if let Some(text) = &cli.max_memory {
         match blurlab::budget::parse_size(text) {
             Ok(bytes) => blurlab::budget::set_memory_budget(bytes),
             Err(e) => {
-                eprintln!("error: {e}");
+                blurlab::errln!("error: {e}");
                 return ExitCode::from(2);
             }
         }
@@ -231,7 +273,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            blurlab::errln!("error: {e}");
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }

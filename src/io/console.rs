@@ -1,7 +1,9 @@
-//! Standard output that never panics. `println!` panics when stdout is closed (`blurlab paths
+//! Standard output and error that never panic. `println!` panics when stdout is closed (`blurlab paths
 //! fig7 | head -1`) or full (`> /dev/full`); [`outln!`](crate::outln) instead drops text quietly
 //! once the reader has gone (a broken pipe is the reader's choice, not a failure) and records
 //! any other failure, which the CLI reports as an I/O error (exit 1) when the command ends.
+//! [`errln!`](crate::errln) writes to stderr and drops what a closed or full stderr cannot take:
+//! there is nowhere left to report that failure.
 
 use crate::error::Error;
 use std::io::Write;
@@ -31,6 +33,12 @@ pub fn stdout_failure() -> Option<Error> {
     })
 }
 
+/// Writes `args` to stderr, ignoring failure (see the module's note).
+pub fn write_stderr(args: std::fmt::Arguments) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|_| err.flush());
+}
+
 /// `println!` to stdout without panicking (see [`write_stdout`]).
 #[macro_export]
 macro_rules! outln {
@@ -42,4 +50,17 @@ macro_rules! outln {
 #[macro_export]
 macro_rules! out {
     ($($arg:tt)*) => { $crate::io::write_stdout(format_args!($($arg)*)) };
+}
+
+/// `eprintln!` to stderr without panicking (see [`write_stderr`]).
+#[macro_export]
+macro_rules! errln {
+    () => { $crate::io::write_stderr(format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::io::write_stderr(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `blurlab::err!` to stderr without panicking (see [`write_stderr`]).
+#[macro_export]
+macro_rules! err {
+    ($($arg:tt)*) => { $crate::io::write_stderr(format_args!($($arg)*)) };
 }
