@@ -153,6 +153,25 @@ fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 /// the clipped chord so each piece is smooth; 24-point Gauss–Legendre per piece. An independent
 /// check of `psf::disc_cell_area`.
 pub fn disc_area_quadrature(c: [f64; 2], r: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    // A cell wholly inside or wholly outside the disc needs no quadrature (exact either way);
+    // only the O(r) cells the circle crosses do, so a disc of radius r costs O(r²) tests and
+    // O(r) quadratures, not O(r²) quadratures.
+    let far = |a: f64, b: f64, m: f64| (a - m).abs().max((b - m).abs());
+    let near = |a: f64, b: f64, m: f64| {
+        if m < a {
+            a - m
+        } else if m > b {
+            m - b
+        } else {
+            0.0
+        }
+    };
+    if far(x0, x1, c[0]).hypot(far(y0, y1, c[1])) <= r {
+        return (x1 - x0).max(0.0) * (y1 - y0).max(0.0);
+    }
+    if near(x0, x1, c[0]).hypot(near(y0, y1, c[1])) >= r {
+        return 0.0;
+    }
     let th = |x: f64| ((x - c[0]) / r).clamp(-1.0, 1.0).asin();
     let (ta, tb) = (th(x0), th(x1));
     if tb <= ta {
@@ -171,12 +190,13 @@ pub fn disc_area_quadrature(c: [f64; 2], r: f64, x0: f64, x1: f64, y0: f64, y1: 
         }
     }
     cuts.sort_by(f64::total_cmp);
-    let (nodes, weights) = gauss_legendre(24);
+    static RULE: std::sync::OnceLock<(Vec<f64>, Vec<f64>)> = std::sync::OnceLock::new();
+    let (nodes, weights) = RULE.get_or_init(|| gauss_legendre(24));
     let mut area = CompensatedSum::default();
     for w in cuts.windows(2) {
         let (a, b) = (w[0], w[1]);
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        for (z, wt) in nodes.iter().zip(&weights) {
+        for (z, wt) in nodes.iter().zip(weights) {
             let t = mid + half * z;
             let h = r * t.cos();
             let len = ((c[1] + h).min(y1) - (c[1] - h).max(y0)).max(0.0);
