@@ -1,9 +1,10 @@
 //! Statistics of repeated measurements: the mean with its two-sided Student-t confidence
 //! interval, for figures that come from random samples (seeded references, fitted rates,
-//! timings). The t quantile comes from statrs.
+//! timings), and the exact (Clopper–Pearson) bound on a rate from a count of events in trials,
+//! for "0 failures in 10⁵ cases". The t and beta quantiles come from statrs.
 
 use crate::error::{Error, Result};
-use statrs::distribution::{ContinuousCDF, StudentsT};
+use statrs::distribution::{Beta, ContinuousCDF, StudentsT};
 
 /// A sample mean with a confidence interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,9 +53,51 @@ impl MeanInterval {
     }
 }
 
+/// The upper end of the two-sided Clopper–Pearson interval at `level` for the probability of an
+/// event seen `events` times in `trials`: the rate below which the truth lies with that
+/// confidence, exact rather than a normal approximation (which says nothing at 0 events). It is
+/// the `(1 + level)/2` quantile of Beta(events + 1, trials − events); 1 when every trial was an
+/// event.
+pub fn rate_upper_bound(events: u64, trials: u64, level: f64) -> Result<f64> {
+    if trials == 0 || events > trials {
+        return Err(Error::invalid(
+            "trials",
+            format!("{events} of {trials}"),
+            "at least one trial and events ≤ trials",
+        ));
+    }
+    if !(level > 0.0 && level < 1.0) {
+        return Err(Error::invalid("level", level, "a confidence level in (0, 1)"));
+    }
+    if events == trials {
+        return Ok(1.0);
+    }
+    let beta = Beta::new(events as f64 + 1.0, (trials - events) as f64)
+        .map_err(|e| Error::Unsupported(format!("beta distribution: {e}")))?;
+    Ok(beta.inverse_cdf(0.5 + level / 2.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rate_bound_is_clopper_pearson() {
+        // With no events the quantile has a closed form: 1 − (1 − q)^(1/n), q = (1 + level)/2.
+        for n in [1u64, 30, 100_000] {
+            let closed = 1.0 - 0.025f64.powf(1.0 / n as f64);
+            let b = rate_upper_bound(0, n, 0.95).unwrap();
+            assert!(
+                (b - closed).abs() < 1e-9 * closed.max(1e-300),
+                "n = {n}: {b} against {closed}"
+            );
+        }
+        // One event in ten: Beta(2, 9)'s 0.975 quantile is 0.445016 (as tabulated for the
+        // Clopper–Pearson interval of 1/10).
+        assert!((rate_upper_bound(1, 10, 0.95).unwrap() - 0.445_016).abs() < 1e-5);
+        assert_eq!(rate_upper_bound(5, 5, 0.95).unwrap(), 1.0);
+        assert!(rate_upper_bound(3, 2, 0.95).is_err() && rate_upper_bound(0, 0, 0.95).is_err());
+    }
 
     #[test]
     fn the_interval_uses_the_t_quantile() {
