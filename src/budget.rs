@@ -37,11 +37,18 @@ fn machine_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Refuses work predicted to need `bytes` (as f64, so an overflowing product still compares)
-/// when that exceeds the budget, naming `field` and `value`.
+/// What the program needs before any work: code, the embedded font, the allocator's arenas and
+/// small buffers. Measured peaks (`ru_maxrss`) of commands whose work is negligible: 4.3 MiB for
+/// `specs`, 9–11 MiB for an 8×6 render, 12.3 MiB for an MTF chart; 16 MiB covers them. Every
+/// prediction adds it, so a budget bounds the whole process, not only the large arrays.
+pub const BASELINE: f64 = 16.0 * (1u64 << 20) as f64;
+
+/// Refuses work predicted to need `bytes` (as f64, so an overflowing product still compares) when
+/// that plus [`BASELINE`] exceeds the budget, naming `field` and `value`.
 pub fn check(field: &str, value: impl std::fmt::Display, bytes: f64) -> Result<()> {
     let budget = memory_budget();
-    if bytes.is_finite() && bytes <= budget as f64 {
+    let total = bytes + BASELINE;
+    if total.is_finite() && total <= budget as f64 {
         return Ok(());
     }
     Err(Error::invalid(
@@ -50,7 +57,7 @@ pub fn check(field: &str, value: impl std::fmt::Display, bytes: f64) -> Result<(
         format!(
             "work within the memory budget of {} (predicted {}; `--max-memory` changes the budget)",
             size_text(budget as f64),
-            size_text(bytes)
+            size_text(total)
         ),
     ))
 }

@@ -143,10 +143,16 @@ pub fn npy_bytes(values: &Array2<f64>) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
+/// Most bytes one value takes in [`csv_bytes`]: `-1.2345678901234567e-308` and a separator.
+pub const CSV_BYTES_PER_VALUE: usize = 25;
+
 /// An array as CSV: `comments` first, each as a `# ` line (numpy's `loadtxt` skips them;
 /// pandas with `comment="#"`), then one row per line at full precision.
 pub fn csv_bytes(values: &Array2<f64>, comments: &[String]) -> Vec<u8> {
-    let mut s = String::new();
+    // Reserved once (a value takes at most 24 characters and its separator), so the text never
+    // doubles while it grows; pages are touched only as they are written.
+    let mut s =
+        String::with_capacity(values.len() * CSV_BYTES_PER_VALUE + comments.iter().map(|c| c.len() + 3).sum::<usize>());
     for c in comments {
         s.push_str("# ");
         s.push_str(c);

@@ -135,6 +135,11 @@ pub struct ColourMap<'a> {
 /// Largest map side drawn, in screen pixels (a figure, not a data file).
 pub const MAX_MAP_SIDE: u32 = 8192;
 
+/// Bytes a colour map holds per screen pixel while it is drawn and encoded: the RGB buffer (3)
+/// and the PNG encoder's filtered rows and output. Measured: a 3204×3204 map peaked at about
+/// 10 bytes a pixel above its weights.
+const BYTES_PER_SCREEN_PIXEL: f64 = 12.0;
+
 const LEFT: u32 = 64;
 const TITLE: u32 = 30;
 const X_AXIS: u32 = 44;
@@ -166,6 +171,11 @@ impl ColourMap<'_> {
         let (mw, mh) = (mw as u32, mh as u32);
         let width = LEFT + mw.max(MIN_BAR_WIDTH) + RIGHT;
         let height = TITLE + mh + X_AXIS + BAR + BAR_AXIS;
+        crate::budget::check(
+            "zoom",
+            format!("{zoom} ({width}×{height} screen pixels)"),
+            width as f64 * height as f64 * BYTES_PER_SCREEN_PIXEL,
+        )?;
         let mut areas = Areas::default();
         let mut buf = render_rgb(width, height, |root| {
             areas = self.frame(root, mw, mh)?;

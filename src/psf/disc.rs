@@ -143,7 +143,10 @@ pub(super) fn rasterise_moving_disc(
     // pass MAX_MOVING_DISC_WORK cells in all, before it runs for minutes.
     let cells = (count[0] * count[1]) as f64;
     let mut nodes = 0.0f64;
-    let mut spend = |n: f64| -> Result<()> {
+    // Memory: each pending interval on the stack holds three weight arrays, and one step makes
+    // about ten more (two nodes, the two rules and their products); checked as the stack grows.
+    let mut spend = |n: f64, pending: usize| -> Result<()> {
+        crate::budget::check("disc.radius", r, (3 * pending + 11) as f64 * cells * 8.0)?;
         nodes += n;
         if nodes * cells > MAX_MOVING_DISC_WORK {
             return Err(crate::Error::invalid(
@@ -158,14 +161,14 @@ pub(super) fn rasterise_moving_disc(
         Ok(())
     };
     for piece in shutter.pieces() {
-        spend(3.0)?;
+        spend(3.0, 0)?;
         let tol = 1e-9 * shutter.integral(piece.t0, piece.t1) / total;
         let fa = eval(piece.t0, piece);
         let fb = eval(piece.t1, piece);
         let fm = eval(0.5 * (piece.t0 + piece.t1), piece);
         let mut stack = vec![(piece.t0, piece.t1, fa, fm, fb, tol, 0u32)];
         while let Some((a, b, fa, fm, fb, tol, depth)) = stack.pop() {
-            spend(2.0)?;
+            spend(2.0, stack.len() + 1)?;
             let h = b - a;
             let (l, rr) = (0.5 * (a + 0.5 * (a + b)), 0.5 * (0.5 * (a + b) + b));
             let fl = eval(l, piece);

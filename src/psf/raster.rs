@@ -96,12 +96,23 @@ impl Options {
                 ),
             ));
         }
+        // The weights and one working copy (normalising, cascading), 8 bytes a cell each.
+        crate::budget::check(
+            "supersample",
+            format!("{} ({}×{} PSF cells)", self.supersample, count[0], count[1]),
+            cells * BYTES_PER_CELL,
+        )?;
         Ok((first, count))
     }
 }
 
 /// Most cells a PSF grid may have (1 GiB of f64 weights), checked before it is allocated.
 pub const MAX_CELLS: usize = 1 << 27;
+
+/// Bytes a PSF's construction holds per cell at its peak: the f64 weights and one working copy.
+/// Measured: a 6399×4203-cell cascade (`uniform:length=3000,angle=30 disc:radius=300
+/// --supersample 2`) peaked at 7.9 bytes a cell above what its `.npy` encoding added.
+pub const BYTES_PER_CELL: f64 = 16.0;
 
 /// A rasterised PSF: non-negative f64 weights summing to 1.
 #[derive(Debug, Clone, PartialEq)]

@@ -26,6 +26,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+/// Bytes of one typed sample, for the memory budget.
+const SAMPLE_BYTES: f64 = std::mem::size_of::<Sample>() as f64;
+
+/// Bytes per rendered pixel each layer holds through both stages (see `first_pass`).
+const LAYER_BYTES_PER_PIXEL: f64 = 160.0;
+
 /// One node of a pixel's shading tree.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
@@ -93,10 +99,27 @@ impl<'a> Renderer<'a> {
         let n = self.scene.camera.samples as usize;
         let w = 1.0 / (n * n) as f64;
         let (width, height) = self.size();
+        // Memory: every sub-pixel sample leaves at least one typed sample (more where rays
+        // split at mirrors and glass, up to 2^max-depth); each layer holds twelve f64 bands over
+        // the frame and its margin (colour, gain, loss, coverage, depth and its weights) and
+        // stage 2 up to eight more for its blurred copy: 160 bytes a pixel a layer (measured:
+        // fig7's 12 layers peak at 152 MiB, predicted 171 MiB). The floor is checked now; the
+        // samples as rows finish.
+        let layers = moving.iter().filter(|m| **m).count() + 1;
+        let pixels = (width * height) as f64;
+        let bands = pixels * layers as f64 * LAYER_BYTES_PER_PIXEL;
+        let what = || {
+            format!(
+                "{width}×{height} pixels rendered (the frame and a margin of {} for motion), {n}² samples each",
+                self.camera.margin()
+            )
+        };
+        crate::budget::check("camera", what(), pixels * (n * n) as f64 * SAMPLE_BYTES + bands)?;
+        let held = std::sync::atomic::AtomicU64::new(0);
         let bar = crate::progress::Bar::new(height as u64, "samples");
         let rows: Vec<(Vec<Sample>, Vec<V3>)> = (0..height as u32)
             .into_par_iter()
-            .map(|j| {
+            .map(|j| -> Result<(Vec<Sample>, Vec<V3>)> {
                 let mut out = vec![];
                 let mut image_row = vec![[0.0; 3]; width];
                 for i in 0..width as u32 {
@@ -141,14 +164,23 @@ impl<'a> Renderer<'a> {
                     image_row[i as usize] = pixel;
                 }
                 bar.inc(1);
-                (out, image_row)
+                // The rows' samples held so far. (Gathered into one list reserved once while the rows are freed: held once.)
+                let bytes = out.len() * std::mem::size_of::<Sample>();
+                let total = held.fetch_add(bytes as u64, std::sync::atomic::Ordering::Relaxed) + bytes as u64;
+                crate::budget::check("camera", what(), total as f64 + bands)?;
+                Ok((out, image_row))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let instantaneous = (0..3)
             .map(|k| Array2::from_shape_fn((height, width), |(j, i)| rows[j].1[i][k]))
             .collect();
+        // Reserved once, so gathering never doubles the list.
+        let mut samples = Vec::with_capacity(rows.iter().map(|r| r.0.len()).sum());
+        for (row, _) in rows {
+            samples.extend(row);
+        }
         Ok(FirstPass {
-            samples: rows.into_iter().flat_map(|r| r.0).collect(),
+            samples,
             instantaneous,
             margin: self.camera.margin(),
         })

@@ -234,11 +234,32 @@ pub fn report(results: &[CaseResult]) -> String {
     s
 }
 
-/// One row of an MTF section: `(u, v, |H|, |P_grid|, |P_numeric|, bound)`.
-pub type MtfRow = (f64, f64, f64, f64, f64, f64);
+/// One frequency of an MTF section. The analytic values are `None` where the model has no
+/// closed form (or its alias sum cannot be evaluated there), never a NaN standing in for one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MtfRow {
+    /// Frequency, cycles per pixel, x.
+    pub u: f64,
+    /// Frequency, cycles per pixel, y.
+    pub v: f64,
+    /// Continuous `|H|`.
+    pub analytic: Option<f64>,
+    /// Analytic pixel-grid `|P|`.
+    pub grid: Option<f64>,
+    /// `|P|` of the rasterised PSF (exact DTFT).
+    pub numeric: f64,
+    /// Bound on `|numeric − grid|`.
+    pub bound: Option<f64>,
+}
+
+impl MtfRow {
+    fn rho(&self) -> f64 {
+        self.u.hypot(self.v)
+    }
+}
 
 /// Samples a model's MTF along `angle_deg` from 0 to the edge of the baseband square: analytic
-/// continuous `|H|` (NaN without a closed form), analytic pixel-grid `|P|` (NaN without one), and
+/// continuous `|H|`, analytic pixel-grid `|P|` (each where a closed form exists), and
 /// the numeric `|P|` (exact DTFT of the rasterised PSF, equal to the zero-padded FFT on its grid).
 pub fn mtf_rows(model: &Model, opts: &Options, angle_deg: f64, n: usize) -> Result<(Psf, Vec<MtfRow>)> {
     let psf = psf::build(model, opts)?;
@@ -254,6 +275,13 @@ pub fn mtf_rows(model: &Model, opts: &Options, angle_deg: f64, n: usize) -> Resu
             ),
         ));
     }
+    // The pixel-grid transfer rasterises the PSF again and may hold exact weights of its own:
+    // with this PSF, up to 32 bytes a cell (measured peak: 24).
+    crate::budget::check(
+        "supersample",
+        format!("{} ({} PSF cells)", opts.supersample, psf.weights().len()),
+        psf.weights().len() as f64 * 32.0,
+    )?;
     let transfer = Transfer::for_model(model);
     let grid = GridTransfer::for_model(model, opts)?;
     let (c, s) = (
@@ -265,12 +293,21 @@ pub fn mtf_rows(model: &Model, opts: &Options, angle_deg: f64, n: usize) -> Resu
         .into_iter()
         .map(|(rho, p)| {
             let (u, v) = (rho * c, rho * s);
-            let h = transfer.as_ref().map_or(f64::NAN, |t| t.eval(u, v).norm());
-            let (g, b) = grid.as_ref().map_or((f64::NAN, f64::NAN), |g| {
-                let (q, b) = g.eval(u, v);
-                (q.norm(), b + psf.error_bound())
-            });
-            (u, v, h, g, p.norm(), b)
+            let analytic = transfer.as_ref().map(|t| t.eval(u, v).norm()).filter(|h| h.is_finite());
+            let (grid, bound) = grid
+                .as_ref()
+                .map(|g| g.eval(u, v))
+                .filter(|(q, b)| q.norm().is_finite() && b.is_finite())
+                .map(|(q, b)| (q.norm(), b + psf.error_bound()))
+                .unzip();
+            MtfRow {
+                u,
+                v,
+                analytic,
+                grid,
+                numeric: p.norm(),
+                bound,
+            }
         })
         .collect();
     Ok((psf, rows))
@@ -278,8 +315,11 @@ pub fn mtf_rows(model: &Model, opts: &Options, angle_deg: f64, n: usize) -> Resu
 
 /// The chart of [`mtf_rows`].
 pub fn mtf_chart(title: &str, rows: &[MtfRow], angle_deg: f64) -> MtfChart {
-    let rho = |r: &MtfRow| r.0.hypot(r.1);
-    let finite = |pts: Vec<(f64, f64)>| pts.into_iter().filter(|p| p.1.is_finite()).collect::<Vec<_>>();
+    let present = |value: fn(&MtfRow) -> Option<f64>| {
+        rows.iter()
+            .filter_map(|r| value(r).map(|y| (r.rho(), y)))
+            .collect::<Vec<_>>()
+    };
     let series = |label: &str, points, colour, dashed| Series {
         label: label.into(),
         points,
@@ -287,34 +327,31 @@ pub fn mtf_chart(title: &str, rows: &[MtfRow], angle_deg: f64) -> MtfChart {
         dashed,
     };
     let mut curves = vec![];
-    let analytic = finite(rows.iter().map(|r| (rho(r), r.2)).collect());
+    let analytic = present(|r| r.analytic);
     if !analytic.is_empty() {
         curves.push(series("analytic |H| (continuous)", analytic, (31, 119, 180), false));
     }
-    let grid = finite(rows.iter().map(|r| (rho(r), r.3)).collect());
+    let grid = present(|r| r.grid);
     if !grid.is_empty() {
         curves.push(series("analytic pixel-grid |P|", grid, (255, 127, 14), false));
     }
     curves.push(series(
         "numeric |FFT| of rasterised PSF",
-        rows.iter().map(|r| (rho(r), r.4)).collect(),
+        rows.iter().map(|r| (r.rho(), r.numeric)).collect(),
         (0, 0, 0),
         true,
     ));
     let mut errors = vec![];
-    if rows.iter().any(|r| r.3.is_finite()) {
+    if rows.iter().any(|r| r.grid.is_some()) {
         errors.push(series(
             "|numeric − grid|",
-            rows.iter().map(|r| (rho(r), (r.4 - r.3).abs())).collect(),
+            rows.iter()
+                .filter_map(|r| r.grid.map(|g| (r.rho(), (r.numeric - g).abs())))
+                .collect(),
             (214, 39, 40),
             false,
         ));
-        errors.push(series(
-            "bound",
-            rows.iter().map(|r| (rho(r), r.5)).collect(),
-            (44, 160, 44),
-            false,
-        ));
+        errors.push(series("bound", present(|r| r.bound), (44, 160, 44), false));
     }
     MtfChart {
         title: title.into(),

@@ -117,15 +117,8 @@ impl Scene {
                 "1..=64 samples per pixel axis",
             ));
         }
-        // Stage 1 keeps every sub-pixel sample's typed samples (about four of 96 bytes each)
-        // and stage 2 one set of six bands per layer: check that before any is allocated.
-        let (px, subs) = (c.width as f64 * c.height as f64, (c.samples * c.samples) as f64);
-        let layers = self.objects.iter().filter(|o| o.motion.is_some()).count() as f64 + 2.0;
-        crate::budget::check(
-            "camera",
-            format!("{}×{} pixels, {}² samples each", c.width, c.height, c.samples),
-            px * (subs * 4.0 * 96.0 + layers * 6.0 * 8.0),
-        )?;
+        // The memory a resolution needs is checked where the frame's motion margin is known
+        // (`Renderer::first_pass`).
         let d = sub(c.look_at, c.position);
         if norm(d) == 0.0 || norm(cross(d, c.up)) == 0.0 {
             return Err(Error::invalid(

@@ -56,12 +56,20 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>)
     let model = raster.model(specs)?;
     let opts = raster.options()?;
     let ext = extension("out", out, &["npy", "png", "csv"])?;
-    let zoom = match (ext.as_str(), zoom) {
-        ("png", z) => z.unwrap_or(8),
-        (_, Some(z)) => return Err(Error::invalid("zoom", z, "no value unless --out is a .png heat map")),
-        (_, None) => 8,
-    };
+    if let (false, Some(z)) = (ext == "png", zoom) {
+        return Err(Error::invalid("zoom", z, "no value unless --out is a .png heat map"));
+    }
     let p = psf::build(&model, &opts)?;
+    // What the encoding adds to the weights already held.
+    let cells = p.weights().len() as f64;
+    match ext.as_str() {
+        "npy" => blurlab::budget::check("out", out.display(), cells * 16.0)?,
+        "csv" => blurlab::budget::check("out", out.display(), cells * (8.0 + io::CSV_BYTES_PER_VALUE as f64))?,
+        _ => {}
+    }
+    // The heat map's default zoom: 8 screen pixels a cell, less for a PSF so wide that the map
+    // would pass 2048 pixels (an explicit --zoom is honoured, within the budget).
+    let zoom = zoom.unwrap_or_else(|| (2048 / p.size().0.max(p.size().1).max(1)).clamp(1, 8) as u32);
     match ext.as_str() {
         "npy" => {
             let bytes = io::npy_bytes(p.weights())?;
@@ -118,11 +126,18 @@ pub fn mtf(
         },
     )];
     if let Some(path) = csv {
+        // An analytic column is empty where the model has no closed form.
+        let cell = |x: Option<f64>| x.map(|x| format!("{x:e}")).unwrap_or_default();
         let mut s = String::from("u,v,analytic,grid,numeric,bound\n");
         for r in &rows {
             s.push_str(&format!(
-                "{:e},{:e},{:e},{:e},{:e},{:e}\n",
-                r.0, r.1, r.2, r.3, r.4, r.5
+                "{:e},{:e},{},{},{:e},{}\n",
+                r.u,
+                r.v,
+                cell(r.analytic),
+                cell(r.grid),
+                r.numeric,
+                cell(r.bound)
             ));
         }
         set.push((path.to_path_buf(), s.into_bytes()));
