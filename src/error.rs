@@ -64,7 +64,7 @@ impl Error {
     pub fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
         Error::Invalid {
             field: field.into(),
-            value: value.to_string(),
+            value: short_number(value.to_string()),
             expected: expected.into(),
         }
     }
@@ -81,6 +81,15 @@ fn number_text(x: f64) -> String {
         format!("{x:.0}")
     } else {
         format!("{x:e}")
+    }
+}
+
+/// A value as a user writes it: `f64`'s `Display` spells 1e-320 and 1e300 with hundreds of
+/// digits, so a number longer than 24 characters is shown in scientific notation instead.
+fn short_number(text: String) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if text.len() > 24 => number_text(x),
+        _ => text,
     }
 }
 

@@ -53,7 +53,8 @@ pub struct Summary {
     pub reference_samples: Option<u32>,
     /// RMSE of the blurred image against the reference.
     pub rmse_blurred: Option<f64>,
-    /// PSNR of the blurred image against the reference, dB.
+    /// PSNR of the blurred image against the reference, dB; `None` (`null` in `summary.json`)
+    /// also when the two are identical, where the PSNR is infinite and JSON has no ∞.
     pub psnr_blurred: Option<f64>,
     /// RMSE of the instantaneous image against the reference (what not blurring costs).
     pub rmse_instantaneous: Option<f64>,
@@ -140,7 +141,10 @@ pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Sum
         seconds_reference: reference.as_ref().map(|r| r.1),
         reference_samples: opts.reference,
         rmse_blurred: reference.as_ref().map(|r| rmse(&blurred, &r.0)),
-        psnr_blurred: reference.as_ref().map(|r| psnr(rmse(&blurred, &r.0))),
+        psnr_blurred: reference
+            .as_ref()
+            .map(|r| psnr(rmse(&blurred, &r.0)))
+            .filter(|p| p.is_finite()),
         rmse_instantaneous: reference.as_ref().map(|r| rmse(&p.instantaneous, &r.0)),
         layers: p.reports.iter().map(LayerSummary::from).collect(),
     };

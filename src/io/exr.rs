@@ -18,6 +18,7 @@ pub fn multilayer_exr(layers: &[NamedLayer]) -> crate::Result<Vec<u8>> {
         .and_then(|l| l.1.first())
         .map(|c| c.1.dim())
         .ok_or_else(|| crate::Error::invalid("layers", "[]", "at least one layer with a channel"))?;
+    check_f32_range(layers)?;
     let flat = |a: &ndarray::Array2<f64>| FlatSamples::F32(a.iter().map(|v| *v as f32).collect());
     let exr_layers: Vec<exr::image::Layer<AnyChannels<FlatSamples>>> = layers
         .iter()
@@ -41,6 +42,35 @@ pub fn multilayer_exr(layers: &[NamedLayer]) -> crate::Result<Vec<u8>> {
         .to_buffered(&mut buf)
         .map_err(|e| crate::Error::Unsupported(format!("EXR encoding: {e}")))?;
     Ok(buf.into_inner())
+}
+
+/// Refuses a value that f32 cannot hold (it would be written as ±∞) or a NaN, naming the layer
+/// and channel: OpenEXR stores f32, and a scene lit a billion billion billion times brighter
+/// than f32's range is bad input, not a file of infinities. Depth (`Z`) may be +∞ where nothing
+/// was hit, the documented encoding.
+fn check_f32_range(layers: &[NamedLayer]) -> Result<()> {
+    for (name, channels) in layers {
+        for (label, data) in channels {
+            let depth = *label == "Z";
+            if let Some(v) = data
+                .iter()
+                .find(|v| v.is_nan() || (v.abs() > f32::MAX as f64 && !(depth && **v == f64::INFINITY)))
+            {
+                let field = if name.is_empty() {
+                    label.to_string()
+                } else {
+                    format!("{name}.{label}")
+                };
+                return Err(Error::invalid(
+                    field,
+                    format!("{v:e}"),
+                    "values within OpenEXR's f32 range (|x| ≤ 3.4e38): light colours, material \
+                     coefficients or texels that large overflow it",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The first four bytes of every OpenEXR file.

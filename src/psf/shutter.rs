@@ -222,6 +222,29 @@ fn table_pieces(field: &str, points: &[[f64; 2]]) -> Result<(Vec<Piece>, (f64, f
             ));
         }
     }
+    // As for the trapezoid's ramps: a step shorter than 1e-9 of the table's span has a slope
+    // that overflows (a subnormal step gives ∞ and then NaN weights); a jump is two samples at
+    // times 1e-9 of the span apart, or a box.
+    let span = points[points.len() - 1][0] - points[0][0];
+    if !span.is_finite() {
+        return Err(Error::invalid(
+            format!("{field}.points"),
+            format!("span {span:e}"),
+            "a finite span of times",
+        ));
+    }
+    for (i, w) in points.windows(2).enumerate() {
+        if w[1][0] - w[0][0] < 1e-9 * span {
+            return Err(Error::invalid(
+                format!("{field}.points[{}].t", i + 1),
+                w[1][0],
+                format!(
+                    "a step of at least 1e-9 of the span {span} after the previous time {}",
+                    w[0][0]
+                ),
+            ));
+        }
+    }
     let p = points
         .windows(2)
         .map(|w| Piece::linear(w[0][0], w[1][0], w[0][1], w[1][1]))
