@@ -203,6 +203,7 @@ fn install_panic_hook() {
             .unwrap_or_default();
         blurlab::io::remove_temporaries();
         blurlab::errln!("error: internal error (a bug in blurlab; please report it): {message}{place}");
+        report_peak();
     }));
 }
 
@@ -217,7 +218,32 @@ fn install_signal_handler() {
     });
 }
 
+/// With `BLURLAB_PEAK_FILE=PATH`, writes the process's peak resident memory in bytes (`VmHWM`
+/// from `/proc/self/status`) to PATH when it ends, so a harness can hold the memory budget's
+/// predictions against what the process used: the kernel's `ru_maxrss` for a child also counts
+/// its parent's memory at the moment it was spawned (Linux keeps the larger of the two across
+/// `exec`), so it cannot be measured from outside.
+fn report_peak() {
+    let Some(path) = std::env::var_os("BLURLAB_PEAK_FILE") else {
+        return;
+    };
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kib = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok());
+    if let Some(kib) = kib {
+        let _ = std::fs::write(path, format!("{}\n", kib * 1024));
+    }
+}
+
 fn main() -> ExitCode {
+    let code = run();
+    report_peak();
+    code
+}
+
+fn run() -> ExitCode {
     install_panic_hook();
     install_signal_handler();
     blurlab::progress::enable();
@@ -273,8 +299,15 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            blurlab::errln!("error: {e}");
+            blurlab::errln!("error: {}", one_line(&e.to_string()));
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
+}
+
+/// An error message on one line: parsers' messages may span several (TOML's "invalid inline
+/// table\nexpected `}`"), and a reader of stderr, or a script, expects one `error:` line.
+fn one_line(message: &str) -> String {
+    let parts: Vec<&str> = message.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    parts.join("; ")
 }

@@ -1,0 +1,673 @@
+//! The generated cases: a command line and the input files it reads, from a seed. Every case is
+//! reproducible alone (`fuzz --replay I` rebuilds case I from the run's seed), and the families
+//! cover what a hostile user can reach: the spec grammar through `psf` and `mtf`, built-in scene
+//! files with numbers, keys and types changed through `render`, pictures through `blur`, files
+//! cut or with flipped bytes, and argument soup over every subcommand's flags.
+
+use blurlab::scene::BUILTIN;
+
+/// A deterministic generator (SplitMix64). Written out here because the program needs only
+/// uniform bits from a seed, reproducible across versions; that is ten lines, not a dependency.
+pub struct Rng(u64);
+
+impl Rng {
+    /// The generator for case `index` of the run seeded `seed`.
+    pub fn for_case(seed: u64, index: u64) -> Rng {
+        let mut r = Rng(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        r.next();
+        r
+    }
+
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `0..n` (n > 0).
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+
+    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+
+    /// Picks an index by weight.
+    fn weighted(&mut self, weights: &[u32]) -> usize {
+        let total: u32 = weights.iter().sum();
+        let mut x = self.below(total as usize) as u32;
+        for (i, w) in weights.iter().enumerate() {
+            if x < *w {
+                return i;
+            }
+            x -= w;
+        }
+        weights.len() - 1
+    }
+
+    /// A number from anywhere in f64's range, mostly ordinary, signs and specials included.
+    fn wild(&mut self) -> f64 {
+        match self.weighted(&[10, 2, 3, 1, 1, 1, 1, 1]) {
+            0 => 10f64.powf(self.unit() * 6.0 - 3.0),
+            1 => 10f64.powf(self.unit() * 600.0 - 300.0),
+            2 => -(10f64.powf(self.unit() * 6.0 - 3.0)),
+            3 => 0.0,
+            4 => f64::NAN,
+            5 => f64::INFINITY,
+            6 => 1e-320,
+            _ => (self.below(20) as f64) - 5.0,
+        }
+    }
+
+    /// [`Rng::wild`] as TOML/CLI text (`nan`, `inf`, `-inf` as TOML spells them).
+    fn wild_text(&mut self) -> String {
+        number_text(self.wild())
+    }
+}
+
+fn number_text(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// One generated case: the arguments after `blurlab --max-memory …`, and the files to create
+/// in its folder first.
+pub struct Case {
+    /// Which family made it (a row of the report).
+    pub family: Family,
+    /// Command-line arguments.
+    pub args: Vec<String>,
+    /// Input files: name and bytes.
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+/// The case families, in the report's order.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Family {
+    /// `psf SPEC… --out p.{npy,csv,png}` with raster options.
+    Psf,
+    /// `mtf SPEC… --out m.{png,svg} [--csv]`.
+    Mtf,
+    /// `render` of a built-in scene file with values, keys or types changed.
+    Scene,
+    /// `blur` of a generated picture with a generated motion.
+    Blur,
+    /// Scene files, pictures and arrays cut short or with bytes flipped.
+    Corrupt,
+    /// Random flags and values over every subcommand.
+    Soup,
+}
+
+impl Family {
+    /// All families, in order.
+    pub const ALL: [Family; 6] = [
+        Family::Psf,
+        Family::Mtf,
+        Family::Scene,
+        Family::Blur,
+        Family::Corrupt,
+        Family::Soup,
+    ];
+
+    /// Share of the cases, in percent.
+    fn weight(self) -> u32 {
+        match self {
+            Family::Psf => 34,
+            Family::Mtf => 14,
+            Family::Scene => 18,
+            Family::Blur => 12,
+            Family::Corrupt => 10,
+            Family::Soup => 12,
+        }
+    }
+
+    /// The report's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Psf => "psf specs",
+            Family::Mtf => "mtf specs",
+            Family::Scene => "mutated scenes",
+            Family::Blur => "blur",
+            Family::Corrupt => "corrupted files",
+            Family::Soup => "argument soup",
+        }
+    }
+}
+
+/// Case `index` of the run seeded `seed`; `assets` supplies the valid files cases start from.
+pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
+    let mut r = Rng::for_case(seed, index);
+    let weights: Vec<u32> = Family::ALL.iter().map(|f| f.weight()).collect();
+    let family = Family::ALL[r.weighted(&weights)];
+    let (args, files) = match family {
+        Family::Psf => psf_case(&mut r),
+        Family::Mtf => mtf_case(&mut r),
+        Family::Scene => scene_case(&mut r),
+        Family::Blur => blur_case(&mut r, assets),
+        Family::Corrupt => corrupt_case(&mut r, assets),
+        Family::Soup => soup_case(&mut r, assets),
+    };
+    Case {
+        family,
+        args: args.into_iter().map(Into::into).collect(),
+        files,
+    }
+}
+
+/// Valid files the cases start from (made once per run by the binary under test).
+pub struct Assets {
+    /// A 48 px test chart, 8-bit PNG.
+    pub png8: Vec<u8>,
+    /// The same chart, 16-bit PNG.
+    pub png16: Vec<u8>,
+    /// The same chart, OpenEXR.
+    pub exr: Vec<u8>,
+    /// A 768 px chart, 16-bit PNG: large enough for the memory budget to matter.
+    pub large: Vec<u8>,
+}
+
+fn motion(r: &mut Rng) -> String {
+    let w = |r: &mut Rng| r.wild_text();
+    match r.below(9) {
+        0 => "still".into(),
+        1 => format!("uniform:length={},angle={}", w(r), w(r)),
+        2 => format!("uniform:vector=[{},{}]", w(r), w(r)),
+        3 => format!("accel:length={},velocity={},angle={}", w(r), w(r), w(r)),
+        4 => format!("harmonic:amplitude={},period={},phase={}", w(r), w(r), w(r)),
+        5 => format!("arc:radius={},sweep={},start={}", w(r), w(r), w(r)),
+        6 | 7 => {
+            let kind = if r.chance(0.5) { "keyframes" } else { "spline" };
+            let n = 1 + r.below(5);
+            let points: Vec<String> = (0..n)
+                .map(|i| {
+                    let t = if r.chance(0.8) {
+                        number_text(i as f64 / n as f64)
+                    } else {
+                        w(r)
+                    };
+                    format!("[{t},{},{}]", w(r), w(r))
+                })
+                .collect();
+            format!("{kind}:points=[{}]", points.join(","))
+        }
+        _ => format!(
+            "sum:paths=[{{kind=\"uniform\",length={}}},{{kind=\"harmonic\",amplitude={},period={}}}]",
+            w(r),
+            w(r),
+            w(r)
+        ),
+    }
+}
+
+fn shutter(r: &mut Rng) -> Option<String> {
+    let w = |r: &mut Rng| r.wild_text();
+    Some(match r.below(8) {
+        0 | 1 => return None,
+        2 => format!("box:start={},length={}", w(r), w(r)),
+        3 => format!("trapezoid:ramp={}", w(r)),
+        4 => format!("trapezoid:open={},close={},length={}", w(r), w(r), w(r)),
+        5 => format!("multi:count={},period={},open={}", r.below(300), w(r), w(r)),
+        6 => format!("table:points=[[0,0],[{},{}],[1,0]]", w(r), w(r)),
+        _ => format!("between-lens:open={},close={}", w(r), w(r)),
+    })
+}
+
+fn optics(r: &mut Rng) -> Vec<String> {
+    let mut out = vec![];
+    if r.chance(0.2) {
+        out.push(format!("disc:radius={}", r.wild_text()));
+    }
+    if r.chance(0.15) {
+        out.push(format!(
+            "focal-plane:cutoff={},half-width={}",
+            r.wild_text(),
+            r.wild_text()
+        ));
+    }
+    out
+}
+
+/// A model as specs, occasionally with a component repeated, unknown or malformed.
+fn specs(r: &mut Rng) -> Vec<String> {
+    let mut out = vec![motion(r)];
+    out.extend(shutter(r));
+    out.extend(optics(r));
+    match r.below(20) {
+        0 => out.push(motion(r)),
+        1 => out.push("wobble:length=3".into()),
+        2 => out.push("uniform:length=3,colour=2".into()),
+        3 => out.push("{kind = \"uniform\", length = 4".into()),
+        _ => {}
+    }
+    out
+}
+
+fn raster_options(r: &mut Rng, args: &mut Vec<String>) {
+    if r.chance(0.2) {
+        let s = *r.pick(&["1", "2", "4", "7", "16", "0", "-3", "1e9", "x"]);
+        args.extend(["--supersample".into(), s.into()]);
+    }
+    if r.chance(0.15) {
+        args.extend(["--origin".into(), format!("{},{}", r.wild_text(), r.wild_text())]);
+    }
+    if r.chance(0.15) {
+        args.extend([
+            "--max-extent".into(),
+            r.pick(&["16", "64", "100000", "0", "-1", "1e400"]).to_string(),
+        ]);
+    }
+    if r.chance(0.15) {
+        args.extend(["--reference".into(), r.wild_text()]);
+    }
+}
+
+type Built = (Vec<String>, Vec<(String, Vec<u8>)>);
+
+fn psf_case(r: &mut Rng) -> Built {
+    let mut args = vec!["psf".to_string()];
+    args.extend(specs(r));
+    let out = *r.pick(&["p.npy", "p.npy", "p.csv", "p.png", "p.txt"]);
+    args.extend(["--out".into(), out.into()]);
+    raster_options(r, &mut args);
+    if out == "p.png" && r.chance(0.5) {
+        args.extend(["--zoom".into(), r.pick(&["1", "8", "0", "100000"]).to_string()]);
+    }
+    (args, vec![])
+}
+
+fn mtf_case(r: &mut Rng) -> Built {
+    let mut args = vec!["mtf".to_string()];
+    args.extend(specs(r));
+    if r.chance(0.2) {
+        args.extend(["--svg".into(), "--out".into(), "m.svg".into()]);
+    } else {
+        args.extend(["--out".into(), "m.png".into()]);
+    }
+    if r.chance(0.6) {
+        args.extend(["--csv".into(), "m.csv".into()]);
+    }
+    if r.chance(0.3) {
+        args.extend(["--angle".into(), r.wild_text()]);
+    }
+    if r.chance(0.3) {
+        args.extend([
+            "--points".into(),
+            r.pick(&["2", "17", "1000", "1", "0", "100000000"]).to_string(),
+        ]);
+    }
+    raster_options(r, &mut args);
+    (args, vec![])
+}
+
+/// Every numeric leaf of a TOML tree, as key/index paths.
+fn numeric_leaves(v: &toml::Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        toml::Value::Integer(_) | toml::Value::Float(_) => out.push(path.clone()),
+        toml::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                path.push(format!("#{i}"));
+                numeric_leaves(x, path, out);
+                path.pop();
+            }
+        }
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                path.push(k.clone());
+                numeric_leaves(x, path, out);
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn leaf_mut<'a>(v: &'a mut toml::Value, path: &[String]) -> Option<&'a mut toml::Value> {
+    let mut v = v;
+    for k in path {
+        v = match k.strip_prefix('#') {
+            Some(i) => v.as_array_mut()?.get_mut(i.parse::<usize>().ok()?)?,
+            None => v.as_table_mut()?.get_mut(k)?,
+        };
+    }
+    Some(v)
+}
+
+/// A built-in scene at a small size (unless the change hits the size), with one to three
+/// numbers replaced by wild ones, or a key removed, added or given the wrong type.
+fn mutated_scene(r: &mut Rng) -> String {
+    let (_, _, src) = BUILTIN[r.below(BUILTIN.len())];
+    let mut tree: toml::Value = toml::from_str(src).expect("built-in scenes parse");
+    if let Some(camera) = tree.get_mut("camera").and_then(|c| c.as_table_mut()) {
+        // Mostly tiny; one in ten large enough for the memory budget to matter.
+        let (w, h) = if r.chance(0.1) {
+            (48 + r.below(113), 36 + r.below(85))
+        } else {
+            (8 + r.below(25), 6 + r.below(19))
+        };
+        camera.insert("width".into(), toml::Value::Integer(w as i64));
+        camera.insert("height".into(), toml::Value::Integer(h as i64));
+        camera.insert("samples".into(), toml::Value::Integer(1 + r.below(2) as i64));
+    }
+    let mut leaves = vec![];
+    numeric_leaves(&tree, &mut vec![], &mut leaves);
+    for _ in 0..1 + r.below(3) {
+        let path = r.pick(&leaves).clone();
+        let value = r.wild();
+        let Some(leaf) = leaf_mut(&mut tree, &path) else {
+            continue;
+        };
+        *leaf = match r.below(10) {
+            0 => toml::Value::String("fast".into()),
+            1 => toml::Value::Array(vec![]),
+            2 if leaf.is_integer() && value.abs() < 9e18 => toml::Value::Integer(value as i64),
+            _ => toml::Value::Float(value),
+        };
+    }
+    let mut text = toml::to_string(&tree).expect("a TOML tree prints");
+    match r.below(12) {
+        0 => text = text.replacen("[camera]", "[camera]\nzoom = 2", 1),
+        1 => text = text.replacen("shape = ", "shape_ = ", 1),
+        2 => text.push_str("\n[[objects]]\nname = \"extra\"\n"),
+        _ => {}
+    }
+    text
+}
+
+fn scene_case(r: &mut Rng) -> Built {
+    let mut args: Vec<String> = vec!["render".into(), "m.toml".into()];
+    match r.below(4) {
+        0 => args.extend(["--out".into(), "img.exr".into(), "--layers".into(), "l.exr".into()]),
+        1 => args.extend(["--out".into(), "img.png".into(), "--samples".into(), "s.csv".into()]),
+        _ => args.extend(["--out".into(), "run".into()]),
+    }
+    if r.chance(0.5) {
+        args.extend(["--reference".into(), (1 + r.below(3)).to_string()]);
+    }
+    if r.chance(0.1) {
+        args.extend(["--max-variance".into(), r.wild_text()]);
+    }
+    if r.chance(0.1) {
+        args.extend(["--focal-plane".into(), r.wild_text()]);
+    }
+    (args, vec![("m.toml".into(), mutated_scene(r).into_bytes())])
+}
+
+/// A picture as OpenEXR, values drawn from `wild` (so tiny, huge and non-finite texels occur).
+fn wild_exr(r: &mut Rng) -> Vec<u8> {
+    let (w, h) = (1 + r.below(40), 1 + r.below(40));
+    let special = r.chance(0.3);
+    let mut band =
+        || ndarray::Array2::from_shape_fn((h, w), |_| if special && r.chance(0.1) { r.wild() } else { r.unit() });
+    let (red, green, blue) = (band(), band(), band());
+    let layer: blurlab::io::NamedLayer = (String::new(), vec![("R", &red), ("G", &green), ("B", &blue)]);
+    blurlab::io::multilayer_exr(&[layer]).unwrap_or_default()
+}
+
+fn blur_case(r: &mut Rng, assets: &Assets) -> Built {
+    let (name, bytes) = match r.below(5) {
+        0 => ("in.png", assets.png8.clone()),
+        1 => ("in.png", assets.png16.clone()),
+        2 => ("in.exr", assets.exr.clone()),
+        3 => ("in.png", assets.large.clone()),
+        _ => ("in.exr", wild_exr(r)),
+    };
+    let mut args: Vec<String> = vec!["blur".into(), name.into(), "--motion".into(), motion(r)];
+    if let Some(s) = shutter(r) {
+        args.extend(["--shutter".into(), s]);
+    }
+    let out = *r.pick(&["b.png", "b.exr", "b.exr", "b.jpg"]);
+    args.extend(["--out".into(), out.into()]);
+    if r.chance(0.3) {
+        let engine = *r.pick(&[
+            "auto",
+            "direct",
+            "sparse",
+            "separable",
+            "running",
+            "fft",
+            "fft32",
+            "overlap-add",
+        ]);
+        args.extend(["--engine".into(), engine.into()]);
+    }
+    if r.chance(0.2) {
+        args.extend(["--tolerance".into(), r.wild_text()]);
+    }
+    if r.chance(0.2) {
+        let boundary = *r.pick(&["zero", "clamp", "reflect", "wrap", "mirror"]);
+        args.extend(["--boundary".into(), boundary.into()]);
+    }
+    if r.chance(0.1) {
+        args.extend(["--spectra".into(), "spectra".into()]);
+    }
+    if r.chance(0.1) {
+        args.extend(["--layer".into(), r.pick(&["", "rgb", "none", "a.b"]).to_string()]);
+    }
+    raster_options(r, &mut args);
+    (args, vec![(name.into(), bytes)])
+}
+
+/// `bytes` cut short, with bytes flipped, or with bytes inserted.
+fn damage(r: &mut Rng, mut bytes: Vec<u8>) -> Vec<u8> {
+    if bytes.is_empty() {
+        return bytes;
+    }
+    match r.below(3) {
+        0 => bytes.truncate(r.below(bytes.len())),
+        1 => {
+            // Headers matter most: half the flips land in the first 64 bytes.
+            for _ in 0..1 + r.below(8) {
+                let span = if r.chance(0.5) {
+                    bytes.len().min(64)
+                } else {
+                    bytes.len()
+                };
+                let i = r.below(span);
+                bytes[i] ^= 1 << r.below(8);
+            }
+        }
+        _ => {
+            let i = r.below(bytes.len());
+            let junk: Vec<u8> = (0..1 + r.below(16)).map(|_| r.below(256) as u8).collect();
+            bytes.splice(i..i, junk);
+        }
+    }
+    bytes
+}
+
+fn corrupt_case(r: &mut Rng, assets: &Assets) -> Built {
+    match r.below(4) {
+        0 => {
+            let scene = mutated_scene(r).into_bytes();
+            let text = damage(r, scene);
+            let verb = if r.chance(0.7) { "render" } else { "paths" };
+            (vec![verb.into(), "m.toml".into()], vec![("m.toml".into(), text)])
+        }
+        1 | 2 => {
+            let (name, bytes) = match r.below(3) {
+                0 => ("in.png", &assets.png8),
+                1 => ("in.png", &assets.png16),
+                _ => ("in.exr", &assets.exr),
+            };
+            let bytes = damage(r, bytes.clone());
+            let args = vec![
+                "blur".into(),
+                name.into(),
+                "--motion".into(),
+                "uniform:length=3".into(),
+                "--out".into(),
+                "b.exr".into(),
+            ];
+            (args, vec![(name.into(), bytes)])
+        }
+        _ => {
+            // A scene whose texture is a damaged picture.
+            let texture = if r.chance(0.5) {
+                ("t.png", &assets.png8)
+            } else {
+                ("t.exr", &assets.exr)
+            };
+            let scene = BUILTIN.iter().find(|s| s.0 == "disc").expect("the disc scene").2;
+            let scene = scene
+                .replacen("width = 160", "width = 24", 1)
+                .replacen("height = 120", "height = 16", 1)
+                .replacen("ior = 1.0 }", &format!("ior = 1.0, texture = \"{}\" }}", texture.0), 1);
+            let files = vec![
+                ("m.toml".into(), scene.into_bytes()),
+                (texture.0.into(), damage(r, texture.1.clone())),
+            ];
+            (
+                vec!["render".into(), "m.toml".into(), "--out".into(), "run".into()],
+                files,
+            )
+        }
+    }
+}
+
+/// Values that break parsers and validators.
+const AWKWARD: &[&str] = &[
+    "-1",
+    "0",
+    "1",
+    "2",
+    "3",
+    "0.5",
+    "1e300",
+    "1e-300",
+    "nan",
+    "inf",
+    "-inf",
+    "4294967296",
+    "99999999999999999999",
+    "",
+    "x",
+    "1,2",
+    "0.5,0.5",
+    "-0.5,2",
+    "uniform:length=3",
+    "fig7",
+    "in.png",
+    "o.exr",
+    "o.png",
+    "o.csv",
+    "d/",
+    "/dev/null",
+    ",",
+    "8GiB",
+    "1KiB",
+    "ünïcode",
+];
+
+fn soup_case(r: &mut Rng, assets: &Assets) -> Built {
+    const VERBS: &[(&str, &[&str])] = &[
+        (
+            "psf",
+            &[
+                "--out",
+                "--origin",
+                "--supersample",
+                "--max-extent",
+                "--reference",
+                "--zoom",
+            ],
+        ),
+        (
+            "mtf",
+            &[
+                "--out",
+                "--svg",
+                "--csv",
+                "--angle",
+                "--points",
+                "--supersample",
+                "--origin",
+            ],
+        ),
+        (
+            "render",
+            &[
+                "--out",
+                "--reference",
+                "--seed",
+                "--samples",
+                "--layers",
+                "--max-resolution",
+                "--max-variance",
+                "--focal-plane",
+            ],
+        ),
+        (
+            "blur",
+            &[
+                "--motion",
+                "--shutter",
+                "--out",
+                "--engine",
+                "--tolerance",
+                "--boundary",
+                "--layer",
+                "--spectra",
+                "--explain",
+                "--origin",
+            ],
+        ),
+        ("paths", &["--steps"]),
+        ("chart", &["--out", "--size", "--bits"]),
+        ("scenes", &["--write"]),
+        ("specs", &[]),
+    ];
+    let (verb, flags) = *r.pick(VERBS);
+    let mut args = vec![verb.to_string()];
+    let positional = match verb {
+        "psf" | "mtf" => Some(motion(r)),
+        "render" | "paths" => Some(r.pick(&["disc", "fig7", "crossing", "nope", "in.png", ""]).to_string()),
+        "blur" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
+        _ => None,
+    };
+    args.extend(positional);
+    for _ in 0..if flags.is_empty() { 0 } else { r.below(5) } {
+        args.push(r.pick(flags).to_string());
+        if r.chance(0.85) {
+            args.push(r.pick(AWKWARD).to_string());
+        }
+    }
+    if r.chance(0.1) {
+        args.insert(0, r.pick(&["--max-memory", "--max-memory"]).to_string());
+        args.insert(1, r.pick(AWKWARD).to_string());
+    }
+    // Keep what a valid soup can start within a test's time: reference renders of built-in
+    // scenes at full size take minutes by design, which is not what this family looks for.
+    if verb == "render" {
+        for (i, a) in args.clone().iter().enumerate() {
+            if a == "--reference"
+                && args
+                    .get(i + 1)
+                    .is_some_and(|v| v.parse::<f64>().is_ok_and(|n| n > 3.0 && n < 1e6))
+            {
+                args[i + 1] = "2".into();
+            }
+        }
+    }
+    let files = vec![
+        ("in.png".into(), assets.png8.clone()),
+        ("in.exr".into(), assets.exr.clone()),
+    ];
+    (args, files)
+}

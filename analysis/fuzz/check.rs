@@ -1,0 +1,335 @@
+//! Running one case as a child process and judging what it did: its exit (a status, a signal, a
+//! time-out), its peak memory (the child's own `VmHWM` at exit, through `BLURLAB_PEAK_FILE`;
+//! `ru_maxrss` from `wait4` where it died first), its messages, the files it left, and whether every number it wrote is
+//! finite.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// What a case did, judged.
+#[derive(Clone, Debug, Default)]
+pub struct Outcome {
+    /// Exit status, if it exited.
+    pub status: Option<i32>,
+    /// The signal that ended it, if one did (and the watchdog did not send it).
+    pub signal: Option<i32>,
+    /// The watchdog killed it at the time limit.
+    pub hung: bool,
+    /// It panicked: status 101 or "panicked" on stderr.
+    pub panicked: bool,
+    /// Wall time, seconds.
+    pub seconds: f64,
+    /// Peak resident memory, bytes.
+    pub peak_bytes: u64,
+    /// Whether `peak_bytes` is the child's own report (else `ru_maxrss`, an upper bound).
+    pub peak_is_own: bool,
+    /// Non-finite numbers in what it wrote: where, if any.
+    pub non_finite: Option<String>,
+    /// A failed run that left files behind: which.
+    pub left_files: Option<String>,
+    /// A failure whose stderr does not end in one `error: …` line.
+    pub unclear_message: bool,
+    /// The last line of stderr (for the report).
+    pub message: String,
+}
+
+/// A child's pid and deadline, for the watchdog.
+pub type Watched = Arc<Mutex<Option<(i32, Instant, Arc<AtomicBool>)>>>;
+
+/// Kills each watched child that runs past its deadline; runs until the program ends.
+pub fn watchdog(slots: Vec<Watched>) {
+    std::thread::spawn(move || loop {
+        for slot in &slots {
+            let guard = slot.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some((pid, deadline, killed)) = guard.as_ref() {
+                if Instant::now() > *deadline {
+                    killed.store(true, Ordering::SeqCst);
+                    // SAFETY: kill(2) has no memory-safety preconditions; the pid is a child
+                    // of this process that has not been reaped (its worker clears the slot
+                    // before reaping could let the pid be reused).
+                    unsafe { libc::kill(*pid, libc::SIGKILL) };
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    });
+}
+
+/// Runs `binary` with `args` in `dir` (which holds the case's inputs, named in `inputs`),
+/// under the time `limit`, and judges the result.
+pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit: Duration, slot: &Watched) -> Outcome {
+    let logs = dir.with_extension("logs");
+    let _ = std::fs::create_dir_all(&logs);
+    let (out_path, err_path, peak_path) = (logs.join("stdout"), logs.join("stderr"), logs.join("peak"));
+    let _ = std::fs::remove_file(&peak_path);
+    let spawned = (|| {
+        Command::new(binary)
+            .args(args)
+            .current_dir(dir)
+            .env("HOME", &logs)
+            .env("XDG_CONFIG_HOME", &logs)
+            .env_remove("BLURLAB_CALIBRATION")
+            .env("RAYON_NUM_THREADS", "1")
+            .env("BLURLAB_PEAK_FILE", &peak_path)
+            .stdin(Stdio::null())
+            .stdout(std::fs::File::create(&out_path)?)
+            .stderr(std::fs::File::create(&err_path)?)
+            .spawn()
+    })();
+    let child = match spawned {
+        Ok(c) => c,
+        Err(e) => panic!("cannot start {}: {e}", binary.display()),
+    };
+    let pid = child.id() as i32;
+    let start = Instant::now();
+    let killed = Arc::new(AtomicBool::new(false));
+    *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some((pid, start + limit, killed.clone()));
+    let (wait_status, max_rss) = wait_for(pid, slot);
+    let seconds = start.elapsed().as_secs_f64();
+    drop(child);
+    // The child's own peak (VmHWM at exit); a child that never reached its exit (a signal) has
+    // only ru_maxrss, which also counts this harness's memory at the spawn.
+    let own_peak = std::fs::read_to_string(&peak_path)
+        .ok()
+        .and_then(|t| t.trim().parse::<u64>().ok());
+    let mut o = Outcome {
+        seconds,
+        peak_bytes: own_peak.unwrap_or(max_rss),
+        peak_is_own: own_peak.is_some(),
+        ..Outcome::default()
+    };
+    if libc::WIFEXITED(wait_status) {
+        o.status = Some(libc::WEXITSTATUS(wait_status));
+    } else if libc::WIFSIGNALED(wait_status) {
+        if killed.load(Ordering::SeqCst) {
+            o.hung = true;
+        } else {
+            o.signal = Some(libc::WTERMSIG(wait_status));
+        }
+    }
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+    o.message = stderr.lines().last().unwrap_or("").chars().take(300).collect();
+    o.panicked = o.status == Some(101) || stderr.contains("panicked");
+    match o.status {
+        Some(0) => o.non_finite = non_finite_in(dir, inputs).or_else(|| non_finite_text("stdout", &stdout)),
+        Some(1) | Some(2) => {
+            // One `error: …` line (clap adds its usage lines after it; progress lines may
+            // come before).
+            o.unclear_message = stderr.lines().filter(|l| l.starts_with("error: ")).count() != 1;
+            if let Some(line) = stderr.lines().find(|l| l.starts_with("error: ")) {
+                o.message = line.chars().take(300).collect();
+            }
+            let left = outputs(dir, inputs);
+            if !left.is_empty() {
+                o.left_files = Some(left.join(", "));
+            }
+        }
+        _ => {}
+    }
+    o
+}
+
+/// Reaps `pid` with `wait4`, returning its wait status and peak resident bytes, and clears the
+/// watchdog's slot first so the pid is never signalled after it could be reused.
+fn wait_for(pid: i32, slot: &Watched) -> (i32, u64) {
+    let mut status = 0;
+    // SAFETY: rusage is plain old data, valid when zeroed.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    loop {
+        // SAFETY: WNOWAIT via waitid would also do; here wait4 with WNOHANG on our own child,
+        // writing into the two locals above.
+        let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
+        if r == pid {
+            break;
+        }
+        if r < 0 {
+            panic!("wait4({pid}) failed: {}", std::io::Error::last_os_error());
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    *slot.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    // Linux reports ru_maxrss in KiB.
+    (status, usage.ru_maxrss.max(0) as u64 * 1024)
+}
+
+/// Files under `dir` that are not inputs (relative paths, sorted).
+pub fn outputs(dir: &Path, inputs: &[String]) -> Vec<String> {
+    let mut out = vec![];
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            let rel = path.strip_prefix(dir).unwrap_or(&path).display().to_string();
+            if !inputs.contains(&rel) {
+                out.push(rel);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The first output file holding a non-finite number, with where.
+fn non_finite_in(dir: &Path, inputs: &[String]) -> Option<String> {
+    outputs(dir, inputs).into_iter().find_map(|rel| {
+        let path: PathBuf = dir.join(&rel);
+        let found = match path.extension().and_then(|e| e.to_str()) {
+            Some("npy") => non_finite_npy(&path),
+            Some("exr") => non_finite_exr(&path),
+            Some("json") => non_finite_json(&path),
+            Some("csv") => std::fs::read_to_string(&path).ok().and_then(|t| non_finite_csv(&t)),
+            _ => None,
+        };
+        found.map(|f| format!("{rel}: {f}"))
+    })
+}
+
+fn non_finite_npy(path: &Path) -> Option<String> {
+    use ndarray_npy::ReadNpyExt;
+    let file = std::fs::File::open(path).ok()?;
+    match ndarray::ArrayD::<f64>::read_npy(file) {
+        Ok(a) => a
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|i| format!("element {i} = {}", a.iter().nth(i).unwrap())),
+        Err(e) => Some(format!("unreadable: {e}")),
+    }
+}
+
+fn non_finite_exr(path: &Path) -> Option<String> {
+    use exr::prelude::*;
+    let image = match read_all_flat_layers_from_file(path) {
+        Ok(i) => i,
+        Err(e) => return Some(format!("unreadable: {e}")),
+    };
+    for layer in &image.layer_data {
+        for channel in &layer.channel_data.list {
+            // Depth is +∞ where a ray hits nothing (the documented encoding, README); only there.
+            let name = channel.name.to_string();
+            let depth = name == "Z" || name.ends_with(".Z");
+            let fine = |x: f32| x.is_finite() || (depth && x == f32::INFINITY);
+            let bad = match &channel.sample_data {
+                FlatSamples::F16(v) => v.iter().position(|x| !fine(x.to_f32())),
+                FlatSamples::F32(v) => v.iter().position(|x| !fine(*x)),
+                FlatSamples::U32(_) => None,
+            };
+            if let Some(i) = bad {
+                let name = layer
+                    .attributes
+                    .layer_name
+                    .as_ref()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default();
+                return Some(format!("layer `{name}` channel {} sample {i}", channel.name));
+            }
+        }
+    }
+    None
+}
+
+/// JSON keys whose value may be `null` because the field is optional in its type: the model's
+/// absent components (`psf` sidecars) and the reference's figures when no reference was asked
+/// for (`summary.json`, checked against `reference_samples`), and the PSNR of identical images
+/// (`rmse_blurred` = 0). serde_json writes a non-finite f64 as `null`, so any other `null` is a
+/// non-finite number.
+const OPTIONAL: &[&str] = &[
+    "disc",
+    "focal-plane",
+    "shutter",
+    "reference",
+    "vector",
+    "angle",
+    "velocity",
+    "acceleration",
+    "phase",
+    "start",
+    "length",
+    "open",
+    "close",
+    "ramp",
+    "half-width",
+];
+const REFERENCE_ONLY: &[&str] = &[
+    "seconds_reference",
+    "reference_samples",
+    "rmse_blurred",
+    "psnr_blurred",
+    "rmse_instantaneous",
+];
+
+fn non_finite_json(path: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let value: serde_json::Value = match serde_json::from_str(&text) {
+        Ok(v) => v,
+        Err(e) => return Some(format!("unreadable: {e}")),
+    };
+    let has_reference = value.get("reference_samples").is_some_and(|v| !v.is_null());
+    let mut found = None;
+    walk_json(&value, "", has_reference, &mut found);
+    let identical = value.get("rmse_blurred").and_then(|v| v.as_f64()) == Some(0.0);
+    found.filter(|f| !(identical && f == "`.psnr_blurred` is null"))
+}
+
+fn walk_json(v: &serde_json::Value, at: &str, has_reference: bool, found: &mut Option<String>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(map) => {
+            for (k, x) in map {
+                let optional =
+                    OPTIONAL.contains(&k.as_str()) || (!has_reference && REFERENCE_ONLY.contains(&k.as_str()));
+                if x.is_null() && !optional && found.is_none() {
+                    *found = Some(format!("`{at}.{k}` is null"));
+                }
+                walk_json(x, &format!("{at}.{k}"), has_reference, found);
+            }
+        }
+        Value::Array(items) => {
+            for (i, x) in items.iter().enumerate() {
+                if x.is_null() && found.is_none() {
+                    *found = Some(format!("`{at}[{i}]` is null"));
+                }
+                walk_json(x, &format!("{at}[{i}]"), has_reference, found);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A non-finite cell in CSV text: any `NaN` or `inf`, except `inf` in a column named `depth`
+/// (the samples' background depth, as in the EXR's Z).
+fn non_finite_csv(text: &str) -> Option<String> {
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    for (row, line) in lines.enumerate() {
+        for (column, cell) in line.split(',').enumerate() {
+            let t = cell.trim().trim_start_matches(['-', '+']).to_ascii_lowercase();
+            let depth = header.get(column) == Some(&"depth") && cell.trim() == "inf";
+            if (t == "nan" || t == "inf" || t == "infinity") && !depth {
+                return Some(format!(
+                    "row {row}, column `{}` holds `{cell}`",
+                    header.get(column).unwrap_or(&"?")
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// A `NaN` or `inf` token in text (CSV cells, stdout), case-insensitive.
+fn non_finite_text(what: &str, text: &str) -> Option<String> {
+    let token = text
+        .split(|c: char| c.is_whitespace() || c == ',' || c == '=' || c == '(' || c == ')' || c == '[' || c == ']')
+        .find(|t| {
+            let t = t.trim_start_matches(['-', '+']).to_ascii_lowercase();
+            t == "nan" || t == "inf" || t == "infinity"
+        })?;
+    Some(format!("{what} holds `{token}`"))
+}
