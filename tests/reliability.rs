@@ -64,9 +64,312 @@ fn bad_input_corpus() {
         ball.replace("ior = 1.0 }", "ior = 1.0, texture = \"nan.exr\" }"),
     )
     .unwrap();
+    std::fs::write(dir.join("empty.png"), []).unwrap();
+    let chart = std::fs::read(dir.join("c.png")).unwrap();
+    std::fs::write(dir.join("cut.png"), &chart[..60]).unwrap();
+    std::fs::write(dir.join("junk.toml"), "not toml [[").unwrap();
+    std::fs::write(dir.join("fov0.toml"), ball.replace("fov = 38", "fov = 0")).unwrap();
+    std::fs::write(
+        dir.join("s65.toml"),
+        ball.replace("height = 24", "height = 24\nsamples = 65"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("rneg.toml"), ball.replace("radius = 0.8", "radius = -1")).unwrap();
+    std::fs::write(dir.join("nocam.toml"), "[camera]\nposition = [0.0, 0.0, 5.0]\n").unwrap();
+    std::fs::write(
+        dir.join("bright.toml"),
+        ball.replace("colour = [1.0, 1.0, 1.0]", "colour = [1e90, 1.0, 1.0]"),
+    )
+    .unwrap();
     let before = files(&dir);
     // (arguments, exit status, what the message must contain)
     let cases: &[(&[&str], i32, &[&str])] = &[
+        // The spec language: kinds, keys, each component's domain.
+        (
+            &["psf", "wobble:length=3", "--out", "p.npy"],
+            2,
+            &["wobble", "unknown kind"],
+        ),
+        (
+            &["psf", "uniform:length=3,colour=2", "--out", "p.npy"],
+            2,
+            &["colour", "unknown field"],
+        ),
+        (
+            &["psf", "uniform:length=3", "uniform:length=4", "--out", "p.npy"],
+            2,
+            &["second motion path"],
+        ),
+        (
+            &["psf", "{kind = \"uniform\", length = 4", "--out", "p.npy"],
+            2,
+            &["cannot parse spec", "}"],
+        ),
+        (
+            &["psf", "uniform:length=nan", "--out", "p.npy"],
+            2,
+            &["motion.length", "NaN"],
+        ),
+        (
+            &["psf", "keyframes:points=[[0,0,0],[0,1,1]]", "--out", "p.npy"],
+            2,
+            &["motion.points[1].t", "0"],
+        ),
+        (
+            &["psf", "harmonic:amplitude=2,period=0", "--out", "p.npy"],
+            2,
+            &["motion.period", "0"],
+        ),
+        (
+            &["psf", "arc:radius=-2,sweep=10", "--out", "p.npy"],
+            2,
+            &["motion.radius", "-2"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=3",
+                "multi:count=0,period=0.1,open=0.05",
+                "--out",
+                "p.npy",
+            ],
+            2,
+            &["shutter.count", "0"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=3",
+                "multi:count=3,period=0.1,open=0.5",
+                "--out",
+                "p.npy",
+            ],
+            2,
+            &["shutter.open", "0.5"],
+        ),
+        (
+            &["psf", "uniform:length=3", "trapezoid:ramp=0.7", "--out", "p.npy"],
+            2,
+            &["shutter.open", "1.4"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=3",
+                "table:points=[[0,0],[0.5,2],[1,0]]",
+                "--out",
+                "p.npy",
+            ],
+            2,
+            &["shutter.points[1].s", "2"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=3",
+                "table:points=[[0,0],[1e-320,0.5],[1,0]]",
+                "--out",
+                "p.npy",
+            ],
+            2,
+            &["shutter.points[1].t", "1e-320"],
+        ),
+        (
+            &[
+                "psf",
+                "uniform:length=3",
+                "between-lens:open=0.7,close=0.7",
+                "--out",
+                "p.npy",
+            ],
+            2,
+            &["shutter.open", "1.4"],
+        ),
+        (
+            &["psf", "uniform:length=3", "box:length=0", "--out", "p.npy"],
+            2,
+            &["shutter.length", "0"],
+        ),
+        (&["psf", "disc:radius=-1", "--out", "p.npy"], 2, &["disc.radius", "-1"]),
+        (
+            &["psf", "focal-plane:cutoff=0", "--out", "p.npy"],
+            2,
+            &["focal-plane.cutoff", "0"],
+        ),
+        // Raster options.
+        (
+            &["psf", "uniform:length=3", "--origin", "1.5,0.5", "--out", "p.npy"],
+            2,
+            &["origin[0]", "1.5"],
+        ),
+        (
+            &["psf", "uniform:length=3", "--supersample", "0", "--out", "p.npy"],
+            2,
+            &["supersample", "0"],
+        ),
+        (
+            &["psf", "uniform:length=3", "--max-extent", "0", "--out", "p.npy"],
+            2,
+            &["max-extent", "0"],
+        ),
+        (
+            &["psf", "uniform:length=3", "--reference", "nan", "--out", "p.npy"],
+            2,
+            &["reference", "NaN"],
+        ),
+        (&["psf", "uniform:length=3", "--out", "p.txt"], 2, &["out", "p.txt"]),
+        (
+            &["psf", "uniform:length=3", "--zoom", "4", "--out", "p.npy"],
+            2,
+            &["zoom", "4"],
+        ),
+        (
+            &["mtf", "uniform:length=3", "--points", "1", "--out", "m.png"],
+            2,
+            &["points", "1"],
+        ),
+        (
+            &["mtf", "uniform:length=3", "--angle", "nan", "--out", "m.png"],
+            2,
+            &["angle", "NaN"],
+        ),
+        // Pictures that are missing, empty, cut short; options that do not apply.
+        (
+            &["blur", "missing.png", "--motion", "uniform:length=3", "--out", "o.png"],
+            2,
+            &["input", "missing.png"],
+        ),
+        (
+            &["blur", "empty.png", "--motion", "uniform:length=3", "--out", "o.png"],
+            2,
+            &["input", "empty.png"],
+        ),
+        (
+            &["blur", "cut.png", "--motion", "uniform:length=3", "--out", "o.png"],
+            2,
+            &["input", "cut.png"],
+        ),
+        (
+            &["blur", "c.png", "--motion", "uniform:length=3", "--out", "o.jpg"],
+            2,
+            &["out", "o.jpg"],
+        ),
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--engine",
+                "magic",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["--engine", "magic"],
+        ),
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--boundary",
+                "mirror",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["--boundary", "mirror"],
+        ),
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--tolerance",
+                "nan",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["tolerance", "NaN"],
+        ),
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--layer",
+                "x",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["layer", "not an OpenEXR"],
+        ),
+        (
+            &[
+                "blur",
+                "c.png",
+                "--motion",
+                "uniform:length=3",
+                "--shutter",
+                "box:length=0",
+                "--out",
+                "o.png",
+            ],
+            2,
+            &["shutter.length", "0"],
+        ),
+        // Scenes: names, syntax, each field's domain, and light past what EXR can hold.
+        (&["render", "nosuch"], 2, &["scene", "nosuch"]),
+        (&["render", "junk.toml", "--out", "r"], 2, &["junk.toml:1:"]),
+        (
+            &["render", "nocam.toml", "--out", "r"],
+            2,
+            &["nocam.toml:1:1", "camera", "look-at"],
+        ),
+        (&["render", "fov0.toml", "--out", "r"], 2, &["camera.fov", "0"]),
+        (&["render", "s65.toml", "--out", "r"], 2, &["camera.samples", "65"]),
+        (
+            &["render", "rneg.toml", "--out", "r"],
+            2,
+            &["objects[0].shape.radius", "-1"],
+        ),
+        (&["render", "bright.toml", "--out", "r"], 2, &["blurred.R", "f32"]),
+        (
+            &["render", "disc", "--max-resolution", "0", "--out", "r"],
+            2,
+            &["max-resolution", "0"],
+        ),
+        (
+            &["render", "disc", "--reference", "0", "--out", "r"],
+            2,
+            &["reference", "0"],
+        ),
+        (
+            &["render", "disc", "--max-variance", "-1", "--out", "r"],
+            2,
+            &["max-variance", "-1"],
+        ),
+        (
+            &["render", "disc", "--focal-plane", "-1", "--out", "r"],
+            2,
+            &["focal-plane", "-1"],
+        ),
+        (&["paths", "disc", "--steps", "0"], 2, &["steps", "0"]),
+        (&["paths", "nosuch"], 2, &["scene", "nosuch"]),
+        (&["chart", "--out", "c2.png", "--bits", "12"], 2, &["bits", "12"]),
+        (&["chart", "--out", "c2.jpg"], 2, &["out", "c2.jpg"]),
+        (&["chart", "--out", "c2.png", "--size", "0"], 2, &["size", "0"]),
+        (&["--max-memory", "0", "specs"], 2, &["max-memory", "0"]),
+        (&["--max-memory", "-1", "specs"], 2, &["max-memory", "-1"]),
+        // Outputs whose folder is a file: I/O failures naming the path, status 1.
+        (&["scenes", "--write", "c.png"], 1, &["c.png"]),
+        (&["validate", "--out", "c.png"], 1, &["c.png"]),
         // Negative numbers are values, validated and named (not "unexpected argument").
         (
             &[

@@ -166,7 +166,7 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
     };
     Case {
         family,
-        args: args.into_iter().map(Into::into).collect(),
+        args,
         files,
     }
 }

@@ -115,7 +115,7 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
     o.message = stderr.lines().last().unwrap_or("").chars().take(300).collect();
     o.panicked = o.status == Some(101) || stderr.contains("panicked");
     match o.status {
-        Some(0) => o.non_finite = non_finite_in(dir, inputs).or_else(|| non_finite_text("stdout", &stdout)),
+        Some(0) => o.non_finite = non_finite_in(dir, inputs).or_else(|| non_finite_stdout(&stdout, args)),
         Some(1) | Some(2) => {
             // One `error: …` line (clap adds its usage lines after it; progress lines may
             // come before).
@@ -323,13 +323,14 @@ fn non_finite_csv(text: &str) -> Option<String> {
     None
 }
 
-/// A `NaN` or `inf` token in text (CSV cells, stdout), case-insensitive.
-fn non_finite_text(what: &str, text: &str) -> Option<String> {
+/// A `NaN` or `inf` token on stdout, case-insensitive, other than one of the case's own
+/// arguments echoed back (`render crossing --out nan` prints the folder `nan`).
+fn non_finite_stdout(text: &str, args: &[String]) -> Option<String> {
     let token = text
         .split(|c: char| c.is_whitespace() || c == ',' || c == '=' || c == '(' || c == ')' || c == '[' || c == ']')
         .find(|t| {
-            let t = t.trim_start_matches(['-', '+']).to_ascii_lowercase();
-            t == "nan" || t == "inf" || t == "infinity"
+            let bare = t.trim_start_matches(['-', '+']).to_ascii_lowercase();
+            (bare == "nan" || bare == "inf" || bare == "infinity") && !args.iter().any(|a| a == t)
         })?;
-    Some(format!("{what} holds `{token}`"))
+    Some(format!("stdout holds `{token}`"))
 }

@@ -9,8 +9,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::time::Duration;
 
-/// What the report counts as a finding, with its name in the targets table.
-const TARGETS: [(&str, fn(&Record) -> bool); 8] = [
+/// A finding's name in the targets table and its test.
+type Target = (&'static str, fn(&Record) -> bool);
+
+/// What the report counts as a finding.
+const TARGETS: [Target; 8] = [
     ("panics (status 101, or `panicked` on stderr)", |r| r.outcome.panicked),
     ("aborts (ended by a signal: allocation failure, segfault, …)", |r| {
         r.outcome.signal.is_some()

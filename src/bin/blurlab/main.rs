@@ -45,7 +45,8 @@ const EXAMPLES_REPORT: &str = "Examples:\n  blurlab report --only figures,speed-
 #[command(
     name = "blurlab",
     version,
-    about = "Renders, models and verifies motion blur (Potmesil & Chakravarty 1983)"
+    about = "Renders, models and verifies motion blur (Potmesil & Chakravarty 1983)",
+    allow_negative_numbers = true
 )]
 struct Cli {
     /// Memory budget for one command (e.g. 512MiB, 8GiB; default half the machine's memory):

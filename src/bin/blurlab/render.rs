@@ -89,10 +89,18 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
     }
 }
 
-fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
-    let limits = Limits {
+/// The scene limits the arguments set.
+fn limits(a: &RenderArgs) -> Result<Limits> {
+    if a.max_resolution == 0 {
+        return Err(Error::invalid("max-resolution", 0, "a cap of at least 1 pixel a side"));
+    }
+    Ok(Limits {
         max_resolution: a.max_resolution,
-    };
+    })
+}
+
+fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
+    let limits = limits(a)?;
     let name = a
         .scene
         .file_stem()
@@ -175,9 +183,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
     if let Some(l) = &a.layers {
         extension("layers", l, &["exr"])?;
     }
-    let limits = Limits {
-        max_resolution: a.max_resolution,
-    };
+    let limits = limits(a)?;
     let scene = Scene::load_or_builtin_with(&a.scene, &limits)?;
     let renderer = Renderer::new(&scene);
     if let Some(n) = a.reference {
