@@ -35,6 +35,8 @@ fn shutter() -> impl Strategy<Value = Option<String>> {
         Just(None),
         (wild(), wild()).prop_map(|(s, l)| Some(format!("box:start={s:e},length={l:e}"))),
         wild().prop_map(|r| Some(format!("trapezoid:ramp={r:e}"))),
+        (wild(), wild(), wild()).prop_map(|(o, c, l)| Some(format!("trapezoid:open={o:e},close={c:e},length={l:e}"))),
+        (wild(), wild()).prop_map(|(t, v)| Some(format!("table:points=[[0,0],[{t:e},{v:e}],[1,0]]"))),
         (1u32..200, wild(), wild()).prop_map(|(k, p, o)| Some(format!("multi:count={k},period={p:e},open={o:e}"))),
         (wild(), wild()).prop_map(|(o, c)| Some(format!("between-lens:open={o:e},close={c:e}"))),
     ]

@@ -164,11 +164,7 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
         Family::Corrupt => corrupt_case(&mut r, assets),
         Family::Soup => soup_case(&mut r, assets),
     };
-    Case {
-        family,
-        args,
-        files,
-    }
+    Case { family, args, files }
 }
 
 /// Valid files the cases start from (made once per run by the binary under test).

@@ -61,6 +61,19 @@ impl Engine for OverlapAdd {
         let (kw, kh) = p.kernel.size();
         let b = self.block_for(kw, kh);
         let (n, m) = (fast_size(b + kh - 1), fast_size(b + kw - 1));
+        // Tiles are transformed a batch at a time (one per thread) and added into the output
+        // as each batch ends, so memory is the output, the kernel's spectrum and one batch of
+        // tile results and transforms (about 24 bytes a tile cell), checked before any of it.
+        let batch = rayon::current_num_threads().max(1);
+        let (ph0, pw0) = p.padded.first().map_or((0, 0), |a| a.dim());
+        let tiles_per_band = ph0.div_ceil(b) * pw0.div_ceil(b);
+        let cells = (n * m) as f64;
+        let full_cells = ((ph0 + kh - 1) * (pw0 + kw - 1)) as f64;
+        crate::budget::check(
+            "engine",
+            format!("overlap-add ({} tiles of {n}×{m})", tiles_per_band * p.padded.len()),
+            full_cells * 16.0 + cells * 16.0 + batch.min(tiles_per_band) as f64 * cells * 24.0,
+        )?;
         let conv = Convolver::<f64>::new(&p.kernel.weights, n, m);
         Ok(p.padded
             .iter()
@@ -70,20 +83,22 @@ impl Engine for OverlapAdd {
                     .step_by(b)
                     .flat_map(|y| (0..pw).step_by(b).map(move |x| (y, x)))
                     .collect();
-                let results: Vec<Array2<f64>> = tiles
-                    .par_iter()
-                    .map(|&(y, x)| {
-                        let tile = pad.slice(s![y..(y + b).min(ph), x..(x + b).min(pw)]);
-                        conv.apply(tile)
-                    })
-                    .collect();
                 // Full linear convolution of the window, then its valid part.
                 let mut full = Array2::<f64>::zeros((ph + kh - 1, pw + kw - 1));
-                for (&(y, x), r) in tiles.iter().zip(&results) {
-                    let th = ((y + b).min(ph) - y) + kh - 1;
-                    let tw = ((x + b).min(pw) - x) + kw - 1;
-                    let mut dst = full.slice_mut(s![y..y + th, x..x + tw]);
-                    dst += &r.slice(s![..th, ..tw]);
+                for group in tiles.chunks(batch) {
+                    let results: Vec<Array2<f64>> = group
+                        .par_iter()
+                        .map(|&(y, x)| {
+                            let tile = pad.slice(s![y..(y + b).min(ph), x..(x + b).min(pw)]);
+                            conv.apply(tile)
+                        })
+                        .collect();
+                    for (&(y, x), r) in group.iter().zip(&results) {
+                        let th = ((y + b).min(ph) - y) + kh - 1;
+                        let tw = ((x + b).min(pw) - x) + kw - 1;
+                        let mut dst = full.slice_mut(s![y..y + th, x..x + tw]);
+                        dst += &r.slice(s![..th, ..tw]);
+                    }
                 }
                 full.slice(s![kh - 1..kh - 1 + p.out.h, kw - 1..kw - 1 + p.out.w])
                     .to_owned()

@@ -193,6 +193,24 @@ fn ramps(
     Ok(p)
 }
 
+/// Shortest accepted exposure, period or opening, in the exposure's units: the slopes of ramps
+/// (at least 1e-9 of a length) and the densities `1/duration` must stay finite, and 1e-100 keeps
+/// them below 1e109.
+pub const MIN_DURATION: f64 = 1e-100;
+
+/// Checks a duration: finite, and at least [`MIN_DURATION`].
+fn duration(field: &str, value: f64) -> Result<f64> {
+    let v = positive(field, value)?;
+    if v < MIN_DURATION {
+        return Err(Error::invalid(
+            field,
+            v,
+            format!("a duration of at least {MIN_DURATION:e}"),
+        ));
+    }
+    Ok(v)
+}
+
 /// A tabulated transmittance's pieces and window: at least two samples, finite strictly
 /// increasing times, transmittances in `[0, 1]`.
 fn table_pieces(field: &str, points: &[[f64; 2]]) -> Result<(Vec<Piece>, (f64, f64))> {
@@ -260,7 +278,7 @@ impl ShutterSpec {
         let (pieces, window) = match self {
             ShutterSpec::Box { start, length } => {
                 let t0 = opt(f("start"), *start, 0.0)?;
-                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                let len = duration(&f("length"), length.unwrap_or(1.0))?;
                 (vec![Piece::linear(t0, t0 + len, 1.0, 1.0)], (t0, t0 + len))
             }
             ShutterSpec::Trapezoid {
@@ -271,7 +289,7 @@ impl ShutterSpec {
                 close,
             } => {
                 let t0 = opt(f("start"), *start, 0.0)?;
-                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                let len = duration(&f("length"), length.unwrap_or(1.0))?;
                 let (o, c) = match (ramp, open, close) {
                     (Some(r), None, None) => (*r, *r),
                     (None, Some(o), Some(c)) => (*o, *c),
@@ -307,8 +325,8 @@ impl ShutterSpec {
                         format!("1 to {MAX_OPENINGS} openings"),
                     ));
                 }
-                let period = positive(&f("period"), *period)?;
-                let open = positive(&f("open"), *open)?;
+                let period = duration(&f("period"), *period)?;
+                let open = duration(&f("open"), *open)?;
                 if open > period {
                     return Err(Error::invalid(
                         f("open"),
@@ -334,7 +352,7 @@ impl ShutterSpec {
             } => {
                 has_blades = true;
                 let t0 = opt(f("start"), *start, 0.0)?;
-                let len = positive(&f("length"), length.unwrap_or(1.0))?;
+                let len = duration(&f("length"), length.unwrap_or(1.0))?;
                 let p = ramps(&f, t0, len, *open, *close, Piece::blades)?;
                 (p, (t0, t0 + len))
             }

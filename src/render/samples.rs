@@ -29,6 +29,9 @@ use std::fmt::Write as _;
 /// Bytes of one typed sample, for the memory budget.
 const SAMPLE_BYTES: f64 = std::mem::size_of::<Sample>() as f64;
 
+/// Most bytes one line of [`to_csv`] takes.
+const CSV_LINE_BYTES: usize = 200;
+
 /// Bytes per rendered pixel each layer holds through both stages (see `first_pass`).
 const LAYER_BYTES_PER_PIXEL: f64 = 160.0;
 
@@ -190,8 +193,17 @@ impl<'a> Renderer<'a> {
 /// The documented sample-list file: CSV with a header
 /// `kind,x,y,r,g,b,depth,object,weight,layer,direct` (object and layer empty for the background
 /// and the stationary layer, depth `inf` for the background, direct 0 or 1).
-pub fn to_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
+pub fn to_csv(samples: &[Sample]) -> Result<String> {
+    // A line is at most about 200 bytes (kind, two coordinates, five numbers of up to 24
+    // characters, two ids; whitted's longest is 131): checked, and reserved once so the text
+    // never doubles while it grows.
+    crate::budget::check(
+        "samples",
+        format!("{} typed samples", samples.len()),
+        samples.len() as f64 * CSV_LINE_BYTES as f64,
+    )?;
+    let mut s = String::with_capacity(64 + samples.len() * CSV_LINE_BYTES);
+    s.push_str("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
     for p in samples {
         let kind = serde_json::to_value(p.kind)
             .ok()
@@ -205,5 +217,5 @@ pub fn to_csv(samples: &[Sample]) -> String {
             p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight, p.direct as u8
         );
     }
-    s
+    Ok(s)
 }

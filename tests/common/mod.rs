@@ -1,6 +1,6 @@
 //! What the test files share: the CLI run hermetically.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The `blurlab` binary with an environment of its own: no `BLURLAB_CALIBRATION`, and `HOME`
@@ -14,4 +14,38 @@ pub fn blurlab_command() -> Command {
         .env("HOME", &home)
         .env("XDG_CONFIG_HOME", &home);
     c
+}
+
+/// An empty folder of the test's own under the system's temporary folder.
+#[allow(dead_code)] // Not every test file uses each helper.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("blurlab-rel-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the CLI in `dir`: its exit status (-1 for a signal) and stderr.
+#[allow(dead_code)]
+pub fn run_in(dir: &Path, args: &[&str]) -> (i32, String) {
+    let o = blurlab_command().args(args).current_dir(dir).output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into())
+}
+
+/// Files under `dir` (recursively), relative, sorted.
+#[allow(dead_code)]
+pub fn files(dir: &Path) -> Vec<String> {
+    let mut out = vec![];
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.path().is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push(e.path().strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
 }

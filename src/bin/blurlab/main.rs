@@ -168,15 +168,16 @@ enum Command {
     Specs,
     /// Regenerate every report under --out (default `reports/`) from this build, with an index
     /// README.md: validation and MTF gallery, the paper's figures, speed against error,
-    /// convolution, and the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot
-    /// run). About 10 minutes on 2 cores (measured: 8 min).
+    /// convolution, the SciPy/OpenCV comparison (needs python3 and PyPI; kept if it cannot run)
+    /// and the fuzzing report (needs cargo). About 15 minutes on 2 cores (measured: 8 min before
+    /// the fuzzing report, which takes about 5 more).
     #[command(after_help = EXAMPLES_REPORT, allow_negative_numbers = true)]
     Report {
         /// Output folder.
         #[arg(long, default_value = "reports")]
         out: PathBuf,
         /// Only these parts (comma-separated: validation, figures, speed-vs-error, convolution,
-        /// peers).
+        /// peers, fuzz).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
     },

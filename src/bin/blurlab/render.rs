@@ -223,7 +223,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
         rayon::current_num_threads()
     )];
     if let (Some(path), Some(typed)) = (&a.samples, &typed) {
-        set.push((path.clone(), to_csv(typed).into_bytes()));
+        set.push((path.clone(), to_csv(typed)?.into_bytes()));
         notes.push(format!("wrote {} ({} samples)", path.display(), typed.len()));
     }
     if let (Some(path), Some(typed)) = (&a.layers, &typed) {
