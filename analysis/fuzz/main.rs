@@ -104,10 +104,11 @@ fn run(o: &Options) -> Result<(), String> {
     if let Some(index) = o.replay {
         return replay(o, index, &assets);
     }
+    let source = report::source_version();
     let started = Instant::now();
     let records = run_all(o, &binary, &assets);
     let elapsed = started.elapsed();
-    let text = report::markdown(o, &records, elapsed, jobs(o));
+    let text = report::markdown(o, &source, &records, elapsed, jobs(o));
     blurlab::io::write_atomic(&o.out, text.as_bytes()).map_err(|e| e.to_string())?;
     blurlab::outln!("{}", report::summary_line(&records, elapsed));
     Ok(())

@@ -249,7 +249,14 @@ fn run() -> ExitCode {
     install_panic_hook();
     install_signal_handler();
     blurlab::progress::enable();
-    let cli = Cli::parse();
+    // clap's own errors (and --help) go through here too, so every exit reports its peak.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
     // The one way to reach the panic hook on purpose, so `tests/reliability.rs` can check it.
     if std::env::var_os("BLURLAB_PANIC_FOR_TEST").is_some() {
         panic!("BLURLAB_PANIC_FOR_TEST is set");
