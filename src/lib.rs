@@ -7,16 +7,17 @@
 //! |---|---|---|
 //! | 0 | [`error`] | the one error type |
 //! | 1 | [`numeric`], [`geometry`], [`metrics`], [`stats`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, confidence intervals, the memory budget, progress bars |
-//! | 2 | [`io`], [`plot`] | files (atomic writes, PNG, EXR, NPY, CSV) and charts, on plain arrays |
-//! | 3 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
-//! | 4 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
-//! | 5 | [`spectrum`] | FFTs of PSFs and the one derived FFT error model |
-//! | 6 | [`convolve`] | convolution engines and the planner |
-//! | 7 | [`scene`] | scene files: schema, validation, built-ins, 3-D motion, assets |
-//! | 8 | [`render`] | stage 1: camera, tracer, typed samples, layers, the reference |
-//! | 9 | [`blur`] | stage 2: regions and kernels per layer, the merge rules |
-//! | 10 | [`pipeline`] | one scene end to end: both stages, the reference, errors, files |
-//! | 11 | [`report`] | validation, the paper's figures, speed against error, convolution, peers |
+//! | 2 | [`io`] | files (atomic writes, PNG, EXR, NPY, CSV), on plain arrays |
+//! | 3 | [`plot`] | charts and colour maps, with the embedded font |
+//! | 4 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
+//! | 5 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
+//! | 6 | [`spectrum`], [`sfr`] | FFTs of PSFs and the one derived FFT error model; the slanted-edge SFR measured from pictures (THEORY §9) |
+//! | 7 | [`convolve`] | convolution engines and the planner |
+//! | 8 | [`scene`] | scene files: schema, validation, built-ins, 3-D motion, assets |
+//! | 9 | [`render`] | stage 1: camera, tracer, typed samples, layers, the reference |
+//! | 10 | [`blur`] | stage 2: regions and kernels per layer, the merge rules |
+//! | 11 | [`pipeline`] | one scene end to end: both stages, the reference, errors, files |
+//! | 12 | [`report`] | validation, the paper's figures, speed against error, convolution, peers |
 //!
 //! ```
 //! use blurlab::psf::{self, Model};
@@ -44,6 +45,7 @@ pub mod psf;
 
 pub mod transfer;
 
+pub mod sfr;
 pub mod spectrum;
 
 pub mod convolve;

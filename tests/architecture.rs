@@ -20,6 +20,7 @@ const FLOORS: &[(&str, u32)] = &[
     ("psf", 4),
     ("transfer", 5),
     ("spectrum", 6),
+    ("sfr", 6),
     ("convolve", 7),
     ("scene", 8),
     ("render", 9),

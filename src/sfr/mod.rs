@@ -1,0 +1,436 @@
+//! The slanted-edge SFR (ISO 12233 e-SFR) measured from a picture: each row's edge location, a
+//! line (or quadratic) through them, every pixel projected onto the distance from the edge,
+//! 4× oversampled bins (the ESF), its central difference (the LSF), a window and a DFT;
+//! then the two corrections that are exact for the sampling (the bin's box and the difference's
+//! sinc), and the frequency axis turned to the edge normal. Alongside the curve it reports what
+//! the estimate's own error is made of, computed from the data: the window's effect, the bins'
+//! sampling of the phases, and the noise. THEORY §9 derives each.
+
+mod edge;
+
+pub use edge::{fit, hamming, row_locations, tukey, EdgeFit};
+
+use crate::error::{Error, Result};
+use ndarray::{s, Array2, ArrayView2};
+use num_complex::Complex64;
+use statrs::distribution::{ContinuousCDF, Normal};
+
+/// Bins per pixel of horizontal distance (ISO 12233's 4× oversampling).
+pub const OVERSAMPLING: usize = 4;
+
+/// Fewest rows and columns an ROI may have.
+pub const MIN_ROI: usize = 16;
+
+/// A rectangle of a picture, pixels: left, top, width, height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Roi {
+    /// Left column.
+    pub x: usize,
+    /// Top row.
+    pub y: usize,
+    /// Width.
+    pub w: usize,
+    /// Height.
+    pub h: usize,
+}
+
+/// How to measure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SfrOptions {
+    /// Degree of the edge fit: 1 (a straight edge) or 2 (a curved one).
+    pub degree: usize,
+}
+
+impl Default for SfrOptions {
+    fn default() -> Self {
+        SfrOptions { degree: 1 }
+    }
+}
+
+/// One frequency of a measured SFR.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SfrPoint {
+    /// Frequency along the edge normal, cycles per pixel.
+    pub frequency: f64,
+    /// The SFR (1 at 0).
+    pub sfr: f64,
+    /// Standard deviation of `sfr` from the picture's noise (0 for a noiseless one).
+    pub noise_sd: f64,
+}
+
+/// A measured SFR and what its error is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sfr {
+    /// The curve, from 0 to 2 cycles per pixel along x (turned to the normal).
+    pub points: Vec<SfrPoint>,
+    /// Angle of the edge from the vertical (or, for a horizontal edge, from the horizontal),
+    /// degrees.
+    pub angle_deg: f64,
+    /// Whether the edge was horizontal (the ROI was measured transposed).
+    pub horizontal: bool,
+    /// The fitted edge (in the ROI's frame, transposed for a horizontal edge).
+    pub edge: EdgeFit,
+    /// Rows used (a whole number of phase cycles of the slope).
+    pub rows: usize,
+    /// Bound on the window's effect, relative: `Σ|ℓₖ|·|1 − wₖ| / |Σ wₖ ℓₖ|`.
+    pub window_bound: f64,
+    /// Largest gap between the interpolation's points, pixels: a bin's value departs from the
+    /// ESF's box average by at most `max_gap²/8 · sup|E''|` over the bin (THEORY §9).
+    pub max_gap: f64,
+    /// The noise's standard deviation per pixel, estimated from the spread within bins.
+    pub noise: f64,
+}
+
+impl Sfr {
+    /// The lowest frequency at which the SFR falls to `level` (linear interpolation), if it
+    /// does within the curve.
+    pub fn crossing(&self, level: f64) -> Option<f64> {
+        self.points.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            (a.sfr >= level && b.sfr < level)
+                .then(|| a.frequency + (a.sfr - level) / (a.sfr - b.sfr) * (b.frequency - a.frequency))
+        })
+    }
+
+    /// MTF50: where the SFR falls to 0.5.
+    pub fn mtf50(&self) -> Option<f64> {
+        self.crossing(0.5)
+    }
+
+    /// MTF10: where the SFR falls to 0.1.
+    pub fn mtf10(&self) -> Option<f64> {
+        self.crossing(0.1)
+    }
+
+    /// Half-width of the two-sided `level` interval of the noise at each point (normal
+    /// quantile, statrs).
+    pub fn noise_interval(&self, level: f64) -> Vec<f64> {
+        let z = Normal::new(0.0, 1.0)
+            .map(|n| n.inverse_cdf(0.5 + level / 2.0))
+            .unwrap_or(f64::NAN);
+        self.points.iter().map(|p| z * p.noise_sd).collect()
+    }
+}
+
+/// Measures the SFR of the edge in `roi` of `image` (linear light, one channel).
+pub fn measure(image: &Array2<f64>, roi: Roi, options: SfrOptions) -> Result<Sfr> {
+    let view = crop(image, roi)?;
+    if !(1..=2).contains(&options.degree) {
+        return Err(Error::invalid("fit", options.degree, "1 (a line) or 2 (a quadratic)"));
+    }
+    // A vertical edge varies along x; a horizontal one along y: measure that one transposed.
+    let horizontal = mean_abs_gradient(view, 0) > mean_abs_gradient(view, 1);
+    let region: Array2<f64> = if horizontal {
+        view.t().to_owned()
+    } else {
+        view.to_owned()
+    };
+    let located = row_locations(region.view())?;
+    let edge = fit(&located, options.degree)?;
+    let mid = region.nrows() as f64 / 2.0;
+    let slope = edge.slope(mid);
+    let rows = whole_phase_rows(region.nrows(), slope)?;
+    let top = (region.nrows() - rows) / 2;
+    let bins = bin(region.slice(s![top..top + rows, ..]), &edge, top)?;
+    let angle_deg = slope.atan().to_degrees();
+    Ok(spectrum_of(&bins, edge, rows, angle_deg, horizontal))
+}
+
+/// The ROI as a view, checked.
+fn crop(image: &Array2<f64>, roi: Roi) -> Result<ArrayView2<'_, f64>> {
+    let (h, w) = image.dim();
+    if roi.w < MIN_ROI || roi.h < MIN_ROI || roi.x + roi.w > w || roi.y + roi.h > h {
+        return Err(Error::invalid(
+            "roi",
+            format!("{},{},{},{}", roi.x, roi.y, roi.w, roi.h),
+            format!("a region of at least {MIN_ROI}×{MIN_ROI} pixels inside the {w}×{h} picture"),
+        ));
+    }
+    if let Some(v) = image.iter().find(|v| !v.is_finite()) {
+        return Err(Error::invalid("image", v, "finite pixel values"));
+    }
+    Ok(image.slice(s![roi.y..roi.y + roi.h, roi.x..roi.x + roi.w]))
+}
+
+/// Mean absolute central difference along `axis` (0: down the rows, 1: along them).
+fn mean_abs_gradient(v: ArrayView2<f64>, axis: usize) -> f64 {
+    let (h, w) = v.dim();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for j in 0..h {
+        for i in 0..w {
+            let (a, b) = if axis == 1 {
+                (i.checked_sub(1).map(|p| v[[j, p]]), (i + 1 < w).then(|| v[[j, i + 1]]))
+            } else {
+                (j.checked_sub(1).map(|p| v[[p, i]]), (j + 1 < h).then(|| v[[j + 1, i]]))
+            };
+            if let (Some(a), Some(b)) = (a, b) {
+                sum += (b - a).abs();
+                n += 1;
+            }
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// The most rows, at most `available`, that hold a whole number of phase cycles of `slope`
+/// (pixels of x per row), so the samples' phases fill the bins evenly (ISO 12233).
+fn whole_phase_rows(available: usize, slope: f64) -> Result<usize> {
+    let travel = slope.abs() * available as f64;
+    if travel.is_nan() || travel < 1.0 {
+        return Err(Error::invalid(
+            "roi",
+            format!(
+                "an edge {:.3}° from the axis over {available} rows",
+                slope.atan().to_degrees()
+            ),
+            "a slanted edge that moves at least 1 pixel across the ROI's rows (about 2° or more, or a taller ROI)",
+        ));
+    }
+    if slope.abs() > 1.0 {
+        return Err(Error::invalid(
+            "roi",
+            format!("an edge {:.1}° from the axis", slope.atan().to_degrees()),
+            "an edge within 45° of the vertical or the horizontal",
+        ));
+    }
+    let cycles = travel.floor();
+    Ok(((cycles / slope.abs()).floor() as usize).clamp(1, available))
+}
+
+/// Fine cells per 1/4-pixel bin: the samples are first averaged in cells of 1/32 pixel, whose
+/// means (position and value) are the points the ESF is interpolated through.
+const CELLS_PER_BIN: usize = 8;
+
+/// The ESF's bins: for each, the box average over the bin of the piecewise-linear
+/// interpolant through the cell means, and how much the noise of that average is (the sum of
+/// its weights squared over the cells' counts).
+struct Bins {
+    /// Left edge of bin 0, pixels of horizontal distance from the edge.
+    first: f64,
+    mean: Vec<f64>,
+    /// Each bin's value as `Σ a·v_k` over the cell means: `(k, a)`.
+    weights: Vec<Vec<(usize, f64)>>,
+    /// Samples in each cell mean (its noise variance is σ²/n).
+    counts: Vec<usize>,
+    /// Noise per pixel, from the spread within cells.
+    noise: f64,
+    /// Largest gap between neighbouring cell means, pixels (the interpolation's step).
+    max_gap: f64,
+}
+
+/// Projects every pixel of `rows` (whose first row is row `top` of the fitted region) onto its
+/// horizontal distance from the edge; averages them in cells of 1/32 pixel; and takes each
+/// quarter-pixel bin's value as the exact box average of the piecewise-linear interpolant through
+/// the cells' means. Where the rows' phases cluster (a slope near a fraction with a small
+/// denominator: 20° is near 4/11), plain bin means would weight the clusters unevenly; the
+/// interpolant integrates evenly, with an error of at most `gap²/8 · |E''|` (THEORY §9).
+fn bin(rows: ArrayView2<f64>, edge: &EdgeFit, top: usize) -> Result<Bins> {
+    let (h, w) = rows.dim();
+    let delta = 1.0 / OVERSAMPLING as f64;
+    let cell = delta / CELLS_PER_BIN as f64;
+    // Keep distances that every row reaches (the band common to all rows), so each bin sees
+    // every phase.
+    let reach = (0..h)
+        .map(|j| edge.at((top + j) as f64 + 0.5))
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |(lo, hi), x| {
+            (lo.max(0.5 - x), hi.min(w as f64 - 0.5 - x))
+        });
+    let first = (reach.0 / delta).ceil() * delta;
+    let n = ((reach.1 - first) / delta).floor() as usize;
+    if n < 4 * OVERSAMPLING {
+        return Err(Error::invalid(
+            "roi",
+            w,
+            "a region at least 4 pixels wide on both sides of the edge",
+        ));
+    }
+    let cells = n * CELLS_PER_BIN;
+    let (mut sum_d, mut sum_v, mut sum_v2, mut count) = (
+        vec![0.0; cells],
+        vec![0.0; cells],
+        vec![0.0; cells],
+        vec![0usize; cells],
+    );
+    for j in 0..h {
+        let x_edge = edge.at((top + j) as f64 + 0.5);
+        for i in 0..w {
+            let d = i as f64 + 0.5 - x_edge - first;
+            let k = (d / cell).floor();
+            if k >= 0.0 && (k as usize) < cells {
+                let (k, v) = (k as usize, rows[[j, i]]);
+                sum_d[k] += d;
+                sum_v[k] += v;
+                sum_v2[k] += v * v;
+                count[k] += 1;
+            }
+        }
+    }
+    // The points: (position, value, count) of each non-empty cell, in order.
+    let points: Vec<(f64, f64, usize)> = (0..cells)
+        .filter(|&k| count[k] > 0)
+        .map(|k| (sum_d[k] / count[k] as f64, sum_v[k] / count[k] as f64, count[k]))
+        .collect();
+    let squares: f64 = (0..cells)
+        .filter(|&k| count[k] > 0)
+        .map(|k| sum_v2[k] - sum_v[k] * sum_v[k] / count[k] as f64)
+        .sum();
+    let dof: usize = count.iter().filter(|&&c| c > 0).map(|c| c - 1).sum();
+    let max_gap = points.windows(2).map(|p| p[1].0 - p[0].0).fold(0.0, f64::max);
+    if points.len() < 2 || max_gap > delta {
+        return Err(Error::invalid(
+            "roi",
+            format!("a gap of {max_gap:.3} px between the rows' phases"),
+            format!("phases no more than {delta} px apart (a taller ROI, or an angle further from a simple fraction)"),
+        ));
+    }
+    let mut bins = Bins {
+        first,
+        mean: Vec::with_capacity(n),
+        weights: Vec::with_capacity(n),
+        counts: points.iter().map(|p| p.2).collect(),
+        noise: (squares.max(0.0) / dof.max(1) as f64).sqrt(),
+        max_gap,
+    };
+    for b in 0..n {
+        let (lo, hi) = (b as f64 * delta, (b + 1) as f64 * delta);
+        let weights = interpolant_weights(&points, lo, hi);
+        bins.mean
+            .push(weights.iter().map(|&(k, a)| a * points[k].1).sum::<f64>() / delta);
+        bins.weights
+            .push(weights.into_iter().map(|(k, a)| (k, a / delta)).collect());
+    }
+    Ok(bins)
+}
+
+/// The weights `(point, a)` with `∫_lo^hi I(x) dx = Σ a·v_point` for the piecewise-linear
+/// interpolant `I` through `points` (constant beyond the first and the last).
+fn interpolant_weights(points: &[(f64, f64, usize)], lo: f64, hi: f64) -> Vec<(usize, f64)> {
+    let mut out: Vec<(usize, f64)> = vec![];
+    let mut add = |k: usize, a: f64| match out.iter_mut().find(|e| e.0 == k) {
+        Some(e) => e.1 += a,
+        None => out.push((k, a)),
+    };
+    let last = points.len() - 1;
+    // Before the first point and after the last, the interpolant is constant.
+    if lo < points[0].0 {
+        add(0, points[0].0.min(hi) - lo);
+    }
+    if hi > points[last].0 {
+        add(last, hi - points[last].0.max(lo));
+    }
+    for k in 0..last {
+        let (x0, x1) = (points[k].0, points[k + 1].0);
+        let (a, b) = (x0.max(lo), x1.min(hi));
+        if b <= a {
+            continue;
+        }
+        // ∫_a^b of the line through (x0, v0), (x1, v1): weights of v0 and v1 by the segment's
+        // barycentric coordinate at the midpoint.
+        let t = (0.5 * (a + b) - x0) / (x1 - x0);
+        add(k, (b - a) * (1.0 - t));
+        add(k + 1, (b - a) * t);
+    }
+    out
+}
+
+/// The LSF, window, DFT and corrections of `bins`, with the error terms.
+fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizontal: bool) -> Sfr {
+    let delta = 1.0 / OVERSAMPLING as f64;
+    let e = &bins.mean;
+    let n = e.len();
+    // Central difference ℓₖ = (E_{k+1} − E_{k−1})/2 at bin centres k = 1 … n − 2; polarity so
+    // the ESF rises.
+    let sign = if e[n - 1] >= e[0] { 1.0 } else { -1.0 };
+    let lsf: Vec<f64> = (1..n - 1).map(|k| sign * (e[k + 1] - e[k - 1]) / 2.0).collect();
+    let centre = lsf.iter().enumerate().map(|(k, v)| k as f64 * v).sum::<f64>() / lsf.iter().sum::<f64>();
+    let window = tukey(lsf.len(), centre);
+    let x = |k: usize| bins.first + (k as f64 + 1.5) * delta;
+    let dft = |f: f64| -> Complex64 {
+        lsf.iter()
+            .zip(&window)
+            .enumerate()
+            .map(|(k, (l, w))| Complex64::from_polar(l * w, -2.0 * std::f64::consts::PI * f * x(k)))
+            .sum()
+    };
+    let dc0 = dft(0.0);
+    let dc = dc0.norm();
+    let window_bound = lsf
+        .iter()
+        .zip(&window)
+        .map(|(l, w)| l.abs() * (1.0 - w).abs())
+        .sum::<f64>()
+        / dc;
+    let noise = bins.noise;
+    let cos = angle_deg.to_radians().cos();
+    let points = (0..=lsf.len() / 2)
+        .map(|m| {
+            let f = m as f64 / (lsf.len() as f64 * delta);
+            let correction = crate::numeric::sinc(2.0 * f * delta) * crate::numeric::sinc(f * delta);
+            let value = dft(f);
+            let noise_sd = noise * noise_gain(&window, bins, sign, (f, value), (dc0, dc), x) / correction.abs();
+            SfrPoint {
+                frequency: f / cos,
+                sfr: value.norm() / dc / correction,
+                noise_sd,
+            }
+        })
+        .collect();
+    Sfr {
+        points,
+        angle_deg,
+        horizontal,
+        edge,
+        rows,
+        window_bound,
+        max_gap: bins.max_gap,
+        noise,
+    }
+}
+
+/// The standard deviation of `|F(f)|/|F(0)|` per unit of pixel noise, to first order: the SFR
+/// is a function of the cell means `v_k` (independent, variance `σ²/n_k`), through the bins
+/// (`Eⱼ = Σ a_jk v_k`), the differences (`ℓ`) and the DFT. `δ|F| = Re(ū·δF)` with `u` the
+/// unit phasor of `F`; with `δF = Σⱼ cⱼ(f) δEⱼ`, the ratio moves by
+/// `Σⱼ [Re(ū cⱼ(f))/|F(0)| − |F(f)| Re(ū₀ cⱼ(0))/|F(0)|²] δEⱼ`; mapped onto the cells, its
+/// variance is `Σ_k b_k²/n_k`.
+fn noise_gain(
+    window: &[f64],
+    bins: &Bins,
+    sign: f64,
+    (f, value): (f64, Complex64),
+    (dc0, dc): (Complex64, f64),
+    x: impl Fn(usize) -> f64,
+) -> f64 {
+    let n = bins.mean.len();
+    // cⱼ(g): Eⱼ enters ℓ_{j−2} as +½ and ℓ_j as −½ (ℓₖ = (E_{k+2} − Eₖ)/2 in bin indices).
+    let coefficient = |j: usize, g: f64| {
+        let phase = |k: usize| Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * g * x(k));
+        let mut c = Complex64::new(0.0, 0.0);
+        if j >= 2 && j - 2 < window.len() {
+            c += phase(j - 2) * window[j - 2] * 0.5;
+        }
+        if j < window.len() {
+            c -= phase(j) * window[j] * 0.5;
+        }
+        c * sign
+    };
+    let u = if value.norm() > 0.0 {
+        value.conj() / value.norm()
+    } else {
+        Complex64::new(0.0, 0.0)
+    };
+    let u0 = dc0.conj() / dc;
+    let mut per_cell = vec![0.0; bins.counts.len()];
+    for j in 0..n {
+        let a = (u * coefficient(j, f)).re / dc - value.norm() * (u0 * coefficient(j, 0.0)).re / (dc * dc);
+        for &(k, w) in &bins.weights[j] {
+            per_cell[k] += a * w;
+        }
+    }
+    per_cell
+        .iter()
+        .zip(&bins.counts)
+        .map(|(b, n)| b * b / *n as f64)
+        .sum::<f64>()
+        .sqrt()
+}
