@@ -260,6 +260,19 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         2,
         &["shutter.length", "0"],
     ),
+    // The slanted-edge SFR: regions, fits, outputs, models.
+    (&["sfr", "c.png", "--roi", "0,0,40,40"], 2, &["roi", "0,0,40,40"]),
+    (&["sfr", "c.png", "--roi", "1,2,3"], 2, &["roi", "1,2,3"]),
+    (&["sfr", "c.png", "--roi", "0,16,32,16"], 2, &["roi", "slanted edge"]),
+    (&["sfr", "c.png", "--fit", "3"], 2, &["fit", "3"]),
+    (&["sfr", "c.png", "--out", "s.jpg"], 2, &["out", "s.jpg"]),
+    (&["sfr", "c.png", "--csv", "s.txt"], 2, &["csv", "s.txt"]),
+    (
+        &["sfr", "c.png", "--model", "arc:radius=3,sweep=90"],
+        2,
+        &["model", "closed-form"],
+    ),
+    (&["sfr", "cut.png"], 2, &["input", "cut.png"]),
     // Scenes: names, syntax, each field's domain, and light past what EXR can hold.
     (&["render", "nosuch"], 2, &["scene", "nosuch"]),
     (&["render", "junk.toml", "--out", "r"], 2, &["junk.toml:1:"]),

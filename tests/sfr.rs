@@ -6,54 +6,11 @@
 //! reports, its interpolation's (its largest gap with the ESF's curvature), and the smear of its
 //! slope error, at every frequency up to 1 cycle per pixel, and MTF50 within what those allow.
 
+mod common;
+
 use blurlab::numeric::sinc;
 use blurlab::sfr::{measure, Roi, SfrOptions, OVERSAMPLING};
-use ndarray::Array2;
-
-/// The blur across the edge: an LSF that is a B-spline (a box of width `width` convolved with
-/// itself `order − 1` times; order 0 is no blur).
-#[derive(Clone, Copy, Debug)]
-struct Blur {
-    order: u32,
-    width: f64,
-}
-
-impl Blur {
-    /// `|L̂(f)|`, f along the normal.
-    fn transfer(&self, f: f64) -> f64 {
-        sinc(f * self.width).abs().powi(self.order as i32)
-    }
-
-    /// The second antiderivative of the ESF (step ⊛ LSF): the order-th central difference of
-    /// `t₊^(order+2)/(order+2)!` (the step integrated twice more), divided by width^order.
-    fn esf2(&self, s: f64) -> f64 {
-        let k = self.order as i32;
-        let fact: f64 = (1..=k + 2).map(f64::from).product();
-        let q = |t: f64| t.max(0.0).powi(k + 2) / fact;
-        let mut sum = 0.0;
-        let mut binom = 1.0;
-        for i in 0..=k {
-            let shift = (k as f64 / 2.0 - i as f64) * self.width;
-            sum += if i % 2 == 0 { binom } else { -binom } * q(s + shift);
-            binom = binom * (k - i) as f64 / (i + 1) as f64;
-        }
-        sum / self.width.powi(k)
-    }
-}
-
-/// A `w × h` picture of a straight edge through the centre, `angle` degrees from the vertical,
-/// dark (0) left and bright (1) right, blurred across by `blur`: each pixel the exact integral
-/// over its square, `[G(s₀+a+b) − G(s₀+a) − G(s₀+b) + G(s₀)]/(ab)` with `G` the ESF's second
-/// antiderivative and `s = a(x − x₀) + b(y − y₀)` the signed distance.
-fn edge_picture(w: usize, h: usize, angle: f64, blur: Blur) -> Array2<f64> {
-    let (a, b) = (angle.to_radians().cos(), -angle.to_radians().sin());
-    let (x0, y0) = (w as f64 / 2.0 + 0.137, h as f64 / 2.0);
-    Array2::from_shape_fn((h, w), |(j, i)| {
-        let s0 = a * (i as f64 - x0) + b * (j as f64 - y0);
-        let g = |s: f64| blur.esf2(s);
-        (g(s0 + a + b) - g(s0 + a) - g(s0 + b) + g(s0)) / (a * b)
-    })
-}
+use common::{edge_picture, Blur};
 
 /// The true SFR along the normal at `f`.
 fn truth(f: f64, angle: f64, blur: Blur) -> f64 {

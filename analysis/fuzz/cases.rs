@@ -503,14 +503,25 @@ fn corrupt_case(r: &mut Rng, assets: &Assets) -> Built {
                 _ => ("in.exr", &assets.exr),
             };
             let bytes = damage(r, bytes.clone());
-            let args = vec![
-                "blur".into(),
-                name.into(),
-                "--motion".into(),
-                "uniform:length=3".into(),
-                "--out".into(),
-                "b.exr".into(),
-            ];
+            let args: Vec<String> = if r.chance(0.7) {
+                vec![
+                    "blur".into(),
+                    name.into(),
+                    "--motion".into(),
+                    "uniform:length=3".into(),
+                    "--out".into(),
+                    "b.exr".into(),
+                ]
+            } else {
+                vec![
+                    "sfr".into(),
+                    name.into(),
+                    "--roi".into(),
+                    "24,0,24,24".into(),
+                    "--csv".into(),
+                    "s.csv".into(),
+                ]
+            };
             (args, vec![(name.into(), bytes)])
         }
         _ => {
@@ -624,6 +635,10 @@ fn soup_case(r: &mut Rng, assets: &Assets) -> Built {
                 "--origin",
             ],
         ),
+        (
+            "sfr",
+            &["--roi", "--channel", "--layer", "--fit", "--csv", "--out", "--model"],
+        ),
         ("paths", &["--steps"]),
         ("chart", &["--out", "--size", "--bits"]),
         ("scenes", &["--write"]),
@@ -634,7 +649,7 @@ fn soup_case(r: &mut Rng, assets: &Assets) -> Built {
     let positional = match verb {
         "psf" | "mtf" => Some(motion(r)),
         "render" | "paths" => Some(r.pick(&["disc", "fig7", "crossing", "nope", "in.png", ""]).to_string()),
-        "blur" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
+        "blur" | "sfr" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
         _ => None,
     };
     args.extend(positional);

@@ -302,7 +302,11 @@ where
             .iter()
             .filter_map(|p| Some((x.place(p.0)?, y.place(p.1)?)))
             .collect();
-        if s.dashed {
+        if s.dashed && s.label.is_empty() {
+            // A second series of a pair (e.g. an interval's lower edge): no legend entry of its own.
+            c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))
+                .map_err(e)?;
+        } else if s.dashed {
             c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))
                 .map_err(e)?
                 .label(s.label.as_str())
@@ -330,6 +334,17 @@ impl LineChart {
     /// Renders to PNG bytes.
     pub fn png(&self, width: u32, height: u32) -> Result<Vec<u8>> {
         render_png(width, height, |root| draw_lines(root, self))
+    }
+
+    /// Renders to an SVG document.
+    pub fn svg(&self, width: u32, height: u32) -> Result<String> {
+        register_font();
+        let mut s = String::new();
+        {
+            let root = SVGBackend::with_string(&mut s, (width, height)).into_drawing_area();
+            draw_lines(root, self).map_err(plot_err)?;
+        }
+        Ok(s)
     }
 }
 

@@ -3,8 +3,8 @@
 //! 4× oversampled bins (the ESF), its central difference (the LSF), a window and a DFT;
 //! then the two corrections that are exact for the sampling (the bin's box and the difference's
 //! sinc), and the frequency axis turned to the edge normal. Alongside the curve it reports what
-//! the estimate's own error is made of, computed from the data: the window's effect, the bins'
-//! sampling of the phases, and the noise. THEORY §9 derives each.
+//! the estimate's own error is made of, computed from the data: the window's effect, the
+//! interpolation's largest gap, and the noise. THEORY §9 derives each.
 
 mod edge;
 
@@ -17,6 +17,10 @@ use statrs::distribution::{ContinuousCDF, Normal};
 
 /// Bins per pixel of horizontal distance (ISO 12233's 4× oversampling).
 pub const OVERSAMPLING: usize = 4;
+
+/// Smallest transfer of the bin and difference the curve is divided by (ISO 12233 caps the
+/// correction at 10).
+pub const MIN_CORRECTION: f64 = 0.1;
 
 /// Fewest rows and columns an ROI may have.
 pub const MIN_ROI: usize = 16;
@@ -61,7 +65,8 @@ pub struct SfrPoint {
 /// A measured SFR and what its error is made of.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sfr {
-    /// The curve, from 0 to 2 cycles per pixel along x (turned to the normal).
+    /// The curve, from 0 to about 1.8 cycles per pixel along x (where the corrections reach
+    /// [`MIN_CORRECTION`]), turned to the normal.
     pub points: Vec<SfrPoint>,
     /// Angle of the edge from the vertical (or, for a horizontal edge, from the horizontal),
     /// degrees.
@@ -362,10 +367,18 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
         / dc;
     let noise = bins.noise;
     let cos = angle_deg.to_radians().cos();
+    // Up to where the corrections divide by at most 10 (as ISO 12233 caps them): at 2 cycles
+    // per pixel the difference's transfer is 0 and nothing is measured there.
     let points = (0..=lsf.len() / 2)
-        .map(|m| {
-            let f = m as f64 / (lsf.len() as f64 * delta);
-            let correction = crate::numeric::sinc(2.0 * f * delta) * crate::numeric::sinc(f * delta);
+        .map(|m| m as f64 / (lsf.len() as f64 * delta))
+        .map(|f| {
+            (
+                f,
+                crate::numeric::sinc(2.0 * f * delta) * crate::numeric::sinc(f * delta),
+            )
+        })
+        .take_while(|(_, correction)| *correction >= MIN_CORRECTION)
+        .map(|(f, correction)| {
             let value = dft(f);
             let noise_sd = noise * noise_gain(&window, bins, sign, (f, value), (dc0, dc), x) / correction.abs();
             SfrPoint {

@@ -6,6 +6,7 @@
 mod args;
 mod calibration;
 mod commands;
+mod measure;
 mod render;
 
 use args::RasterArgs;
@@ -24,6 +25,8 @@ const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count
 /// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 --out mtf.png --csv mtf.csv";
 /// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab sfr --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,128 --out sfr.png --csv sfr.csv\n  blurlab sfr blurred.png --roi 344,64,80,128 --model uniform:length=40,angle=30 --out sfr-model.svg";
 const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
@@ -120,6 +123,11 @@ enum Command {
     /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
     #[command(after_help = EXAMPLES_BLUR, allow_negative_numbers = true)]
     Blur(BlurArgs),
+    /// Measure the slanted-edge SFR (ISO 12233 e-SFR) of a picture: the curve along the edge
+    /// normal, MTF50 and MTF10, the edge angle, the noise interval and the estimate's error
+    /// terms; with --model, the model's analytic prediction beside it.
+    #[command(after_help = EXAMPLES_SFR, allow_negative_numbers = true)]
+    Sfr(measure::SfrArgs),
     /// Measure the convolution cost model's constants on this machine and store them.
     #[command(after_help = EXAMPLES_CALIBRATE, allow_negative_numbers = true)]
     Calibrate {
@@ -290,6 +298,7 @@ fn run() -> ExitCode {
             raster,
         } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
         Command::Blur(a) => commands::blur(&a),
+        Command::Sfr(a) => measure::sfr(&a),
         Command::Calibrate { out } => commands::calibrate(out),
         Command::Render(a) => render::render(&a),
         Command::Scenes { write } => render::scenes(write.as_deref()),
