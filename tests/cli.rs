@@ -522,6 +522,7 @@ fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
 #[test]
 fn sfr_reads_a_picture_and_writes_the_measurement_and_the_model() {
     use blurlab::sfr::{measure, Roi, SfrOptions};
+    use common::EdgeBlur;
     let dir = temp_dir("sfr");
     let blur = common::Blur { order: 1, width: 3.0 };
     // An exact area-sampled edge 5° from the vertical, stored as f32 (what the CLI reads back).

@@ -1,6 +1,7 @@
-//! The slanted-edge estimator on edges whose SFR is known in closed form: each pixel of the
-//! synthetic picture is the exact area integral of a blurred straight edge (no sampling), so the
-//! truth is `|L̂(f)|·|sinc(f cos θ)·sinc(f sin θ)|` along the normal (the blur's LSF and the
+//! The slanted-edge estimator on edges whose SFR is known in closed form (the bare pixel,
+//! uniform motion, a triangle, vibration, acceleration from rest, defocus discs): each pixel of
+//! the synthetic picture is the exact area integral of a blurred straight edge (no sampling), so
+//! the truth is `|L̂(f)|·|sinc(f cos θ)·sinc(f sin θ)|` along the normal (the blur's LSF and the
 //! pixel square projected onto the normal). Each test asserts the limit derived in THEORY §9:
 //! the aliases of the 4× bins (summed from the closed form), the window's bound the estimator
 //! reports, its interpolation's (its largest gap with the ESF's curvature), and the smear of its
@@ -10,10 +11,10 @@ mod common;
 
 use blurlab::numeric::sinc;
 use blurlab::sfr::{measure, Roi, SfrOptions, OVERSAMPLING};
-use common::{edge_picture, Blur};
+use common::{edge_picture, Accel, Blur, Disc, EdgeBlur, Harmonic};
 
 /// The true SFR along the normal at `f`.
-fn truth(f: f64, angle: f64, blur: Blur) -> f64 {
+fn truth(f: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
     let (c, s) = (angle.to_radians().cos(), angle.to_radians().sin());
     blur.transfer(f) * (sinc(f * c) * sinc(f * s)).abs()
 }
@@ -22,7 +23,7 @@ fn truth(f: f64, angle: f64, blur: Blur) -> f64 {
 /// spectrum repeats every 1/Δ, each image weighted by the bin's box and by `fh/(fh + m/Δ)`
 /// (the difference is of the ESF, the truth is of its derivative), summed far enough that the
 /// rest is below 1e-6.
-fn alias(fh: f64, angle: f64, blur: Blur) -> f64 {
+fn alias(fh: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
     let delta = 1.0 / OVERSAMPLING as f64;
     let c = angle.to_radians().cos();
     let box_at = |f: f64| sinc(f * delta).abs();
@@ -38,7 +39,7 @@ fn alias(fh: f64, angle: f64, blur: Blur) -> f64 {
 
 /// The ESF across the edge with the pixel square, at normal distance `u` from it (the value of
 /// a pixel whose centre is there): the picture's own integral.
-fn pixel_esf(u: f64, angle: f64, blur: Blur) -> f64 {
+fn pixel_esf(u: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
     let (a, b) = (angle.to_radians().cos(), -angle.to_radians().sin());
     let s0 = u - (a + b) / 2.0;
     let g = |s: f64| blur.esf2(s);
@@ -48,7 +49,7 @@ fn pixel_esf(u: f64, angle: f64, blur: Blur) -> f64 {
 /// `Σⱼ sup|E''|` over quarter-pixel bins of horizontal distance, each widened by a bin on both
 /// sides (so any bin phase and the interpolation's gaps are covered): what the interpolation
 /// error `gap²/8 · sup|E''|` sums to over the bins, per unit `gap²/8`.
-fn curvature_sum(angle: f64, blur: Blur) -> f64 {
+fn curvature_sum(angle: f64, blur: impl EdgeBlur) -> f64 {
     let c = angle.to_radians().cos();
     let delta = 1.0 / OVERSAMPLING as f64;
     let step = 1e-3;
@@ -57,7 +58,7 @@ fn curvature_sum(angle: f64, blur: Blur) -> f64 {
         c * c * (pixel_esf(u + step, angle, blur) - 2.0 * pixel_esf(u, angle, blur) + pixel_esf(u - step, angle, blur))
             / (step * step)
     };
-    let reach = blur.width * blur.order as f64 / 2.0 + 2.0;
+    let reach = blur.reach() + 2.0;
     let bins = (reach / c / delta).ceil() as i64 + 2;
     (-bins..bins)
         .map(|k| {
@@ -73,7 +74,7 @@ fn curvature_sum(angle: f64, blur: Blur) -> f64 {
 /// the window's bound the estimator reports and the interpolation's (each moves the DFT at `f`
 /// and at 0, hence `1 + T`, and is divided by the corrections), and the smear of the slope
 /// error over the rows used.
-fn limit(f: f64, angle: f64, blur: Blur, sfr: &blurlab::sfr::Sfr, slope_error: f64, curvature: f64) -> f64 {
+fn limit(f: f64, angle: f64, blur: impl EdgeBlur, sfr: &blurlab::sfr::Sfr, slope_error: f64, curvature: f64) -> f64 {
     let fh = f * angle.to_radians().cos();
     let delta = 1.0 / OVERSAMPLING as f64;
     let correction = (sinc(2.0 * fh * delta) * sinc(fh * delta)).abs();
@@ -86,7 +87,7 @@ fn limit(f: f64, angle: f64, blur: Blur, sfr: &blurlab::sfr::Sfr, slope_error: f
 /// Measures the edge and checks every frequency up to 1 cycle/pixel, and MTF50, against the
 /// derived limits; returns the largest error, the MTF50 error (relative) and the limit at 0.5
 /// cycles per pixel.
-fn check(w: usize, h: usize, angle: f64, blur: Blur) -> (f64, f64, f64) {
+fn check(w: usize, h: usize, angle: f64, blur: impl EdgeBlur) -> (f64, f64, f64) {
     let picture = edge_picture(w, h, angle, blur);
     let sfr = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions::default()).unwrap();
     assert!(
@@ -226,4 +227,37 @@ fn noise_is_reported_and_stays_within_its_interval() {
         }
     }
     assert!((runs[0].noise - 0.02).abs() < 0.002, "noise estimate {}", runs[0].noise);
+}
+
+#[test]
+fn vibration_acceleration_and_defocus_are_measured_within_their_derived_limits() {
+    let cases: [(&str, f64, Box<dyn Fn() -> (f64, f64, f64)>); 4] = [
+        (
+            "harmonic A = 2",
+            7.0,
+            Box::new(|| check(96, 160, 7.0, Harmonic { amplitude: 2.0 })),
+        ),
+        (
+            "acceleration from rest, L = 6",
+            4.0,
+            Box::new(|| check(96, 160, 4.0, Accel { length: 6.0 })),
+        ),
+        (
+            "defocus disc R = 2.5",
+            12.0,
+            Box::new(|| check(96, 160, 12.0, Disc { radius: 2.5 })),
+        ),
+        (
+            "defocus disc R = 1",
+            3.0,
+            Box::new(|| check(64, 128, 3.0, Disc { radius: 1.0 })),
+        ),
+    ];
+    for (name, angle, run) in cases {
+        let (worst, mtf50, bound) = run();
+        eprintln!(
+            "{name}, {angle}°: largest error {worst:.2e}, MTF50 off by {:.3} %, limit at 0.5 c/px {bound:.2e}",
+            mtf50 * 100.0
+        );
+    }
 }

@@ -50,8 +50,21 @@ pub fn files(dir: &Path) -> Vec<String> {
     out
 }
 
-/// The blur across the edge: an LSF that is a B-spline (a box of width `width` convolved with
-/// itself `order − 1` times; order 0 is no blur).
+/// A blur across an edge, known in closed form: its LSF's transfer function along the normal,
+/// the second antiderivative of its ESF (step ⊛ LSF), which the exact pixel integral needs, and
+/// how far from the edge it reaches.
+#[allow(dead_code)]
+pub trait EdgeBlur: Copy + std::fmt::Debug {
+    /// `|L̂(f)|`, f along the normal, cycles per pixel.
+    fn transfer(&self, f: f64) -> f64;
+    /// `G(s) = ∫∫ e`, with `G = 0` left of the LSF's support.
+    fn esf2(&self, s: f64) -> f64;
+    /// Half the LSF's support, pixels.
+    fn reach(&self) -> f64;
+}
+
+/// An LSF that is a B-spline: a box of width `width` convolved with itself `order − 1` times
+/// (order 0 is no blur; order 1 uniform motion along the normal).
 #[derive(Clone, Copy, Debug)]
 #[allow(dead_code)]
 pub struct Blur {
@@ -61,16 +74,14 @@ pub struct Blur {
     pub width: f64,
 }
 
-#[allow(dead_code)]
-impl Blur {
-    /// `|L̂(f)|`, f along the normal.
-    pub fn transfer(&self, f: f64) -> f64 {
+impl EdgeBlur for Blur {
+    fn transfer(&self, f: f64) -> f64 {
         blurlab::numeric::sinc(f * self.width).abs().powi(self.order as i32)
     }
 
-    /// The second antiderivative of the ESF (step ⊛ LSF): the order-th central difference of
-    /// `t₊^(order+2)/(order+2)!` (the step integrated twice more), divided by width^order.
-    pub fn esf2(&self, s: f64) -> f64 {
+    /// The order-th central difference of `t₊^(order+2)/(order+2)!` (the step integrated twice
+    /// more), divided by width^order.
+    fn esf2(&self, s: f64) -> f64 {
         let k = self.order as i32;
         let fact: f64 = (1..=k + 2).map(f64::from).product();
         let q = |t: f64| t.max(0.0).powi(k + 2) / fact;
@@ -83,6 +94,116 @@ impl Blur {
         }
         sum / self.width.powi(k)
     }
+
+    fn reach(&self) -> f64 {
+        self.width * self.order as f64 / 2.0
+    }
+}
+
+/// Harmonic vibration along the normal over whole periods, `p = A sin(2πt)`: the arcsine LSF
+/// `1/(π√(A² − s²))`, transfer `J₀(2πAf)`.
+#[derive(Clone, Copy, Debug)]
+#[allow(dead_code)]
+pub struct Harmonic {
+    /// Amplitude, pixels.
+    pub amplitude: f64,
+}
+
+impl EdgeBlur for Harmonic {
+    fn transfer(&self, f: f64) -> f64 {
+        blurlab::numeric::bessel_j0(2.0 * std::f64::consts::PI * self.amplitude * f).abs()
+    }
+
+    /// `s²/4 + [(s²/2 + A²/4) asin(s/A) + (3s/4)√(A² − s²)]/π + A²/8` inside, `s²/2 + A²/4`
+    /// beyond.
+    fn esf2(&self, s: f64) -> f64 {
+        let a = self.amplitude;
+        if s <= -a {
+            0.0
+        } else if s >= a {
+            s * s / 2.0 + a * a / 4.0
+        } else {
+            let root = (a * a - s * s).max(0.0).sqrt();
+            s * s / 4.0
+                + ((s * s / 2.0 + a * a / 4.0) * (s / a).asin() + 0.75 * s * root) / std::f64::consts::PI
+                + a * a / 8.0
+        }
+    }
+
+    fn reach(&self) -> f64 {
+        self.amplitude
+    }
+}
+
+/// Uniform acceleration from rest along the normal, `p = L t²` over `[0, 1]`: the LSF
+/// `1/(2√(Ls))` on `[0, L]` (centred on the edge by a shift of L/2), transfer
+/// `|∫₀¹ exp(−2πi f L t²) dt|`, a Fresnel integral.
+#[derive(Clone, Copy, Debug)]
+#[allow(dead_code)]
+pub struct Accel {
+    /// Distance covered, pixels.
+    pub length: f64,
+}
+
+impl EdgeBlur for Accel {
+    fn transfer(&self, f: f64) -> f64 {
+        blurlab::numeric::fresnel_transfer(2.0 * (f.abs() * self.length).sqrt()).norm()
+    }
+
+    /// `(4/15) s^(5/2)/√L` on `[0, L]`, then `4L²/15 + (2L/3)(s − L) + (s − L)²/2`.
+    fn esf2(&self, s: f64) -> f64 {
+        let l = self.length;
+        let s = s + l / 2.0;
+        if s <= 0.0 {
+            0.0
+        } else if s <= l {
+            4.0 / 15.0 * s.powf(2.5) / l.sqrt()
+        } else {
+            4.0 / 15.0 * l * l + 2.0 / 3.0 * l * (s - l) + (s - l).powi(2) / 2.0
+        }
+    }
+
+    fn reach(&self) -> f64 {
+        self.length / 2.0
+    }
+}
+
+/// A defocus disc of radius `R`: its projection onto the normal is the semicircle
+/// `(2/(πR²))√(R² − s²)`, transfer `2J₁(2πRf)/(2πRf)`.
+#[derive(Clone, Copy, Debug)]
+#[allow(dead_code)]
+pub struct Disc {
+    /// Radius, pixels.
+    pub radius: f64,
+}
+
+impl EdgeBlur for Disc {
+    fn transfer(&self, f: f64) -> f64 {
+        blurlab::numeric::jinc(2.0 * std::f64::consts::PI * self.radius * f).abs()
+    }
+
+    /// With `u = s/R`: `R²[u²/4 + ((u²/2 + 1/8) asin u + (13u/24 + u³/12)√(1 − u²))/π + 1/16]`
+    /// inside, `s²/2 + R²/8` beyond.
+    fn esf2(&self, s: f64) -> f64 {
+        let r = self.radius;
+        let u = s / r;
+        if u <= -1.0 {
+            0.0
+        } else if u >= 1.0 {
+            s * s / 2.0 + r * r / 8.0
+        } else {
+            let root = (1.0 - u * u).max(0.0).sqrt();
+            r * r
+                * (u * u / 4.0
+                    + ((u * u / 2.0 + 0.125) * u.asin() + (13.0 * u / 24.0 + u.powi(3) / 12.0) * root)
+                        / std::f64::consts::PI
+                    + 1.0 / 16.0)
+        }
+    }
+
+    fn reach(&self) -> f64 {
+        self.radius
+    }
 }
 
 /// A `w × h` picture of a straight edge through the centre, `angle` degrees from the vertical,
@@ -90,7 +211,7 @@ impl Blur {
 /// over its square, `[G(s₀+a+b) − G(s₀+a) − G(s₀+b) + G(s₀)]/(ab)` with `G` the ESF's second
 /// antiderivative and `s = a(x − x₀) + b(y − y₀)` the signed distance.
 #[allow(dead_code)]
-pub fn edge_picture(w: usize, h: usize, angle: f64, blur: Blur) -> ndarray::Array2<f64> {
+pub fn edge_picture(w: usize, h: usize, angle: f64, blur: impl EdgeBlur) -> ndarray::Array2<f64> {
     let (a, b) = (angle.to_radians().cos(), -angle.to_radians().sin());
     let (x0, y0) = (w as f64 / 2.0 + 0.137, h as f64 / 2.0);
     ndarray::Array2::from_shape_fn((h, w), |(j, i)| {
