@@ -231,33 +231,18 @@ fn noise_is_reported_and_stays_within_its_interval() {
 
 #[test]
 fn vibration_acceleration_and_defocus_are_measured_within_their_derived_limits() {
-    let cases: [(&str, f64, Box<dyn Fn() -> (f64, f64, f64)>); 4] = [
-        (
-            "harmonic A = 2",
-            7.0,
-            Box::new(|| check(96, 160, 7.0, Harmonic { amplitude: 2.0 })),
-        ),
-        (
-            "acceleration from rest, L = 6",
-            4.0,
-            Box::new(|| check(96, 160, 4.0, Accel { length: 6.0 })),
-        ),
-        (
-            "defocus disc R = 2.5",
-            12.0,
-            Box::new(|| check(96, 160, 12.0, Disc { radius: 2.5 })),
-        ),
-        (
-            "defocus disc R = 1",
-            3.0,
-            Box::new(|| check(64, 128, 3.0, Disc { radius: 1.0 })),
-        ),
-    ];
-    for (name, angle, run) in cases {
-        let (worst, mtf50, bound) = run();
+    let report = |name: &str, angle: f64, (worst, mtf50, bound): (f64, f64, f64)| {
         eprintln!(
             "{name}, {angle}°: largest error {worst:.2e}, MTF50 off by {:.3} %, limit at 0.5 c/px {bound:.2e}",
             mtf50 * 100.0
         );
-    }
+    };
+    report("harmonic A = 2", 7.0, check(96, 160, 7.0, Harmonic { amplitude: 2.0 }));
+    report(
+        "acceleration from rest, L = 6",
+        4.0,
+        check(96, 160, 4.0, Accel { length: 6.0 }),
+    );
+    report("defocus disc R = 2.5", 12.0, check(96, 160, 12.0, Disc { radius: 2.5 }));
+    report("defocus disc R = 1", 3.0, check(64, 128, 3.0, Disc { radius: 1.0 }));
 }
