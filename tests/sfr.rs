@@ -246,3 +246,71 @@ fn vibration_acceleration_and_defocus_are_measured_within_their_derived_limits()
     report("defocus disc R = 2.5", 12.0, check(96, 160, 12.0, Disc { radius: 2.5 }));
     report("defocus disc R = 1", 3.0, check(64, 128, 3.0, Disc { radius: 1.0 }));
 }
+
+/// A horizontal edge is the vertical one transposed: measured transposed, the same numbers.
+#[test]
+fn a_horizontal_edge_is_measured_as_its_transpose() {
+    let blur = Blur { order: 1, width: 3.0 };
+    let vertical = edge_picture(64, 128, 5.0, blur);
+    let horizontal = vertical.t().to_owned();
+    let a = measure(
+        &vertical,
+        Roi {
+            x: 0,
+            y: 0,
+            w: 64,
+            h: 128,
+        },
+        SfrOptions::default(),
+    )
+    .unwrap();
+    let b = measure(
+        &horizontal,
+        Roi {
+            x: 0,
+            y: 0,
+            w: 128,
+            h: 64,
+        },
+        SfrOptions::default(),
+    )
+    .unwrap();
+    assert!(!a.horizontal && b.horizontal);
+    assert_eq!(a.points, b.points);
+}
+
+/// A quadratic fit of a straight edge finds no curvature, and moves each sample by at most
+/// `δ = max|x₂(y) − x₁(y)|` over the rows; a shift of δ changes a DFT term's phase by at most
+/// `2πf_h δ`, so the curves differ by at most `2πf_h δ (1 + T)` relative to the DC, divided by
+/// the corrections.
+#[test]
+fn a_quadratic_fit_of_a_straight_edge_agrees_with_the_line() {
+    let (w, h, angle) = (64, 128, 10.0);
+    let blur = Blur { order: 1, width: 3.0 };
+    let picture = edge_picture(w, h, angle, blur);
+    let line = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions { degree: 1 }).unwrap();
+    let quad = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions { degree: 2 }).unwrap();
+    assert_eq!(quad.edge.coeffs.len(), 3);
+    let shift = (0..h)
+        .map(|j| (quad.edge.at(j as f64 + 0.5) - line.edge.at(j as f64 + 0.5)).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        quad.edge.coeffs[2].abs() < 1e-6 && shift < 1e-3,
+        "curvature {}, shift {shift}",
+        quad.edge.coeffs[2]
+    );
+    let c = angle.to_radians().cos();
+    for (p, q) in line.points.iter().zip(&quad.points).filter(|(p, _)| p.frequency <= 1.0) {
+        let fh = p.frequency * c;
+        let correction = sinc(2.0 * fh / OVERSAMPLING as f64) * sinc(fh / OVERSAMPLING as f64);
+        let bound =
+            2.0 * std::f64::consts::PI * fh * shift * (1.0 + p.sfr) / (1.0 - line.window_bound) / correction + 1e-12;
+        assert!(
+            (p.sfr - q.sfr).abs() <= bound,
+            "{:.3}: {} against {} (bound {bound:.1e})",
+            p.frequency,
+            p.sfr,
+            q.sfr
+        );
+    }
+}
