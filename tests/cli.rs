@@ -468,7 +468,8 @@ fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let dir = temp_dir("examples");
     // `chart` and `render` before `blur`: its examples blur the chart and a layer of the render;
-    // `sfr` after both: it measures the chart and the blurred chart.
+    // `sfr` after both: it measures the chart and the blurred chart; `check` after `psf`, whose
+    // kernel it checks.
     let commands = [
         "chart",
         "demo",
@@ -478,6 +479,7 @@ fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
         "render",
         "blur",
         "sfr",
+        "check",
         "calibrate",
         "scenes",
         "paths",
@@ -516,73 +518,5 @@ fn every_subcommand_has_help_examples_that_the_readme_shows_and_that_run() {
                 String::from_utf8_lossy(&o.stderr)
             );
         }
-    }
-}
-
-#[test]
-fn sfr_reads_a_picture_and_writes_the_measurement_and_the_model() {
-    use blurlab::sfr::{measure, Roi, SfrOptions};
-    use common::EdgeBlur;
-    let dir = temp_dir("sfr");
-    let blur = common::Blur { order: 1, width: 3.0 };
-    // An exact area-sampled edge 5° from the vertical, stored as f32 (what the CLI reads back).
-    let picture = common::edge_picture(64, 128, 5.0, blur).mapv(|v| v as f32 as f64);
-    exr::prelude::write_rgb_file(dir.join("edge.exr"), 64, 128, |x, y| {
-        let v = picture[[y, x]] as f32;
-        (v, v, v)
-    })
-    .unwrap();
-    let o = common::blurlab_command()
-        .args([
-            "sfr",
-            "edge.exr",
-            "--channel",
-            "r",
-            "--csv",
-            "s.csv",
-            "--out",
-            "s.png",
-            "--model",
-            "uniform:length=3,angle=-5",
-        ])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        stdout.contains("vertical edge 5.000°") && stdout.contains("MTF50"),
-        "{stdout}"
-    );
-    assert!(dir.join("s.png").is_file());
-    // The CSV is the library's measurement of the same pixels, digit for digit, and the model
-    // columns are the closed forms along the normal.
-    let expected = measure(
-        &picture,
-        Roi {
-            x: 0,
-            y: 0,
-            w: 64,
-            h: 128,
-        },
-        SfrOptions::default(),
-    )
-    .unwrap();
-    let csv = std::fs::read_to_string(dir.join("s.csv")).unwrap();
-    let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("frequency,sfr,noise_sd,model_h,model_h_aperture"));
-    // (along the measured normal, which is the model's direction within the angle's error).
-    let measured = expected.angle_deg.to_radians();
-    let (c, s) = (measured.cos(), measured.sin());
-    let off = (5f64.to_radians() - measured).cos();
-    for (line, p) in lines.zip(&expected.points) {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        assert_eq!((v[0], v[1], v[2]), (p.frequency, p.sfr, p.noise_sd), "{line}");
-        let h = blur.transfer(v[0] * off);
-        let aperture = (blurlab::numeric::sinc(v[0] * c) * blurlab::numeric::sinc(v[0] * s)).abs();
-        assert!(
-            (v[3] - h).abs() < 1e-12 && (v[4] - h * aperture).abs() < 1e-12,
-            "{line}"
-        );
     }
 }

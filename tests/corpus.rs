@@ -273,6 +273,29 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         &["model", "closed-form"],
     ),
     (&["sfr", "cut.png"], 2, &["input", "cut.png"]),
+    // Kernels held against a model: files, formats, models without a grid transfer, origins.
+    (
+        &["check", "missing.npy", "--model", "uniform:length=3"],
+        2,
+        &["psf", "missing.npy"],
+    ),
+    (&["check", "c.png", "--model", "uniform:length=3"], 2, &["psf", "c.png"]),
+    (
+        &["check", "junk.toml", "--model", "uniform:length=3"],
+        2,
+        &["psf", "junk.toml"],
+    ),
+    (
+        &["check", "nan.exr", "--model", "arc:radius=3,sweep=90"],
+        2,
+        &["model", "pixel-grid"],
+    ),
+    (&["check", "nan.exr", "--model", "uniform:length=3"], 2, &["psf", "NaN"]),
+    (
+        &["check", "nan.exr", "--model", "uniform:length=3", "--origin", "1.5,0"],
+        2,
+        &["origin", "1.5"],
+    ),
     // Scenes: names, syntax, each field's domain, and light past what EXR can hold.
     (&["render", "nosuch"], 2, &["scene", "nosuch"]),
     (&["render", "junk.toml", "--out", "r"], 2, &["junk.toml:1:"]),

@@ -649,7 +649,7 @@ fn soup_case(r: &mut Rng, assets: &Assets) -> Built {
     let positional = match verb {
         "psf" | "mtf" => Some(motion(r)),
         "render" | "paths" => Some(r.pick(&["disc", "fig7", "crossing", "nope", "in.png", ""]).to_string()),
-        "blur" | "sfr" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
+        "blur" | "sfr" | "check" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
         _ => None,
     };
     args.extend(positional);

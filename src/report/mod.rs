@@ -2,6 +2,7 @@
 //! paper's figures (the demo), speed against error, the convolution engines, and the
 //! comparison with SciPy and OpenCV; [`run`] regenerates any of them with an index.
 
+pub mod check;
 pub mod closed_form;
 pub mod convolution;
 pub mod demo;

@@ -27,6 +27,8 @@ const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 
 /// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
 /// `blurlab sfr --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,128 --out sfr.png --csv sfr.csv\n  blurlab sfr blurred.png --roi 344,64,80,128 --model uniform:length=40,angle=30 --out sfr-model.svg";
+/// `blurlab check --help`: its examples (the README's, checked by `tests/cli.rs`).
+const EXAMPLES_CHECK: &str = "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30";
 const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
@@ -128,6 +130,11 @@ enum Command {
     /// terms; with --model, the model's analytic prediction beside it.
     #[command(after_help = EXAMPLES_SFR, allow_negative_numbers = true)]
     Sfr(measure::SfrArgs),
+    /// Hold a kernel (.npy float64/float32, .csv, .exr) against a model's analytic pixel-grid
+    /// transfer function: the largest gap between the magnitudes, the bound a kernel of that
+    /// model stored that way must meet, and a verdict. Exit status 1 when it is not the model's.
+    #[command(after_help = EXAMPLES_CHECK, allow_negative_numbers = true)]
+    Check(measure::CheckArgs),
     /// Measure the convolution cost model's constants on this machine and store them.
     #[command(after_help = EXAMPLES_CALIBRATE, allow_negative_numbers = true)]
     Calibrate {
@@ -299,6 +306,7 @@ fn run() -> ExitCode {
         } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
         Command::Blur(a) => commands::blur(&a),
         Command::Sfr(a) => measure::sfr(&a),
+        Command::Check(a) => measure::check(&a),
         Command::Calibrate { out } => commands::calibrate(out),
         Command::Render(a) => render::render(&a),
         Command::Scenes { write } => render::scenes(write.as_deref()),

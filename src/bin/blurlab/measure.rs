@@ -1,11 +1,13 @@
-//! `blurlab sfr`: the slanted-edge SFR of any picture, with the analytic prediction of a model
-//! along the edge normal when one is given.
+//! Measuring what a user brings: `blurlab sfr` (the slanted-edge SFR of any picture, with a
+//! model's analytic prediction along the edge normal when one is given) and `blurlab check` (any
+//! kernel held against a model's pixel-grid transfer function).
 
 use crate::args::extension;
 use blurlab::error::{Error, Result};
 use blurlab::io;
 use blurlab::plot::{palette, LineChart, Series};
 use blurlab::psf::Model;
+use blurlab::report::{self, check::Storage};
 use blurlab::sfr::{measure, Roi, Sfr, SfrOptions};
 use blurlab::transfer::Transfer;
 use clap::{Args, ValueEnum};
@@ -250,5 +252,152 @@ fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input: &Path) ->
         series,
         log_x: false,
         log_y: false,
+    }
+}
+
+/// The arguments of `blurlab check`.
+#[derive(Args)]
+pub struct CheckArgs {
+    /// The kernel: `.npy` (float64 or float32, 2-D, rows are y), `.csv` (rows of numbers, `#`
+    /// comments) or `.exr` (its first layer's R or Y channel).
+    pub psf: PathBuf,
+    /// The model it should be (PSF specs, as for `psf`).
+    #[arg(long, num_args = 1.., required = true)]
+    pub model: Vec<String>,
+    /// Sub-pixel position of the model's displacement zero in the kernel's grid, "x,y" in
+    /// [0, 1) (what `psf --origin` was; default its default).
+    #[arg(long, default_value = "0.5,0.5", allow_hyphen_values = true)]
+    pub origin: String,
+}
+
+/// The kernel in `path` and how its numbers were stored.
+fn read_kernel(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
+    let ext = extension("psf", path, &["npy", "csv", "exr"])?;
+    let open = || {
+        std::fs::File::open(path).map_err(|e| Error::invalid("psf", path.display(), format!("a readable file ({e})")))
+    };
+    match ext.as_str() {
+        "npy" => {
+            use ndarray_npy::ReadNpyExt;
+            if let Ok(a) = ndarray::Array2::<f64>::read_npy(open()?) {
+                return Ok((a, Storage::F64));
+            }
+            ndarray::Array2::<f32>::read_npy(open()?)
+                .map(|a| (a.mapv(f64::from), Storage::F32))
+                .map_err(|e| Error::invalid("psf", path.display(), format!("a 2-D float64 or float32 .npy ({e})")))
+        }
+        "csv" => read_csv(path),
+        _ => {
+            let (picture, _) = io::read_picture_layer(path, None)?;
+            Ok((picture.bands[0].clone(), Storage::F32))
+        }
+    }
+}
+
+/// Rows of comma-separated numbers (`#` lines skipped); the storage is float64 if every number
+/// carries 15 or more significant digits or is the shortest that round-trips (as this tool
+/// writes them), else decimal at the fewest digits any number has.
+fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::invalid("psf", path.display(), format!("a readable text file ({e})")))?;
+    let mut rows: Vec<Vec<f64>> = vec![];
+    let mut digits = u32::MAX;
+    for (n, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
+    {
+        let mut row = vec![];
+        for cell in line.split(',') {
+            let cell = cell.trim();
+            let v: f64 = cell
+                .parse()
+                .map_err(|_| Error::invalid(format!("psf line {}", n + 1), cell, "a number"))?;
+            let mantissa = cell.split(['e', 'E']).next().unwrap_or("");
+            let significant = mantissa
+                .trim_start_matches(['-', '+', '0', '.'])
+                .chars()
+                .filter(char::is_ascii_digit)
+                .count() as u32;
+            let exact = format!("{v:e}")
+                .split('e')
+                .next()
+                .is_some_and(|m| m.chars().filter(char::is_ascii_digit).count() as u32 >= significant);
+            if v != 0.0 && !(significant >= 15 || exact && cell.contains('e')) {
+                digits = digits.min(significant.max(1));
+            }
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    let width = rows.first().map_or(0, Vec::len);
+    if rows.is_empty() || rows.iter().any(|r| r.len() != width) {
+        return Err(Error::invalid("psf", path.display(), "rows of equal length"));
+    }
+    let a = ndarray::Array2::from_shape_fn((rows.len(), width), |(j, i)| rows[j][i]);
+    let storage = if digits == u32::MAX {
+        Storage::F64
+    } else {
+        Storage::Decimal { digits }
+    };
+    Ok((a, storage))
+}
+
+/// `blurlab check`: exit status 0 when the kernel is the model's within the bound, 1 when not.
+pub fn check(a: &CheckArgs) -> Result<ExitCode> {
+    let model = Model::from_specs(&a.model)?;
+    let parts: Vec<Option<f64>> = a.origin.split(',').map(|p| p.trim().parse().ok()).collect();
+    let phase = match parts.as_slice() {
+        [Some(x), Some(y)] => [*x, *y],
+        _ => return Err(Error::invalid("origin", &a.origin, "two numbers \"x,y\" in [0, 1)")),
+    };
+    blurlab::psf::Options {
+        phase,
+        ..Default::default()
+    }
+    .validate()?;
+    let (kernel, storage) = read_kernel(&a.psf)?;
+    let c = report::check::check(&kernel, storage, &model, phase)?;
+    blurlab::outln!(
+        "{}: {}×{} cells, sum {:.9}{}; FFT {}×{}, model by {}, {} frequencies",
+        a.psf.display(),
+        kernel.ncols(),
+        kernel.nrows(),
+        c.sum,
+        if c.negative < 0.0 {
+            format!(", most negative weight {:.2e} of the sum", c.negative)
+        } else {
+            String::new()
+        },
+        c.fft.0,
+        c.fft.1,
+        c.method,
+        c.points
+    );
+    let at = |g: &report::check::Gap| format!("({:.4}, {:.4}) cycles/pixel", g.u, g.v);
+    blurlab::outln!(
+        "largest gap | |FFT| − |P| | = {:.2e} at {}",
+        c.largest.gap,
+        at(&c.largest)
+    );
+    if c.passed() {
+        blurlab::outln!(
+            "verdict: the kernel is `{}` within the bound at every frequency (closest {:.2e} against {:.2e} at {})",
+            model.describe(),
+            c.worst.gap,
+            c.worst.bound,
+            at(&c.worst)
+        );
+        Ok(ExitCode::SUCCESS)
+    } else {
+        blurlab::outln!(
+            "verdict: the kernel is not `{}`: at {} the gap {:.2e} is {:.1e} times the bound {:.2e} a kernel of that model stored this way must meet",
+            model.describe(),
+            at(&c.worst),
+            c.worst.gap,
+            c.worst.gap / c.worst.bound,
+            c.worst.bound
+        );
+        Ok(ExitCode::from(1))
     }
 }

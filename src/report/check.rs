@@ -1,0 +1,149 @@
+//! A PSF from anywhere (another tool's kernel, a measured star, a file this one wrote) held
+//! against a model's analytic pixel-grid transfer function: the gap between the magnitudes at
+//! every frequency of a zero-padded FFT, and the bound a kernel that *is* the model, stored as
+//! given, must meet there (THEORY §3.2 and §7.1, plus the storage's rounding).
+
+use crate::error::{Error, Result};
+use crate::psf::{Model, Options};
+use crate::spectrum::{fast_size, Spectrum};
+use crate::transfer::grid::GridTransfer;
+use ndarray::Array2;
+
+/// How the kernel's numbers were stored, for the bound on what storage alone changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Storage {
+    /// float64: each weight within 2⁻⁵³ of itself, relatively.
+    F64,
+    /// float32 (an `.npy` of float32, or an OpenEXR file): within 2⁻²⁴.
+    F32,
+    /// Decimal text with `digits` significant digits: within half a unit of the last digit.
+    Decimal {
+        /// Significant digits of the shortest number in the file.
+        digits: u32,
+    },
+}
+
+impl Storage {
+    /// Relative rounding of one stored weight.
+    pub fn unit(&self) -> f64 {
+        match self {
+            Storage::F64 => f64::EPSILON / 2.0,
+            Storage::F32 => f32::EPSILON as f64 / 2.0,
+            Storage::Decimal { digits } => 0.5 * 10f64.powi(1 - *digits as i32),
+        }
+    }
+}
+
+/// The worst frequency of a check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gap {
+    /// Frequency, cycles per pixel.
+    pub u: f64,
+    /// Frequency, cycles per pixel.
+    pub v: f64,
+    /// `| |FFT| − |P| |` there.
+    pub gap: f64,
+    /// The bound there.
+    pub bound: f64,
+}
+
+/// The outcome of [`check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// The kernel's sum before it was normalised.
+    pub sum: f64,
+    /// Its most negative weight relative to the sum (0 when none is negative).
+    pub negative: f64,
+    /// The FFT's size.
+    pub fft: (usize, usize),
+    /// How the model's grid transfer was evaluated.
+    pub method: String,
+    /// Frequencies compared.
+    pub points: usize,
+    /// Where the gap is largest relative to its bound.
+    pub worst: Gap,
+    /// The largest gap anywhere.
+    pub largest: Gap,
+}
+
+impl Check {
+    /// Whether the kernel is the model's within the bound at every frequency compared.
+    pub fn passed(&self) -> bool {
+        self.worst.gap <= self.worst.bound
+    }
+}
+
+/// Holds `kernel` (rows are y, any size, any sum) against `model` with displacement zero at the
+/// sub-pixel `phase`, comparing `|FFT|` of the normalised kernel with `|P|` of the model at up to
+/// 16 384 frequencies of a transform padded to twice the kernel.
+pub fn check(kernel: &Array2<f64>, storage: Storage, model: &Model, phase: [f64; 2]) -> Result<Check> {
+    let opts = Options {
+        phase,
+        ..Options::default()
+    };
+    let grid = GridTransfer::for_model(model, &opts)?.ok_or_else(|| {
+        Error::invalid(
+            "model",
+            model.describe(),
+            "a model with an analytic pixel-grid transfer function (see `blurlab validate`)",
+        )
+    })?;
+    if let Some(v) = kernel.iter().find(|v| !v.is_finite()) {
+        return Err(Error::invalid("psf", v, "finite weights"));
+    }
+    let sum: f64 = kernel.iter().sum();
+    let l1: f64 = kernel.iter().map(|v| v.abs()).sum();
+    if sum.is_nan() || sum <= 0.0 {
+        return Err(Error::invalid(
+            "psf",
+            format!("sum {sum:e}"),
+            "weights with a positive sum",
+        ));
+    }
+    let (h, w) = kernel.dim();
+    let (nx, ny) = (fast_size((2 * w).max(16)), fast_size((2 * h).max(16)));
+    crate::budget::check("psf", format!("{w}×{h} cells"), (nx * ny) as f64 * 16.0 * 2.0)?;
+    let normalised = kernel.mapv(|v| v / sum);
+    let spec = Spectrum::of_array(normalised.view(), nx, ny, 1.0);
+    // What storage alone may have moved: each weight by `unit` relatively, so the spectrum by
+    // at most unit·Σ|w| everywhere (and the normalisation by as much again).
+    let stored = 2.0 * storage.unit() * l1 / sum;
+    let stride = (((nx * ny) as f64 / 16384.0).sqrt().ceil() as usize).max(1);
+    let mut worst: Option<Gap> = None;
+    let mut largest: Option<Gap> = None;
+    let mut points = 0;
+    for ky in (0..ny).step_by(stride) {
+        for kx in (0..nx).step_by(stride) {
+            let (p, b) = grid.eval_on_grid(kx, nx, ky, ny, 1.0);
+            let (u, v) = spec.frequency(kx, ky);
+            let gap = Gap {
+                u,
+                v,
+                gap: (spec.at(kx, ky).norm() - p.norm()).abs(),
+                bound: b + spec.rounding_bound() + stored,
+            };
+            if worst.is_none_or(|g| gap.gap / gap.bound > g.gap / g.bound) {
+                worst = Some(gap);
+            }
+            if largest.is_none_or(|g| gap.gap > g.gap) {
+                largest = Some(gap);
+            }
+            points += 1;
+        }
+    }
+    let first = Gap {
+        u: 0.0,
+        v: 0.0,
+        gap: 0.0,
+        bound: 0.0,
+    };
+    Ok(Check {
+        sum,
+        negative: kernel.iter().cloned().fold(0.0, f64::min).min(0.0) / sum,
+        fft: (nx, ny),
+        method: grid.method(),
+        points,
+        worst: worst.unwrap_or(first),
+        largest: largest.unwrap_or(first),
+    })
+}
