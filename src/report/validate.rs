@@ -141,12 +141,18 @@ pub struct CaseResult {
     pub bound: f64,
     /// `max |w − closed form|` where a closed form exists.
     pub weight_gap: Option<f64>,
+    /// Where `method` is the closed-form cells (which are the rasteriser's own integrals), the
+    /// alias sum as a second route that shares no code with the rasteriser: its
+    /// `(max gap, bound)`.
+    pub independent: Option<(f64, f64)>,
 }
 
 impl CaseResult {
     /// Whether both checks pass.
     pub fn passed(&self) -> bool {
-        self.gap <= self.bound && self.weight_gap.is_none_or(|g| g <= WEIGHT_TOLERANCE)
+        self.gap <= self.bound
+            && self.weight_gap.is_none_or(|g| g <= WEIGHT_TOLERANCE)
+            && self.independent.is_none_or(|(g, b)| g <= b)
     }
 }
 
@@ -161,18 +167,18 @@ pub fn run_case(case: &Case) -> Result<CaseResult> {
     let grid = GridTransfer::for_model(&model, &opts)?
         .ok_or_else(|| crate::Error::Unsupported(format!("case {}: no analytic grid transfer function", case.name)))?;
     let spec = Spectrum::of(&psf, 2);
-    let (nx, ny) = spec.size();
-    let total = nx * ny;
-    let stride = ((total as f64 / 16384.0).sqrt().ceil() as usize).max(1);
-    let (mut gap, mut method_bound, mut points) = (0.0f64, 0.0f64, 0usize);
-    for ky in (0..ny).step_by(stride) {
-        for kx in (0..nx).step_by(stride) {
-            let (p, b) = grid.eval_on_grid(kx, nx, ky, ny, psf.pitch());
-            gap = gap.max((spec.at(kx, ky) - p).norm());
-            method_bound = method_bound.max(b);
-            points += 1;
-        }
-    }
+    let (gap, method_bound, points) = compare(&spec, &grid, psf.pitch(), 16384);
+    // The closed-form cells are the rasteriser's own integrals: check against the alias sum
+    // too, which shares nothing with it but the FFT.
+    let independent = match grid.method().contains("closed-form") {
+        true => GridTransfer::alias_for_model(&model, &opts)?.map(|alias| {
+            // On a coarser set of frequencies: a disc's 2-D alias sum costs 4 225 Bessel terms
+            // a frequency.
+            let (gap, bound, _) = compare(&spec, &alias, psf.pitch(), 256);
+            (gap, spec.rounding_bound() + bound + psf.error_bound())
+        }),
+        false => None,
+    };
     let weight_gap = Transfer::for_model(&model)
         .and_then(|t| exact_weights(&t, psf.origin(), psf.pitch(), psf.size()))
         .map(|w| max_abs_diff(w.iter(), psf.weights().iter()));
@@ -180,12 +186,30 @@ pub fn run_case(case: &Case) -> Result<CaseResult> {
         case: case.clone(),
         method: grid.method(),
         size: psf.size(),
-        fft: (nx, ny),
+        fft: spec.size(),
         points,
         gap,
         bound: spec.rounding_bound() + method_bound + psf.error_bound(),
         weight_gap,
+        independent,
     })
+}
+
+/// `(max |FFT − P|, max bound, points)` over up to `most` frequencies of the FFT grid (a
+/// regular subgrid).
+fn compare(spec: &Spectrum, grid: &GridTransfer, pitch: f64, most: usize) -> (f64, f64, usize) {
+    let (nx, ny) = spec.size();
+    let stride = (((nx * ny) as f64 / most as f64).sqrt().ceil() as usize).max(1);
+    let (mut gap, mut bound, mut points) = (0.0f64, 0.0f64, 0usize);
+    for ky in (0..ny).step_by(stride) {
+        for kx in (0..nx).step_by(stride) {
+            let (p, b) = grid.eval_on_grid(kx, nx, ky, ny, pitch);
+            gap = gap.max((spec.at(kx, ky) - p).norm());
+            bound = bound.max(b);
+            points += 1;
+        }
+    }
+    (gap, bound, points)
 }
 
 /// Runs every case.
@@ -204,17 +228,20 @@ pub fn report(results: &[CaseResult]) -> String {
          analytic pixel-grid transfer function of THEORY §3 (docs/THEORY.md). *bound* = FFT rounding (Higham, Thm 24.2) + the analytic \
          method's bound (alias-sum tail or closed-form rounding) + the PSF's L1 approximation bound (truncation of the \
          focal-plane tails, unresolved time at speed zero). *weights* is the largest gap between the rasterised weights \
-         and independent closed-form cell integrals (must be ≤ {WEIGHT_TOLERANCE:e}).\n"
+         and independent closed-form cell integrals (must be ≤ {WEIGHT_TOLERANCE:e}). Where the method is the closed-form \
+         cells, which are the rasteriser's own integrals and so cannot catch its errors, *alias route* repeats the \
+         comparison against the alias sum of the analytic H (THEORY §3.2), which shares nothing with the rasteriser but the \
+         FFT: its gap and its bound, on a regular subgrid of at most 256 of the frequencies.\n"
     );
     let _ = writeln!(
         s,
-        "| case | specs | method | PSF cells | FFT | points | max gap | bound | weights gap | result |"
+        "| case | specs | method | PSF cells | FFT | points | max gap | bound | alias route: gap / bound | weights gap | result |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let _ = writeln!(
             s,
-            "| {} | `{}` | {} | {}×{} | {}×{} | {} | {:.2e} | {:.2e} | {} | {} |",
+            "| {} | `{}` | {} | {}×{} | {}×{} | {} | {:.2e} | {:.2e} | {} | {} | {} |",
             r.case.title,
             r.case.specs.join(" "),
             r.method,
@@ -225,6 +252,9 @@ pub fn report(results: &[CaseResult]) -> String {
             r.points,
             r.gap,
             r.bound,
+            r.independent
+                .map(|(g, b)| format!("{g:.2e} / {b:.2e}"))
+                .unwrap_or_else(|| "—".into()),
             r.weight_gap.map(|g| format!("{g:.2e}")).unwrap_or_else(|| "—".into()),
             if r.passed() { "pass" } else { "**FAIL**" }
         );

@@ -412,13 +412,32 @@ impl GridTransfer {
         model: &crate::psf::spec::Model,
         opts: &crate::psf::Options,
     ) -> crate::Result<Option<GridTransfer>> {
+        Self::choose(model, opts, true)
+    }
+
+    /// The alias sum alone, never the closed-form cell integrals: a second route to the same
+    /// function that shares no code with the rasteriser (the closed-form cells are the
+    /// rasteriser's own integrals, so comparing against them cannot catch its errors). `None`
+    /// where some factor has no alias sum with a finite tail bound.
+    pub fn alias_for_model(
+        model: &crate::psf::spec::Model,
+        opts: &crate::psf::Options,
+    ) -> crate::Result<Option<GridTransfer>> {
+        Self::choose(model, opts, false)
+    }
+
+    fn choose(
+        model: &crate::psf::spec::Model,
+        opts: &crate::psf::Options,
+        exact: bool,
+    ) -> crate::Result<Option<GridTransfer>> {
         let comps = model.components();
         if comps.len() > 1 {
             let mut parts = vec![];
             for (i, c) in comps.iter().enumerate() {
                 // Same phase convention as `psf::build`: later factors are cell-centred.
                 let o = if i == 0 { *opts } else { opts.centred() };
-                match GridTransfer::for_model(c, &o)? {
+                match GridTransfer::choose(c, &o, exact)? {
                     Some(g) => parts.push(g),
                     None => return Ok(None),
                 }
@@ -429,7 +448,10 @@ impl GridTransfer {
             return Ok(None);
         };
         let psf = crate::psf::build(model, opts)?;
-        if let Some(w) = exact_weights(&t, psf.origin(), psf.pitch(), psf.size()) {
+        if let Some(w) = exact
+            .then(|| exact_weights(&t, psf.origin(), psf.pitch(), psf.size()))
+            .flatten()
+        {
             let n = w.len() as f64;
             return Ok(Some(GridTransfer::Exact {
                 weights: crate::psf::Psf::new(w, psf.origin(), psf.pitch(), 0.0),
