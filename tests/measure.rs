@@ -121,3 +121,58 @@ fn check_holds_a_kernel_against_its_model_with_the_storage_bound() {
     assert_eq!(run(&["check", "k.npy", "--model", "arc:radius=3,sweep=90"]).0, Some(2));
     assert_eq!(run(&["check", "missing.npy", "--model", model]).0, Some(2));
 }
+
+/// A point spread in a picture (a defocused light on black, as a render stores it in f32): its
+/// region is the kernel, and the gap map is written.
+#[test]
+fn check_measures_a_point_spread_inside_a_picture() {
+    let dir = temp_dir("cli-spot");
+    let run = |args: &[&str]| {
+        let o = common::blurlab_command().args(args).current_dir(&dir).output().unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).to_string(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    assert_eq!(run(&["psf", "disc:radius=3", "--out", "d.npy"]).0, Some(0));
+    let spot: ndarray::Array2<f64> = ndarray_npy::read_npy(dir.join("d.npy")).unwrap();
+    let (h, w) = spot.dim();
+    // 40×32 of black with the spot at (11, 9), scaled as a light would be.
+    exr::prelude::write_rgb_file(dir.join("spot.exr"), 40, 32, |x, y| {
+        let v = if (11..11 + w).contains(&x) && (9..9 + h).contains(&y) {
+            3.5 * spot[[y - 9, x - 11]] as f32
+        } else {
+            0.0
+        };
+        (v, v, v)
+    })
+    .unwrap();
+    let roi = format!("11,9,{w},{h}");
+    let (code, out, err) = run(&[
+        "check",
+        "spot.exr",
+        "--roi",
+        &roi,
+        "--model",
+        "disc:radius=3",
+        "--map",
+        "gap.png",
+    ]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(out.contains("sum 3.5") && dir.join("gap.png").is_file(), "{out}");
+    // The region one pixel off cuts the spot: not the model.
+    let (code, out, _) = run(&[
+        "check",
+        "spot.exr",
+        "--roi",
+        &format!("12,9,{w},{h}"),
+        "--model",
+        "disc:radius=3",
+    ]);
+    assert_eq!(code, Some(1), "{out}");
+    assert_eq!(
+        run(&["check", "spot.exr", "--roi", "30,30,20,20", "--model", "disc:radius=3"]).0,
+        Some(2)
+    );
+}

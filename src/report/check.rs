@@ -64,6 +64,9 @@ pub struct Check {
     pub worst: Gap,
     /// The largest gap anywhere.
     pub largest: Gap,
+    /// `| |FFT| − |P| |` on the compared subgrid, frequencies increasing along rows (v) and
+    /// columns (u) from −½ to ½ cycles per pixel.
+    pub map: Array2<f64>,
 }
 
 impl Check {
@@ -109,11 +112,19 @@ pub fn check(kernel: &Array2<f64>, storage: Storage, model: &Model, phase: [f64;
     // at most unit·Σ|w| everywhere (and the normalisation by as much again).
     let stored = 2.0 * storage.unit() * l1 / sum;
     let stride = (((nx * ny) as f64 / 16384.0).sqrt().ceil() as usize).max(1);
+    // The subgrid's indices in order of increasing frequency.
+    let ordered = |n: usize| {
+        let mut k: Vec<usize> = (0..n).step_by(stride).collect();
+        k.sort_by(|a, b| spec_frequency(*a, n).total_cmp(&spec_frequency(*b, n)));
+        k
+    };
+    let (columns, rows) = (ordered(nx), ordered(ny));
+    let mut map = Array2::zeros((rows.len(), columns.len()));
     let mut worst: Option<Gap> = None;
     let mut largest: Option<Gap> = None;
     let mut points = 0;
-    for ky in (0..ny).step_by(stride) {
-        for kx in (0..nx).step_by(stride) {
+    for (r, &ky) in rows.iter().enumerate() {
+        for (c, &kx) in columns.iter().enumerate() {
             let (p, b) = grid.eval_on_grid(kx, nx, ky, ny, 1.0);
             let (u, v) = spec.frequency(kx, ky);
             let gap = Gap {
@@ -128,6 +139,7 @@ pub fn check(kernel: &Array2<f64>, storage: Storage, model: &Model, phase: [f64;
             if largest.is_none_or(|g| gap.gap > g.gap) {
                 largest = Some(gap);
             }
+            map[[r, c]] = gap.gap;
             points += 1;
         }
     }
@@ -145,5 +157,16 @@ pub fn check(kernel: &Array2<f64>, storage: Storage, model: &Model, phase: [f64;
         points,
         worst: worst.unwrap_or(first),
         largest: largest.unwrap_or(first),
+        map,
     })
+}
+
+/// Frequency in cycles per cell of FFT index `k` of `n`, in `[−½, ½)`.
+fn spec_frequency(k: usize, n: usize) -> f64 {
+    let k = if k < n.div_ceil(2) {
+        k as f64
+    } else {
+        k as f64 - n as f64
+    };
+    k / n as f64
 }

@@ -268,10 +268,20 @@ pub struct CheckArgs {
     /// [0, 1) (what `psf --origin` was; default its default).
     #[arg(long, default_value = "0.5,0.5", allow_hyphen_values = true)]
     pub origin: String,
+    /// Only this region of the file, `X,Y,W,H` (a point spread in a rendered picture: a small
+    /// light or disc on black).
+    #[arg(long)]
+    pub roi: Option<String>,
+    /// Layer of an OpenEXR file (as for `blur --layer`).
+    #[arg(long)]
+    pub layer: Option<String>,
+    /// Also draw the gap `| |FFT| − |P| |` over the frequency plane (log scale) as a PNG.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
 }
 
 /// The kernel in `path` and how its numbers were stored.
-fn read_kernel(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
+fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
     let ext = extension("psf", path, &["npy", "csv", "exr"])?;
     let open = || {
         std::fs::File::open(path).map_err(|e| Error::invalid("psf", path.display(), format!("a readable file ({e})")))
@@ -288,7 +298,7 @@ fn read_kernel(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
         }
         "csv" => read_csv(path),
         _ => {
-            let (picture, _) = io::read_picture_layer(path, None)?;
+            let (picture, _) = io::read_picture_layer(path, layer)?;
             Ok((picture.bands[0].clone(), Storage::F32))
         }
     }
@@ -356,8 +366,26 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         ..Default::default()
     }
     .validate()?;
-    let (kernel, storage) = read_kernel(&a.psf)?;
+    if let Some(m) = &a.map {
+        extension("map", m, &["png"])?;
+    }
+    let (mut kernel, storage) = read_kernel(&a.psf, a.layer.as_deref())?;
+    if let Some(text) = &a.roi {
+        let r = parse_roi(text)?;
+        let (h, w) = kernel.dim();
+        if r.w == 0 || r.h == 0 || r.x + r.w > w || r.y + r.h > h {
+            return Err(Error::invalid(
+                "roi",
+                text,
+                format!("a region inside the {w}×{h} kernel"),
+            ));
+        }
+        kernel = kernel.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]).to_owned();
+    }
     let c = report::check::check(&kernel, storage, &model, phase)?;
+    if let Some(path) = &a.map {
+        io::write_atomic(path, &gap_map(&c, &model)?)?;
+    }
     blurlab::outln!(
         "{}: {}×{} cells, sum {:.9}{}; FFT {}×{}, model by {}, {} frequencies",
         a.psf.display(),
@@ -400,4 +428,30 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         );
         Ok(ExitCode::from(1))
     }
+}
+
+/// The gap over the frequency plane, six decades below its largest value.
+fn gap_map(c: &report::check::Check, model: &Model) -> Result<Vec<u8>> {
+    use blurlab::plot::{Axis, ColourMap, MapScale, Ramp};
+    let max = c.map.iter().cloned().fold(f64::MIN_POSITIVE, f64::max);
+    let (rows, cols) = c.map.dim();
+    ColourMap {
+        values: &c.map,
+        zoom: (512 / rows.max(cols).max(1)).clamp(1, 8) as u32,
+        title: format!("| |FFT| − |P| | against {}", model.describe()),
+        x: Axis {
+            first: -0.5,
+            last: 0.5,
+            label: "u (cycles per pixel)".into(),
+        },
+        y: Axis {
+            first: -0.5,
+            last: 0.5,
+            label: "v (cycles per pixel)".into(),
+        },
+        scale: MapScale::Log { max, decades: 6.0 },
+        ramp: Ramp::Inferno,
+        bar_label: format!("gap, six decades below its largest {max:.2e}"),
+    }
+    .png()
 }
