@@ -44,17 +44,7 @@ fn sfr_reads_a_picture_and_writes_the_measurement_and_the_model() {
     assert!(dir.join("s.png").is_file());
     // The CSV is the library's measurement of the same pixels, digit for digit, and the model
     // columns are the closed forms along the normal.
-    let expected = measure(
-        &picture,
-        Roi {
-            x: 0,
-            y: 0,
-            w: 64,
-            h: 128,
-        },
-        SfrOptions::default(),
-    )
-    .unwrap();
+    let expected = measure(&picture, Roi::whole(64, 128), SfrOptions::default()).unwrap();
     let csv = std::fs::read_to_string(dir.join("s.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("frequency,sfr,noise_sd,model_h,model_h_aperture"));

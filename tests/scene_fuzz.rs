@@ -6,33 +6,14 @@ use blurlab::scene::{Scene, BUILTIN};
 use proptest::prelude::*;
 use std::path::Path;
 
-/// Every numeric leaf of a TOML tree, as paths of keys and indices.
-fn numbers(v: &toml::Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
-    match v {
-        toml::Value::Integer(_) | toml::Value::Float(_) => out.push(path.clone()),
-        toml::Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                path.push(format!("#{i}"));
-                numbers(x, path, out);
-                path.pop();
-            }
-        }
-        toml::Value::Table(t) => {
-            for (k, x) in t {
-                path.push(k.clone());
-                numbers(x, path, out);
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-}
+#[path = "../analysis/fuzz/leaves.rs"]
+mod leaves;
 
+use leaves::{leaf_mut, numeric_leaves};
+
+/// The leaf at `path` (every path comes from `numeric_leaves` of the same tree).
 fn leaf<'a>(v: &'a mut toml::Value, path: &[String]) -> &'a mut toml::Value {
-    path.iter().fold(v, |v, k| match k.strip_prefix('#') {
-        Some(i) => &mut v.as_array_mut().unwrap()[i.parse::<usize>().unwrap()],
-        None => v.as_table_mut().unwrap().get_mut(k).unwrap(),
-    })
+    leaf_mut(v, path).expect("a path numeric_leaves found")
 }
 
 fn wild() -> impl Strategy<Value = f64> {
@@ -58,7 +39,7 @@ proptest! {
         let (name, _, src) = BUILTIN[scene];
         let mut tree: toml::Value = toml::from_str(src).unwrap();
         let mut leaves = vec![];
-        numbers(&tree, &mut vec![], &mut leaves);
+        numeric_leaves(&tree, &mut vec![], &mut leaves);
         let path = pick.get(&leaves).clone();
         let old = leaf(&mut tree, &path).clone();
         *leaf(&mut tree, &path) = if integer && old.is_integer() && value.abs() < 9e18 {

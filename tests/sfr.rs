@@ -89,7 +89,7 @@ fn limit(f: f64, angle: f64, blur: impl EdgeBlur, sfr: &blurlab::sfr::Sfr, slope
 /// cycles per pixel.
 fn check(w: usize, h: usize, angle: f64, blur: impl EdgeBlur) -> (f64, f64, f64) {
     let picture = edge_picture(w, h, angle, blur);
-    let sfr = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions::default()).unwrap();
+    let sfr = measure(&picture, Roi::whole(w, h), SfrOptions::default()).unwrap();
     assert!(
         (sfr.angle_deg - angle).abs() < 0.05,
         "{angle}°: measured {}°",
@@ -197,7 +197,7 @@ fn noise_is_reported_and_stays_within_its_interval() {
         .map(|seed| {
             let noise = blurlab::numeric::uniform_noise(w, h, 1000 + seed);
             let noisy = &clean + &noise.mapv(|u| (u - 0.5) * amplitude);
-            measure(&noisy, Roi { x: 0, y: 0, w, h }, SfrOptions::default()).unwrap()
+            measure(&noisy, Roi::whole(w, h), SfrOptions::default()).unwrap()
         })
         .collect();
     let curvature = curvature_sum(angle, blur);
@@ -253,28 +253,8 @@ fn a_horizontal_edge_is_measured_as_its_transpose() {
     let blur = Blur { order: 1, width: 3.0 };
     let vertical = edge_picture(64, 128, 5.0, blur);
     let horizontal = vertical.t().to_owned();
-    let a = measure(
-        &vertical,
-        Roi {
-            x: 0,
-            y: 0,
-            w: 64,
-            h: 128,
-        },
-        SfrOptions::default(),
-    )
-    .unwrap();
-    let b = measure(
-        &horizontal,
-        Roi {
-            x: 0,
-            y: 0,
-            w: 128,
-            h: 64,
-        },
-        SfrOptions::default(),
-    )
-    .unwrap();
+    let a = measure(&vertical, Roi::whole(64, 128), SfrOptions::default()).unwrap();
+    let b = measure(&horizontal, Roi::whole(128, 64), SfrOptions::default()).unwrap();
     assert!(!a.horizontal && b.horizontal);
     assert_eq!(a.points, b.points);
 }
@@ -288,8 +268,8 @@ fn a_quadratic_fit_of_a_straight_edge_agrees_with_the_line() {
     let (w, h, angle) = (64, 128, 10.0);
     let blur = Blur { order: 1, width: 3.0 };
     let picture = edge_picture(w, h, angle, blur);
-    let line = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions { degree: 1 }).unwrap();
-    let quad = measure(&picture, Roi { x: 0, y: 0, w, h }, SfrOptions { degree: 2 }).unwrap();
+    let line = measure(&picture, Roi::whole(w, h), SfrOptions { degree: 1 }).unwrap();
+    let quad = measure(&picture, Roi::whole(w, h), SfrOptions { degree: 2 }).unwrap();
     assert_eq!(quad.edge.coeffs.len(), 3);
     let shift = (0..h)
         .map(|j| (quad.edge.at(j as f64 + 0.5) - line.edge.at(j as f64 + 0.5)).abs())

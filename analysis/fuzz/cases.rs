@@ -4,6 +4,7 @@
 //! files with numbers, keys and types changed through `render`, pictures through `blur`, files
 //! cut or with flipped bytes, and argument soup over every subcommand's flags.
 
+use crate::leaves::{leaf_mut, numeric_leaves};
 use blurlab::scene::BUILTIN;
 
 /// A deterministic generator (SplitMix64). Written out here because the program needs only
@@ -310,39 +311,6 @@ fn mtf_case(r: &mut Rng) -> Built {
     }
     raster_options(r, &mut args);
     (args, vec![])
-}
-
-/// Every numeric leaf of a TOML tree, as key/index paths.
-fn numeric_leaves(v: &toml::Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
-    match v {
-        toml::Value::Integer(_) | toml::Value::Float(_) => out.push(path.clone()),
-        toml::Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                path.push(format!("#{i}"));
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        toml::Value::Table(t) => {
-            for (k, x) in t {
-                path.push(k.clone());
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-}
-
-fn leaf_mut<'a>(v: &'a mut toml::Value, path: &[String]) -> Option<&'a mut toml::Value> {
-    let mut v = v;
-    for k in path {
-        v = match k.strip_prefix('#') {
-            Some(i) => v.as_array_mut()?.get_mut(i.parse::<usize>().ok()?)?,
-            None => v.as_table_mut()?.get_mut(k)?,
-        };
-    }
-    Some(v)
 }
 
 /// A built-in scene at a small size (unless the change hits the size), with one to three

@@ -14,6 +14,7 @@
 
 mod cases;
 mod check;
+mod leaves;
 mod report;
 
 use cases::{Assets, Family};

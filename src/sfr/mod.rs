@@ -38,6 +38,13 @@ pub struct Roi {
     pub h: usize,
 }
 
+impl Roi {
+    /// The whole of a `w × h` picture.
+    pub fn whole(w: usize, h: usize) -> Roi {
+        Roi { x: 0, y: 0, w, h }
+    }
+}
+
 /// How to measure.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SfrOptions {

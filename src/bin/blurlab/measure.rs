@@ -129,7 +129,7 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
     let (h, w) = image.dim();
     let roi = match &a.roi {
         Some(text) => parse_roi(text)?,
-        None => Roi { x: 0, y: 0, w, h },
+        None => Roi::whole(w, h),
     };
     let sfr = measure(&image, roi, SfrOptions { degree: a.fit })?;
     let n = normal(&sfr);
