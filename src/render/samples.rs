@@ -106,8 +106,8 @@ impl<'a> Renderer<'a> {
         // split at mirrors and glass, up to 2^max-depth); each layer holds twelve f64 bands over
         // the frame and its margin (colour, gain, loss, coverage, depth and its weights) and
         // stage 2 up to eight more for its blurred copy: 160 bytes a pixel a layer (measured:
-        // fig7's 12 layers peak at 152 MiB, predicted 171 MiB). The floor is checked now; the
-        // samples as rows finish.
+        // fig7's 12 layers peak at 152 MiB; with its motion margin the prediction is 229 MiB).
+        // The floor is checked now; the samples as rows finish.
         let layers = moving.iter().filter(|m| **m).count() + 1;
         let pixels = (width * height) as f64;
         let bands = pixels * layers as f64 * LAYER_BYTES_PER_PIXEL;
@@ -167,7 +167,8 @@ impl<'a> Renderer<'a> {
                     image_row[i as usize] = pixel;
                 }
                 bar.inc(1);
-                // The rows' samples held so far. (Gathered into one list reserved once while the rows are freed: held once.)
+                // The rows' samples held so far (gathered later into one list reserved once, while
+                // the rows are freed: held once, not twice).
                 let bytes = out.len() * std::mem::size_of::<Sample>();
                 let total = held.fetch_add(bytes as u64, std::sync::atomic::Ordering::Relaxed) + bytes as u64;
                 crate::budget::check("camera", what(), total as f64 + bands)?;
