@@ -1,7 +1,7 @@
 //! The `blurlab` command line: a thin clap layer over the library, one function per
 //! subcommand ([`commands`]), argument helpers ([`args`]) and the calibration file
-//! ([`calibration`]). Input errors exit with status 2 and write nothing; a failed validation exits
-//! with status 1.
+//! ([`calibration`]), the measuring commands ([`measure`]). Input errors exit with status 2 and
+//! write nothing; a failed validation, or a kernel `check` finds is not its model, exits with 1.
 
 mod args;
 mod calibration;
@@ -24,11 +24,11 @@ const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/valida
 const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.npy\n  blurlab psf uniform:length=12,angle=30 --out psf.csv";
 /// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 --out mtf.png --csv mtf.csv";
-/// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
 /// `blurlab sfr --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,128 --out sfr.png --csv sfr.csv\n  blurlab sfr blurred.png --roi 344,64,80,128 --model uniform:length=40,angle=30 --out sfr-model.svg";
 /// `blurlab check --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_CHECK: &str = "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30";
+/// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
