@@ -181,14 +181,7 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
         "8",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in [
-        "instantaneous.png",
-        "blurred.png",
-        "reference.png",
-        "error.png",
-        "render.exr",
-        "summary.json",
-    ] {
+    for f in blurlab::pipeline::RUN_FILES {
         assert!(out.join(f).is_file(), "{f}");
     }
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();

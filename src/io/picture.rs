@@ -28,6 +28,17 @@ pub struct Picture {
     pub encoding: Encoding,
 }
 
+impl Picture {
+    /// Luminance in linear light (Rec. 709 weights of R, G, B); the one band of a grey picture.
+    pub fn luminance(&self) -> ndarray::Array2<f64> {
+        match self.bands.as_slice() {
+            [r, g, b, ..] => r * 0.2126 + g * 0.7152 + b * 0.0722,
+            [grey, ..] => grey.clone(),
+            [] => ndarray::Array2::zeros((0, 0)),
+        }
+    }
+}
+
 /// sRGB transfer function, decode (IEC 61966-2-1).
 pub fn srgb_to_linear(c: f64) -> f64 {
     if c <= 0.04045 {

@@ -55,14 +55,7 @@ pub fn spectra_files(
     blurred: &io::Picture,
 ) -> Result<Vec<(&'static str, Vec<u8>)>> {
     use crate::spectrum::Spectrum;
-    let lum = |bands: &[ndarray::Array2<f64>]| -> ndarray::Array2<f64> {
-        if bands.len() == 3 {
-            &bands[0] * 0.2126 + &bands[1] * 0.7152 + &bands[2] * 0.0722
-        } else {
-            bands[0].clone()
-        }
-    };
-    let l = lum(&picture.bands);
+    let l = picture.luminance();
     let (h, w) = l.dim();
     let (kw, kh) = psf.size();
     let (nx, ny) = (w.max(kw), h.max(kh));
@@ -78,7 +71,7 @@ pub fn spectra_files(
     for (name, title, values) in panels {
         files.push((name, spectrum_png(values, title)?));
     }
-    let blurred_lum = Spectrum::of_array(lum(&blurred.bands).view(), nx, ny, 1.0).magnitude();
+    let blurred_lum = Spectrum::of_array(blurred.luminance().view(), nx, ny, 1.0).magnitude();
     files.push((
         "blurred-spectrum.png",
         spectrum_png(&blurred_lum, "|G|: the blurred image's spectrum")?,

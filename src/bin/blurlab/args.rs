@@ -22,6 +22,23 @@ pub fn parse_engine(s: &str) -> std::result::Result<EngineChoice, String> {
     })
 }
 
+/// `--origin x,y`: the sub-pixel position of displacement zero, each in [0, 1).
+pub fn parse_origin(text: &str) -> Result<[f64; 2]> {
+    let bad = || Error::invalid("origin", text, "two numbers \"x,y\" in [0, 1)");
+    let parts: Vec<&str> = text.split(',').collect();
+    let [x, y] = parts.as_slice() else { return Err(bad()) };
+    let phase = [
+        x.trim().parse::<f64>().map_err(|_| bad())?,
+        y.trim().parse::<f64>().map_err(|_| bad())?,
+    ];
+    Options {
+        phase,
+        ..Options::default()
+    }
+    .validate()?;
+    Ok(phase)
+}
+
 #[derive(Args, Clone)]
 pub struct RasterArgs {
     /// Sub-pixel position of displacement zero, "x,y" in [0, 1).
@@ -40,17 +57,8 @@ pub struct RasterArgs {
 
 impl RasterArgs {
     pub fn options(&self) -> Result<Options> {
-        let parts: Vec<&str> = self.origin.split(',').collect();
-        let parse = |s: &str| {
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| Error::invalid("origin", &self.origin, "two numbers \"x,y\" in [0, 1)"))
-        };
-        if parts.len() != 2 {
-            return Err(Error::invalid("origin", &self.origin, "two numbers \"x,y\" in [0, 1)"));
-        }
         let o = Options {
-            phase: [parse(parts[0])?, parse(parts[1])?],
+            phase: parse_origin(&self.origin)?,
             supersample: self.supersample,
             max_extent: self.max_extent,
         };

@@ -82,7 +82,7 @@ fn band(picture: &io::Picture, channel: Channel) -> ndarray::Array2<f64> {
         Channel::R => b[0].clone(),
         Channel::G => b[1].clone(),
         Channel::B => b[2].clone(),
-        Channel::Y => &b[0] * 0.2126 + &b[1] * 0.7152 + &b[2] * 0.0722,
+        Channel::Y => picture.luminance(),
     }
 }
 
@@ -95,6 +95,9 @@ fn normal(sfr: &Sfr) -> (f64, f64) {
         (t.cos(), -t.sin())
     }
 }
+
+/// A chart point `(x, y)`.
+type Point = (f64, f64);
 
 /// A model's prediction at frequency `f` along `n`: `(|H|, |H|·|sinc(f nₓ) sinc(f n_y)|)`.
 fn predicted(transfer: &Transfer, n: (f64, f64), f: f64) -> (f64, f64) {
@@ -224,23 +227,23 @@ fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input: &Path) ->
         }
     }
     if let Some(t) = transfer {
-        let at = |i: usize| {
-            sfr.points.iter().map(move |p| {
-                (
-                    p.frequency,
-                    [predicted(t, n, p.frequency).0, predicted(t, n, p.frequency).1][i],
-                )
+        let (h, ha): (Vec<Point>, Vec<Point>) = sfr
+            .points
+            .iter()
+            .map(|p| {
+                let (h, ha) = predicted(t, n, p.frequency);
+                ((p.frequency, h), (p.frequency, ha))
             })
-        };
+            .unzip();
         series.push(Series {
             label: "model |H| (continuous)".into(),
-            points: at(0).collect(),
+            points: h,
             colour: palette(0),
             dashed: false,
         });
         series.push(Series {
             label: "model |H| × pixel aperture".into(),
-            points: at(1).collect(),
+            points: ha,
             colour: palette(1),
             dashed: false,
         });
@@ -356,16 +359,7 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
 /// `blurlab check`: exit status 0 when the kernel is the model's within the bound, 1 when not.
 pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     let model = Model::from_specs(&a.model)?;
-    let parts: Vec<Option<f64>> = a.origin.split(',').map(|p| p.trim().parse().ok()).collect();
-    let phase = match parts.as_slice() {
-        [Some(x), Some(y)] => [*x, *y],
-        _ => return Err(Error::invalid("origin", &a.origin, "two numbers \"x,y\" in [0, 1)")),
-    };
-    blurlab::psf::Options {
-        phase,
-        ..Default::default()
-    }
-    .validate()?;
+    let phase = crate::args::parse_origin(&a.origin)?;
     if let Some(m) = &a.map {
         extension("map", m, &["png"])?;
     }
