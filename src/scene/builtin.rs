@@ -36,6 +36,36 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "a ball flying over a checkerboard and a spinning box",
         include_str!("../../scenes/moving.toml"),
     ),
+    (
+        "edge-uniform",
+        "measurement target: a slanted edge in uniform motion (box shutter)",
+        include_str!("../../scenes/edge-uniform.toml"),
+    ),
+    (
+        "edge-accel",
+        "measurement target: a slanted edge accelerating from rest",
+        include_str!("../../scenes/edge-accel.toml"),
+    ),
+    (
+        "edge-harmonic",
+        "measurement target: a slanted edge vibrating over two periods",
+        include_str!("../../scenes/edge-harmonic.toml"),
+    ),
+    (
+        "edge-trapezoid",
+        "measurement target: a slanted edge in uniform motion, trapezoidal shutter",
+        include_str!("../../scenes/edge-trapezoid.toml"),
+    ),
+    (
+        "edge-multi",
+        "measurement target: a slanted edge in uniform motion, multiple exposure",
+        include_str!("../../scenes/edge-multi.toml"),
+    ),
+    (
+        "edge-defocus",
+        "measurement target: a still slanted edge through a thin lens (defocus)",
+        include_str!("../../scenes/edge-defocus.toml"),
+    ),
 ];
 
 impl Scene {

@@ -65,8 +65,18 @@ pub struct SfrPoint {
     pub frequency: f64,
     /// The SFR (1 at 0).
     pub sfr: f64,
-    /// Standard deviation of `sfr` from the picture's noise (0 for a noiseless one).
+    /// Standard deviation of `sfr` from the picture's noise (0 for a noiseless one):
+    /// [`Sfr::noise`] × `noise_gain`.
     pub noise_sd: f64,
+    /// Standard deviation of `sfr` per unit of independent per-pixel noise (to first order): what
+    /// a known noise level (a sampled render's) propagates to, without estimating it from the
+    /// picture. It is also `‖b‖₂` of the SFR's first-order coefficients over the pixels, so a
+    /// deterministic error of at most `ε` per pixel moves the SFR by at most `ε·√pixels·gain`
+    /// (Cauchy–Schwarz).
+    pub noise_gain: f64,
+    /// Standard deviation of `sfr` from a given per-pixel variance map (first order; see
+    /// [`measure_with_variance`]); `None` when none was given.
+    pub given_sd: Option<f64>,
 }
 
 /// A measured SFR and what its error is made of.
@@ -126,24 +136,56 @@ impl Sfr {
 
 /// Measures the SFR of the edge in `roi` of `image` (linear light, one channel).
 pub fn measure(image: &Array2<f64>, roi: Roi, options: SfrOptions) -> Result<Sfr> {
+    measure_with_variance(image, None, roi, options)
+}
+
+/// [`measure`], with each pixel's noise variance known (a sampled render's, in closed form):
+/// each point's `given_sd` is then the SFR's standard deviation propagated from that map to
+/// first order, `√(Σ_k b_k² Var(v_k))` over the cell means `v_k` (THEORY §9).
+pub fn measure_with_variance(
+    image: &Array2<f64>,
+    variance: Option<&Array2<f64>>,
+    roi: Roi,
+    options: SfrOptions,
+) -> Result<Sfr> {
     let view = crop(image, roi)?;
+    let variance = match variance {
+        Some(v) if v.dim() != image.dim() => {
+            return Err(Error::invalid(
+                "variance",
+                format!("{:?}", v.dim()),
+                format!("a map of the picture's size {:?}", image.dim()),
+            ))
+        }
+        Some(v) => Some(crop(v, roi)?),
+        None => None,
+    };
     if !(1..=2).contains(&options.degree) {
         return Err(Error::invalid("fit", options.degree, "1 (a line) or 2 (a quadratic)"));
     }
     // A vertical edge varies along x; a horizontal one along y: measure that one transposed.
     let horizontal = mean_abs_gradient(view, 0) > mean_abs_gradient(view, 1);
-    let region: Array2<f64> = if horizontal {
-        view.t().to_owned()
-    } else {
-        view.to_owned()
+    let orient = |v: ArrayView2<f64>| -> Array2<f64> {
+        if horizontal {
+            v.t().to_owned()
+        } else {
+            v.to_owned()
+        }
     };
+    let region = orient(view);
+    let region_variance = variance.map(orient);
     let located = row_locations(region.view())?;
     let edge = fit(&located, options.degree)?;
     let mid = region.nrows() as f64 / 2.0;
     let slope = edge.slope(mid);
     let rows = whole_phase_rows(region.nrows(), slope)?;
     let top = (region.nrows() - rows) / 2;
-    let bins = bin(region.slice(s![top..top + rows, ..]), &edge, top)?;
+    let bins = bin(
+        region.slice(s![top..top + rows, ..]),
+        region_variance.as_ref().map(|v| v.slice(s![top..top + rows, ..])),
+        &edge,
+        top,
+    )?;
     let angle_deg = slope.atan().to_degrees();
     Ok(spectrum_of(&bins, edge, rows, angle_deg, horizontal))
 }
@@ -224,6 +266,8 @@ struct Bins {
     weights: Vec<Vec<(usize, f64)>>,
     /// Samples in each cell mean (its noise variance is σ²/n).
     counts: Vec<usize>,
+    /// Each cell mean's variance from a given per-pixel map, `Σ σ_p² / n²`.
+    cell_variance: Option<Vec<f64>>,
     /// Noise per pixel, from the spread within cells.
     noise: f64,
     /// Largest gap between neighbouring cell means, pixels (the interpolation's step).
@@ -236,7 +280,7 @@ struct Bins {
 /// the cells' means. Where the rows' phases cluster (a slope near a fraction with a small
 /// denominator: 20° is near 4/11), plain bin means would weight the clusters unevenly; the
 /// interpolant integrates evenly, with an error of at most `gap²/8 · |E''|` (THEORY §9).
-fn bin(rows: ArrayView2<f64>, edge: &EdgeFit, top: usize) -> Result<Bins> {
+fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit, top: usize) -> Result<Bins> {
     let (h, w) = rows.dim();
     let delta = 1.0 / OVERSAMPLING as f64;
     let cell = delta / CELLS_PER_BIN as f64;
@@ -263,6 +307,7 @@ fn bin(rows: ArrayView2<f64>, edge: &EdgeFit, top: usize) -> Result<Bins> {
         vec![0.0; cells],
         vec![0usize; cells],
     );
+    let mut sum_var = vec![0.0; cells];
     for j in 0..h {
         let x_edge = edge.at((top + j) as f64 + 0.5);
         for i in 0..w {
@@ -274,6 +319,9 @@ fn bin(rows: ArrayView2<f64>, edge: &EdgeFit, top: usize) -> Result<Bins> {
                 sum_v[k] += v;
                 sum_v2[k] += v * v;
                 count[k] += 1;
+                if let Some(var) = &variance {
+                    sum_var[k] += var[[j, i]];
+                }
             }
         }
     }
@@ -300,6 +348,12 @@ fn bin(rows: ArrayView2<f64>, edge: &EdgeFit, top: usize) -> Result<Bins> {
         mean: Vec::with_capacity(n),
         weights: Vec::with_capacity(n),
         counts: points.iter().map(|p| p.2).collect(),
+        cell_variance: variance.is_some().then(|| {
+            (0..cells)
+                .filter(|&k| count[k] > 0)
+                .map(|k| sum_var[k] / (count[k] * count[k]) as f64)
+                .collect()
+        }),
         noise: (squares.max(0.0) / dof.max(1) as f64).sqrt(),
         max_gap,
     };
@@ -387,11 +441,13 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
         .take_while(|(_, correction)| *correction >= MIN_CORRECTION)
         .map(|(f, correction)| {
             let value = dft(f);
-            let noise_sd = noise * noise_gain(&window, bins, sign, (f, value), (dc0, dc), x) / correction.abs();
+            let (gain, given) = noise_gain(&window, bins, sign, (f, value), (dc0, dc), x);
             SfrPoint {
                 frequency: f / cos,
                 sfr: value.norm() / dc / correction,
-                noise_sd,
+                noise_sd: noise * gain / correction.abs(),
+                noise_gain: gain / correction.abs(),
+                given_sd: given.map(|g| g / correction.abs()),
             }
         })
         .collect();
@@ -412,7 +468,7 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
 /// (`Eⱼ = Σ a_jk v_k`), the differences (`ℓ`) and the DFT. `δ|F| = Re(ū·δF)` with `u` the
 /// unit phasor of `F`; with `δF = Σⱼ cⱼ(f) δEⱼ`, the ratio moves by
 /// `Σⱼ [Re(ū cⱼ(f))/|F(0)| − |F(f)| Re(ū₀ cⱼ(0))/|F(0)|²] δEⱼ`; mapped onto the cells, its
-/// variance is `Σ_k b_k²/n_k`.
+/// variance is `Σ_k b_k²/n_k`; with a given variance map, `Σ_k b_k² Var(v_k)` (the second value).
 fn noise_gain(
     window: &[f64],
     bins: &Bins,
@@ -420,7 +476,7 @@ fn noise_gain(
     (f, value): (f64, Complex64),
     (dc0, dc): (Complex64, f64),
     x: impl Fn(usize) -> f64,
-) -> f64 {
+) -> (f64, Option<f64>) {
     let n = bins.mean.len();
     // cⱼ(g): Eⱼ enters ℓ_{j−2} as +½ and ℓ_j as −½ (ℓₖ = (E_{k+2} − Eₖ)/2 in bin indices).
     let coefficient = |j: usize, g: f64| {
@@ -447,10 +503,15 @@ fn noise_gain(
             per_cell[k] += a * w;
         }
     }
-    per_cell
+    let gain = per_cell
         .iter()
         .zip(&bins.counts)
         .map(|(b, n)| b * b / *n as f64)
         .sum::<f64>()
-        .sqrt()
+        .sqrt();
+    let given = bins
+        .cell_variance
+        .as_ref()
+        .map(|v| per_cell.iter().zip(v).map(|(b, v)| b * b * v).sum::<f64>().sqrt());
+    (gain, given)
 }

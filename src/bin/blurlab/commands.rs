@@ -51,6 +51,35 @@ pub fn validate(out: &Path) -> Result<ExitCode> {
     Ok(status(validation::regenerate(out)?))
 }
 
+/// `blurlab validate --rendered`: the built-in targets (or `targets`), `time_samples` reference
+/// samples per point sample.
+pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_samples: u32) -> Result<ExitCode> {
+    use blurlab::report::rendered;
+    if targets.is_empty() {
+        return Ok(status(rendered::regenerate_with(out, time_samples)?));
+    }
+    if time_samples == 0 {
+        return Err(Error::invalid("time-samples", 0, "at least 1"));
+    }
+    let mut rows = vec![];
+    for t in targets {
+        let scene = blurlab::scene::Scene::load_or_builtin(t)?;
+        let name = t
+            .file_stem()
+            .map_or("target".into(), |s| s.to_string_lossy().to_string());
+        rows.push(rendered::run_scene(
+            &scene,
+            (&name, &format!("`{}`", t.display())),
+            time_samples,
+            1,
+        )?);
+    }
+    blurlab::out!("{}", rendered::report(&rows));
+    rendered::write_reports(out, &rows)?;
+    blurlab::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
+    Ok(status(rows.iter().all(|r| r.reference_passes() && r.paper_passes())))
+}
+
 /// `blurlab psf`: `.npy` with a JSON sidecar, a `.png` heat map, or `.csv`.
 pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>) -> Result<ExitCode> {
     let model = raster.model(specs)?;

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 /// `blurlab demo --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_DEMO: &str = "Examples:\n  blurlab demo --out /tmp/demo\n  blurlab demo --small";
 /// `blurlab validate --help`: its examples (the README's, checked by `tests/cli.rs`).
-const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation";
+const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation\n  blurlab validate --rendered --out /tmp/validation\n  blurlab validate --rendered --target scenes/edge-accel.toml --time-samples 16";
 /// `blurlab psf --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.npy\n  blurlab psf uniform:length=12,angle=30 --out psf.csv";
 /// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
@@ -75,13 +75,25 @@ enum Command {
         #[arg(long)]
         small: bool,
     },
-    /// Validate rasterised PSFs against analytic transfer functions; writes validation.md and the
-    /// MTF gallery. Exit status 1 if any case fails.
+    /// Validate rasterised PSFs against analytic transfer functions (validation.md and the MTF
+    /// gallery), or with --rendered the renders' measured MTF against the analytic H
+    /// (rendered-mtf.md and its charts). Exit status 1 if any case fails.
     #[command(after_help = EXAMPLES_VALIDATE, allow_negative_numbers = true)]
     Validate {
         /// Output folder (`blurlab report` writes the checkout's `reports/`).
         #[arg(long, default_value = "validation")]
         out: PathBuf,
+        /// Render the slanted-edge targets (reference and paper's method) and hold their
+        /// measured SFR against the analytic prediction (THEORY §10).
+        #[arg(long)]
+        rendered: bool,
+        /// With --rendered: target scenes (files or built-in names; default every built-in
+        /// `edge-*` target).
+        #[arg(long, requires = "rendered")]
+        target: Vec<PathBuf>,
+        /// With --rendered: reference time samples per point sample.
+        #[arg(long, requires = "rendered", default_value_t = blurlab::report::rendered::TIME_SAMPLES)]
+        time_samples: u32,
     },
     /// Rasterise a PSF and write it as .npy (with a .json sidecar), .png (heat map) or .csv.
     #[command(after_help = EXAMPLES_PSF, allow_negative_numbers = true)]
@@ -288,7 +300,15 @@ fn run() -> ExitCode {
     let result = match cli.command {
         Command::Demo { out, small } => commands::demo(&out, small),
         Command::Report { out, only } => commands::report(&out, &only),
-        Command::Validate { out } => commands::validate(&out),
+        Command::Validate {
+            out,
+            rendered,
+            target,
+            time_samples,
+        } => match rendered {
+            false => commands::validate(&out),
+            true => commands::validate_rendered(&out, &target, time_samples),
+        },
         Command::Psf {
             specs,
             out,

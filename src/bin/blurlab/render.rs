@@ -249,7 +249,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
 /// `blurlab scenes`: list the built-in scenes, optionally writing them as TOML.
 pub fn scenes(write: Option<&Path>) -> Result<ExitCode> {
     for (name, what, src) in BUILTIN {
-        blurlab::outln!("{name:10} {what}");
+        blurlab::outln!("{name:14} {what}");
         if let Some(dir) = write {
             io::write_atomic(&dir.join(format!("{name}.toml")), src.as_bytes())?;
         }

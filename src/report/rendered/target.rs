@@ -1,0 +1,244 @@
+//! A measurement target's image-plane description, derived from its scene file alone (THEORY
+//! §10.1): a flat, ambient-lit triangle parallel to the film, whose first edge is the slanted
+//! edge; a still pinhole or thin-lens camera; a rigid translation with no component in depth. Under
+//! those conditions every point of the triangle moves by the same image displacement, so the
+//! blur is one PSF, and its model in the spec language follows from the camera's scale: what the
+//! renders are held against. A scene that breaks a condition is refused, naming it.
+
+use crate::error::{Error, Result};
+use crate::geometry::{cross, dot, normalise, sub, V3};
+use crate::psf::{DiscSpec, Model, PathSpec};
+use crate::scene::{Motion, Scene, Shape};
+
+/// How far from exact a condition may be (relative): rounding of the scene's own numbers.
+const FLAT: f64 = 1e-9;
+
+/// A slanted-edge target as the film sees it.
+#[derive(Debug, Clone)]
+pub struct EdgeTarget {
+    /// Picture size, pixels.
+    pub width: usize,
+    /// Picture size, pixels.
+    pub height: usize,
+    /// Sub-pixel samples per axis (`s`; `s²` point samples per pixel).
+    pub samples: usize,
+    /// A point of the edge at the instant, pixels (x right, y down).
+    pub point: [f64; 2],
+    /// Unit normal of the edge, towards the triangle (the bright side).
+    pub normal: [f64; 2],
+    /// Radiance of the triangle and of the background (the first band).
+    pub levels: (f64, f64),
+    /// Pixels per scene unit in the triangle's plane.
+    pub scale: f64,
+    /// Image displacement `d(t)` at `times` (from the instant), pixels.
+    pub displacement: Vec<[f64; 2]>,
+    /// The times of `displacement`: evenly spaced over the exposure's window.
+    pub times: Vec<f64>,
+    /// Radius of the thin lens's defocus disc on the film, pixels (0 for a pinhole).
+    pub defocus: f64,
+    /// The blur as a PSF model in the spec language (motion, the scene's shutter, the disc).
+    pub model: Model,
+}
+
+/// Displacement samples over the exposure: fine enough that a level is crossed at most once
+/// between neighbours for any path a target uses (two periods of vibration give 16 384 samples
+/// a period).
+pub const TIME_STEPS: usize = 32_768;
+
+impl EdgeTarget {
+    /// The target of `scene`, or an error naming the condition the scene breaks.
+    pub fn from_scene(scene: &Scene) -> Result<EdgeTarget> {
+        let refuse = |field: &str, value: &str, expected: &str| Err(Error::invalid(field, value, expected));
+        if scene.camera.motion.is_some() {
+            return refuse(
+                "camera.motion",
+                "a moving camera",
+                "a still camera (a measurement target)",
+            );
+        }
+        let [object] = scene.objects.as_slice() else {
+            return refuse(
+                "objects",
+                &format!("{} objects", scene.objects.len()),
+                "exactly one object: the triangle whose first edge is measured",
+            );
+        };
+        let Shape::Triangle { vertices } = &object.shape else {
+            return refuse(
+                "objects[0].shape",
+                "not a triangle",
+                "a triangle (its first edge is the slanted edge)",
+            );
+        };
+        let m = &object.material;
+        if m.diffuse != 0.0
+            || m.specular != 0.0
+            || m.reflection != 0.0
+            || m.transmission != 0.0
+            || m.texture.is_some()
+            || m.checker.is_some()
+        {
+            return refuse(
+                "objects[0].material",
+                "a lit, reflecting, refracting or textured surface",
+                "an ambient-only plain surface (radiance = ambient × colour)",
+            );
+        }
+        let c = &scene.camera;
+        let forward = normalise(sub(c.look_at, c.position));
+        let right = normalise(cross(forward, c.up));
+        let up = cross(right, forward);
+        let placed = object.pose(scene.instant()?);
+        let v = vertices.map(|p| placed.apply(p));
+        let face = normalise(cross(sub(v[1], v[0]), sub(v[2], v[0])));
+        if 1.0 - dot(face, forward).abs() > FLAT {
+            return refuse(
+                "objects[0]",
+                "a triangle not parallel to the film",
+                "a triangle parallel to the film (its image motion is then the same everywhere)",
+            );
+        }
+        let depth = dot(sub(v[0], c.position), forward);
+        if depth <= 0.0 {
+            return refuse(
+                "objects[0]",
+                "a triangle behind the camera",
+                "a triangle in front of it",
+            );
+        }
+        let scale = c.height as f64 / (2.0 * (c.fov.to_radians() / 2.0).tan()) / depth;
+        // Pinhole projection, then the film's pixels: centre (w/2, h/2), y down.
+        let project = |p: V3| {
+            let d = sub(p, c.position);
+            let z = dot(d, forward);
+            let k = scale * depth / z;
+            [
+                c.width as f64 / 2.0 + k * dot(d, right),
+                c.height as f64 / 2.0 - k * dot(d, up),
+            ]
+        };
+        let to_image = |d: V3| [scale * dot(d, right), -scale * dot(d, up)];
+        let (a, b, inside) = (project(v[0]), project(v[1]), project(v[2]));
+        let along = normalise([b[0] - a[0], b[1] - a[1], 0.0]);
+        let mut normal = [-along[1], along[0]];
+        if (inside[0] - a[0]) * normal[0] + (inside[1] - a[1]) * normal[1] < 0.0 {
+            normal = [-normal[0], -normal[1]];
+        }
+        let (t0, t1) = scene.exposure()?.window();
+        let times: Vec<f64> = (0..=TIME_STEPS)
+            .map(|i| t0 + (t1 - t0) * i as f64 / TIME_STEPS as f64)
+            .collect();
+        let at_instant = v[0];
+        let mut displacement = Vec::with_capacity(times.len());
+        for &t in &times {
+            let d = sub(object.pose(t).apply(vertices[0]), at_instant);
+            if dot(d, forward).abs() > FLAT * (1.0 + depth) {
+                return refuse(
+                    "objects[0].motion",
+                    "motion in depth",
+                    "a translation parallel to the film (motion in depth changes the image's scale)",
+                );
+            }
+            displacement.push(to_image(d));
+        }
+        let defocus = c.lens.map_or(0.0, |l| l.coc_radius_px(depth, c.fov, c.height));
+        let motion = object.motion.as_ref().map(|m| image_path(m, to_image)).transpose()?;
+        if defocus > 0.0 && motion.is_some() {
+            return refuse(
+                "camera.lens",
+                "a thin lens on a moving target",
+                "defocus on a still target (defocus with motion has no closed-form expected picture here)",
+            );
+        }
+        Ok(EdgeTarget {
+            width: c.width as usize,
+            height: c.height as usize,
+            samples: c.samples as usize,
+            point: a,
+            normal,
+            levels: (m.ambient * m.colour[0], scene.background[0]),
+            scale,
+            displacement,
+            times,
+            defocus,
+            model: Model {
+                motion,
+                shutter: Some(scene.shutter.clone()),
+                disc: (defocus > 0.0).then_some(DiscSpec { radius: defocus }),
+                focal_plane: None,
+                reference: Some(scene.instant()?),
+            },
+        })
+    }
+
+    /// The edge normal's angle, degrees from +x toward +y (y down).
+    pub fn normal_angle(&self) -> f64 {
+        self.normal[1].atan2(self.normal[0]).to_degrees()
+    }
+}
+
+/// A world translation's image path in the spec language: `to_image` maps a world displacement
+/// to pixels. Rotations are refused (their image motion differs from point to point).
+fn image_path(m: &Motion, to_image: impl Fn(V3) -> [f64; 2] + Copy) -> Result<PathSpec> {
+    let polar = |v: [f64; 2]| (v[0].hypot(v[1]), v[1].atan2(v[0]).to_degrees());
+    Ok(match m {
+        Motion::Linear { velocity } => PathSpec::Uniform {
+            length: None,
+            angle: None,
+            vector: Some(to_image(*velocity)),
+        },
+        Motion::Accel { velocity, acceleration } => {
+            let (a, angle) = polar(to_image(*acceleration));
+            let v0 = to_image(velocity.unwrap_or([0.0; 3]));
+            // The spec's initial velocity is along the acceleration.
+            let along = v0[0] * angle.to_radians().cos() + v0[1] * angle.to_radians().sin();
+            if (v0[0] - along * angle.to_radians().cos()).hypot(v0[1] - along * angle.to_radians().sin())
+                > FLAT * (1.0 + a)
+            {
+                return Err(Error::invalid(
+                    "objects[0].motion.velocity",
+                    "a velocity across the acceleration",
+                    "an initial velocity along the acceleration (a straight image path)",
+                ));
+            }
+            PathSpec::Accel {
+                length: None,
+                acceleration: Some(a),
+                velocity: Some(along),
+                angle: Some(angle),
+            }
+        }
+        Motion::Harmonic {
+            amplitude,
+            period,
+            phase,
+        } => {
+            let (amplitude, angle) = polar(to_image(*amplitude));
+            PathSpec::Harmonic {
+                amplitude,
+                period: *period,
+                phase: *phase,
+                angle: Some(angle),
+            }
+        }
+        Motion::Keyframes { points } => PathSpec::Keyframes {
+            points: points
+                .iter()
+                .map(|p| {
+                    let d = to_image([p[1] - points[0][1], p[2] - points[0][2], p[3] - points[0][3]]);
+                    [p[0], d[0], d[1]]
+                })
+                .collect(),
+        },
+        Motion::Sum { motions } => PathSpec::Sum {
+            paths: motions.iter().map(|m| image_path(m, to_image)).collect::<Result<_>>()?,
+        },
+        Motion::Rotation { .. } => {
+            return Err(Error::invalid(
+                "objects[0].motion",
+                "a rotation",
+                "a translation (a rotation's image motion differs from point to point)",
+            ))
+        }
+    })
+}
