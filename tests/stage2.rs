@@ -243,6 +243,7 @@ fn the_demo_runs_small_and_writes_its_page() {
         "Figure 8",
         "crossing",
         "PSF validation",
+        "Rendered MTF",
     ] {
         assert!(md.contains(needle), "{needle}");
     }
@@ -253,14 +254,21 @@ fn the_demo_runs_small_and_writes_its_page() {
         "fig7d/reference.png",
         "fig8b/error.png",
         "validation/validation.md",
+        "rendered-mtf.md",
+        "rendered-mtf/edge-accel.svg",
     ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
     // One page, one title: the validation table is inlined without its own page heading.
     let titles: Vec<&str> = md.lines().filter(|l| l.starts_with("# ")).collect();
     assert_eq!(titles.len(), 1, "{titles:?}");
-    // Every image and page the demo's page links to is in the folder.
-    for link in md.split("](").skip(1).filter_map(|s| s.split(')').next()) {
+    // Every image and page the demo's page links to is in the folder (anchors aside).
+    for link in md
+        .split("](")
+        .skip(1)
+        .filter_map(|s| s.split(')').next())
+        .map(|l| l.split('#').next().unwrap_or(l))
+    {
         assert!(dir.join(link).is_file(), "broken link {link}");
     }
     for run in ["fig7b", "fig7c", "fig7d", "fig8b", "disc", "crossing"] {

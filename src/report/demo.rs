@@ -281,6 +281,32 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
          with what each column means, [MTF gallery]({folder}/mtf-gallery.md)):\n\n{table}\n",
         results.len(),
     );
+    // The rendered MTF: the renderer's pictures measured against the analytic H.
+    let rendered = crate::report::rendered::run_all(size.reference)?;
+    let rendered_page = match validation {
+        Validation::Write => {
+            crate::report::rendered::write_reports(dir, &rendered)?;
+            "rendered-mtf.md".to_string()
+        }
+        Validation::LinkTo(rel) => format!("{rel}/rendered-mtf.md"),
+    };
+    let rendered_passed = rendered
+        .iter()
+        .filter(|r| r.reference_passes() && r.paper_passes())
+        .count();
+    let table: String = crate::report::rendered::report(&rendered)
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(|l| format!("{}\n", l.replace("](#", &format!("]({rendered_page}#"))))
+        .collect();
+    let _ = write!(
+        md,
+        "## Rendered MTF: the renders measured against the analytic H\n\n{rendered_passed} of {} slanted-edge \
+         targets pass, reference with {} time samples per point sample ([rendered-MTF page]({rendered_page}) with \
+         each target's chart and what each column means):\n\n{table}\n",
+        rendered.len(),
+        size.reference,
+    );
     let _ = writeln!(
         md,
         "Demo wall time: {:.1} s on {} threads.",
@@ -288,5 +314,5 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
         rayon::current_num_threads()
     );
     io::write_atomic(&dir.join("README.md"), md.as_bytes())?;
-    Ok((md, passed == results.len()))
+    Ok((md, passed == results.len() && rendered_passed == rendered.len()))
 }

@@ -24,6 +24,11 @@ pub const PARTS: &[(&str, &str, &str)] = &[
         "every rasterised PSF against its analytic pixel-grid transfer function, with the bound each gap must meet; the MTF gallery (mtf-gallery.md)",
     ),
     (
+        "rendered-mtf",
+        "rendered-mtf.md",
+        "slanted-edge targets rendered by the reference and by the paper's method, their measured SFR against the analytic H (continuous and pixel-grid), with derived bounds",
+    ),
+    (
         "figures",
         "figures/README.md",
         "the paper's figures 4, 7 and 8 end to end (the `demo`), each beside its distribution-ray-traced reference and error map",
@@ -59,7 +64,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
             return Err(Error::invalid(
                 "only",
                 o,
-                "validation, figures, speed-vs-error, convolution, peers or fuzz",
+                PARTS.iter().map(|p| p.0).collect::<Vec<_>>().join(", "),
             ));
         }
     }
@@ -79,6 +84,10 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
         crate::errln!("report: {name}…");
         let result: Result<String> = match *name {
             "validation" => validate::regenerate(out).map(|pass| {
+                ok &= pass;
+                "regenerated".into()
+            }),
+            "rendered-mtf" => rendered::regenerate(out).map(|pass| {
                 ok &= pass;
                 "regenerated".into()
             }),
@@ -169,7 +178,7 @@ fn write_index(out: &Path, status: &[(&str, String)]) -> Result<()> {
     }
     md += "\nThe standalone programs: `cargo run --release --bin convolution`, `cargo run --release --bin \
            speed-vs-error`, `analysis/peers`, `cargo run --release --bin fuzz`, `cargo run --release -- demo --out reports/figures`, \
-           `cargo run --release -- validate`.\n";
+           `cargo run --release -- validate`, `cargo run --release -- validate --rendered`.\n";
     io::write_atomic(&out.join("README.md"), md.as_bytes())?;
     crate::outln!("wrote {}", out.join("README.md").display());
     Ok(())

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 /// `blurlab demo --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_DEMO: &str = "Examples:\n  blurlab demo --out /tmp/demo\n  blurlab demo --small";
 /// `blurlab validate --help`: its examples (the README's, checked by `tests/cli.rs`).
-const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation\n  blurlab validate --rendered --out /tmp/validation\n  blurlab validate --rendered --target scenes/edge-accel.toml --time-samples 16";
+const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation\n  blurlab validate --rendered --time-samples 16 --out /tmp/validation\n  blurlab validate --rendered --target edge-accel --time-samples 16";
 /// `blurlab psf --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.npy\n  blurlab psf uniform:length=12,angle=30 --out psf.csv";
 /// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).

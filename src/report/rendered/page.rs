@@ -4,7 +4,7 @@
 
 use super::Row;
 use crate::error::Result;
-use crate::plot::{palette, LineChart, Series};
+use crate::plot::{palette, MtfChart, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -100,32 +100,45 @@ pub fn report(rows: &[Row]) -> String {
     md
 }
 
-/// A target's chart: the two predictions with their bounds, and the two measurements.
-pub fn chart(row: &Row) -> LineChart {
+/// A target's chart: above, the two predictions and the two measurements; below (log scale),
+/// each measurement's gap to its prediction beside its bound.
+pub fn chart(row: &Row) -> MtfChart {
     let line = |label: &str, colour, dashed, f: &dyn Fn(&super::Compared) -> f64| Series {
         label: label.into(),
         points: row.points.iter().map(|p| (p.frequency, f(p))).collect(),
         colour,
         dashed,
     };
-    let grey = (150, 150, 150);
-    let pale = (240, 180, 120);
-    LineChart {
+    // The errors panel is logarithmic: the gaps at 0, which vanish by normalisation, are left out.
+    let gap = |label: &str, colour, f: &dyn Fn(&super::Compared) -> f64| Series {
+        label: label.into(),
+        points: row
+            .points
+            .iter()
+            .filter(|p| p.frequency > 0.0)
+            .map(|p| (p.frequency, f(p)))
+            .collect(),
+        colour,
+        dashed: false,
+    };
+    let (reference, paper) = ((0, 0, 0), palette(2));
+    MtfChart {
         title: format!("{}: {}", row.name, row.what),
         x_label: "frequency along the edge normal (cycles per pixel)".into(),
-        y_label: "SFR".into(),
-        series: vec![
+        curves: vec![
             line("|H|·|A| (continuous)", palette(0), false, &|p| p.continuous),
-            line("reference's bound", grey, true, &|p| p.continuous + p.reference_bound),
-            line("", grey, true, &|p| p.continuous - p.reference_bound),
             line("|P̂|·|A| (pixel grid)", palette(1), false, &|p| p.grid),
-            line("paper's bound", pale, true, &|p| p.grid + p.paper_bound),
-            line("", pale, true, &|p| p.grid - p.paper_bound),
-            line("measured: reference", (0, 0, 0), false, &|p| p.reference),
-            line("measured: paper's method", palette(2), false, &|p| p.paper),
+            line("measured: reference", reference, true, &|p| p.reference),
+            line("measured: paper's method", paper, true, &|p| p.paper),
         ],
-        log_x: false,
-        log_y: false,
+        errors: vec![
+            gap("|reference − |H|·|A||", reference, &|p| {
+                (p.reference - p.continuous).abs()
+            }),
+            gap("its bound", (150, 150, 150), &|p| p.reference_bound),
+            gap("|paper − |P̂|·|A||", paper, &|p| (p.paper - p.grid).abs()),
+            gap("its bound ", (150, 220, 150), &|p| p.paper_bound),
+        ],
     }
 }
 
@@ -133,7 +146,7 @@ pub fn chart(row: &Row) -> LineChart {
 pub fn write_reports(dir: &Path, rows: &[Row]) -> Result<()> {
     let mut set = vec![(dir.join("rendered-mtf.md"), report(rows).into_bytes())];
     for r in rows {
-        let svg = chart(r).svg(900, 560)?;
+        let svg = chart(r).svg(900, 640)?;
         set.push((
             dir.join("rendered-mtf").join(format!("{}.svg", r.name)),
             svg.into_bytes(),
