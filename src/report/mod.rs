@@ -6,6 +6,7 @@ pub mod check;
 pub mod closed_form;
 pub mod convolution;
 pub mod demo;
+pub mod fit;
 pub mod rendered;
 pub mod speed_vs_error;
 pub mod validate;

@@ -27,7 +27,8 @@ const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 
 /// `blurlab sfr --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,128 --out sfr.png --csv sfr.csv\n  blurlab sfr blurred.png --roi 344,64,80,128 --model uniform:length=40,angle=30 --out sfr-model.svg";
 /// `blurlab check --help`: its examples (the README's, checked by `tests/cli.rs`).
-const EXAMPLES_CHECK: &str = "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30";
+const EXAMPLES_CHECK: &str =
+    "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30\n  blurlab check psf.csv";
 /// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
 const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).

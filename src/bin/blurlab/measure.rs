@@ -264,8 +264,10 @@ pub struct CheckArgs {
     /// The kernel: `.npy` (float64 or float32, 2-D, rows are y), `.csv` (rows of numbers, `#`
     /// comments) or `.exr` (its first layer's R or Y channel).
     pub psf: PathBuf,
-    /// The model it should be (PSF specs, as for `psf`).
-    #[arg(long, num_args = 1.., required = true)]
+    /// The model it should be (PSF specs, as for `psf`). Without it, the motion family (uniform,
+    /// accel, harmonic) and parameters that fit the kernel best, each with its 95 % interval,
+    /// and the check against that fit.
+    #[arg(long, num_args = 1..)]
     pub model: Vec<String>,
     /// Sub-pixel position of the model's displacement zero in the kernel's grid, "x,y" in
     /// [0, 1) (what `psf --origin` was; default its default).
@@ -356,9 +358,10 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
     Ok((a, storage))
 }
 
-/// `blurlab check`: exit status 0 when the kernel is the model's within the bound, 1 when not.
+/// `blurlab check`: exit status 0 when the kernel is the model's (or, without `--model`, the
+/// best fit's) within the bound, 1 when not.
 pub fn check(a: &CheckArgs) -> Result<ExitCode> {
-    let model = Model::from_specs(&a.model)?;
+    let given = (!a.model.is_empty()).then(|| Model::from_specs(&a.model)).transpose()?;
     let phase = crate::args::parse_origin(&a.origin)?;
     if let Some(m) = &a.map {
         extension("map", m, &["png"])?;
@@ -376,10 +379,60 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         }
         kernel = kernel.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]).to_owned();
     }
+    // Without a model, or to say what a failing kernel is instead: the best fit of each family.
+    let fits = match &given {
+        None => Some(report::fit::fit(&kernel)?),
+        Some(_) => None,
+    };
+    let (model, phase) = match (&given, &fits) {
+        (Some(m), _) => (m.clone(), phase),
+        (None, Some(f)) => {
+            print_fits(f);
+            (f[0].model.clone(), [f[0].phase[0].value, f[0].phase[1].value])
+        }
+        (None, None) => unreachable!("fits are computed without a model"),
+    };
     let c = report::check::check(&kernel, storage, &model, phase)?;
     if let Some(path) = &a.map {
         io::write_atomic(path, &gap_map(&c, &model)?)?;
     }
+    print_check(a, &kernel, &c);
+    let at = |g: &report::check::Gap| format!("({:.4}, {:.4}) cycles/pixel", g.u, g.v);
+    if c.passed() {
+        blurlab::outln!(
+            "verdict: the kernel is `{}` within the bound at every frequency (closest {:.2e} against {:.2e} at {})",
+            model.describe(),
+            c.worst.gap,
+            c.worst.bound,
+            at(&c.worst)
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    blurlab::outln!(
+        "verdict: the kernel is not `{}`: at {} the gap {:.2e} is {:.1e} times the bound {:.2e} a kernel of that model stored this way must meet",
+        model.describe(),
+        at(&c.worst),
+        c.worst.gap,
+        c.worst.gap / c.worst.bound,
+        c.worst.bound
+    );
+    let fits = match fits {
+        Some(f) => f,
+        None => report::fit::fit(&kernel)?,
+    };
+    let best_passes = report::check::check(
+        &kernel,
+        storage,
+        &fits[0].model,
+        [fits[0].phase[0].value, fits[0].phase[1].value],
+    )?
+    .passed();
+    blurlab::outln!("{}", diagnosis(&model, &fits, best_passes && given.is_some()));
+    Ok(ExitCode::from(1))
+}
+
+/// The kernel's size, sum and the check's largest gap.
+fn print_check(a: &CheckArgs, kernel: &ndarray::Array2<f64>, c: &report::check::Check) {
     blurlab::outln!(
         "{}: {}×{} cells, sum {:.9}{}; FFT {}×{}, model by {}, {} frequencies",
         a.psf.display(),
@@ -396,31 +449,77 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         c.method,
         c.points
     );
-    let at = |g: &report::check::Gap| format!("({:.4}, {:.4}) cycles/pixel", g.u, g.v);
     blurlab::outln!(
-        "largest gap | |FFT| − |P| | = {:.2e} at {}",
+        "largest gap | |FFT| − |P| | = {:.2e} at ({:.4}, {:.4}) cycles/pixel",
         c.largest.gap,
-        at(&c.largest)
+        c.largest.u,
+        c.largest.v
     );
-    if c.passed() {
+}
+
+/// Each family's best fit, best first, with its 95 % intervals.
+fn print_fits(fits: &[report::fit::Fit]) {
+    blurlab::outln!("best fit of each motion family (box shutter), 95 % intervals; best first:");
+    for f in fits {
         blurlab::outln!(
-            "verdict: the kernel is `{}` within the bound at every frequency (closest {:.2e} against {:.2e} at {})",
-            model.describe(),
-            c.worst.gap,
-            c.worst.bound,
-            at(&c.worst)
+            "  {:9} extent {:.4} ± {:.2e} px, angle {:.3} ± {:.2e}°, origin ({:.3} ± {:.1e}, {:.3} ± {:.1e}); RMS |FFT| − |P| {:.2e} over {} frequencies",
+            f.family.kind(),
+            f.extent.value,
+            f.extent.half_width,
+            f.angle.value,
+            f.angle.half_width,
+            f.phase[0].value,
+            f.phase[0].half_width,
+            f.phase[1].value,
+            f.phase[1].half_width,
+            f.rms,
+            f.points
         );
-        Ok(ExitCode::SUCCESS)
-    } else {
-        blurlab::outln!(
-            "verdict: the kernel is not `{}`: at {} the gap {:.2e} is {:.1e} times the bound {:.2e} a kernel of that model stored this way must meet",
-            model.describe(),
-            at(&c.worst),
-            c.worst.gap,
-            c.worst.gap / c.worst.bound,
-            c.worst.bound
-        );
-        Ok(ExitCode::from(1))
+    }
+}
+
+/// What a kernel that is not `model` is instead, from the families' fits (`best_passes`: the
+/// kernel is the best fit within the bound).
+fn diagnosis(model: &Model, fits: &[report::fit::Fit], best_passes: bool) -> String {
+    let best = &fits[0];
+    let family = report::fit::Family::of(model);
+    if best_passes {
+        return match family {
+            Some(f) if f != best.family => format!(
+                "diagnosis: the kernel has {} where the model assumes {}: it is `{}` within the bound",
+                best.family.density(),
+                f.density(),
+                best.describe()
+            ),
+            _ => format!(
+                "diagnosis: the kernel is `{}` within the bound: the model's family with other parameters",
+                best.describe()
+            ),
+        };
+    }
+    match family {
+        Some(family) if family != best.family => {
+            let own = fits.iter().find(|f| f.family == family).map_or(f64::NAN, |f| f.rms);
+            format!(
+                "diagnosis: the kernel is closer to {} than to the model's family, {}: fitted freely, `{}` leaves an RMS gap of {:.2e}, the best {} fit {:.2e}",
+                best.family.density(),
+                family.density(),
+                best.describe(),
+                best.rms,
+                family.kind(),
+                own
+            )
+        }
+        Some(_) => format!(
+            "diagnosis: the kernel has the model's density along its path, but not its pixel-cell integrals: fitted freely, `{}` still leaves an RMS gap of {:.2e} (a line drawn with distance-weighted anti-aliasing, or a trajectory splatted onto the grid, is not integrated over the cells)",
+            best.describe(),
+            best.rms
+        ),
+        None => format!(
+            "diagnosis: of the motion families, `{}` fits best (RMS gap {:.2e})",
+            best.describe(),
+            best.rms
+        ),
     }
 }
 
