@@ -377,9 +377,10 @@ fn builtin_scenes_load_render_and_move() {
             }
         }
         if !["whitted"].contains(name) {
+            // Every other scene blurs: a moving object, or (edge-defocus) a thin lens.
             assert!(
-                s.objects.iter().any(|o| o.motion.is_some()),
-                "{name} has moving objects"
+                s.objects.iter().any(|o| o.motion.is_some()) || s.camera.lens.is_some(),
+                "{name} has moving objects or a lens"
             );
             let reference = r.render_reference(2, 1).unwrap();
             assert!(reference != img, "{name}: the exposure differs from the instant");

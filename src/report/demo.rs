@@ -285,7 +285,7 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
     let rendered = crate::report::rendered::run_all(size.reference)?;
     let rendered_page = match validation {
         Validation::Write => {
-            crate::report::rendered::write_reports(dir, &rendered)?;
+            crate::report::rendered_page::write_reports(dir, &rendered)?;
             "rendered-mtf.md".to_string()
         }
         Validation::LinkTo(rel) => format!("{rel}/rendered-mtf.md"),
@@ -294,7 +294,7 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
         .iter()
         .filter(|r| r.reference_passes() && r.paper_passes())
         .count();
-    let table: String = crate::report::rendered::report(&rendered)
+    let table: String = crate::report::rendered_page::report(&rendered)
         .lines()
         .filter(|l| l.starts_with('|'))
         .map(|l| format!("{}\n", l.replace("](#", &format!("]({rendered_page}#"))))

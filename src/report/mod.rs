@@ -8,6 +8,9 @@ pub mod convolution;
 pub mod demo;
 pub mod fit;
 pub mod rendered;
+pub mod rendered_expected;
+pub mod rendered_page;
+pub mod rendered_target;
 pub mod speed_vs_error;
 pub mod validate;
 
@@ -88,7 +91,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
                 ok &= pass;
                 "regenerated".into()
             }),
-            "rendered-mtf" => rendered::regenerate(out).map(|pass| {
+            "rendered-mtf" => rendered_page::regenerate(out).map(|pass| {
                 ok &= pass;
                 "regenerated".into()
             }),

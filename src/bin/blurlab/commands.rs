@@ -54,9 +54,9 @@ pub fn validate(out: &Path) -> Result<ExitCode> {
 /// `blurlab validate --rendered`: the built-in targets (or `targets`), `time_samples` reference
 /// samples per point sample.
 pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_samples: u32) -> Result<ExitCode> {
-    use blurlab::report::rendered;
+    use blurlab::report::{rendered, rendered_page};
     if targets.is_empty() {
-        return Ok(status(rendered::regenerate_with(out, time_samples)?));
+        return Ok(status(rendered_page::regenerate_with(out, time_samples)?));
     }
     if time_samples == 0 {
         return Err(Error::invalid("time-samples", 0, "at least 1"));
@@ -74,8 +74,8 @@ pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_sample
             1,
         )?);
     }
-    blurlab::out!("{}", rendered::report(&rows));
-    rendered::write_reports(out, &rows)?;
+    blurlab::out!("{}", rendered_page::report(&rows));
+    rendered_page::write_reports(out, &rows)?;
     blurlab::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
     Ok(status(rows.iter().all(|r| r.reference_passes() && r.paper_passes())))
 }

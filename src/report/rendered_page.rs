@@ -1,26 +1,15 @@
-//! The rendered-MTF page: one table row per target and one chart per target (the analytic
+//! The rendered-MTF page (THEORY §10): one table row per target and one chart per target (the analytic
 //! continuous and pixel-grid predictions, both measurements, and the bounds around each
 //! prediction).
 
-use super::Row;
+use super::rendered::{run_all, Compared, Row, TIME_SAMPLES};
 use crate::error::Result;
 use crate::plot::{palette, MtfChart, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The lowest frequency in `(0, 2]` (steps of 1/4096 cycles per pixel) at which `f` falls to
-/// `level` (linear interpolation), if it does.
-pub fn crossing(f: &dyn Fn(f64) -> f64, level: f64) -> Option<f64> {
-    let step = 1.0 / 4096.0;
-    (0..8192).find_map(|k| {
-        let (a, b) = (k as f64 * step, (k + 1) as f64 * step);
-        let (fa, fb) = (f(a), f(b));
-        (fa >= level && fb < level).then(|| a + (fa - level) / (fa - fb) * step)
-    })
-}
-
 /// `(largest gap, largest gap ÷ bound)` of the measurements `pick` chooses.
-fn worst(row: &Row, pick: impl Fn(&super::Compared) -> (f64, f64)) -> (f64, f64) {
+fn worst(row: &Row, pick: impl Fn(&Compared) -> (f64, f64)) -> (f64, f64) {
     row.points
         .iter()
         .map(pick)
@@ -103,14 +92,14 @@ pub fn report(rows: &[Row]) -> String {
 /// A target's chart: above, the two predictions and the two measurements; below (log scale),
 /// each measurement's gap to its prediction beside its bound.
 pub fn chart(row: &Row) -> MtfChart {
-    let line = |label: &str, colour, dashed, f: &dyn Fn(&super::Compared) -> f64| Series {
+    let line = |label: &str, colour, dashed, f: &dyn Fn(&Compared) -> f64| Series {
         label: label.into(),
         points: row.points.iter().map(|p| (p.frequency, f(p))).collect(),
         colour,
         dashed,
     };
     // The errors panel is logarithmic: the gaps at 0, which vanish by normalisation, are left out.
-    let gap = |label: &str, colour, f: &dyn Fn(&super::Compared) -> f64| Series {
+    let gap = |label: &str, colour, f: &dyn Fn(&Compared) -> f64| Series {
         label: label.into(),
         points: row
             .points
@@ -153,4 +142,22 @@ pub fn write_reports(dir: &Path, rows: &[Row]) -> Result<()> {
         ));
     }
     crate::io::write_set(&set)
+}
+
+/// Runs every target, prints the table, writes `rendered-mtf.md` and its charts into `out`;
+/// returns whether every row passed.
+pub fn regenerate(out: &Path) -> Result<bool> {
+    regenerate_with(out, TIME_SAMPLES)
+}
+
+/// [`regenerate`] with `time_samples` reference samples per point sample.
+pub fn regenerate_with(out: &Path, time_samples: u32) -> Result<bool> {
+    if time_samples == 0 {
+        return Err(crate::Error::invalid("time-samples", 0, "at least 1"));
+    }
+    let rows = run_all(time_samples)?;
+    crate::out!("{}", report(&rows));
+    write_reports(out, &rows)?;
+    crate::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
+    Ok(rows.iter().all(|r| r.reference_passes() && r.paper_passes()))
 }

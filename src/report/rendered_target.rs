@@ -8,7 +8,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::{cross, dot, normalise, sub, V3};
 use crate::psf::{DiscSpec, Model, PathSpec};
-use crate::scene::{Motion, Scene, Shape};
+use crate::scene::{Motion, Object, Scene, Shape};
 
 /// How far from exact a condition may be (relative): rounding of the scene's own numbers.
 const FLAT: f64 = 1e-9;
@@ -49,41 +49,8 @@ impl EdgeTarget {
     /// The target of `scene`, or an error naming the condition the scene breaks.
     pub fn from_scene(scene: &Scene) -> Result<EdgeTarget> {
         let refuse = |field: &str, value: &str, expected: &str| Err(Error::invalid(field, value, expected));
-        if scene.camera.motion.is_some() {
-            return refuse(
-                "camera.motion",
-                "a moving camera",
-                "a still camera (a measurement target)",
-            );
-        }
-        let [object] = scene.objects.as_slice() else {
-            return refuse(
-                "objects",
-                &format!("{} objects", scene.objects.len()),
-                "exactly one object: the triangle whose first edge is measured",
-            );
-        };
-        let Shape::Triangle { vertices } = &object.shape else {
-            return refuse(
-                "objects[0].shape",
-                "not a triangle",
-                "a triangle (its first edge is the slanted edge)",
-            );
-        };
+        let (object, vertices) = the_triangle(scene)?;
         let m = &object.material;
-        if m.diffuse != 0.0
-            || m.specular != 0.0
-            || m.reflection != 0.0
-            || m.transmission != 0.0
-            || m.texture.is_some()
-            || m.checker.is_some()
-        {
-            return refuse(
-                "objects[0].material",
-                "a lit, reflecting, refracting or textured surface",
-                "an ambient-only plain surface (radiance = ambient × colour)",
-            );
-        }
         let c = &scene.camera;
         let forward = normalise(sub(c.look_at, c.position));
         let right = normalise(cross(forward, c.up));
@@ -175,6 +142,48 @@ impl EdgeTarget {
     pub fn normal_angle(&self) -> f64 {
         self.normal[1].atan2(self.normal[0]).to_degrees()
     }
+}
+
+/// The scene's one object, a plain ambient-lit triangle, and its vertices; refused (naming the
+/// condition) when the camera moves or the scene holds anything else.
+fn the_triangle(scene: &Scene) -> Result<(&Object, &[V3; 3])> {
+    let refuse = |field: &str, value: &str, expected: &str| Err(Error::invalid(field, value, expected));
+    if scene.camera.motion.is_some() {
+        return refuse(
+            "camera.motion",
+            "a moving camera",
+            "a still camera (a measurement target)",
+        );
+    }
+    let [object] = scene.objects.as_slice() else {
+        return refuse(
+            "objects",
+            &format!("{} objects", scene.objects.len()),
+            "exactly one object: the triangle whose first edge is measured",
+        );
+    };
+    let Shape::Triangle { vertices } = &object.shape else {
+        return refuse(
+            "objects[0].shape",
+            "not a triangle",
+            "a triangle (its first edge is the slanted edge)",
+        );
+    };
+    let m = &object.material;
+    if m.diffuse != 0.0
+        || m.specular != 0.0
+        || m.reflection != 0.0
+        || m.transmission != 0.0
+        || m.texture.is_some()
+        || m.checker.is_some()
+    {
+        return refuse(
+            "objects[0].material",
+            "a lit, reflecting, refracting or textured surface",
+            "an ambient-only plain surface (radiance = ambient × colour)",
+        );
+    }
+    Ok((object, vertices))
 }
 
 /// A world translation's image path in the spec language: `to_image` maps a world displacement

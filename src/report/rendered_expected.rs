@@ -9,7 +9,7 @@
 //! instantaneous picture is the same sum at `g = 0`; the paper's method's is the instantaneous
 //! picture convolved with the model's pixel-cell integrals.
 
-use super::target::EdgeTarget;
+use super::rendered_target::EdgeTarget;
 use crate::error::Result;
 use crate::psf::{Options, Shutter};
 use crate::transfer::{grid::exact_weights, Transfer};
@@ -61,7 +61,7 @@ fn monotone_pieces(g: &[f64]) -> Vec<(usize, usize)> {
 
 /// When a point sample at distance `u` is lit: `g` between samples is the chord (its departure
 /// from the path is at most `max|g''|·Δt²/8`, below 10⁻⁷ px for every built-in target at
-/// [`super::target::TIME_STEPS`]).
+/// [`super::rendered_target::TIME_STEPS`]).
 struct Exposure<'a> {
     g: Vec<f64>,
     times: &'a [f64],

@@ -7,13 +7,8 @@
 //! the reference's sampling noise (`N` time samples, `s²` points per pixel) and the convolution's
 //! tolerance.
 
-pub mod expected;
-mod page;
-pub mod target;
-
-pub use expected::Expected;
-pub use page::{chart, report, write_reports};
-pub use target::EdgeTarget;
+pub use super::rendered_expected::Expected;
+pub use super::rendered_target::EdgeTarget;
 
 use crate::error::Result;
 use crate::numeric::dirichlet;
@@ -320,7 +315,7 @@ pub fn evaluate(
         })
         .collect();
     let largest = |x: &Array2<f64>, y: &Array2<f64>| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let mtf50_truth = crate::report::rendered::page::crossing(&continuous, 0.5);
+    let mtf50_truth = crossing(&continuous, 0.5);
     Ok(Row {
         name: label.0.to_string(),
         what: label.1.to_string(),
@@ -382,20 +377,13 @@ pub fn run_all(time_samples: u32) -> Result<Vec<Row>> {
     Ok(rows)
 }
 
-/// Runs every target, prints the table, writes `rendered-mtf.md` and its charts into `out`;
-/// returns whether every row passed.
-pub fn regenerate(out: &Path) -> Result<bool> {
-    regenerate_with(out, TIME_SAMPLES)
-}
-
-/// [`regenerate`] with `time_samples` reference samples per point sample.
-pub fn regenerate_with(out: &Path, time_samples: u32) -> Result<bool> {
-    if time_samples == 0 {
-        return Err(crate::Error::invalid("time-samples", 0, "at least 1"));
-    }
-    let rows = run_all(time_samples)?;
-    crate::out!("{}", report(&rows));
-    write_reports(out, &rows)?;
-    crate::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
-    Ok(rows.iter().all(|r| r.reference_passes() && r.paper_passes()))
+/// The lowest frequency in `(0, 2]` (steps of 1/4096 cycles per pixel) at which `f` falls to
+/// `level` (linear interpolation), if it does.
+pub fn crossing(f: &dyn Fn(f64) -> f64, level: f64) -> Option<f64> {
+    let step = 1.0 / 4096.0;
+    (0..8192).find_map(|k| {
+        let (a, b) = (k as f64 * step, (k + 1) as f64 * step);
+        let (fa, fb) = (f(a), f(b));
+        (fa >= level && fb < level).then(|| a + (fa - level) / (fa - fb) * step)
+    })
 }
