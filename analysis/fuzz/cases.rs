@@ -33,15 +33,15 @@ impl Rng {
     }
 
     /// Uniform in `0..n` (n > 0).
-    fn below(&mut self, n: usize) -> usize {
+    pub fn below(&mut self, n: usize) -> usize {
         (self.next() % n as u64) as usize
     }
 
-    fn chance(&mut self, p: f64) -> bool {
+    pub fn chance(&mut self, p: f64) -> bool {
         self.unit() < p
     }
 
-    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
         &items[self.below(items.len())]
     }
 
@@ -163,7 +163,7 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
         Family::Scene => scene_case(&mut r),
         Family::Blur => blur_case(&mut r, assets),
         Family::Corrupt => corrupt_case(&mut r, assets),
-        Family::Soup => soup_case(&mut r, assets),
+        Family::Soup => crate::soup::soup_case(&mut r, assets),
     };
     Case { family, args, files }
 }
@@ -180,7 +180,7 @@ pub struct Assets {
     pub large: Vec<u8>,
 }
 
-fn motion(r: &mut Rng) -> String {
+pub fn motion(r: &mut Rng) -> String {
     let w = |r: &mut Rng| r.wild_text();
     match r.below(9) {
         0 => "still".into(),
@@ -275,7 +275,8 @@ fn raster_options(r: &mut Rng, args: &mut Vec<String>) {
     }
 }
 
-type Built = (Vec<String>, Vec<(String, Vec<u8>)>);
+/// A case's arguments and the files it needs in its folder.
+pub type Built = (Vec<String>, Vec<(String, Vec<u8>)>);
 
 fn psf_case(r: &mut Rng) -> Built {
     let mut args = vec!["psf".to_string()];
@@ -514,139 +515,4 @@ fn corrupt_case(r: &mut Rng, assets: &Assets) -> Built {
             )
         }
     }
-}
-
-/// Values that break parsers and validators.
-const AWKWARD: &[&str] = &[
-    "-1",
-    "0",
-    "1",
-    "2",
-    "3",
-    "0.5",
-    "1e300",
-    "1e-300",
-    "nan",
-    "inf",
-    "-inf",
-    "4294967296",
-    "99999999999999999999",
-    "",
-    "x",
-    "1,2",
-    "0.5,0.5",
-    "-0.5,2",
-    "uniform:length=3",
-    "fig7",
-    "in.png",
-    "o.exr",
-    "o.png",
-    "o.csv",
-    "d/",
-    "/dev/null",
-    ",",
-    "8GiB",
-    "1KiB",
-    "ünïcode",
-];
-
-fn soup_case(r: &mut Rng, assets: &Assets) -> Built {
-    const VERBS: &[(&str, &[&str])] = &[
-        (
-            "psf",
-            &[
-                "--out",
-                "--origin",
-                "--supersample",
-                "--max-extent",
-                "--reference",
-                "--zoom",
-            ],
-        ),
-        (
-            "mtf",
-            &[
-                "--out",
-                "--svg",
-                "--csv",
-                "--angle",
-                "--points",
-                "--supersample",
-                "--origin",
-            ],
-        ),
-        (
-            "render",
-            &[
-                "--out",
-                "--reference",
-                "--seed",
-                "--samples",
-                "--layers",
-                "--max-resolution",
-                "--max-variance",
-                "--focal-plane",
-            ],
-        ),
-        (
-            "blur",
-            &[
-                "--motion",
-                "--shutter",
-                "--out",
-                "--engine",
-                "--tolerance",
-                "--boundary",
-                "--layer",
-                "--spectra",
-                "--explain",
-                "--origin",
-            ],
-        ),
-        (
-            "sfr",
-            &["--roi", "--channel", "--layer", "--fit", "--csv", "--out", "--model"],
-        ),
-        ("paths", &["--steps"]),
-        ("chart", &["--out", "--size", "--bits"]),
-        ("scenes", &["--write"]),
-        ("specs", &[]),
-    ];
-    let (verb, flags) = *r.pick(VERBS);
-    let mut args = vec![verb.to_string()];
-    let positional = match verb {
-        "psf" | "mtf" => Some(motion(r)),
-        "render" | "paths" => Some(r.pick(&["disc", "fig7", "crossing", "nope", "in.png", ""]).to_string()),
-        "blur" | "sfr" | "check" => Some(r.pick(&["in.png", "in.exr", "missing.png", "."]).to_string()),
-        _ => None,
-    };
-    args.extend(positional);
-    for _ in 0..if flags.is_empty() { 0 } else { r.below(5) } {
-        args.push(r.pick(flags).to_string());
-        if r.chance(0.85) {
-            args.push(r.pick(AWKWARD).to_string());
-        }
-    }
-    if r.chance(0.1) {
-        args.insert(0, r.pick(&["--max-memory", "--max-memory"]).to_string());
-        args.insert(1, r.pick(AWKWARD).to_string());
-    }
-    // Keep what a valid soup can start within a test's time: reference renders of built-in
-    // scenes at full size take minutes by design, which is not what this family looks for.
-    if verb == "render" {
-        for (i, a) in args.clone().iter().enumerate() {
-            if a == "--reference"
-                && args
-                    .get(i + 1)
-                    .is_some_and(|v| v.parse::<f64>().is_ok_and(|n| n > 3.0 && n < 1e6))
-            {
-                args[i + 1] = "2".into();
-            }
-        }
-    }
-    let files = vec![
-        ("in.png".into(), assets.png8.clone()),
-        ("in.exr".into(), assets.exr.clone()),
-    ];
-    (args, files)
 }

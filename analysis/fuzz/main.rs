@@ -16,6 +16,7 @@ mod cases;
 mod check;
 mod leaves;
 mod report;
+mod soup;
 
 use cases::{Assets, Family};
 use clap::Parser;
