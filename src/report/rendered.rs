@@ -27,6 +27,7 @@ pub const TARGETS: &[(&str, &str)] = &[
     ("edge-accel", "acceleration from rest, box shutter"),
     ("edge-harmonic", "vibration over two whole periods, box shutter"),
     ("edge-trapezoid", "uniform motion, trapezoidal shutter"),
+    ("edge-table", "uniform motion, tabulated shutter"),
     (
         "edge-multi",
         "uniform motion, three openings (figure 7d's multiple exposure)",

@@ -93,6 +93,21 @@ pub fn cases() -> Vec<Case> {
             0.0,
         ),
         c(
+            "trapezoid-asym",
+            "asymmetric trapezoidal shutter, opening 0.1T, closing 0.4T, 20 px",
+            &["uniform:length=20", "trapezoid:open=0.1,close=0.4"],
+            0.0,
+        ),
+        c(
+            "table",
+            "tabulated shutter (ramp, hold, half-closed tail), 16 px",
+            &[
+                "uniform:length=16",
+                "table:points=[[0,0],[0.2,1],[0.6,1],[0.8,0.5],[1,0.5]]",
+            ],
+            0.0,
+        ),
+        c(
             "focal-plane",
             "focal-plane shutter triangle, d = 0.25 cycles/px",
             &["focal-plane:cutoff=0.25,half-width=1024"],

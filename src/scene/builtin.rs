@@ -57,6 +57,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../scenes/edge-trapezoid.toml"),
     ),
     (
+        "edge-table",
+        "measurement target: a slanted edge in uniform motion, tabulated shutter",
+        include_str!("../../scenes/edge-table.toml"),
+    ),
+    (
         "edge-multi",
         "measurement target: a slanted edge in uniform motion, multiple exposure",
         include_str!("../../scenes/edge-multi.toml"),

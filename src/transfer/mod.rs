@@ -43,6 +43,17 @@ pub enum Transfer {
         /// `τ`.
         open: f64,
     },
+    /// Uniform motion at velocity `v` under a piecewise-linear transmittance (a tabulated shutter,
+    /// or an asymmetric trapezoid): `(1/E) Σ ∫ s(t) e^{−j2πξt} dt`, `ξ = u vₓ + v v_y`, each piece
+    /// in closed form about its middle, `t` from displacement zero.
+    Shuttered {
+        /// Velocity, px per time unit.
+        v: [f64; 2],
+        /// Pieces `[t0, t1, s(t0), s(t1)]`, times from displacement zero.
+        pieces: Vec<[f64; 4]>,
+        /// `E = ∫ s`.
+        total: f64,
+    },
     /// Uniform acceleration from rest over displacement `l` (px): `(C(z) − jS(z))/z`, `z = 2√ξ`,
     /// `ξ = u lₓ + v l_y` (conjugate for `ξ < 0`).
     AccelFromRest {
@@ -73,6 +84,29 @@ pub enum Transfer {
     },
     /// Cascade: the product of the factors.
     Product(Vec<Transfer>),
+}
+
+/// `∫_{t0}^{t1} s(t) e^{−jωt} dt` for `s` linear from `s0` to `s1`: about the middle `c` with
+/// half-width `h`, `e^{−jωc} [s_c 2h sinc(ωh/π) − 2j m h³ ω J(ωh)]` with `s_c` the middle value,
+/// `m` the slope and `J(x) = (sin x − x cos x)/x³` (its series below 10⁻², where the closed form
+/// cancels).
+fn linear_piece(w: f64, p: &[f64; 4]) -> Complex64 {
+    let [t0, t1, s0, s1] = *p;
+    let (c, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+    if h <= 0.0 {
+        return Complex64::new(0.0, 0.0);
+    }
+    let (mid, slope) = (0.5 * (s0 + s1), (s1 - s0) / (2.0 * h));
+    let x = w * h;
+    let j = if x.abs() < 1e-2 {
+        let x2 = x * x;
+        1.0 / 3.0 - x2 / 30.0 + x2 * x2 / 840.0
+    } else {
+        (x.sin() - x * x.cos()) / (x * x * x)
+    };
+    let even = mid * 2.0 * h * sinc(x / PI);
+    let odd = -2.0 * slope * h * h * h * w * j;
+    expj(-w * c) * Complex64::new(even, odd)
 }
 
 fn dot(a: [f64; 2], u: f64, v: f64) -> f64 {
@@ -168,6 +202,13 @@ impl Transfer {
                 let x = dot(*vel, u, v);
                 Complex64::new(sinc(x * open) * dirichlet(*count, x * period), 0.0)
             }
+            Transfer::Shuttered { v: vel, pieces, total } => {
+                let w = 2.0 * PI * dot(*vel, u, v);
+                pieces
+                    .iter()
+                    .fold(Complex64::new(0.0, 0.0), |acc, p| acc + linear_piece(w, p))
+                    / *total
+            }
             Transfer::AccelFromRest { l } => {
                 let x = dot(*l, u, v);
                 let h = fresnel_transfer(2.0 * x.abs().sqrt());
@@ -239,6 +280,27 @@ impl Transfer {
                     from: 0.0,
                 }]
             }),
+            // By parts: |∫ s e^{−jωt}| ≤ (s at the ends + ∫|s'|)/|ω|.
+            Transfer::Shuttered { v, pieces, total } => line(*v, |s| {
+                let ends = pieces.first().map_or(0.0, |p| p[2]) + pieces.last().map_or(0.0, |p| p[3]);
+                // Between adjacent pieces the jump is the step; across a closed gap, down to 0 and up.
+                let jumps: f64 = pieces
+                    .windows(2)
+                    .map(|w| {
+                        if w[1][0] > w[0][1] {
+                            w[0][3] + w[1][2]
+                        } else {
+                            (w[1][2] - w[0][3]).abs()
+                        }
+                    })
+                    .sum();
+                let slopes: f64 = pieces.iter().map(|p| (p[3] - p[2]).abs()).sum();
+                vec![Factor::Power {
+                    c: (ends + jumps + slopes) / (total * 2.0 * PI * s),
+                    alpha: 1.0,
+                    from: 0.0,
+                }]
+            }),
             Transfer::AccelFromRest { .. } | Transfer::Harmonic { .. } => None,
             Transfer::Disc { radius } => {
                 // |jinc(2πRρ)| ≤ g(ρ) with g non-increasing; ρ ≥ |u|, |v| ⇒ ≤ √(g(|u|) g(|v|)).
@@ -298,7 +360,36 @@ impl Transfer {
             },
         };
         let scale = |v: [f64; 2], s: f64| [v[0] * s, v[1] * s];
-        let mut factors = vec![];
+        // Any piecewise-linear transmittance on uniform motion, piece by piece.
+        let shuttered = |v: [f64; 2]| Transfer::Shuttered {
+            v,
+            pieces: shutter
+                .pieces()
+                .iter()
+                .map(|p| [p.t0 - reference, p.t1 - reference, p.value(p.t0), p.value(p.t1)])
+                .collect(),
+            total: shutter.total(),
+        };
+        // The motion's factor (dropped when it is a delta beside optics), the disc, the focal plane.
+        let with_optics = |motion: Transfer| -> Transfer {
+            let optics = model.disc.is_some() || model.focal_plane.is_some();
+            let mut factors = if motion == Transfer::Delta && optics {
+                vec![]
+            } else {
+                vec![motion]
+            };
+            if let Some(d) = &model.disc {
+                factors.push(Transfer::Disc { radius: d.radius });
+            }
+            if let Some(f) = &model.focal_plane {
+                factors.push(Transfer::FocalPlane { cutoff: f.cutoff });
+            }
+            if factors.len() == 1 {
+                factors.pop().expect("one factor")
+            } else {
+                Transfer::Product(factors)
+            }
+        };
         let motion = match (&path, &shutter_spec) {
             _ if model.motion.is_none() => Transfer::Delta,
             (Path::Polynomial { v0, a }, _) if *a == [0.0; 2] => {
@@ -315,7 +406,7 @@ impl Transfer {
                             _ => return None,
                         };
                         if o != c {
-                            return None;
+                            return Some(with_optics(shuttered(v)));
                         }
                         let len = t1 - t0;
                         Transfer::Shift {
@@ -336,6 +427,7 @@ impl Transfer {
                             inner: Box::new(Transfer::Multi { v, count, period, open }),
                         }
                     }
+                    ShutterSpec::Table { .. } => shuttered(v),
                     _ => return None,
                 }
             }
@@ -362,19 +454,6 @@ impl Transfer {
         if shutter.has_blades() && model.disc.is_some() {
             return None;
         }
-        if motion != Transfer::Delta || (model.disc.is_none() && model.focal_plane.is_none()) {
-            factors.push(motion);
-        }
-        if let Some(d) = &model.disc {
-            factors.push(Transfer::Disc { radius: d.radius });
-        }
-        if let Some(f) = &model.focal_plane {
-            factors.push(Transfer::FocalPlane { cutoff: f.cutoff });
-        }
-        Some(if factors.len() == 1 {
-            factors.pop().unwrap()
-        } else {
-            Transfer::Product(factors)
-        })
+        Some(with_optics(motion))
     }
 }
