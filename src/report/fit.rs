@@ -6,7 +6,7 @@
 //! residual says how well a kernel has that family's density along its path; `blurlab check`
 //! uses it to say what a kernel is when it is not the model it was held against (THEORY §3.3).
 //!
-//! The minimiser (Nelder–Mead) and the 4 × 4 inverse are written here: no maintained pure-Rust
+//! The minimisers (Nelder–Mead, then Levenberg–Marquardt) and the 4 × 4 inverse are written here: no maintained pure-Rust
 //! crate on the design card does either without bringing a linear-algebra stack.
 
 use crate::error::{Error, Result};
@@ -127,8 +127,11 @@ impl Fit {
     }
 }
 
+/// Largest kernel side `fit` takes, cells.
+pub const MAX_FIT_SIDE: usize = 128;
+
 /// Most frequencies a fit compares (a subgrid of the kernel's DFT, half-plane).
-const FIT_POINTS: usize = 2048;
+const FIT_POINTS: usize = 512;
 
 /// Fits every family to `kernel` (rows are y, positive sum); best first.
 pub fn fit(kernel: &Array2<f64>) -> Result<Vec<Fit>> {
@@ -141,6 +144,15 @@ pub fn fit(kernel: &Array2<f64>) -> Result<Vec<Fit>> {
         ));
     }
     let (h, w) = kernel.dim();
+    // Each cost evaluation takes a DTFT of the model over up to FIT_POINTS frequencies, and a
+    // fit takes thousands: kernels past MAX_FIT_SIDE would take minutes.
+    if w.max(h) > MAX_FIT_SIDE {
+        return Err(Error::invalid(
+            "psf",
+            format!("{w}×{h} cells"),
+            format!("a kernel of at most {MAX_FIT_SIDE} cells a side to fit (or a --model to check it against)"),
+        ));
+    }
     crate::budget::check("psf", format!("{w}×{h} cells"), (w * h) as f64 * 16.0 * 2.0)?;
     // The unpadded DFT: its coefficients are the DTFT at k/w exactly (the kernel fits in its
     // own grid) and, for white noise in the cells, independent up to the conjugate symmetry —
@@ -247,16 +259,24 @@ fn choose_sense(f: Fit, kernel: &Array2<f64>, sum: f64) -> Fit {
     }
 }
 
-/// The smallest sum of squared differences between `kernel` and `psf` laid over it at any
-/// whole-pixel offset (cells outside either count as zero).
+/// The smallest sum of squared differences between `kernel` and `psf` laid over it at a
+/// whole-pixel offset within 2 px of the one that aligns their centroids (cells outside either
+/// count as zero).
 fn overlay_gap(kernel: &Array2<f64>, psf: &Array2<f64>) -> f64 {
+    let centroid = |a: &Array2<f64>| {
+        let total: f64 = a.iter().sum();
+        a.indexed_iter().fold([0.0, 0.0], |c, ((y, x), v)| {
+            [c[0] + x as f64 * v / total, c[1] + y as f64 * v / total]
+        })
+    };
+    let (ck, cp) = (centroid(kernel), centroid(psf));
+    let base = [(ck[0] - cp[0]).round() as i64, (ck[1] - cp[1]).round() as i64];
     let (kh, kw) = kernel.dim();
-    let (ph, pw) = psf.dim();
-    let total = |a: &Array2<f64>| a.iter().map(|v| v * v).sum::<f64>();
-    let (k2, p2) = (total(kernel), total(psf));
+    let squares = |a: &Array2<f64>| a.iter().map(|v| v * v).sum::<f64>();
+    let (k2, p2) = (squares(kernel), squares(psf));
     let mut best = f64::INFINITY;
-    for dy in -(ph as i64)..kh as i64 {
-        for dx in -(pw as i64)..kw as i64 {
+    for dy in base[1] - 2..=base[1] + 2 {
+        for dx in base[0] - 2..=base[0] + 2 {
             // ‖k − p‖² = ‖k‖² + ‖p‖² − 2⟨k, p⟩ over the overlap.
             let mut cross = 0.0;
             for ((y, x), v) in psf.indexed_iter() {
@@ -323,35 +343,16 @@ fn cost(family: Family, p: &[f64; 4], grid: &[(usize, usize, f64)], n: (usize, u
 fn fit_family(family: Family, grid: &[(usize, usize, f64)], n: (usize, usize), start: [f64; 4]) -> Result<Fit> {
     let f = |p: &[f64; 4]| cost(family, p, grid, n);
     let steps = [0.2 * start[0].max(1.0), 5.0, 0.25, 0.25];
-    // A restart from the first minimum re-opens a simplex that collapsed early.
-    let first = nelder_mead(&f, start, steps, 600);
-    let best = nelder_mead(&f, first, steps.map(|s| 0.1 * s), 600);
+    // Nelder–Mead gets near the minimum from a rough start; Levenberg–Marquardt finishes it in
+    // a few Gauss–Newton steps (each a Jacobian of 8 evaluations against hundreds of simplex
+    // moves).
+    let near = nelder_mead(&f, start, steps, 200);
+    let (best, jtj) = levenberg_marquardt(family, grid, n, near);
     let r = residuals(family, &best, grid, n).unwrap_or_default();
     let m = r.len();
     // Four parameters and the profiled gain.
     let dof = m.saturating_sub(5).max(1);
     let rss: f64 = r.iter().map(|x| x * x).sum();
-    // Jacobian by central differences; covariance s² (JᵀJ)⁻¹.
-    let deltas = [1e-4 * best[0].max(1.0), 1e-3, 1e-4, 1e-4];
-    let mut jac = vec![[0.0; 4]; m];
-    for k in 0..4 {
-        let (mut hi, mut lo) = (best, best);
-        hi[k] += deltas[k];
-        lo[k] -= deltas[k];
-        if let (Some(a), Some(b)) = (residuals(family, &hi, grid, n), residuals(family, &lo, grid, n)) {
-            for i in 0..m {
-                jac[i][k] = (a[i] - b[i]) / (2.0 * deltas[k]);
-            }
-        }
-    }
-    let mut jtj = [[0.0; 4]; 4];
-    for row in &jac {
-        for a in 0..4 {
-            for b in 0..4 {
-                jtj[a][b] += row[a] * row[b];
-            }
-        }
-    }
     let t = StudentsT::new(0.0, 1.0, dof as f64).map_or(f64::NAN, |d| d.inverse_cdf(0.975));
     let s2 = rss / dof as f64;
     let half = |k: usize| match invert(jtj) {
@@ -373,6 +374,82 @@ fn fit_family(family: Family, grid: &[(usize, usize, f64)], n: (usize, usize), s
         rms: (rss / m.max(1) as f64).sqrt(),
         points: m,
     })
+}
+
+/// The residuals' Jacobian at `p` by central differences, and `JᵀJ`, `Jᵀr` with `r` at `p`.
+fn normal_equations(
+    family: Family,
+    grid: &[(usize, usize, f64)],
+    n: (usize, usize),
+    p: &[f64; 4],
+) -> Option<([[f64; 4]; 4], [f64; 4])> {
+    let r = residuals(family, p, grid, n)?;
+    let deltas = [1e-4 * p[0].max(1.0), 1e-3, 1e-4, 1e-4];
+    let mut jac = vec![[0.0; 4]; r.len()];
+    for k in 0..4 {
+        let (mut hi, mut lo) = (*p, *p);
+        hi[k] += deltas[k];
+        lo[k] -= deltas[k];
+        let (a, b) = (residuals(family, &hi, grid, n)?, residuals(family, &lo, grid, n)?);
+        for (row, (x, y)) in jac.iter_mut().zip(a.iter().zip(&b)) {
+            row[k] = (x - y) / (2.0 * deltas[k]);
+        }
+    }
+    let (mut jtj, mut jtr) = ([[0.0; 4]; 4], [0.0; 4]);
+    for (row, ri) in jac.iter().zip(&r) {
+        for a in 0..4 {
+            jtr[a] += row[a] * ri;
+            for b in 0..4 {
+                jtj[a][b] += row[a] * row[b];
+            }
+        }
+    }
+    Some((jtj, jtr))
+}
+
+/// Levenberg–Marquardt from `start` (at most 40 steps, until the cost stops falling by more
+/// than 1e-12 relative); returns the minimum and `JᵀJ` there (zero if it cannot be formed).
+fn levenberg_marquardt(
+    family: Family,
+    grid: &[(usize, usize, f64)],
+    n: (usize, usize),
+    start: [f64; 4],
+) -> ([f64; 4], [[f64; 4]; 4]) {
+    let f = |p: &[f64; 4]| cost(family, p, grid, n);
+    let (mut p, mut c, mut lambda) = (start, f(&start), 1e-3);
+    for _ in 0..40 {
+        let Some((jtj, jtr)) = normal_equations(family, grid, n, &p) else {
+            break;
+        };
+        let mut improved = false;
+        for _ in 0..8 {
+            let mut a = jtj;
+            for (k, row) in a.iter_mut().enumerate() {
+                row[k] += lambda * jtj[k][k].max(1e-300);
+            }
+            let Some(inv) = invert(a) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut q = p;
+            for k in 0..4 {
+                q[k] -= (0..4).map(|b| inv[k][b] * jtr[b]).sum::<f64>();
+            }
+            let cq = f(&q);
+            if cq < c {
+                let done = c - cq <= 1e-12 * c;
+                (p, c, lambda) = (q, cq, lambda / 3.0);
+                improved = !done;
+                break;
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let jtj = normal_equations(family, grid, n, &p).map_or([[0.0; 4]; 4], |e| e.0);
+    (p, jtj)
 }
 
 /// Minimises `f` by Nelder–Mead (reflection 1, expansion 2, contraction ½, shrink ½) from

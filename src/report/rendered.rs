@@ -169,6 +169,9 @@ fn sfr_of(picture: &Array2<f64>) -> Result<Sfr> {
 /// The larger of `|e|` at the two frequencies of `errors` around `f` (its value at the ends):
 /// the estimator's error on the closed-form picture, carried to a neighbouring frequency.
 fn around(errors: &[(f64, f64)], f: f64) -> f64 {
+    if errors.is_empty() {
+        return f64::INFINITY;
+    }
     let k = errors.partition_point(|e| e.0 < f);
     let lo = errors.get(k.saturating_sub(1)).map_or(0.0, |e| e.1);
     let hi = errors.get(k.min(errors.len() - 1)).map_or(0.0, |e| e.1);

@@ -427,7 +427,7 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         [fits[0].phase[0].value, fits[0].phase[1].value],
     )?
     .passed();
-    blurlab::outln!("{}", diagnosis(&model, &fits, best_passes && given.is_some()));
+    blurlab::outln!("{}", diagnosis(given.as_ref(), &fits, best_passes && given.is_some()));
     Ok(ExitCode::from(1))
 }
 
@@ -479,9 +479,17 @@ fn print_fits(fits: &[report::fit::Fit]) {
 }
 
 /// What a kernel that is not `model` is instead, from the families' fits (`best_passes`: the
-/// kernel is the best fit within the bound).
-fn diagnosis(model: &Model, fits: &[report::fit::Fit], best_passes: bool) -> String {
+/// kernel is the best fit within the bound; `model` is `None` when none was given and the check
+/// was against the best fit).
+fn diagnosis(model: Option<&Model>, fits: &[report::fit::Fit], best_passes: bool) -> String {
     let best = &fits[0];
+    let Some(model) = model else {
+        return format!(
+            "diagnosis: the kernel is none of the motion families (uniform, accel, harmonic under a box shutter); the closest, `{}`, leaves an RMS gap of {:.2e}",
+            best.describe(),
+            best.rms
+        );
+    };
     let family = report::fit::Family::of(model);
     if best_passes {
         return match family {
