@@ -211,3 +211,29 @@ fn the_fits_intervals_cover_the_truth_under_noise() {
     }
     assert!(covered >= 15, "{covered} of 20 intervals cover the truth");
 }
+
+/// A kernel too large to fit in reasonable time is refused before the fit starts, naming its
+/// size and what to do instead (status 2, as bad input); with a model it is checked as before.
+#[test]
+fn a_kernel_too_large_to_fit_is_refused_naming_its_size() {
+    let dir = common::temp_dir("fit-large");
+    let o = common::blurlab_command()
+        .args(["psf", "uniform:length=200", "--out", "k.npy"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let o = common::blurlab_command()
+        .args(["check", "k.npy"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("201×1 cells") && err.contains("at most 128 cells a side"),
+        "{err}"
+    );
+    let (code, out) = check(&dir, &["k.npy", "--model", "uniform:length=200"]);
+    assert_eq!(code, 0, "{out}");
+}
