@@ -8,6 +8,7 @@
 mod common;
 
 use blurlab::report::fit::{fit, Family};
+use common::Rng;
 use ndarray::Array2;
 
 /// A line kernel as `fspecial('motion', len, theta)` describes it: a segment of `len` pixels
@@ -28,24 +29,6 @@ fn fspecial_motion(len: f64, theta: f64) -> Array2<f64> {
     let sum: f64 = k.iter().sum();
     k.mapv_inplace(|v| v / sum);
     k
-}
-
-/// SplitMix64: the tests' own seeded uniform numbers in [0, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.next().max(1e-300), self.next());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
 }
 
 /// A kernel as Boracchi & Foi's generator makes one: a trajectory of `steps` positions whose

@@ -67,6 +67,19 @@ fn reflection_and_refraction_obey_snell() {
     assert!(refract(steep, n, 1.5, 1.0).is_none());
     let shallow = normalise([40f64.to_radians().tan(), -1.0, 0.0]);
     assert!(refract(shallow, n, 1.5, 1.0).is_some());
+    // Extreme indices (the fuzzer's 1.05e31): at normal incidence the ray goes straight on,
+    // never the NaN of a cancelled zero vector; off normal by 1e-17, leaving such a medium is
+    // total internal reflection (η² sin²θ = 10⁶² · 10⁻³⁴ ≫ 1), which 1 − cos²θ rounds away.
+    let ior = 1.0512004479680039e31;
+    let down = [0.0, -1.0, 0.0];
+    for (n1, n2) in [(ior, 1.0), (1.0, ior)] {
+        let t = refract(down, n, n1, n2).unwrap();
+        assert_eq!(t, down, "{n1} → {n2}");
+    }
+    assert!(refract(normalise([1e-17, -1.0, 0.0]), n, ior, 1.0).is_none());
+    // Into a huge index, any ray bends onto the normal.
+    let t = refract(d, n, 1.0, ior).unwrap();
+    assert!(t.iter().all(|x| x.is_finite()) && (t[1] + 1.0).abs() < 1e-15, "{t:?}");
 }
 
 const LIT_PLANE: &str = r#"

@@ -114,8 +114,14 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
     let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
     o.message = stderr.lines().last().unwrap_or("").chars().take(300).collect();
     o.panicked = o.status == Some(101) || stderr.contains("panicked");
+    // `check` and `validate` end with status 1 for a verdict ("not the model", a failing row):
+    // their output then is a completed run's, judged as status 0 is.
+    let verdict = o.status == Some(1)
+        && !stderr.lines().any(|l| l.starts_with("error: "))
+        && args.iter().any(|a| a == "check" || a == "validate");
     match o.status {
         Some(0) => o.non_finite = non_finite_in(dir, inputs).or_else(|| non_finite_stdout(&stdout, args)),
+        Some(1) if verdict => o.non_finite = non_finite_in(dir, inputs).or_else(|| non_finite_stdout(&stdout, args)),
         Some(1) | Some(2) => {
             // One `error: …` line (clap adds its usage lines after it; progress lines may
             // come before).

@@ -241,6 +241,30 @@ impl Engine for Fft {
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+        // What is held while a band is transformed: every band's window (the problem's), the
+        // outputs made so far (all of them, at the end), and per transform cell the kernel's
+        // spectrum, the band's row and column spectra with the transforms' scratch, and the full
+        // f64 result: 6 T + 8 bytes, measured (11 bands of 3072×288 in f64 peaked at 137.8 MiB
+        // against 141 MiB predicted with the caller's layers and the program's baseline).
+        let (ph, pw) = p.padded.first().map_or((0, 0), |a| a.dim());
+        let cells = (fft_size(ph) * fft_size(pw)) as f64;
+        let t = match self.precision {
+            Precision::F64 => 8.0,
+            Precision::F32 => 4.0,
+        };
+        let windows = (p.padded.len() * ph * pw) as f64 * 8.0;
+        let outputs = (p.padded.len() * p.out.w * p.out.h) as f64 * 8.0;
+        crate::budget::check(
+            "engine",
+            format!(
+                "{} ({} bands of {}×{} transforms)",
+                self.name(),
+                p.padded.len(),
+                fft_size(pw),
+                fft_size(ph)
+            ),
+            windows + cells * (6.0 * t + 8.0) + outputs,
+        )?;
         Ok(match self.precision {
             Precision::F64 => run_typed::<f64>(p),
             Precision::F32 => run_typed::<f32>(p),

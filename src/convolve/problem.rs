@@ -124,6 +124,12 @@ impl Problem {
             Rect { x0: 0, y0: 0, w, h }
         };
         let (pw, ph) = (out.w + kw - 1, out.h + kh - 1);
+        // Every band's window is held at once: checked before any is made.
+        crate::budget::check(
+            "kernel",
+            format!("{kw}×{kh} cells over {} bands of {w}×{h}", bands.len()),
+            (bands.len() * pw * ph) as f64 * 8.0,
+        )?;
         // pad(py, px) = src(out.y0 + py − (kh − 1 − ay), out.x0 + px − (kw − 1 − ax)).
         let (oy, ox) = (
             out.y0 as i64 - (kh as i64 - 1 - ay),

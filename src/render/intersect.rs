@@ -130,14 +130,19 @@ pub fn reflect(d: V3, n: V3) -> V3 {
 }
 
 /// Refracted direction (Snell) of unit `d` through unit normal `n` facing against `d`, from
-/// index `n1` into `n2`; `None` on total internal reflection.
+/// index `n1` into `n2`; `None` on total internal reflection. Written as `η·t_d − cos θₜ·n` with
+/// `t_d = d + cos θᵢ·n`, the tangential part of `d`, computed directly: the textbook
+/// `η d + (η cos θᵢ − cos θₜ) n` cancels catastrophically for a large `η` (at normal incidence
+/// leaving an index of 10³¹ it gives the zero vector, and NaN after normalising), and
+/// `η²(1 − cos²θᵢ)` loses the tangential part that decides total internal reflection.
 pub fn refract(d: V3, n: V3, n1: f64, n2: f64) -> Option<V3> {
     let eta = n1 / n2;
     let cos_i = -dot(d, n);
-    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
-    if sin2_t > 1.0 {
+    let tangent = add(d, scale(n, cos_i));
+    let sin2_t = eta * eta * dot(tangent, tangent);
+    if sin2_t > 1.0 || sin2_t.is_nan() {
         return None;
     }
     let cos_t = (1.0 - sin2_t).sqrt();
-    Some(normalise(add(scale(d, eta), scale(n, eta * cos_i - cos_t))))
+    Some(normalise(sub(scale(tangent, eta), scale(n, cos_t))))
 }

@@ -169,7 +169,8 @@ impl<'a> Renderer<'a> {
                 bar.inc(1);
                 // The rows' samples held so far (gathered later into one list reserved once, while
                 // the rows are freed: held once, not twice).
-                let bytes = out.len() * std::mem::size_of::<Sample>();
+                // Capacity, not length: a row's vector holds up to twice what it filled.
+                let bytes = out.capacity() * std::mem::size_of::<Sample>();
                 let total = held.fetch_add(bytes as u64, std::sync::atomic::Ordering::Relaxed) + bytes as u64;
                 crate::budget::check("camera", what(), total as f64 + bands)?;
                 Ok((out, image_row))

@@ -53,7 +53,8 @@ pub struct Compared {
     pub frequency: f64,
     /// `|H|·|A|`: the continuous model times the renders' point-sample aperture.
     pub continuous: f64,
-    /// `|P̂|·|A|`: the model's pixel-grid transfer function times the aperture.
+    /// `|P̂|·|A|`: the model's pixel-grid transfer function times the aperture (at the paper's
+    /// frequency nearest to `frequency`, where `paper` is measured).
     pub grid: f64,
     /// The reference render's measured SFR.
     pub reference: f64,
@@ -305,7 +306,7 @@ pub fn evaluate(
             Compared {
                 frequency: f,
                 continuous: continuous(f),
-                grid: gridded(f),
+                grid: gridded(paper.frequency),
                 reference: p.sfr,
                 reference_bound: around(&e_reference, f)
                     + expected.phase_error(f)

@@ -75,11 +75,14 @@ pub fn report(rows: &[Row]) -> String {
     for r in rows {
         let _ = writeln!(
             md,
-            "## {}\n\n{}; model `{}`; grid prediction by {}; the paper's method took {:.2} s, the reference {}.\n\n![{}](rendered-mtf/{}.svg)\n",
+            "## {}\n\n{}; model `{}`; grid prediction by {}; the estimator's own error on the closed-form pictures up to {} cycle per pixel: {:.1e} (reference's), {:.1e} (paper's); the paper's method took {:.2} s, the reference {}.\n\n![{}](rendered-mtf/{}.svg)\n",
             r.name,
             r.what,
             r.target.model.describe(),
             r.grid_method,
+            super::rendered::MAX_FREQUENCY,
+            r.estimator.0,
+            r.estimator.1,
             r.seconds.0,
             r.seconds.1.map_or("—".into(), |s| format!("{s:.2} s")),
             r.name,

@@ -154,13 +154,28 @@ fn finite3(f: &str, v: [f64; 3]) -> Result<()> {
     Ok(())
 }
 
+/// Largest sphere or disc radius, scene units: a hit on a sphere of radius `r` is found to
+/// about `r·2⁻⁵³`, and past 10¹⁵ that is a scene unit's eighth, so nothing of unit size in it can
+/// be resolved (the fuzz test found a glass sphere of radius 4·10¹⁸ around the camera shading
+/// to ∞).
+pub const MAX_RADIUS: f64 = 1e15;
+
+/// A radius: positive, and at most [`MAX_RADIUS`].
+fn radius_within(field: &str, r: f64) -> Result<()> {
+    crate::error::positive(field, r)?;
+    if r > MAX_RADIUS {
+        return Err(Error::invalid(field, r, format!("at most {MAX_RADIUS:e} scene units")));
+    }
+    Ok(())
+}
+
 /// Object `i`: its shape's geometry, its material's coefficients, its motion and placement.
 fn validate_object(i: usize, o: &Object) -> Result<()> {
     let f = |k: &str| format!("objects[{i}].{k}");
     match &o.shape {
         Shape::Sphere { centre, radius } => {
             finite3(&f("shape.centre"), *centre)?;
-            crate::error::positive(&f("shape.radius"), *radius)?;
+            radius_within(&f("shape.radius"), *radius)?;
         }
         Shape::Plane { point, normal } => {
             finite3(&f("shape.point"), *point)?;
@@ -186,7 +201,7 @@ fn validate_object(i: usize, o: &Object) -> Result<()> {
             if norm(*normal) == 0.0 {
                 return Err(Error::invalid(f("shape.normal"), "[0, 0, 0]", "a non-zero normal"));
             }
-            crate::error::positive(&f("shape.radius"), *radius)?;
+            radius_within(&f("shape.radius"), *radius)?;
         }
         Shape::Mesh { scale, .. } => {
             crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
