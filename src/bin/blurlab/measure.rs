@@ -459,19 +459,25 @@ fn print_check(a: &CheckArgs, kernel: &ndarray::Array2<f64>, c: &report::check::
 
 /// Each family's best fit, best first, with its 95 % intervals.
 fn print_fits(fits: &[report::fit::Fit]) {
-    blurlab::outln!("best fit of each motion family (box shutter), 95 % intervals; best first:");
+    blurlab::outln!(
+        "best fit of each motion family (box shutter), 95 % intervals (\"± unresolved\": the magnitudes do not pin that parameter); best first:"
+    );
+    // A parameter the DFT magnitudes cannot see has no finite interval: said in words.
+    let pm = |e: report::fit::Estimate, digits: usize| {
+        if e.half_width.is_finite() {
+            format!("{:.*} ± {:.1e}", digits, e.value, e.half_width)
+        } else {
+            format!("{:.*} ± unresolved", digits, e.value)
+        }
+    };
     for f in fits {
         blurlab::outln!(
-            "  {:9} extent {:.4} ± {:.2e} px, angle {:.3} ± {:.2e}°, origin ({:.3} ± {:.1e}, {:.3} ± {:.1e}); RMS |FFT| − |P| {:.2e} over {} frequencies",
+            "  {:9} extent {} px, angle {}°, origin ({}, {}); RMS |FFT| − |P| {:.2e} over {} frequencies",
             f.family.kind(),
-            f.extent.value,
-            f.extent.half_width,
-            f.angle.value,
-            f.angle.half_width,
-            f.phase[0].value,
-            f.phase[0].half_width,
-            f.phase[1].value,
-            f.phase[1].half_width,
+            pm(f.extent, 4),
+            pm(f.angle, 3),
+            pm(f.phase[0], 3),
+            pm(f.phase[1], 3),
             f.rms,
             f.points
         );
