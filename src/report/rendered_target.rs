@@ -48,7 +48,6 @@ pub const TIME_STEPS: usize = 32_768;
 impl EdgeTarget {
     /// The target of `scene`, or an error naming the condition the scene breaks.
     pub fn from_scene(scene: &Scene) -> Result<EdgeTarget> {
-        let refuse = |field: &str, value: &str, expected: &str| Err(Error::invalid(field, value, expected));
         let (object, vertices) = the_triangle(scene)?;
         let m = &object.material;
         let c = &scene.camera;
@@ -144,10 +143,14 @@ impl EdgeTarget {
     }
 }
 
+/// The error for a scene that breaks a target's condition.
+fn refuse<T>(field: &str, value: &str, expected: &str) -> Result<T> {
+    Err(Error::invalid(field, value, expected))
+}
+
 /// The scene's one object, a plain ambient-lit triangle, and its vertices; refused (naming the
 /// condition) when the camera moves or the scene holds anything else.
 fn the_triangle(scene: &Scene) -> Result<(&Object, &[V3; 3])> {
-    let refuse = |field: &str, value: &str, expected: &str| Err(Error::invalid(field, value, expected));
     if scene.camera.motion.is_some() {
         return refuse(
             "camera.motion",

@@ -420,14 +420,16 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         Some(f) => f,
         None => report::fit::fit(&kernel)?,
     };
-    let best_passes = report::check::check(
-        &kernel,
-        storage,
-        &fits[0].model,
-        [fits[0].phase[0].value, fits[0].phase[1].value],
-    )?
-    .passed();
-    blurlab::outln!("{}", diagnosis(given.as_ref(), &fits, best_passes && given.is_some()));
+    // Without a model the check above was already against the best fit: not repeated.
+    let best_passes = given.is_some()
+        && report::check::check(
+            &kernel,
+            storage,
+            &fits[0].model,
+            [fits[0].phase[0].value, fits[0].phase[1].value],
+        )?
+        .passed();
+    blurlab::outln!("{}", diagnosis(given.as_ref(), &fits, best_passes));
     Ok(ExitCode::from(1))
 }
 
