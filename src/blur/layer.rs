@@ -7,7 +7,7 @@ use super::regions::{object_jobs, stationary_jobs, Job};
 use super::settings::{LayerReport, Settings};
 use crate::convolve::{convolve_auto, Boundary, Kernel, Rect};
 use crate::error::Result;
-use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf};
+use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf, ShutterSpec};
 use crate::render::{Layer, Projector};
 use crate::scene::Scene;
 use ndarray::Array2;
@@ -54,12 +54,17 @@ pub fn blur_layer(
         None => stationary_jobs(camera, scene, layer, roi, settings, &mut report)?,
         Some(i) => object_jobs(camera, scene, layer, i, roi, settings, &mut report)?,
     };
+    let jobs = match camera.timing() {
+        Some(t) => super::bands::curtain_bands(jobs, &t, settings, camera.instant(), camera.size()),
+        None => jobs,
+    };
     report.regions = jobs.len();
     let mut kernels = Vec::with_capacity(jobs.len());
     let mut win: Option<Rect> = None;
     for job in &jobs {
         report.travel = report.travel.max(travel(&job.path));
-        let kernel = Kernel::from_psf(&path_psf(scene, &job.path, camera.instant(), job.coc, settings)?)?;
+        let window = window_of(scene, camera, job.delay)?;
+        let kernel = Kernel::from_psf(&path_psf(window, &job.path, camera.instant(), job.coc, settings)?)?;
         let landed = landing(job.rect, &kernel, (fw, fh));
         win = Some(win.map_or(landed, |u| union(u, landed)));
         kernels.push(kernel);
@@ -152,6 +157,10 @@ fn convolve_jobs(
             settings.tolerance,
             &settings.costs,
         )?;
+        let mut out = out;
+        if let Some(l) = job.lines {
+            keep_lines(&mut out, l, [win.x0 + crop.x0, win.y0 + crop.y0]);
+        }
         let engine = plan.choice.name().to_string();
         if !report.engines.contains(&engine) {
             report.engines.push(engine);
@@ -179,6 +188,19 @@ fn convolve_jobs(
         composite_slices(&mut acc, &slices);
     }
     Ok(acc)
+}
+
+/// Zeroes every pixel of `out` (bands whose pixel `(0, 0)` is image pixel `at`) outside the
+/// output lines a curtain's band keeps.
+fn keep_lines(out: &mut [Array2<f64>], lines: super::regions::Lines, at: [usize; 2]) {
+    for band in out.iter_mut() {
+        for ((y, x), v) in band.indexed_iter_mut() {
+            let line = if lines.vertical { at[1] + y } else { at[0] + x };
+            if line < lines.lo || line >= lines.hi {
+                *v = 0.0;
+            }
+        }
+    }
 }
 
 /// The job's pixels of every band (its mask's, if any) in a `crop`-sized array, at `rect`'s place.
@@ -283,12 +305,25 @@ fn support(layer: &Layer) -> Option<Rect> {
     })
 }
 
-/// The PSF of an image path `[(t, x, y)]` under the scene's shutter, with a defocus disc of
-/// `coc` pixels radius and the settings' focal-plane shutter.
-fn path_psf(scene: &Scene, path: &[[f64; 3]], t_ref: f64, coc: f64, settings: &Settings) -> Result<Psf> {
+/// The window a job's content is seen through: the scene's shutter, `delay` later under a
+/// travelling curtain, and spread by the aperture's chords when the slit stands in front of the
+/// film (THEORY §4.3; tabulated at [`SPREAD_KNOTS`] points).
+fn window_of(scene: &Scene, camera: &Projector, delay: f64) -> Result<ShutterSpec> {
+    match camera.timing() {
+        Some(t) if t.spread_time() > 0.0 => scene.shutter.spread(delay, t.spread_time(), SPREAD_KNOTS),
+        _ => Ok(scene.shutter.delayed(delay)),
+    }
+}
+
+/// Knots of a window spread by the aperture (see [`ShutterSpec::spread`]).
+pub const SPREAD_KNOTS: usize = 257;
+
+/// The PSF of an image path `[(t, x, y)]` under `window`, with a defocus disc of `coc` pixels
+/// radius and the settings' focal-plane shutter.
+fn path_psf(window: ShutterSpec, path: &[[f64; 3]], t_ref: f64, coc: f64, settings: &Settings) -> Result<Psf> {
     let model = Model {
         motion: Some(PathSpec::Keyframes { points: path.to_vec() }),
-        shutter: Some(scene.shutter.clone()),
+        shutter: Some(window),
         disc: (coc > 0.0).then_some(DiscSpec { radius: coc }),
         focal_plane: settings.focal_plane.map(|cutoff| FocalPlaneSpec {
             cutoff,

@@ -14,6 +14,7 @@
 //! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
 //! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer.
 
+pub mod bands;
 pub mod layer;
 pub mod merge;
 pub mod overscan;

@@ -29,6 +29,22 @@ pub struct Job {
     pub mask: Option<Vec<bool>>,
     /// Depth slice (signed circle-of-confusion bin) for layered depth of field.
     pub slice: Option<i64>,
+    /// How much later than the scene's shutter this job's window opens (a travelling curtain's
+    /// band, [`super::bands`]; 0 without one).
+    pub delay: f64,
+    /// The output lines this job keeps (a curtain's band; all when `None`).
+    pub lines: Option<Lines>,
+}
+
+/// The output lines a band keeps: rows (`vertical`) or columns `[lo, hi)` of the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Lines {
+    /// First line kept.
+    pub lo: usize,
+    /// One past the last line kept.
+    pub hi: usize,
+    /// Rows (true) or columns.
+    pub vertical: bool,
 }
 
 /// Radius in pixels of the circle of confusion at depth `z` (0 without a lens or at infinity).
@@ -71,7 +87,7 @@ pub fn stationary_jobs(
     settings: &Settings,
     report: &mut LayerReport,
 ) -> Result<Vec<Job>> {
-    let (w0, w1) = scene.exposure()?.window();
+    let ((w0, w1), _) = camera.path_window()?;
     let steps = settings.path_steps.max(2);
     // At most ~8 circle-of-confusion bins on either side of the focus plane.
     let widest = layer
@@ -109,6 +125,8 @@ pub fn stationary_jobs(
                 coc: 0.0,
                 mask: None,
                 slice: None,
+                delay: 0.0,
+                lines: None,
             }),
         }
     }
@@ -161,6 +179,8 @@ fn depth_slices(scene: &Scene, layer: &Layer, tile: Rect, path: &[[f64; 3]], len
             coc: b.unsigned_abs() as f64 * coc_step,
             mask: Some(mask),
             slice: Some(b),
+            delay: 0.0,
+            lines: None,
         })
         .collect()
 }
@@ -189,6 +209,8 @@ pub fn object_jobs(
             coc: coc_at(scene, z_ref),
             mask: None,
             slice: None,
+            delay: 0.0,
+            lines: None,
         }]);
     }
     let mut jobs = vec![];
@@ -216,6 +238,8 @@ pub fn object_jobs(
             coc: coc_at(scene, z),
             mask: None,
             slice: None,
+            delay: 0.0,
+            lines: None,
         });
     }
     Ok(jobs)

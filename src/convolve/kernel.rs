@@ -26,9 +26,30 @@ impl Kernel {
             ));
         }
         let o = psf.origin();
+        let (w, h) = (psf.weights().ncols() as i64, psf.weights().nrows() as i64);
+        let cell = [o[0].floor() as i64, o[1].floor() as i64];
+        // Displacement zero may lie off the PSF's support (content seen only later, as under a
+        // travelling curtain): the kernel is padded with zeros out to its cell.
+        let (left, top) = ((-cell[0]).max(0), (-cell[1]).max(0));
+        let (right, bottom) = ((cell[0] + 1 - w).max(0), (cell[1] + 1 - h).max(0));
+        let cells = (w + left + right) as f64 * (h + top + bottom) as f64;
+        if cells > crate::psf::MAX_CELLS as f64 {
+            return Err(Error::invalid(
+                "psf.origin",
+                format!("{o:?}"),
+                format!("an origin within {} cells of the support", crate::psf::MAX_CELLS),
+            ));
+        }
+        let mut weights = ndarray::Array2::zeros(((h + top + bottom) as usize, (w + left + right) as usize));
+        weights
+            .slice_mut(ndarray::s![
+                top as usize..(top + h) as usize,
+                left as usize..(left + w) as usize
+            ])
+            .assign(psf.weights());
         Ok(Kernel {
-            weights: psf.weights().clone(),
-            anchor: (o[0].floor() as usize, o[1].floor() as usize),
+            weights,
+            anchor: ((cell[0] + left) as usize, (cell[1] + top) as usize),
         })
     }
 

@@ -31,6 +31,6 @@ pub use files::{csv_header, heatmap_png, sidecar_json};
 pub use focal_plane::{focal_plane_cdf, FocalPlaneSpec};
 pub use motion::rasterise_motion;
 pub use path::{Path, PathSpec};
-pub use raster::{Options, Psf};
+pub use raster::{Options, Psf, MAX_CELLS};
 pub use shutter::{Shutter, ShutterSpec};
 pub use spec::Model;

@@ -271,6 +271,92 @@ fn table_pieces(field: &str, points: &[[f64; 2]]) -> Result<(Vec<Piece>, (f64, f
 }
 
 impl ShutterSpec {
+    /// The same shutter `delay` later: what a film point behind a travelling curtain sees
+    /// (THEORY §4.3).
+    pub fn delayed(&self, delay: f64) -> ShutterSpec {
+        let later = |t: &Option<f64>| Some(t.unwrap_or(0.0) + delay);
+        match self.clone() {
+            ShutterSpec::Box { start, length } => ShutterSpec::Box {
+                start: later(&start),
+                length,
+            },
+            ShutterSpec::Trapezoid {
+                start,
+                length,
+                ramp,
+                open,
+                close,
+            } => ShutterSpec::Trapezoid {
+                start: later(&start),
+                length,
+                ramp,
+                open,
+                close,
+            },
+            ShutterSpec::Multi {
+                start,
+                count,
+                period,
+                open,
+            } => ShutterSpec::Multi {
+                start: later(&start),
+                count,
+                period,
+                open,
+            },
+            ShutterSpec::Table { points } => ShutterSpec::Table {
+                points: points.iter().map(|p| [p[0] + delay, p[1]]).collect(),
+            },
+            ShutterSpec::BetweenLens {
+                start,
+                length,
+                open,
+                close,
+            } => ShutterSpec::BetweenLens {
+                start: later(&start),
+                length,
+                open,
+                close,
+            },
+        }
+    }
+
+    /// The window a film point sees when the aperture points' windows are spread by up to
+    /// `±rho` around `delay` with the semicircle density of a disc's chords (a slit in front of
+    /// the film, THEORY §4.3): `s ⊛ w_ρ`, tabulated at `knots` points (piecewise linear; its
+    /// departure from the smooth curve is at most `max|s''| h²/8` with `h` the knot spacing,
+    /// and for a box `ρ⁻²`-order near the ramps). Written by hand: no crate convolves a
+    /// piecewise polynomial with this density.
+    pub fn spread(&self, delay: f64, rho: f64, knots: usize) -> Result<ShutterSpec> {
+        let shutter = self.compile("shutter")?;
+        if rho <= 0.0 {
+            return Ok(self.delayed(delay));
+        }
+        let (w0, w1) = shutter.window();
+        let (a, b) = (w0 - rho, w1 + rho);
+        let knots = knots.max(3);
+        // ∫ s(t − ρ sin θ) (2/π) cos²θ dθ over θ ∈ [−π/2, π/2], by the midpoint rule in θ
+        // (the density is smooth there; the shutter's kinks cost O(1/m²)).
+        let m = 256;
+        let value = |t: f64| {
+            (0..m)
+                .map(|k| {
+                    let th = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (k as f64 + 0.5) / m as f64;
+                    shutter.value(t - rho * th.sin()) * th.cos().powi(2)
+                })
+                .sum::<f64>()
+                * 2.0
+                / m as f64
+        };
+        let points = (0..knots)
+            .map(|k| {
+                let t = a + (b - a) * k as f64 / (knots - 1) as f64;
+                [t + delay, value(t).clamp(0.0, 1.0)]
+            })
+            .collect();
+        Ok(ShutterSpec::Table { points })
+    }
+
     /// Validates and compiles. `field` prefixes error names (e.g. `shutter`).
     pub fn compile(&self, field: &str) -> Result<Shutter> {
         let f = |k: &str| format!("{field}.{k}");

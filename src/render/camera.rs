@@ -92,6 +92,26 @@ impl<'a> Projector<'a> {
         self.margin
     }
 
+    /// The camera's travelling curtain resolved for these images (`None` without one).
+    pub fn timing(&self) -> Option<crate::scene::Timing> {
+        self.scene.camera.timing(self.margin)
+    }
+
+    /// The times image paths cover: the exposure's window, and under a travelling curtain that
+    /// window widened by every delay a pixel of these images can see (THEORY §4.3); and how
+    /// many exposure windows long it is (paths take that many times the steps asked for).
+    pub fn path_window(&self) -> crate::error::Result<((f64, f64), usize)> {
+        let (w0, w1) = self.scene.exposure()?.window();
+        Ok(match self.timing() {
+            None => ((w0, w1), 1),
+            Some(t) => {
+                let (a, b) = t.span(self.size());
+                let windows = ((w1 - w0 + b - a) / (w1 - w0)).ceil();
+                ((w0 + a, w1 + b), windows.clamp(1.0, 64.0) as usize)
+            }
+        })
+    }
+
     /// The instant the instantaneous image shows.
     pub fn instant(&self) -> f64 {
         self.instant
@@ -174,14 +194,13 @@ impl<'a> Projector<'a> {
     }
 
     /// Object `i`'s image path `r'(t)` (the paper's (3-3), THEORY §5.1): its reference point projected through the (moving) camera
-    /// at `steps + 1` evenly spaced times over the exposure, as `(t, x, y)`; and its space-variance figure: the largest
+    /// at evenly spaced times over [`Projector::path_window`] (`steps` per exposure window), as `(t, x, y)`; and its space-variance figure: the largest
     /// distance in pixels between an outline point's image displacement and the reference
     /// point's (both measured from the scene's instant). `None` for unbounded shapes or points
     /// behind the camera.
     pub fn image_path(&self, i: usize, steps: usize) -> crate::error::Result<Option<(Vec<V3>, f64)>> {
-        let shutter = self.scene.exposure()?;
-        let (w0, w1) = shutter.window();
-        let t_ref = self.scene.time.unwrap_or(w0);
+        let ((w0, w1), windows) = self.path_window()?;
+        let t_ref = self.instant;
         let o = &self.scene.objects[i];
         let Some(reference) = o.shape.reference_point() else {
             return Ok(None);
@@ -204,7 +223,7 @@ impl<'a> Projector<'a> {
         let r0 = at(t_ref, reference)?;
         let mut path = vec![];
         let mut variance = 0.0f64;
-        let steps = steps.max(1);
+        let steps = steps.max(1) * windows;
         for k in 0..=steps {
             let t = w0 + (w1 - w0) * k as f64 / steps as f64;
             let r = at(t, reference)?;
@@ -224,14 +243,14 @@ impl<'a> Projector<'a> {
     /// a stationary point) and seen through the moving camera, at `steps + 1` times over the
     /// exposure. `None` if the point leaves the front of the camera.
     pub fn surface_path(&self, object: Option<usize>, pixel: [f64; 2], z: f64, steps: usize) -> Option<Vec<V3>> {
-        let (w0, w1) = self.scene.exposure().ok()?.window();
+        let ((w0, w1), windows) = self.path_window().ok()?;
         let f0 = self.frame(self.instant);
         let ray = self.ray_from(&f0, pixel[0], pixel[1], None);
         let p = add(ray.origin, scale(ray.dir, z / dot(ray.dir, f0.forward)));
         let pose = |t: f64| object.map_or(Rigid::IDENTITY, |i| self.scene.objects[i].pose(t));
         let p0 = pose(self.instant);
         let local = p0.unrotate(sub(p, p0.d));
-        let steps = steps.max(1);
+        let steps = steps.max(1) * windows;
         (0..=steps)
             .map(|k| {
                 let t = w0 + (w1 - w0) * k as f64 / steps as f64;

@@ -1,7 +1,9 @@
 //! The distribution-ray-traced reference (THEORY §5.3): every pixel integrated over the
-//! exposure's stratified, shutter-weighted times (and the thin lens's aperture), seeded and
+//! exposure's stratified, shutter-weighted times (each point's own window under a travelling
+//! curtain, THEORY §4.3) and the thin lens's aperture, seeded and
 //! deterministic for any thread count — the ground truth stage 2 is measured against.
 
+use super::camera::concentric_disc;
 use super::intersect::Ray;
 use super::Renderer;
 use crate::geometry::{add, scale, Rigid, V3};
@@ -56,6 +58,7 @@ impl<'a> Renderer<'a> {
         f: impl Fn(&Ray, &[Rigid]) -> V3 + Sync,
     ) -> crate::error::Result<Vec<Array2<f64>>> {
         let shutter = self.scene.exposure()?;
+        let timing = self.scene.camera.timing(self.camera.margin());
         let n = self.scene.camera.samples as usize;
         let nt = time_samples.max(1) as usize;
         self.check_reference(time_samples)?;
@@ -70,7 +73,6 @@ impl<'a> Renderer<'a> {
                 let key = (j as u64 * w + i as u64) * (n * n) as u64 + s as u64;
                 for k in 0..nt {
                     let xi = unit_hash(seed, key, k as u64);
-                    let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64);
                     let lens = self.scene.camera.lens.map(|_| {
                         let salt = 0xA5A5_5A5A_DEAD_BEEF ^ seed;
                         [
@@ -78,6 +80,9 @@ impl<'a> Renderer<'a> {
                             unit_hash(salt, key, 2 * k as u64 + 1),
                         ]
                     });
+                    // The curtain delays this point's window, for light through this aperture point.
+                    let delay = timing.map_or(0.0, |c| c.delay(x, y, lens.map(|[a, b]| concentric_disc(a, b))));
+                    let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64) + delay;
                     let ray = self.camera.ray_from(&self.camera.frame(t), x, y, lens);
                     acc = add(acc, f(&ray, &self.poses(t)));
                 }

@@ -60,6 +60,13 @@ pub struct Compared {
     pub reference: f64,
     /// Its bound on `|reference − continuous|`.
     pub reference_bound: f64,
+    /// The paper's own prediction under a focal-plane shutter: the model's `|H|` along the
+    /// instant's edge normal (motion as if the window were the same everywhere) times (3-16)'s
+    /// triangle with its diffraction cut-off `d` (1 where `d` is infinite), times the aperture.
+    pub quoted: f64,
+    /// The same with `d` read as the ratio of slit width to aperture radius in cycles per pixel
+    /// (what `focal-plane:cutoff` takes), where the curtain has a lens; else `quoted`.
+    pub literal: f64,
     /// The paper's-method render's measured SFR (at the nearest of its own frequencies).
     pub paper: f64,
     /// Its bound on `|paper − grid|`.
@@ -269,10 +276,14 @@ pub fn evaluate(
             )
         })?,
     };
-    let n = target.normal;
-    let a = |f: f64| aperture(target.samples, n, f);
+    // Under a travelling curtain the model's H is read at `f·sense` and the aperture along its
+    // own direction (THEORY §4.3); without one both are the edge normal.
+    let (n, towards) = (target.sense, target.aperture);
+    let a = |f: f64| aperture(target.samples, towards, f);
     let continuous = |f: f64| transfer.eval(f * n[0], f * n[1]).norm() * a(f);
     let gridded = |f: f64| grid.eval(f * n[0], f * n[1]).0.norm() * a(f);
+    let slow = n[0].hypot(n[1]);
+    let quoted = quoted_transfer(&target, &transfer);
     let estimator = |sfr: &Sfr, truth: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
         sfr.points
             .iter()
@@ -283,7 +294,7 @@ pub fn evaluate(
     // transfer function (from the scene's motion and the kernel, never from the model, so a
     // wrong model cannot widen its own bound).
     let (e_reference, e_paper) = (
-        estimator(&measured[2], &|f| expected.reference_transfer(f) * a(f)),
+        estimator(&measured[2], &|f| expected.reference_transfer(f * slow) * a(f)),
         estimator(&measured[3], &|f| expected.paper_transfer(f * n[0], f * n[1]) * a(f)),
     );
     let compared: Vec<_> = measured[0]
@@ -308,8 +319,10 @@ pub fn evaluate(
                 continuous: continuous(f),
                 grid: gridded(paper.frequency),
                 reference: p.sfr,
+                quoted: quoted.0(f),
+                literal: quoted.1(f),
                 reference_bound: around(&e_reference, f)
-                    + expected.phase_error(f)
+                    + expected.phase_error(f * slow)
                     + z * p.given_sd.unwrap_or(0.0)
                     + rounding,
                 paper: paper.sfr,
@@ -319,6 +332,7 @@ pub fn evaluate(
             }
         })
         .collect();
+    drop(quoted);
     let largest = |x: &Array2<f64>, y: &Array2<f64>| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let mtf50_truth = crossing(&continuous, 0.5);
     Ok(Row {
@@ -361,6 +375,37 @@ fn largest_below(errors: &[(f64, f64)]) -> f64 {
         .filter(|e| e.0 <= MAX_FREQUENCY)
         .map(|e| e.1)
         .fold(0.0, f64::max)
+}
+
+/// The paper's (3-16) readings for `target` ([`Compared::quoted`], [`Compared::literal`]):
+/// functions of the frequency along the measured normal.
+#[allow(clippy::type_complexity)]
+fn quoted_transfer<'a>(
+    target: &'a EdgeTarget,
+    transfer: &'a Transfer,
+) -> (Box<dyn Fn(f64) -> f64 + 'a>, Box<dyn Fn(f64) -> f64 + 'a>) {
+    let n = target.skew.map_or(target.normal, |k| k.normal);
+    let (physical, literal) = cutoffs(target);
+    let triangle = |d: Option<f64>, f: f64| d.map_or(1.0, |d| (1.0 - f / d).max(0.0));
+    let base = move |f: f64| transfer.eval(f * n[0], f * n[1]).norm() * aperture(target.samples, target.normal, f);
+    (
+        Box::new(move |f| base(f) * triangle(physical, f)),
+        Box::new(move |f| base(f) * triangle(literal.or(physical), f)),
+    )
+}
+
+/// A curtain's (3-16) cut-offs in cycles per pixel: the diffraction one (`None`: infinite) and
+/// the literal ratio of slit width to aperture radius (`None` without a lens).
+pub fn cutoffs(target: &EdgeTarget) -> (Option<f64>, Option<f64>) {
+    let Some(t) = target.curtain else {
+        return (None, None);
+    };
+    let window = target.times.last().copied().unwrap_or(1.0) - target.times.first().copied().unwrap_or(0.0);
+    let literal = target
+        .aperture_radius
+        .zip(t.pitch)
+        .map(|(r, p)| t.slit_width_px(window) * p / r);
+    (t.cutoff(window), literal)
 }
 
 /// The point of `sfr` nearest to `f`.

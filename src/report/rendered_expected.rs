@@ -10,8 +10,11 @@
 //! picture convolved with the model's pixel-cell integrals.
 
 use super::rendered_target::EdgeTarget;
+use crate::blur::bands::band_lines;
+use crate::blur::Settings;
 use crate::error::Result;
-use crate::psf::{Options, Shutter};
+use crate::psf::{Model, Options, PathSpec, Shutter};
+use crate::scene::Timing;
 use crate::transfer::{grid::exact_weights, Transfer};
 use ndarray::Array2;
 
@@ -150,7 +153,14 @@ impl Expected {
     /// The closed-form pictures of `target`, the reference taken with `time_samples` per point
     /// sample, and stage 2's kernel: the cell integrals of `target.model`'s closed form.
     pub fn of(target: &EdgeTarget, shutter: &Shutter, time_samples: u32) -> Result<Expected> {
-        let n = target.normal;
+        // The instant's edge: under a curtain, each sample's delay moves it (see `Skew`).
+        let (n, a0) = target
+            .skew
+            .map_or((target.normal, target.point), |k| (k.normal, k.point));
+        let lag = |x: f64, y: f64| match (target.skew, target.curtain) {
+            (Some(k), Some(t)) => (n[0] * k.velocity[0] + n[1] * k.velocity[1]) * t.delay(x, y, None),
+            _ => 0.0,
+        };
         let g: Vec<f64> = target.displacement.iter().map(|d| n[0] * d[0] + n[1] * d[1]).collect();
         let pieces = monotone_pieces(&g);
         let step = g.windows(2).map(|p| (p[1] - p[0]).abs()).fold(0.0, f64::max);
@@ -174,14 +184,18 @@ impl Expected {
         let (w, h, s) = (target.width, target.height, target.samples);
         let (bright, dark) = target.levels;
         let contrast = bright - dark;
-        // Sums over a pixel's point samples of `f(u)`, for any pixel (inside the frame or not).
-        let pixel = |i: i64, j: i64, f: &dyn Fn(f64) -> (f64, f64)| {
+        // Sums over a pixel's point samples of `f(u)` (`u` at the instant, less the curtain's
+        // lag when `delayed`), for any pixel (inside the frame or not).
+        let sample = |i: i64, j: i64, a: usize, b: usize, delayed: bool| {
+            let x = i as f64 + (a as f64 + 0.5) / s as f64;
+            let y = j as f64 + (b as f64 + 0.5) / s as f64;
+            n[0] * (x - a0[0]) + n[1] * (y - a0[1]) - if delayed { lag(x, y) } else { 0.0 }
+        };
+        let pixel = |i: i64, j: i64, delayed: bool, f: &dyn Fn(f64) -> (f64, f64)| {
             let (mut sum, mut var) = (0.0, 0.0);
             for b in 0..s {
                 for a in 0..s {
-                    let x = i as f64 + (a as f64 + 0.5) / s as f64 - target.point[0];
-                    let y = j as f64 + (b as f64 + 0.5) / s as f64 - target.point[1];
-                    let (p, v) = f(n[0] * x + n[1] * y);
+                    let (p, v) = f(sample(i, j, a, b, delayed));
                     sum += p;
                     var += v;
                 }
@@ -190,12 +204,23 @@ impl Expected {
             // The point samples are independent: the mean's variance is Σ var / m².
             (dark + contrast * sum / m, contrast * contrast * var / (m * m))
         };
-        let both = Array2::from_shape_fn((h, w), |(j, i)| pixel(i as i64, j as i64, &|u| exposure.lit(u)));
+        let both = Array2::from_shape_fn((h, w), |(j, i)| pixel(i as i64, j as i64, true, &|u| exposure.lit(u)));
         let reference = both.mapv(|p| p.0);
         let variance = both.mapv(|p| p.1);
-        let instant = |i: i64, j: i64| pixel(i, j, &|u| (f64::from(u > 0.0), 0.0)).0;
-        let (kernel, origin) = cell_integrals(target)?;
+        let instant = |i: i64, j: i64| pixel(i, j, false, &|u| (f64::from(u > 0.0), 0.0)).0;
+        let (kernel, origin) = cell_integrals(&target.model)?;
+        let bands = band_kernels(target)?;
         let paper = Array2::from_shape_fn((h, w), |(j, i)| {
+            let (kernel, origin) = bands
+                .iter()
+                .find(|b| {
+                    (b.0..b.1).contains(&if target.curtain.is_some_and(|t| t.vertical()) {
+                        j
+                    } else {
+                        i
+                    })
+                })
+                .map_or((&kernel, origin), |b| (&b.2, b.3));
             kernel
                 .indexed_iter()
                 .filter(|(_, k)| **k != 0.0)
@@ -265,10 +290,67 @@ impl Expected {
 /// rasteriser's (trapezoid and multiple-exposure shutters; `validate` holds both against the
 /// alias sum of the analytic H), with displacement zero at a pixel centre as stage 2 puts it;
 /// and the grid position of displacement zero.
-fn cell_integrals(target: &EdgeTarget) -> Result<(Array2<f64>, [f64; 2])> {
+fn cell_integrals(model: &Model) -> Result<(Array2<f64>, [f64; 2])> {
     let opts = Options::default();
-    let psf = crate::psf::build(&target.model, &opts)?;
-    let exact =
-        Transfer::for_model(&target.model).and_then(|t| exact_weights(&t, psf.origin(), psf.pitch(), psf.size()));
+    let psf = crate::psf::build(model, &opts)?;
+    let exact = Transfer::for_model(model).and_then(|t| exact_weights(&t, psf.origin(), psf.pitch(), psf.size()));
     Ok((exact.unwrap_or_else(|| psf.weights().clone()), psf.origin()))
+}
+
+/// A band of frame lines `[lo, hi)` and the cell integrals (with their origin) stage 2 blurs it
+/// with under a travelling curtain.
+type Band = (usize, usize, Array2<f64>, [f64; 2]);
+
+/// Stage 2's bands for a skewed target (none otherwise), laid out as [`crate::blur::bands`]
+/// lays them over stage 1's margined images: each the uniform motion's cell integrals under
+/// the scene's shutter delayed to the band's centre.
+fn band_kernels(target: &EdgeTarget) -> Result<Vec<Band>> {
+    let (Some(skew), Some(scene_timing)) = (target.skew, target.curtain) else {
+        return Ok(vec![]);
+    };
+    let settings = Settings::default();
+    let margin = target.margin;
+    let timing = Timing {
+        margin: margin as f64,
+        ..scene_timing
+    };
+    let speed = skew.velocity[0].hypot(skew.velocity[1]);
+    let lines = band_lines(speed, &timing, &settings);
+    let extent = timing.extent as usize + 2 * margin;
+    let reference = target.model.reference.unwrap_or(0.0);
+    let shutter = target.model.shutter.clone().unwrap_or_default();
+    let (w0, w1) = shutter.compile("shutter")?.window();
+    let (a, b) = timing.span((extent, extent));
+    let at = |t: f64| {
+        [
+            t,
+            skew.velocity[0] * (t - reference),
+            skew.velocity[1] * (t - reference),
+        ]
+    };
+    let path = PathSpec::Keyframes {
+        points: vec![at(w0 + a - 1.0), at(w1 + b + 1.0)],
+    };
+    let mut out = vec![];
+    let mut start = 0;
+    while start < extent {
+        let end = if lines == usize::MAX {
+            extent
+        } else {
+            ((start / lines + 1) * lines).min(extent)
+        };
+        let model = Model {
+            motion: Some(path.clone()),
+            shutter: Some(shutter.delayed(timing.band_delay(0.5 * (start + end) as f64))),
+            ..target.model.clone()
+        };
+        let (kernel, origin) = cell_integrals(&model)?;
+        // Frame lines of this band.
+        let (lo, hi) = (start.saturating_sub(margin), end.saturating_sub(margin));
+        if hi > lo {
+            out.push((lo, hi, kernel, origin));
+        }
+        start = end;
+    }
+    Ok(out)
 }

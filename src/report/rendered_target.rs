@@ -8,7 +8,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::{cross, dot, normalise, sub, V3};
 use crate::psf::{DiscSpec, Model, PathSpec};
-use crate::scene::{Motion, Object, Scene, Shape};
+use crate::scene::{Motion, Object, Scene, Shape, Timing};
 
 /// How far from exact a condition may be (relative): rounding of the scene's own numbers.
 const FLAT: f64 = 1e-9;
@@ -36,8 +36,42 @@ pub struct EdgeTarget {
     pub times: Vec<f64>,
     /// Radius of the thin lens's defocus disc on the film, pixels (0 for a pinhole).
     pub defocus: f64,
-    /// The blur as a PSF model in the spec language (motion, the scene's shutter, the disc).
+    /// The blur as a PSF model in the spec language (motion, the scene's shutter, the disc),
+    /// before any travelling curtain.
     pub model: Model,
+    /// The direction `n/k` at whose frequencies `f·sense` the model's `H` gives the measured
+    /// edge's transfer: `normal` without a curtain; under one, the instant's edge normal `n`
+    /// over the curtain's stretch `k` (THEORY §4.3).
+    pub sense: [f64; 2],
+    /// The direction the point samples' aperture is taken along: `normal`, or `n/k` for a
+    /// rolling shutter's lines (a line's samples share its window, so inside a pixel the edge is
+    /// the instant's).
+    pub aperture: [f64; 2],
+    /// The camera's travelling curtain, if any.
+    pub curtain: Option<Timing>,
+    /// Under a curtain and uniform motion: how each point sample's window moves its edge.
+    pub skew: Option<Skew>,
+    /// The thin lens's aperture radius, scene units (`None`: a pinhole).
+    pub aperture_radius: Option<f64>,
+    /// Pixels stage 1 renders around the frame for this scene (stage 2's bands are laid out
+    /// over the margined images).
+    pub margin: usize,
+}
+
+/// A uniformly moving edge under a travelling curtain (THEORY §4.3): a point sample at `p`
+/// with delay `D(p)` is lit while `n·d(t) < n·(p − a) − (n·v) D(p)`, `t` over the scene's
+/// shutter. With `D` linear across the film (a slit) that is an edge again, with normal
+/// `n − (n·v)∇D` of length `k`; a rolling shutter's rows step it line by line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Skew {
+    /// The edge's normal `n` at the instant.
+    pub normal: [f64; 2],
+    /// A point `a` of the edge at the instant, pixels.
+    pub point: [f64; 2],
+    /// The image velocity `v`, pixels per unit time.
+    pub velocity: [f64; 2],
+    /// `k = |n − (n·v)∇D|`: the measured edge's spread is the instant's over `k`.
+    pub stretch: f64,
 }
 
 /// Displacement samples over the exposure: fine enough that a level is crossed at most once
@@ -116,12 +150,37 @@ impl EdgeTarget {
                 "defocus on a still target (defocus with motion has no closed-form expected picture here)",
             );
         }
+        let curtain = c.timing(0);
+        let skew = match (&curtain, &object.motion) {
+            (None, _) | (Some(_), None) => None,
+            (Some(t), Some(Motion::Linear { velocity })) => Some(skew_of(t, normal, a, to_image(*velocity))),
+            (Some(_), Some(_)) => return refuse(
+                "objects[0].motion",
+                "a non-uniform motion under camera.curtain",
+                "a linear motion (under a travelling curtain the expected picture is closed-form for uniform motion)",
+            ),
+        };
+        let (point, measured, sense, aperture) = match skew {
+            None => (a, normal, normal, normal),
+            Some(k) => {
+                let (p, m) = skewed_edge(curtain.as_ref().expect("a curtain"), &k);
+                let sense = [normal[0] / k.stretch, normal[1] / k.stretch];
+                let lines = curtain.is_some_and(|t| t.curtain.lines);
+                (p, m, sense, if lines { sense } else { m })
+            }
+        };
         Ok(EdgeTarget {
             width: c.width as usize,
             height: c.height as usize,
             samples: c.samples as usize,
-            point: a,
-            normal,
+            point,
+            normal: measured,
+            sense,
+            aperture,
+            curtain,
+            skew,
+            aperture_radius: c.lens.map(|l| l.aperture_radius()),
+            margin: crate::blur::overscan(scene, &crate::blur::Settings::default())?,
             levels: (m.ambient * m.colour[0], scene.background[0]),
             scale,
             displacement,
@@ -141,6 +200,38 @@ impl EdgeTarget {
     pub fn normal_angle(&self) -> f64 {
         self.normal[1].atan2(self.normal[0]).to_degrees()
     }
+}
+
+/// The gradient `∇D` of a curtain's chief-ray delay across the film, and its value at pixel
+/// `(0, 0)` (continuous; a rolling shutter's line centres lie on it).
+fn delay_plane(t: &Timing) -> ([f64; 2], f64) {
+    let at = |x: f64, y: f64| t.band_delay(if t.vertical() { y } else { x });
+    let d0 = at(0.0, 0.0);
+    ([at(1.0, 0.0) - d0, at(0.0, 1.0) - d0], d0)
+}
+
+/// The skew of an edge with normal `n` through `a` moving at `v` pixels per unit time.
+fn skew_of(t: &Timing, n: [f64; 2], a: [f64; 2], v: [f64; 2]) -> Skew {
+    let (grad, _) = delay_plane(t);
+    let nv = n[0] * v[0] + n[1] * v[1];
+    let stretch = (n[0] - nv * grad[0]).hypot(n[1] - nv * grad[1]);
+    Skew {
+        normal: n,
+        point: a,
+        velocity: v,
+        stretch,
+    }
+}
+
+/// The film's edge under the curtain: a point of it and its unit normal `(n − (n·v)∇D)/k`,
+/// from `n·p − (n·v)(D₀ + ∇D·p) = n·a`.
+fn skewed_edge(t: &Timing, k: &Skew) -> ([f64; 2], [f64; 2]) {
+    let (grad, d0) = delay_plane(t);
+    let n = k.normal;
+    let nv = n[0] * k.velocity[0] + n[1] * k.velocity[1];
+    let m = [(n[0] - nv * grad[0]) / k.stretch, (n[1] - nv * grad[1]) / k.stretch];
+    let c = (n[0] * k.point[0] + n[1] * k.point[1] + nv * d0) / k.stretch;
+    ([m[0] * c, m[1] * c], m)
 }
 
 /// The error for a scene that breaks a target's condition.

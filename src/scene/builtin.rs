@@ -37,6 +37,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../scenes/moving.toml"),
     ),
     (
+        "rolling",
+        "a rolling shutter: a pole and a ball sweeping right lean in the picture (skew)",
+        include_str!("../../scenes/rolling.toml"),
+    ),
+    (
         "edge-uniform",
         "measurement target: a slanted edge in uniform motion (box shutter)",
         include_str!("../../scenes/edge-uniform.toml"),
@@ -70,6 +75,26 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "edge-defocus",
         "measurement target: a still slanted edge through a thin lens (defocus)",
         include_str!("../../scenes/edge-defocus.toml"),
+    ),
+    (
+        "edge-slit-along",
+        "measurement target: uniform motion through a slit travelling with it (stretch)",
+        include_str!("../../scenes/edge-slit-along.toml"),
+    ),
+    (
+        "edge-slit-against",
+        "measurement target: uniform motion through a slit travelling against it",
+        include_str!("../../scenes/edge-slit-against.toml"),
+    ),
+    (
+        "edge-rolling",
+        "measurement target: uniform motion under a rolling shutter's rows (skew)",
+        include_str!("../../scenes/edge-rolling.toml"),
+    ),
+    (
+        "edge-slit-defocus",
+        "measurement target: a still defocused edge through a slit in front of the film",
+        include_str!("../../scenes/edge-slit-defocus.toml"),
     ),
 ];
 

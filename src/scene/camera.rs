@@ -1,6 +1,7 @@
 //! The camera of a scene file: a pinhole, or a thin lens whose circle of confusion stage 2
 //! turns into a defocus disc (THEORY §4.2); either may move rigidly over the exposure.
 
+use super::curtain::{image_distance, Curtain, Timing, Travel};
 use super::motion::Motion;
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +30,9 @@ pub struct Camera {
     pub lens: Option<Lens>,
     /// Rigid motion of the camera over the exposure (position and orientation), as for objects.
     pub motion: Option<Motion>,
+    /// A focal-plane shutter that travels (a slit or a rolling shutter, THEORY §4.3): each film
+    /// point sees the scene's shutter delayed by when the curtain reaches it.
+    pub curtain: Option<Curtain>,
 }
 
 /// A thin lens (THEORY §4.2). The field of view fixes the film's size; the lens fixes the blur.
@@ -58,6 +62,39 @@ impl Lens {
         let diameter = 2.0 * self.aperture_radius() * (z - self.focus_distance).abs() / z * height as f64
             / (2.0 * self.focus_distance * (fov.to_radians() / 2.0).tan());
         0.5 * diameter
+    }
+}
+
+impl Camera {
+    /// The image distance of the thin lens (`None` for a pinhole): where the film sits.
+    pub fn image_distance(&self) -> Option<f64> {
+        self.lens.map(|l| image_distance(l.focal_length, l.focus_distance))
+    }
+
+    /// The curtain (if any) resolved in pixels, for images with `margin` pixels around the frame.
+    pub fn timing(&self, margin: usize) -> Option<Timing> {
+        let curtain = self.curtain?;
+        let extent = match curtain.direction {
+            Travel::Right | Travel::Left => self.width,
+            Travel::Down | Travel::Up => self.height,
+        } as f64;
+        let pitch = self
+            .image_distance()
+            .map(|v| 2.0 * v * (self.fov.to_radians() / 2.0).tan() / self.height as f64);
+        // An aperture point at the rim meets the slit `R δ / (v − δ)` from the chief ray.
+        let spread_px = match (self.lens, self.image_distance(), pitch) {
+            (Some(l), Some(v), Some(p)) if curtain.distance > 0.0 => {
+                l.aperture_radius() * curtain.distance / ((v - curtain.distance) * p)
+            }
+            _ => 0.0,
+        };
+        Some(Timing {
+            curtain,
+            extent,
+            margin: margin as f64,
+            spread_px,
+            pitch,
+        })
     }
 }
 

@@ -9,6 +9,7 @@
 
 pub mod builtin;
 pub mod camera;
+pub mod curtain;
 mod locate;
 pub mod mesh;
 pub mod motion;
@@ -18,6 +19,7 @@ mod validate;
 
 pub use builtin::BUILTIN;
 pub use camera::{Camera, Lens};
+pub use curtain::{Curtain, Timing, Travel};
 pub use motion::Motion;
 pub use object::{Checker, Light, Material, Object, Shape, Transform};
 

@@ -142,6 +142,9 @@ impl Scene {
         if let Some(m) = &c.motion {
             m.validate("camera.motion")?;
         }
+        if let Some(curtain) = &c.curtain {
+            curtain.validate(c.image_distance())?;
+        }
         Ok(())
     }
 }
