@@ -294,9 +294,8 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
         .iter()
         .filter(|r| r.reference_passes() && r.paper_passes())
         .count();
-    let table: String = crate::report::rendered_page::report(&rendered)
+    let table: String = crate::report::rendered_page::table(&rendered)
         .lines()
-        .filter(|l| l.starts_with('|'))
         .map(|l| format!("{}\n", l.replace("](#", &format!("]({rendered_page}#"))))
         .collect();
     let _ = write!(

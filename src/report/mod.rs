@@ -8,6 +8,7 @@ pub mod convolution;
 pub mod demo;
 pub mod fit;
 pub mod rendered;
+pub mod rendered_curtain;
 pub mod rendered_expected;
 pub mod rendered_page;
 pub mod rendered_target;

@@ -33,6 +33,19 @@ pub const TARGETS: &[(&str, &str)] = &[
         "uniform motion, three openings (figure 7d's multiple exposure)",
     ),
     ("edge-defocus", "a still edge through a thin lens (defocus disc)"),
+    (
+        "edge-slit-along",
+        "uniform motion through a slit at the film travelling with it",
+    ),
+    (
+        "edge-slit-against",
+        "uniform motion through a slit at the film travelling against it",
+    ),
+    ("edge-rolling", "uniform motion under a rolling shutter's rows"),
+    (
+        "edge-slit-defocus",
+        "a still defocused edge through a slit in front of the film",
+    ),
 ];
 
 /// Reference time samples per point sample in the report (and the demo's page).
@@ -107,6 +120,9 @@ pub struct Row {
     pub grid_method: String,
     /// Seconds: the paper's method, the reference.
     pub seconds: (f64, Option<f64>),
+    /// RMS of the paper's render against the reference's closed-form picture: its error
+    /// against the truth (per pixel, the first band).
+    pub paper_rms: f64,
 }
 
 impl Row {
@@ -348,6 +364,13 @@ pub fn evaluate(
         estimator: (largest_below(&e_reference), largest_below(&e_paper)),
         grid_method: grid.method(),
         seconds: renders.seconds,
+        paper_rms: (paper_image
+            .iter()
+            .zip(&expected.reference)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            / paper_image.len().max(1) as f64)
+            .sqrt(),
         target,
     })
 }
