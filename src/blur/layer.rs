@@ -58,23 +58,44 @@ pub fn blur_layer(
         Some(t) => super::bands::curtain_bands(jobs, &t, settings, camera.instant(), camera.size()),
         None => jobs,
     };
-    report.regions = jobs.len();
     let mut kernels = Vec::with_capacity(jobs.len());
     let mut win: Option<Rect> = None;
-    for job in &jobs {
+    let mut kept = Vec::with_capacity(jobs.len());
+    for job in jobs {
         report.travel = report.travel.max(travel(&job.path));
         let window = window_of(scene, camera, job.delay)?;
-        let kernel = Kernel::from_psf(&path_psf(window, &job.path, camera.instant(), job.coc, settings)?)?;
+        let psf = path_psf(window, &job.path, camera.instant(), job.coc, settings)?;
+        // Under a curtain a late band's content may have left the images altogether.
+        if !lands_in(job.rect, &psf, (fw, fh)) {
+            continue;
+        }
+        let kernel = Kernel::from_psf(&psf)?;
         let landed = landing(job.rect, &kernel, (fw, fh));
         win = Some(win.map_or(landed, |u| union(u, landed)));
         kernels.push(kernel);
+        kept.push(job);
     }
+    let jobs = kept;
+    report.regions = jobs.len();
     let Some(win) = win else {
         return Ok((unblurred(layer, frame), report));
     };
     let acc = convolve_jobs(layer, &jobs, &kernels, win, settings, &mut report)?;
     let stationary_depth = layer.object.is_none().then(|| cut(&layer.depth, win));
     Ok((blurred_of(acc, win, stationary_depth), report))
+}
+
+/// Whether any content of `rect` lands inside `bounds` through `psf` (whose displacement zero
+/// may lie off its support).
+fn lands_in(rect: Rect, psf: &Psf, bounds: (usize, usize)) -> bool {
+    let o = psf.origin();
+    let (w, h) = (psf.weights().ncols() as f64, psf.weights().nrows() as f64);
+    let fits = |start: usize, len: usize, origin: f64, size: f64, bound: usize| {
+        let lo = start as f64 - origin.floor();
+        let hi = (start + len) as f64 - 1.0 + (size - 1.0 - origin.floor());
+        hi >= 0.0 && lo < bound as f64
+    };
+    fits(rect.x0, rect.w, o[0], w, bounds.0) && fits(rect.y0, rect.h, o[1], h, bounds.1)
 }
 
 /// Where the content of `rect` can land through `kernel` (`rect + [−anchor, size − 1 − anchor]`),

@@ -274,11 +274,20 @@ impl ShutterSpec {
     /// The same shutter `delay` later: what a film point behind a travelling curtain sees
     /// (THEORY §4.3).
     pub fn delayed(&self, delay: f64) -> ShutterSpec {
-        let later = |t: &Option<f64>| Some(t.unwrap_or(0.0) + delay);
-        match self.clone() {
+        self.time_mapped(1.0, -delay)
+    }
+
+    /// The shutter `s'(t) = s(α t + β)` (`α > 0`): times `t` become `(t − β)/α`, lengths `1/α`
+    /// of theirs. Under a slit travelling with uniform motion a point's window is this map of
+    /// the shutter (THEORY §4.3).
+    pub fn time_mapped(&self, alpha: f64, beta: f64) -> ShutterSpec {
+        let at = |t: &Option<f64>| Some((t.unwrap_or(0.0) - beta) / alpha);
+        let len = |l: &Option<f64>| Some(l.unwrap_or(1.0) / alpha);
+        let scaled = |l: &Option<f64>| l.map(|l| l / alpha);
+        match self {
             ShutterSpec::Box { start, length } => ShutterSpec::Box {
-                start: later(&start),
-                length,
+                start: at(start),
+                length: len(length),
             },
             ShutterSpec::Trapezoid {
                 start,
@@ -287,11 +296,11 @@ impl ShutterSpec {
                 open,
                 close,
             } => ShutterSpec::Trapezoid {
-                start: later(&start),
-                length,
-                ramp,
-                open,
-                close,
+                start: at(start),
+                length: len(length),
+                ramp: scaled(ramp),
+                open: scaled(open),
+                close: scaled(close),
             },
             ShutterSpec::Multi {
                 start,
@@ -299,13 +308,13 @@ impl ShutterSpec {
                 period,
                 open,
             } => ShutterSpec::Multi {
-                start: later(&start),
-                count,
-                period,
-                open,
+                start: at(start),
+                count: *count,
+                period: period / alpha,
+                open: open / alpha,
             },
             ShutterSpec::Table { points } => ShutterSpec::Table {
-                points: points.iter().map(|p| [p[0] + delay, p[1]]).collect(),
+                points: points.iter().map(|p| [(p[0] - beta) / alpha, p[1]]).collect(),
             },
             ShutterSpec::BetweenLens {
                 start,
@@ -313,10 +322,10 @@ impl ShutterSpec {
                 open,
                 close,
             } => ShutterSpec::BetweenLens {
-                start: later(&start),
-                length,
-                open,
-                close,
+                start: at(start),
+                length: len(length),
+                open: open / alpha,
+                close: close / alpha,
             },
         }
     }

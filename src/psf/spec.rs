@@ -117,10 +117,53 @@ fn from_table<T: serde::de::DeserializeOwned>(spec: &str, table: toml::Table) ->
         })
 }
 
+/// A slit at the film travelling at `speed` pixels per unit time toward `angle` degrees
+/// (default 0), seen by the spec's one moving point (THEORY §4.3).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CurtainSpec {
+    speed: f64,
+    angle: Option<f64>,
+}
+
+impl CurtainSpec {
+    /// A point moving at `v` reaches film point `r(t)` when the slit does iff `s(t − u·r(t)/V)`:
+    /// for uniform motion that is the shutter mapped by `α = 1 − u·v/V` in time, so the trace is
+    /// `1/α` as long (and as exposed). Other paths, and a slit the point outruns, are refused.
+    fn apply(self, m: &mut Model, spec: &str) -> Result<()> {
+        let speed = crate::error::positive("curtain.speed", self.speed)?;
+        let angle = crate::error::finite("curtain.angle", self.angle.unwrap_or(0.0))?.to_radians();
+        let Some(motion @ PathSpec::Uniform { .. }) = &m.motion else {
+            return Err(Error::invalid(
+                "curtain",
+                spec,
+                "a uniform motion path with it (a curtain maps the window affinely only for uniform motion)",
+            ));
+        };
+        let crate::psf::Path::Polynomial { v0, .. } = motion.compile("motion")? else {
+            unreachable!("a uniform path compiles to a polynomial")
+        };
+        let alpha = 1.0 - (angle.cos() * v0[0] + angle.sin() * v0[1]) / speed;
+        if alpha <= 1e-9 {
+            return Err(Error::invalid(
+                "curtain.speed",
+                speed,
+                "a slit faster than the motion along it (slower, the point rides the slit and its trace has no end)",
+            ));
+        }
+        let shutter = m.shutter.clone().unwrap_or_default();
+        let t_ref = m.reference.unwrap_or(shutter.compile("shutter")?.window().0);
+        m.shutter = Some(shutter.time_mapped(alpha, (1.0 - alpha) * t_ref));
+        m.reference = Some(t_ref);
+        Ok(())
+    }
+}
+
 impl Model {
     /// Builds a model from component specs (each at most once).
     pub fn from_specs<S: AsRef<str>>(specs: &[S]) -> Result<Model> {
         let mut m = Model::default();
+        let mut curtain = None;
         for spec in specs {
             let spec = spec.as_ref();
             let table = parse_table(spec)?;
@@ -161,16 +204,26 @@ impl Model {
                 let mut t = table;
                 t.remove("kind");
                 m.focal_plane = Some(from_table(spec, t)?);
+            } else if kind == "curtain" {
+                if curtain.is_some() {
+                    return Err(twice("curtain"));
+                }
+                let mut t = table;
+                t.remove("kind");
+                curtain = Some((spec.to_string(), from_table::<CurtainSpec>(spec, t)?));
             } else {
                 return Err(Error::Parse {
                     spec: spec.into(),
                     message: format!(
-                        "unknown kind `{kind}`; expected a path ({}), a shutter ({}), `disc` or `focal-plane`",
+                        "unknown kind `{kind}`; expected a path ({}), a shutter ({}), `disc`, `focal-plane` or `curtain`",
                         PATH_KINDS.join(", "),
                         SHUTTER_KINDS.join(", ")
                     ),
                 });
             }
+        }
+        if let Some((spec, c)) = curtain {
+            c.apply(&mut m, &spec)?;
         }
         Ok(m)
     }
@@ -309,6 +362,8 @@ Shutters (at most one; default box over [0, 1]):
 Optics (at most one each):
   disc:radius=R                         defocus disc, exact overlap areas
   focal-plane:cutoff=D[,half-width=W]   H(u) = max(0, 1-|u|/D), D in cycles per pixel; PSF D sinc^2(D x) truncated at |x| <= W px (default 256)
+  curtain:speed=V[,angle=A]             a slit at the film travelling V px per time unit toward A (default 0): with
+                                        uniform motion v the window is stretched in time by 1/(1 - v.u/V) (THEORY §4.3)
 
 Examples:
   blurlab psf uniform:length=20,angle=30 --out psf.npy

@@ -105,9 +105,12 @@ impl<'a> Projector<'a> {
         Ok(match self.timing() {
             None => ((w0, w1), 1),
             Some(t) => {
+                // The instant and the shutter's own window stay inside: PSFs measure
+                // displacement from the instant.
                 let (a, b) = t.span(self.size());
-                let windows = ((w1 - w0 + b - a) / (w1 - w0)).ceil();
-                ((w0 + a, w1 + b), windows.clamp(1.0, 64.0) as usize)
+                let (start, end) = ((w0 + a).min(w0).min(self.instant), (w1 + b).max(w1).max(self.instant));
+                let windows = ((end - start) / (w1 - w0)).ceil();
+                ((start, end), windows.clamp(1.0, 64.0) as usize)
             }
         })
     }

@@ -46,6 +46,14 @@ pub const TARGETS: &[(&str, &str)] = &[
         "edge-slit-defocus",
         "a still defocused edge through a slit in front of the film",
     ),
+    (
+        "edge-slit-narrow",
+        "a short exposure through a narrow slit travelling with the motion",
+    ),
+    (
+        "edge-slit-far",
+        "a still defocused edge through a slit far in front of the film",
+    ),
 ];
 
 /// Reference time samples per point sample in the report (and the demo's page).

@@ -96,6 +96,16 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "measurement target: a still defocused edge through a slit in front of the film",
         include_str!("../../scenes/edge-slit-defocus.toml"),
     ),
+    (
+        "edge-slit-narrow",
+        "measurement target: a short exposure through a narrow slit travelling with the motion",
+        include_str!("../../scenes/edge-slit-narrow.toml"),
+    ),
+    (
+        "edge-slit-far",
+        "measurement target: a still defocused edge through a slit far in front of the film",
+        include_str!("../../scenes/edge-slit-far.toml"),
+    ),
 ];
 
 impl Scene {
