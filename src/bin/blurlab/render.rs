@@ -248,8 +248,9 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
 
 /// `blurlab scenes`: list the built-in scenes, optionally writing them as TOML.
 pub fn scenes(write: Option<&Path>) -> Result<ExitCode> {
+    let width = BUILTIN.iter().map(|b| b.0.len()).max().unwrap_or(0);
     for (name, what, src) in BUILTIN {
-        blurlab::outln!("{name:14} {what}");
+        blurlab::outln!("{name:width$} {what}");
         if let Some(dir) = write {
             io::write_atomic(&dir.join(format!("{name}.toml")), src.as_bytes())?;
         }
