@@ -241,7 +241,8 @@ fn bad_curtains_are_refused_naming_the_field() {
             .to_string();
         assert!(err.contains(field), "{curtain}: {err}");
     }
-    // A slit in front of the film needs a lens, and must lie between the lens and the film.
+    // A slit in front of the film needs a lens, must lie between the lens and the film, and
+    // is not combined with a between-the-lens shutter.
     let lens = builtin("edge-slit-defocus");
     let line = "curtain = { direction = \"right\", travel = 2.0, distance = 0.05 }";
     for (curtain, field) in [
@@ -259,6 +260,15 @@ fn bad_curtains_are_refused_naming_the_field() {
             .to_string();
         assert!(err.contains(field), "{curtain}: {err}");
     }
+    let blades = lens.replace(
+        "shutter = { kind = \"box\", start = 0.0, length = 1.0 }",
+        "shutter = { kind = \"between-lens\", open = 0.2, close = 0.2 }",
+    );
+    let err = Scene::parse(&blades, Path::new("t.toml")).unwrap_err().to_string();
+    assert!(
+        err.contains("camera.curtain.distance") && err.contains("between-the-lens"),
+        "{err}"
+    );
 }
 
 /// A point moving at `v` along a slit travelling at `V` is exposed for `T/α`, `α = 1 − v/V`

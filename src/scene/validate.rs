@@ -144,6 +144,15 @@ impl Scene {
         }
         if let Some(curtain) = &c.curtain {
             curtain.validate(c.image_distance())?;
+            // In front of the film the window is spread over the aperture (a tabulated curve),
+            // which has no blades to scale a defocus disc with.
+            if curtain.distance > 0.0 && matches!(self.shutter, crate::psf::ShutterSpec::BetweenLens { .. }) {
+                return Err(Error::invalid(
+                    "camera.curtain.distance",
+                    curtain.distance,
+                    "0 with a between-the-lens shutter (a camera has one or the other in front of the film)",
+                ));
+            }
         }
         Ok(())
     }
