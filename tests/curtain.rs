@@ -106,7 +106,7 @@ fn row_centroids(img: &Array2<f64>, floor: f64) -> Vec<(usize, f64, f64, f64)> {
 /// reference's stratified times err by at most `2/N` a pixel (one lit interval: at most two
 /// strata are partly lit), which moves a row's centroid by at most `(2/N) Σ|x − x̄| / (Σ g −
 /// 2n/N)`. The paper's method adds its kernel's end cells (half a pixel) and its bands' timing
-/// (the space-variance tolerance, half a pixel). The skew `v T_r / H` pixels per row follows,
+/// (the band tolerance). The skew `v T_r / H` pixels per row follows,
 /// and the least-squares slope over the rows is within `Σ|r − r̄| E_r / Σ(r − r̄)²`.
 #[test]
 fn a_uniformly_moving_point_is_skewed_as_the_rolling_shutter_says() {
@@ -133,7 +133,8 @@ fn a_uniformly_moving_point_is_skewed_as_the_rolling_shutter_says() {
     let predicted = |r: usize| x0 + v * ((r as f64 + 0.5) / h * 1.0 + t / 2.0);
     let skew = v / h;
     assert!(skew > 0.25, "the test needs a visible skew: {skew} px per row");
-    for (name, img, extra) in [("reference", reference, 0.0), ("paper", paper, 1.0)] {
+    let late = 0.5 + blurlab::blur::Settings::default().band_tolerance;
+    for (name, img, extra) in [("reference", reference, 0.0), ("paper", paper, late)] {
         let rows = row_centroids(img, 1.0);
         assert!(rows.len() > 20, "{name}: {} rows", rows.len());
         let mut errors = vec![];

@@ -10,6 +10,10 @@ pub struct Settings {
     pub tolerance: f64,
     /// Largest space-variance figure (pixels) for which one PSF serves the whole object.
     pub max_variance: f64,
+    /// Largest displacement (pixels) timing a travelling curtain's band of lines at its centre
+    /// may cost (`blur::bands`): the bands' staircase is periodic, so it gets a tighter budget
+    /// than the space-variance figure.
+    pub band_tolerance: f64,
     /// Side of a region (pixels) when an object is split.
     pub region: usize,
     /// Time steps of the image paths.
@@ -28,6 +32,7 @@ impl Default for Settings {
         Settings {
             tolerance: 5e-6,
             max_variance: 0.5,
+            band_tolerance: 0.1,
             region: 24,
             path_steps: 256,
             focal_plane: None,

@@ -114,7 +114,7 @@ pub fn section(rows: &[Row]) -> String {
            blur no ray carries. Under motion the paper's prediction misses by the curtain's stretch and skew, \
            which the derived model carries. The paper's method under a curtain is blurred in bands of \
            output lines, each with its own delayed window (`blur::bands`): its SFR departs from the derived \
-           prediction by the staircase of its bands (at most the space-variance tolerance, 0.5 px, of \
+           prediction by the staircase of its bands (at most the band tolerance, 0.1 px, of \
            displacement), and its row in the table above is held against its own closed-form picture.\n\n";
     md += &format!(
         "![A rolling shutter's skew: the instant, the paper's method and the reference](rendered-mtf/{SKEW_SCENE}.png)\n\n\
