@@ -194,3 +194,11 @@ pub fn keyframe_segment(n: usize, time: impl Fn(usize) -> f64, t: f64) -> Option
 pub fn lerp<const N: usize>(a: [f64; N], b: [f64; N], s: f64) -> [f64; N] {
     std::array::from_fn(|k| a[k] + s * (b[k] - a[k]))
 }
+
+/// The share of the unit disc whose first coordinate is below `z`:
+/// `½ + (z√(1 − z²) + asin z)/π` (a chord's segment; 0 below −1, 1 above 1). The part of a
+/// defocus disc beyond an edge, and of a lens's cone that a slit passes, are this share.
+pub fn disc_share_below(z: f64) -> f64 {
+    let z = z.clamp(-1.0, 1.0);
+    0.5 + (z * (1.0 - z * z).sqrt() + z.asin()) / std::f64::consts::PI
+}

@@ -145,8 +145,7 @@ fn crossing(t: &[f64], g: &[f64], k: usize, u: f64) -> f64 {
 /// The part of a uniform disc of radius `r` beyond a line at signed distance `u` from its
 /// centre on the disc's side: `½ + (u√(r² − u²) + r² asin(u/r)) / (π r²)`.
 fn disc_beyond(u: f64, r: f64) -> f64 {
-    let x = (u / r).clamp(-1.0, 1.0);
-    0.5 + (x * (1.0 - x * x).sqrt() + x.asin()) / std::f64::consts::PI
+    crate::numeric::disc_share_below(u / r)
 }
 
 impl Expected {

@@ -5,6 +5,7 @@
 //! delay also depends on the aperture point the light comes through.
 
 use crate::error::{finite, positive, Error, Result};
+use crate::numeric::disc_share_below;
 use serde::{Deserialize, Serialize};
 
 /// Default wavelength for the diffraction cut-off of the paper's (3-16): green light, 550 nm,
@@ -139,6 +140,11 @@ impl Timing {
         if let Some([u, v]) = pupil {
             along -= self.spread_px * if self.vertical() { -v } else { u };
         }
+        self.when(along)
+    }
+
+    /// When the slit reaches frame coordinate `along` (pixels along the travel's axis).
+    fn when(&self, along: f64) -> f64 {
         let fraction = match self.curtain.direction {
             Travel::Right | Travel::Down => along / self.extent,
             Travel::Left | Travel::Up => 1.0 - along / self.extent,
@@ -150,12 +156,7 @@ impl Timing {
     /// margins included) symmetric about it: the continuous slit's delay at `centre` (a rolling
     /// shutter's line centres average to it too).
     pub fn band_delay(&self, centre: f64) -> f64 {
-        let along = centre - self.margin;
-        let fraction = match self.curtain.direction {
-            Travel::Right | Travel::Down => along / self.extent,
-            Travel::Left | Travel::Up => 1.0 - along / self.extent,
-        };
-        fraction * self.curtain.travel
+        self.when(centre - self.margin)
     }
 
     /// The delays an image of `size` pixels (margins included) can see: the slit's times at its
@@ -201,12 +202,6 @@ impl Timing {
         if rho == 0.0 {
             return f64::from(a >= 0.0 && b <= 0.0);
         }
-        disc_left(a / rho) - disc_left(b / rho)
+        disc_share_below(a / rho) - disc_share_below(b / rho)
     }
-}
-
-/// The share of the unit disc with first coordinate below `z`: `½ + (z√(1 − z²) + asin z)/π`.
-pub fn disc_left(z: f64) -> f64 {
-    let z = z.clamp(-1.0, 1.0);
-    0.5 + (z * (1.0 - z * z).sqrt() + z.asin()) / std::f64::consts::PI
 }

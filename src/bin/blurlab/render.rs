@@ -40,6 +40,10 @@ pub struct RenderArgs {
     /// blurred piecewise with regional PSFs.
     #[arg(long, default_value_t = 0.5)]
     pub max_variance: f64,
+    /// Largest displacement (pixels) that timing a travelling curtain's band of lines at its
+    /// centre may cost; smaller gives more, narrower bands (THEORY §4.3).
+    #[arg(long, default_value_t = 0.1)]
+    pub band_tolerance: f64,
     /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
     /// object's PSF (THEORY §4.3).
     #[arg(long, value_name = "D")]
@@ -120,6 +124,7 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         seed: a.seed.unwrap_or(1),
         settings: Settings {
             max_variance: positive("max-variance", a.max_variance)?,
+            band_tolerance: positive("band-tolerance", a.band_tolerance)?,
             focal_plane,
             costs: calibration::costs()?,
             ..Default::default()
