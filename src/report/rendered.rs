@@ -317,10 +317,25 @@ pub fn evaluate(
     // The estimator's own error: on each closed-form picture, against that picture's own
     // transfer function (from the scene's motion and the kernel, never from the model, so a
     // wrong model cannot widen its own bound).
+    // Under a curtain stage 2 blurs in bands (`blur::bands`), whose staircase no grid transfer
+    // function carries: the paper's render is held against the SFR of its own closed-form banded
+    // picture, so only the convolution's tolerance separates them.
+    let banded = target.skew.is_some();
     let (e_reference, e_paper) = (
         estimator(&measured[2], &|f| expected.reference_transfer(f * slow) * a(f)),
-        estimator(&measured[3], &|f| expected.paper_transfer(f * n[0], f * n[1]) * a(f)),
+        if banded {
+            vec![]
+        } else {
+            estimator(&measured[3], &|f| expected.paper_transfer(f * n[0], f * n[1]) * a(f))
+        },
     );
+    let gridded = |f: f64| {
+        if banded {
+            nearest(&measured[3], f).sfr
+        } else {
+            gridded(f)
+        }
+    };
     let compared: Vec<_> = measured[0]
         .points
         .iter()
@@ -350,7 +365,7 @@ pub fn evaluate(
                     + z * p.given_sd.unwrap_or(0.0)
                     + rounding,
                 paper: paper.sfr,
-                paper_bound: around(&e_paper, paper.frequency)
+                paper_bound: if banded { 0.0 } else { around(&e_paper, paper.frequency) }
                     + engine * paper_pixels.sqrt() * paper.noise_gain
                     + rounding,
             }
@@ -369,8 +384,15 @@ pub fn evaluate(
         reference_pixels: pixel_scores(reference_image, expected),
         paper_pixels: (largest(paper_image, &expected.paper), engine + rounding),
         z,
-        estimator: (largest_below(&e_reference), largest_below(&e_paper)),
-        grid_method: grid.method(),
+        estimator: (
+            largest_below(&e_reference),
+            if banded { 0.0 } else { largest_below(&e_paper) },
+        ),
+        grid_method: if banded {
+            "the SFR of the paper's closed-form banded picture (a travelling curtain)".into()
+        } else {
+            grid.method()
+        },
         seconds: renders.seconds,
         paper_rms: (paper_image
             .iter()

@@ -115,7 +115,7 @@ pub fn section(rows: &[Row]) -> String {
            which the derived model carries. The paper's method under a curtain is blurred in bands of \
            output lines, each with its own delayed window (`blur::bands`): its SFR departs from the derived \
            prediction by the staircase of its bands (at most the band tolerance, 0.1 px, of \
-           displacement), and its row in the table above is held against its own closed-form picture.\n\n";
+           displacement), and its row in the table above is held against the SFR of its own closed-form banded picture.\n\n";
     md += &format!(
         "![A rolling shutter's skew: the instant, the paper's method and the reference](rendered-mtf/{SKEW_SCENE}.png)\n\n\
          *The `{SKEW_SCENE}` scene (`blurlab scenes`): rows read top to bottom over one time unit, each exposed \

@@ -45,8 +45,9 @@ pub fn report(rows: &[Row]) -> String {
            pixel-cell integral, so its transfer function carries the cell's box and the aliases of H (THEORY \
            §3); the reference does not. That gap is the method's, not the measurement's: the paper's row is \
            held against `|P̂|·|A|`, where it is within its bound. Under a travelling curtain (the last rows; \
-           next section) the prediction is read at `f·n/k` and the paper's method, blurred in bands, is held \
-           against its own banded picture.\n\n";
+           next section) the prediction is read at `f·n/k`, and the paper's method, blurred in bands whose \
+           staircase no grid transfer function carries, is held against the SFR of its own closed-form banded \
+           picture (so its bound is the convolution's tolerance alone).\n\n";
     md += &super::rendered_curtain::section(rows);
     for r in rows {
         let _ = writeln!(
@@ -130,7 +131,16 @@ pub fn chart(row: &Row) -> MtfChart {
         x_label: "frequency along the edge normal (cycles per pixel)".into(),
         curves: vec![
             line("|H|·|A| (continuous)", palette(0), false, &|p| p.continuous),
-            line("|P̂|·|A| (pixel grid)", palette(1), false, &|p| p.grid),
+            line(
+                if row.target.skew.is_some() {
+                    "paper's closed-form banded picture"
+                } else {
+                    "|P̂|·|A| (pixel grid)"
+                },
+                palette(1),
+                false,
+                &|p| p.grid,
+            ),
             line("measured: reference", reference, true, &|p| p.reference),
             line("measured: paper's method", paper, true, &|p| p.paper),
         ]
