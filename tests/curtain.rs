@@ -324,3 +324,29 @@ fn a_point_running_with_the_slit_is_exposed_longer_and_against_it_shorter() {
         );
     }
 }
+
+/// A delayed window puts a kernel's displacement zero off its support: the kernel is padded
+/// with zeros out to it (content lands where the path is during the window, not at the
+/// instant), and an origin past the PSF cell budget is refused naming `psf.origin` (the fuzzer's
+/// `blur … --reference 1.9e103` had overflowed the padding's size into a panic).
+#[test]
+fn kernels_reach_a_far_displacement_zero_by_padding_or_are_refused() {
+    use blurlab::convolve::Kernel;
+    use blurlab::psf::{build, Model, Options};
+    let mut model = Model::from_specs(&["uniform:length=8"]).unwrap();
+    model.shutter = Some(ShutterSpec::default().delayed(1.0));
+    model.reference = Some(0.0);
+    let psf = build(&model, &Options::default()).unwrap();
+    let kernel = Kernel::from_psf(&psf).unwrap();
+    // Content seen over [1, 2] moves 8 to 16 px from where it is at t = 0.
+    let (w, _) = kernel.size();
+    assert_eq!(kernel.anchor.0, 0);
+    let first = kernel.weights.row(0).iter().position(|v| *v > 0.0).unwrap();
+    let last = w - 1 - kernel.weights.row(0).iter().rev().position(|v| *v > 0.0).unwrap();
+    assert_eq!((first, last), (8, 16), "{:?}", kernel.weights.row(0));
+    assert!((kernel.weights.sum() - 1.0).abs() < 1e-12);
+    model.reference = Some(-1.9e103);
+    let psf = build(&model, &Options::default()).unwrap();
+    let err = Kernel::from_psf(&psf).unwrap_err().to_string();
+    assert!(err.contains("psf.origin"), "{err}");
+}

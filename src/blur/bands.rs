@@ -10,18 +10,40 @@ use super::settings::Settings;
 use crate::convolve::Rect;
 use crate::scene::Timing;
 
-/// `jobs` cut into bands across `timing`'s travel, each with its delay; `instant` is the time
-/// stage 1's image shows and `size` the images' size (margins included).
-pub fn curtain_bands(
-    jobs: Vec<Job>,
-    timing: &Timing,
-    settings: &Settings,
-    instant: f64,
-    size: (usize, usize),
-) -> Vec<Job> {
+/// The exposure's window, the instant stage 1's image shows, and the images' size (margins
+/// included): what cutting a job into bands needs besides the curtain.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    /// The scene's shutter window `(start, end)`.
+    pub window: (f64, f64),
+    /// The instant of the instantaneous image.
+    pub instant: f64,
+    /// `(width, height)` of the images, margins included.
+    pub size: (usize, usize),
+}
+
+/// `jobs` cut into bands across `timing`'s travel, each with its delay and the part of its path
+/// its own window needs.
+pub fn curtain_bands(jobs: Vec<Job>, timing: &Timing, settings: &Settings, frame: Frame) -> Vec<Job> {
     jobs.into_iter()
-        .flat_map(|job| split(job, timing, settings, instant, size))
+        .flat_map(|job| split(job, timing, settings, frame))
         .collect()
+}
+
+/// The keyframes of `path` a band timed `delay` later needs: those in its window (widened by
+/// the aperture's `spread`) and one beyond each end, and the two around `instant` (PSFs measure
+/// displacement from there). The PSF never looks between those runs, so the cut is exact, and a
+/// band holds its own few hundred keyframes instead of the whole widened window's.
+fn cut_path(path: &[[f64; 3]], window: (f64, f64), delay: f64, spread: f64, instant: f64) -> Vec<[f64; 3]> {
+    let (a, b) = (window.0 + delay - spread, window.1 + delay + spread);
+    let first = path.partition_point(|p| p[0] < a).saturating_sub(1);
+    let last = path.partition_point(|p| p[0] <= b).min(path.len() - 1);
+    let at = path.partition_point(|p| p[0] < instant);
+    let mut keep: Vec<usize> = (first..=last).collect();
+    keep.extend([at.saturating_sub(1), at.min(path.len() - 1)]);
+    keep.sort_unstable();
+    keep.dedup();
+    keep.into_iter().map(|k| path[k]).collect()
 }
 
 /// Fastest image speed along `path` `[(t, x, y)]`, pixels per unit time.
@@ -62,7 +84,8 @@ fn reach(path: &[[f64; 3]], vertical: bool, instant: f64) -> (f64, f64) {
 /// film point's window is its own, so the delay belongs to where content lands, not where it
 /// was): each band convolves the source lines that can land in it and keeps only its own
 /// lines, so neighbouring bands meet without a seam.
-fn split(job: Job, timing: &Timing, settings: &Settings, instant: f64, size: (usize, usize)) -> Vec<Job> {
+fn split(job: Job, timing: &Timing, settings: &Settings, frame: Frame) -> Vec<Job> {
+    let (instant, size) = (frame.instant, frame.size);
     let vertical = timing.vertical();
     let b = band_lines(speed(&job.path), timing, settings);
     let (lo, len) = if vertical {
@@ -107,10 +130,12 @@ fn split(job: Job, timing: &Timing, settings: &Settings, instant: f64, size: (us
             };
             let mask = job.mask.as_ref().map(|m| sub_mask(m, job.rect, rect));
             if mask.as_ref().is_none_or(|m| m.iter().any(|v| *v)) {
+                let delay = timing.band_delay(0.5 * (start + end) as f64);
                 out.push(Job {
                     rect,
                     mask,
-                    delay: timing.band_delay(0.5 * (start + end) as f64),
+                    path: cut_path(&job.path, frame.window, delay, timing.spread_time(), instant),
+                    delay,
                     lines: Some(Lines {
                         lo: start,
                         hi: end,

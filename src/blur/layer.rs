@@ -55,7 +55,14 @@ pub fn blur_layer(
         Some(i) => object_jobs(camera, scene, layer, i, roi, settings, &mut report)?,
     };
     let jobs = match camera.timing() {
-        Some(t) => super::bands::curtain_bands(jobs, &t, settings, camera.instant(), camera.size()),
+        Some(t) => {
+            let frame = super::bands::Frame {
+                window: scene.exposure()?.window(),
+                instant: camera.instant(),
+                size: camera.size(),
+            };
+            super::bands::curtain_bands(jobs, &t, settings, frame)
+        }
         None => jobs,
     };
     let mut kernels = Vec::with_capacity(jobs.len());
@@ -69,7 +76,10 @@ pub fn blur_layer(
         if !lands_in(job.rect, &psf, (fw, fh)) {
             continue;
         }
-        let kernel = Kernel::from_psf(&psf)?;
+        let mut kernel = Kernel::from_psf(&psf)?;
+        if let Some(lines) = job.lines {
+            only_reaching(&mut kernel, job.rect, lines);
+        }
         let landed = landing(job.rect, &kernel, (fw, fh));
         win = Some(win.map_or(landed, |u| union(u, landed)));
         kernels.push(kernel);
@@ -209,6 +219,30 @@ fn convolve_jobs(
         composite_slices(&mut acc, &slices);
     }
     Ok(acc)
+}
+
+/// Zeroes the weights of `kernel` that carry no source line of `rect` into the output lines a
+/// curtain's band keeps (a displacement outside `[lo − last, hi − 1 − first]` along the travel):
+/// they could only write pixels the band discards, so the result is unchanged and a band of a
+/// long path costs its own lines' share of the kernel (the sparse engine skips zeros).
+fn only_reaching(kernel: &mut Kernel, rect: Rect, lines: super::regions::Lines) {
+    let (first, last) = if lines.vertical {
+        (rect.y0, rect.y0 + rect.h - 1)
+    } else {
+        (rect.x0, rect.x0 + rect.w - 1)
+    };
+    let (lo, hi) = (lines.lo as i64 - last as i64, lines.hi as i64 - 1 - first as i64);
+    let anchor = if lines.vertical {
+        kernel.anchor.1
+    } else {
+        kernel.anchor.0
+    } as i64;
+    for ((y, x), w) in kernel.weights.indexed_iter_mut() {
+        let d = if lines.vertical { y } else { x } as i64 - anchor;
+        if d < lo || d > hi {
+            *w = 0.0;
+        }
+    }
 }
 
 /// Zeroes every pixel of `out` (bands whose pixel `(0, 0)` is image pixel `at`) outside the

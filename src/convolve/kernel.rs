@@ -26,14 +26,15 @@ impl Kernel {
             ));
         }
         let o = psf.origin();
-        let (w, h) = (psf.weights().ncols() as i64, psf.weights().nrows() as i64);
-        let cell = [o[0].floor() as i64, o[1].floor() as i64];
+        let (w, h) = (psf.weights().ncols() as f64, psf.weights().nrows() as f64);
+        let cell = [o[0].floor(), o[1].floor()];
         // Displacement zero may lie off the PSF's support (content seen only later, as under a
-        // travelling curtain): the kernel is padded with zeros out to its cell.
-        let (left, top) = ((-cell[0]).max(0), (-cell[1]).max(0));
-        let (right, bottom) = ((cell[0] + 1 - w).max(0), (cell[1] + 1 - h).max(0));
-        let cells = (w + left + right) as f64 * (h + top + bottom) as f64;
-        if cells > crate::psf::MAX_CELLS as f64 {
+        // travelling curtain): the kernel is padded with zeros out to its cell. In f64 until the
+        // size is known to fit: an origin 10¹⁹ cells away must be refused, not wrapped.
+        let (left, top) = ((-cell[0]).max(0.0), (-cell[1]).max(0.0));
+        let (right, bottom) = ((cell[0] + 1.0 - w).max(0.0), (cell[1] + 1.0 - h).max(0.0));
+        let cells = (w + left + right) * (h + top + bottom);
+        if cells.is_nan() || cells > crate::psf::MAX_CELLS as f64 {
             return Err(Error::invalid(
                 "psf.origin",
                 format!("{o:?}"),

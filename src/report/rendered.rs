@@ -270,36 +270,8 @@ pub fn evaluate(
     time_samples: u32,
 ) -> Result<Row> {
     let (reference_image, paper_image) = (&renders.reference, &renders.paper);
-    let (h, w) = reference_image.dim();
-    let measured = [
-        measure_with_variance(
-            reference_image,
-            Some(&expected.variance),
-            Roi::whole(w, h),
-            SfrOptions::default(),
-        )?,
-        sfr_of(paper_image)?,
-        sfr_of(&expected.reference)?,
-        sfr_of(&expected.paper)?,
-    ];
-    let transfer = Transfer::for_model(&target.model).ok_or_else(|| {
-        crate::Error::invalid(
-            "model",
-            target.model.describe(),
-            "a model with a closed-form transfer function (see `blurlab validate`)",
-        )
-    })?;
-    let raster = RasterOptions::default();
-    let grid = match GridTransfer::alias_for_model(&target.model, &raster)? {
-        Some(g) => g,
-        None => GridTransfer::for_model(&target.model, &raster)?.ok_or_else(|| {
-            crate::Error::invalid(
-                "model",
-                target.model.describe(),
-                "a model with a pixel-grid transfer function",
-            )
-        })?,
-    };
+    let measured = measure_all(expected, renders)?;
+    let (transfer, grid) = transfers(&target)?;
     // Under a travelling curtain the model's H is read at `f·sense` and the aperture along its
     // own direction (THEORY §4.3); without one both are the edge normal.
     let (n, towards) = (target.sense, target.aperture);
@@ -403,6 +375,47 @@ pub fn evaluate(
             .sqrt(),
         target,
     })
+}
+
+/// The SFRs of the reference render (with its exact variance), the paper's render, and the two
+/// closed-form pictures, in that order.
+fn measure_all(expected: &Expected, renders: &Renders) -> Result<[Sfr; 4]> {
+    let (h, w) = renders.reference.dim();
+    Ok([
+        measure_with_variance(
+            &renders.reference,
+            Some(&expected.variance),
+            Roi::whole(w, h),
+            SfrOptions::default(),
+        )?,
+        sfr_of(&renders.paper)?,
+        sfr_of(&expected.reference)?,
+        sfr_of(&expected.paper)?,
+    ])
+}
+
+/// The target model's continuous transfer function and its pixel-grid one (the alias sum where
+/// it converges, else the DFT of the rasterised PSF).
+fn transfers(target: &EdgeTarget) -> Result<(Transfer, GridTransfer)> {
+    let transfer = Transfer::for_model(&target.model).ok_or_else(|| {
+        crate::Error::invalid(
+            "model",
+            target.model.describe(),
+            "a model with a closed-form transfer function (see `blurlab validate`)",
+        )
+    })?;
+    let raster = RasterOptions::default();
+    let grid = match GridTransfer::alias_for_model(&target.model, &raster)? {
+        Some(g) => g,
+        None => GridTransfer::for_model(&target.model, &raster)?.ok_or_else(|| {
+            crate::Error::invalid(
+                "model",
+                target.model.describe(),
+                "a model with a pixel-grid transfer function",
+            )
+        })?,
+    };
+    Ok((transfer, grid))
 }
 
 /// The reference against its closed-form picture (see [`Row::reference_pixels`]).
