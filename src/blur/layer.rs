@@ -68,9 +68,10 @@ pub fn blur_layer(
     let mut kernels = Vec::with_capacity(jobs.len());
     let mut win: Option<Rect> = None;
     let mut kept = Vec::with_capacity(jobs.len());
+    let undelayed = window_of(scene, camera)?;
     for job in jobs {
         report.travel = report.travel.max(travel(&job.path));
-        let window = window_of(scene, camera, job.delay)?;
+        let window = undelayed.delayed(job.delay);
         let psf = path_psf(window, &job.path, camera.instant(), job.coc, settings)?;
         // Under a curtain a late band's content may have left the images altogether.
         if !lands_in(job.rect, &psf, (fw, fh)) {
@@ -360,13 +361,14 @@ fn support(layer: &Layer) -> Option<Rect> {
     })
 }
 
-/// The window a job's content is seen through: the scene's shutter, `delay` later under a
-/// travelling curtain, and spread by the aperture's chords when the slit stands in front of the
-/// film (THEORY §4.3; tabulated at [`SPREAD_KNOTS`] points).
-fn window_of(scene: &Scene, camera: &Projector, delay: f64) -> Result<ShutterSpec> {
+/// The window a layer's content is seen through before a curtain's delay: the scene's shutter,
+/// spread by the aperture's chords when the slit stands in front of the film (THEORY §4.3;
+/// tabulated at [`SPREAD_KNOTS`] points, once per layer). Each job delays it by its own band's
+/// delay.
+fn window_of(scene: &Scene, camera: &Projector) -> Result<ShutterSpec> {
     match camera.timing() {
-        Some(t) if t.spread_time() > 0.0 => scene.shutter.spread(delay, t.spread_time(), SPREAD_KNOTS),
-        _ => Ok(scene.shutter.delayed(delay)),
+        Some(t) if t.spread_time() > 0.0 => scene.shutter.spread(0.0, t.spread_time(), SPREAD_KNOTS),
+        _ => Ok(scene.shutter.clone()),
     }
 }
 

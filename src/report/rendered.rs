@@ -279,7 +279,7 @@ pub fn evaluate(
     let continuous = |f: f64| transfer.eval(f * n[0], f * n[1]).norm() * a(f);
     let gridded = |f: f64| grid.eval(f * n[0], f * n[1]).0.norm() * a(f);
     let slow = n[0].hypot(n[1]);
-    let quoted = quoted_transfer(&target, &transfer);
+    let (physical, literal) = cutoffs(&target);
     let estimator = |sfr: &Sfr, truth: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
         sfr.points
             .iter()
@@ -301,7 +301,7 @@ pub fn evaluate(
             estimator(&measured[3], &|f| expected.paper_transfer(f * n[0], f * n[1]) * a(f))
         },
     );
-    let gridded = |f: f64| {
+    let prediction = |f: f64| {
         if banded {
             nearest(&measured[3], f).sfr
         } else {
@@ -328,10 +328,10 @@ pub fn evaluate(
             Compared {
                 frequency: f,
                 continuous: continuous(f),
-                grid: gridded(paper.frequency),
+                grid: prediction(paper.frequency),
                 reference: p.sfr,
-                quoted: quoted.0(f),
-                literal: quoted.1(f),
+                quoted: quoted_at(&target, &transfer, f, physical),
+                literal: quoted_at(&target, &transfer, f, literal.or(physical)),
                 reference_bound: around(&e_reference, f)
                     + expected.phase_error(f * slow)
                     + z * p.given_sd.unwrap_or(0.0)
@@ -343,7 +343,6 @@ pub fn evaluate(
             }
         })
         .collect();
-    drop(quoted);
     let largest = |x: &Array2<f64>, y: &Array2<f64>| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let mtf50_truth = crossing(&continuous, 0.5);
     Ok(Row {
@@ -443,21 +442,13 @@ fn largest_below(errors: &[(f64, f64)]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The paper's (3-16) readings for `target` ([`Compared::quoted`], [`Compared::literal`]):
-/// functions of the frequency along the measured normal.
-#[allow(clippy::type_complexity)]
-fn quoted_transfer<'a>(
-    target: &'a EdgeTarget,
-    transfer: &'a Transfer,
-) -> (Box<dyn Fn(f64) -> f64 + 'a>, Box<dyn Fn(f64) -> f64 + 'a>) {
+/// The paper's (3-16) prediction for `target` at `f` cycles per pixel along the measured normal,
+/// with cut-off `d` (`None`: infinite): the model's `|H|` along the instant's edge normal times
+/// the triangle times the aperture ([`Compared::quoted`], [`Compared::literal`]).
+fn quoted_at(target: &EdgeTarget, transfer: &Transfer, f: f64, d: Option<f64>) -> f64 {
     let n = target.skew.map_or(target.normal, |k| k.normal);
-    let (physical, literal) = cutoffs(target);
-    let triangle = |d: Option<f64>, f: f64| d.map_or(1.0, |d| (1.0 - f / d).max(0.0));
-    let base = move |f: f64| transfer.eval(f * n[0], f * n[1]).norm() * aperture(target.samples, target.normal, f);
-    (
-        Box::new(move |f| base(f) * triangle(physical, f)),
-        Box::new(move |f| base(f) * triangle(literal.or(physical), f)),
-    )
+    let triangle = d.map_or(1.0, |d| (1.0 - f / d).max(0.0));
+    transfer.eval(f * n[0], f * n[1]).norm() * aperture(target.samples, target.normal, f) * triangle
 }
 
 /// A curtain's (3-16) cut-offs in cycles per pixel: the diffraction one (`None`: infinite) and
