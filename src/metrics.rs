@@ -63,3 +63,59 @@ pub fn max_abs<'a>(a: impl IntoIterator<Item = &'a f64>) -> f64 {
 pub fn max_abs_diff_bands(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
     a.iter().zip(b).map(|(x, y)| max_abs_diff(x, y)).fold(0.0, f64::max)
 }
+
+/// Spearman's rank correlation of paired values: Pearson's correlation of their ranks, ties
+/// given their mean rank (so a map that is zero over most of the frame is ranked fairly). `NaN`
+/// when either side is constant or there are fewer than two pairs.
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let (ra, rb) = (ranks(a), ranks(b));
+    let n = ra.len().min(rb.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let mean = (n as f64 + 1.0) / 2.0;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in ra.iter().zip(&rb) {
+        let (dx, dy) = (x - mean, y - mean);
+        sab += dx * dy;
+        saa += dx * dx;
+        sbb += dy * dy;
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// Ranks 1 … n of `v`, ties at their mean rank.
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&i, &j| v[i].total_cmp(&v[j]));
+    let mut r = vec![0.0; v.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start + 1;
+        while end < order.len() && v[order[end]] == v[order[start]] {
+            end += 1;
+        }
+        let rank = (start + end + 1) as f64 / 2.0; // mean of start+1 … end
+        for &i in &order[start..end] {
+            r[i] = rank;
+        }
+        start = end;
+    }
+    r
+}
+
+/// How well a predicted error map finds the pixels whose true error exceeds `tolerance`:
+/// `(recall, precision, true count, predicted count)`. Recall is the share of truly bad pixels
+/// predicted bad (1 when none is bad); precision the share of predicted-bad pixels truly bad
+/// (1 when none is predicted).
+pub fn detection(predicted: &Array2<f64>, truth: &Array2<f64>, tolerance: f64) -> (f64, f64, usize, usize) {
+    let (mut both, mut real, mut flagged) = (0usize, 0usize, 0usize);
+    for (p, t) in predicted.iter().zip(truth.iter()) {
+        let (p, t) = (*p > tolerance, *t > tolerance);
+        both += (p && t) as usize;
+        real += t as usize;
+        flagged += p as usize;
+    }
+    let share = |a: usize, b: usize| if b == 0 { 1.0 } else { a as f64 / b as f64 };
+    (share(both, real), share(both, flagged), real, flagged)
+}

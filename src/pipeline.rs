@@ -4,7 +4,7 @@
 //! summary. Everything is computed before the first file is written, and every file is written
 //! atomically, so a failure leaves no partial output.
 
-use crate::blur::{overscan, process, LayerReport, Processed, Settings};
+use crate::blur::{hybrid, overscan, process, Hybrid, HybridOptions, LayerReport, Processed, Settings};
 use crate::error::Result;
 use crate::io;
 use crate::metrics::{error_map, psnr, rmse};
@@ -22,6 +22,9 @@ pub struct Options {
     pub seed: u64,
     /// The processor's settings.
     pub settings: Settings,
+    /// Re-render where the paper's method's predicted error exceeds a tolerance (none: the
+    /// paper's method alone).
+    pub hybrid: Option<HybridOptions>,
 }
 
 impl Default for Options {
@@ -30,6 +33,7 @@ impl Default for Options {
             reference: None,
             seed: 1,
             settings: Settings::default(),
+            hybrid: None,
         }
     }
 }
@@ -60,6 +64,54 @@ pub struct Summary {
     pub rmse_instantaneous: Option<f64>,
     /// Per layer: how it was blurred.
     pub layers: Vec<LayerSummary>,
+    /// The hybrid render, when asked for.
+    pub hybrid: Option<HybridSummary>,
+}
+
+/// The hybrid render's line in the summary (THEORY §6.6).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HybridSummary {
+    /// Largest accepted predicted error per pixel (RMS over R, G, B, linear light).
+    pub tolerance: f64,
+    /// Probes per probed pixel (four times as many where a shadow, a mirror image or a second
+    /// object shows).
+    pub probes: usize,
+    /// Pixels probed (those something moving may touch).
+    pub pixels_probed: usize,
+    /// Pixels re-rendered.
+    pub pixels_rerendered: usize,
+    /// Their share of the frame.
+    pub share_rerendered: f64,
+    /// Mean time samples of a re-rendered pixel.
+    pub mean_samples: f64,
+    /// Most time samples any pixel got.
+    pub max_samples: u32,
+    /// Seconds predicting (probes and silhouette detail).
+    pub seconds_predict: f64,
+    /// Seconds re-rendering.
+    pub seconds_rerender: f64,
+    /// Seconds in all: the paper's method, the prediction and the re-render.
+    pub seconds_total: f64,
+    /// RMSE of the hybrid image against the reference.
+    pub rmse: Option<f64>,
+}
+
+impl HybridSummary {
+    fn of(h: &Hybrid, tolerance: f64, seconds_paper: f64) -> HybridSummary {
+        HybridSummary {
+            tolerance,
+            probes: h.prediction.probes,
+            pixels_probed: h.prediction.probed,
+            pixels_rerendered: h.rerendered(),
+            share_rerendered: h.share(),
+            mean_samples: h.mean_samples(),
+            max_samples: h.samples.iter().copied().max().unwrap_or(0),
+            seconds_predict: h.seconds_predict,
+            seconds_rerender: h.seconds_rerender,
+            seconds_total: seconds_paper + h.seconds_predict + h.seconds_rerender,
+            rmse: None,
+        }
+    }
 }
 
 /// A layer's line in the summary.
@@ -105,6 +157,8 @@ pub struct Images {
     pub depth: Array2<f64>,
     /// The reference.
     pub reference: Option<Vec<Array2<f64>>>,
+    /// The hybrid image and the predicted error map of the paper's method, when asked for.
+    pub hybrid: Option<(Vec<Array2<f64>>, Array2<f64>)>,
 }
 
 /// The paper's method on a scene: the border stage 2 needs, stage 1's one pass (typed samples
@@ -123,6 +177,7 @@ pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Sum
     let start = std::time::Instant::now();
     let p = stages(scene, &opts.settings)?;
     let seconds_paper = start.elapsed().as_secs_f64();
+    let hybrid = opts.hybrid.map(|h| hybrid(scene, &p, &h)).transpose()?;
     let reference = match opts.reference {
         Some(n) => {
             let start = std::time::Instant::now();
@@ -147,6 +202,10 @@ pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Sum
             .filter(|p| p.is_finite()),
         rmse_instantaneous: reference.as_ref().map(|r| rmse(&p.instantaneous, &r.0)),
         layers: p.reports.iter().map(LayerSummary::from).collect(),
+        hybrid: hybrid.as_ref().zip(opts.hybrid).map(|(h, o)| HybridSummary {
+            rmse: reference.as_ref().map(|r| rmse(&h.rgb, &r.0)),
+            ..HybridSummary::of(h, o.tolerance, seconds_paper)
+        }),
     };
     Ok((
         Images {
@@ -155,6 +214,7 @@ pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Sum
             time: p.merged.time,
             depth: p.layers[0].depth.clone(),
             reference: reference.map(|r| r.0),
+            hybrid: hybrid.map(|h| (h.rgb.to_vec(), h.prediction.error)),
         },
         summary,
     ))
@@ -177,13 +237,13 @@ pub const ERROR_MAP_MAX: f64 = 0.25;
 /// The error map as a figure: each pixel's RMS error over R, G, B (linear light), black 0 to pale
 /// yellow [`ERROR_MAP_MAX`], with pixel axes and a colour bar. The exact values are the `error`
 /// layer of `render.exr`.
-fn error_png(error: &Array2<f64>) -> Result<Vec<u8>> {
+fn error_png(error: &Array2<f64>, title: &str) -> Result<Vec<u8>> {
     use crate::plot::{Axis, ColourMap, MapScale, Ramp};
     let (h, w) = error.dim();
     ColourMap {
         values: error,
         zoom: 1,
-        title: "|blurred − reference| per pixel".into(),
+        title: title.into(),
         x: Axis::pixels(w, "x (pixels)"),
         y: Axis::pixels(h, "y (pixels, down)"),
         scale: MapScale::Linear { max: ERROR_MAP_MAX },
@@ -197,7 +257,8 @@ fn error_png(error: &Array2<f64>) -> Result<Vec<u8>> {
 /// `reference.png` and `error.png` (per-pixel RMS error of the blurred image as a figure with a
 /// colour bar: black 0 → yellow [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
 /// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
-/// `summary.json`. The files are written as a set (all or none), and any of [`RUN_FILES`] an
+/// with a hybrid render `hybrid.png`, `predicted-error.png` (the same scale as `error.png`) and
+/// their layers `hybrid` and `predicted-error`; `summary.json`. The files are written as a set (all or none), and any of [`RUN_FILES`] an
 /// earlier run left that this one does not write is removed.
 pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
@@ -231,9 +292,18 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
     ];
     if let (Some(r), Some(e)) = (&images.reference, &err) {
         files.push(("reference.png".into(), png(r, Path::new("r.png"))?));
-        files.push(("error.png".into(), error_png(e)?));
+        files.push(("error.png".into(), error_png(e, "|blurred − reference| per pixel")?));
         layers.push(("reference".into(), vec![("R", &r[0]), ("G", &r[1]), ("B", &r[2])]));
         layers.push(("error".into(), vec![("Y", e)]));
+    }
+    if let Some((h, predicted)) = &images.hybrid {
+        files.push(("hybrid.png".into(), png(h, Path::new("h.png"))?));
+        files.push((
+            "predicted-error.png".into(),
+            error_png(predicted, "predicted |blurred − truth| per pixel (no reference)")?,
+        ));
+        layers.push(("hybrid".into(), vec![("R", &h[0]), ("G", &h[1]), ("B", &h[2])]));
+        layers.push(("predicted-error".into(), vec![("Y", predicted)]));
     }
     if exr {
         files.push(("render.exr".into(), io::multilayer_exr(&layers)?));
@@ -256,9 +326,11 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
 }
 
 /// Every file [`write()`] may put in a run's folder.
-pub const RUN_FILES: [&str; 6] = [
+pub const RUN_FILES: [&str; 8] = [
     "instantaneous.png",
     "blurred.png",
+    "hybrid.png",
+    "predicted-error.png",
     "reference.png",
     "error.png",
     "render.exr",

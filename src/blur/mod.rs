@@ -14,14 +14,19 @@
 //! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
 //! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer.
 
+pub mod aliasing;
 pub mod bands;
+pub mod hybrid;
 pub mod layer;
 pub mod merge;
 pub mod overscan;
+pub mod predict;
 pub mod regions;
 pub mod settings;
 
+pub use hybrid::{hybrid, Hybrid, HybridOptions};
 pub use merge::{merge, Blurred, Merged};
+pub use predict::{predict, Prediction};
 pub use overscan::overscan;
 pub use settings::{LayerReport, Settings};
 

@@ -17,6 +17,7 @@
 mod camera;
 mod intersect;
 mod layers;
+mod probe;
 mod reference;
 mod samples;
 mod shade;
@@ -24,6 +25,7 @@ mod shade;
 pub use camera::{concentric_disc, Frame, Projector};
 pub use intersect::{intersect, reflect, refract, Hit, Ray, T_MIN};
 pub use layers::{layers, layers_exr, Layer};
+pub use probe::{Causes, LayerModel, PixelProbe};
 pub use reference::MAX_REFERENCE_RAYS;
 pub use samples::{to_csv, FirstPass, Sample};
 pub use shade::SampleKind;

@@ -57,39 +57,101 @@ impl<'a> Renderer<'a> {
         label: &str,
         f: impl Fn(&Ray, &[Rigid]) -> V3 + Sync,
     ) -> crate::error::Result<Vec<Array2<f64>>> {
-        let shutter = self.scene.exposure()?;
-        let timing = self.scene.camera.timing(self.camera.margin());
-        let n = self.scene.camera.samples as usize;
-        let nt = time_samples.max(1) as usize;
+        let plan = self.time_plan(time_samples, seed)?;
         self.check_reference(time_samples)?;
-        let w = self.size().0 as u64;
-        Ok(self.per_pixel(label, |i, j| {
-            let mut acc = [0.0; 3];
-            for s in 0..n * n {
-                let (x, y) = (
-                    i as f64 + ((s % n) as f64 + 0.5) / n as f64,
-                    j as f64 + ((s / n) as f64 + 0.5) / n as f64,
-                );
-                let key = (j as u64 * w + i as u64) * (n * n) as u64 + s as u64;
-                for k in 0..nt {
-                    let xi = unit_hash(seed, key, k as u64);
-                    let lens = self.scene.camera.lens.map(|_| {
-                        let salt = 0xA5A5_5A5A_DEAD_BEEF ^ seed;
-                        [
-                            unit_hash(salt, key, 2 * k as u64),
-                            unit_hash(salt, key, 2 * k as u64 + 1),
-                        ]
-                    });
-                    // The curtain delays this point's window, for light through this aperture point.
-                    let delay = timing.map_or(0.0, |c| c.delay(x, y, lens.map(|[a, b]| concentric_disc(a, b))));
-                    let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64) + delay;
-                    let ray = self.camera.ray_from(&self.camera.frame(t), x, y, lens);
-                    acc = add(acc, f(&ray, &self.poses(t)));
-                }
-            }
-            scale(acc, 1.0 / (n * n * nt) as f64)
-        }))
+        Ok(self.per_pixel(label, |i, j| self.integrate_pixel(&plan, i, j, &f)))
     }
+
+    /// The reference (as [`Renderer::render_reference`], the same seed giving the same values)
+    /// at the listed `(column, row)` pixels only, each with its own number of time samples:
+    /// the hybrid renderer's re-render of the pixels the paper's method gets wrong. Refuses more
+    /// than [`MAX_REFERENCE_RAYS`] primary rays in all before tracing any.
+    pub fn render_reference_pixels(&self, pixels: &[(usize, usize, u32)], seed: u64) -> crate::error::Result<Vec<V3>> {
+        use rayon::prelude::*;
+        let n = self.scene.camera.samples as f64;
+        let rays: f64 = pixels.iter().map(|p| n * n * p.2.max(1) as f64).sum();
+        if rays > MAX_REFERENCE_RAYS {
+            return Err(crate::Error::invalid(
+                "re-rendered pixels",
+                pixels.len(),
+                format!("at most {MAX_REFERENCE_RAYS:.1e} primary rays, these need {rays:.2e}"),
+            ));
+        }
+        let plans: Vec<(u32, TimePlan)> = {
+            let mut counts: Vec<u32> = pixels.iter().map(|p| p.2.max(1)).collect();
+            counts.sort_unstable();
+            counts.dedup();
+            counts.into_iter().map(|c| self.time_plan(c, seed).map(|p| (c, p))).collect::<crate::error::Result<_>>()?
+        };
+        let trace = |ray: &Ray, poses: &[Rigid]| self.trace(ray, self.scene.max_depth, poses);
+        Ok(pixels
+            .par_iter()
+            .map(|&(i, j, c)| {
+                let plan = &plans.iter().find(|p| p.0 == c.max(1)).expect("a plan per count").1;
+                self.integrate_pixel(plan, i, j, &trace)
+            })
+            .collect())
+    }
+
+    /// What every pixel of a reference shares: the shutter, the curtain, the sub-pixel grid,
+    /// the number of time samples and the seed.
+    fn time_plan(&self, time_samples: u32, seed: u64) -> crate::error::Result<TimePlan> {
+        Ok(TimePlan {
+            shutter: self.scene.exposure()?,
+            timing: self.scene.camera.timing(self.camera.margin()),
+            n: self.scene.camera.samples as usize,
+            nt: time_samples.max(1) as usize,
+            seed,
+            width: self.size().0 as u64,
+        })
+    }
+
+    /// One pixel's average of `f` over its sub-pixel positions, stratified times and lens points.
+    fn integrate_pixel(&self, plan: &TimePlan, i: usize, j: usize, f: &impl Fn(&Ray, &[Rigid]) -> V3) -> V3 {
+        let TimePlan {
+            shutter,
+            timing,
+            n,
+            nt,
+            seed,
+            width,
+        } = plan;
+        let (n, nt, seed) = (*n, *nt, *seed);
+        let mut acc = [0.0; 3];
+        for s in 0..n * n {
+            let (x, y) = (
+                i as f64 + ((s % n) as f64 + 0.5) / n as f64,
+                j as f64 + ((s / n) as f64 + 0.5) / n as f64,
+            );
+            let key = (j as u64 * width + i as u64) * (n * n) as u64 + s as u64;
+            for k in 0..nt {
+                let xi = unit_hash(seed, key, k as u64);
+                let lens = self.scene.camera.lens.map(|_| {
+                    let salt = 0xA5A5_5A5A_DEAD_BEEF ^ seed;
+                    [
+                        unit_hash(salt, key, 2 * k as u64),
+                        unit_hash(salt, key, 2 * k as u64 + 1),
+                    ]
+                });
+                // The curtain delays this point's window, for light through this aperture point.
+                let delay = timing.map_or(0.0, |c| c.delay(x, y, lens.map(|[a, b]| concentric_disc(a, b))));
+                let t = shutter.time_at_fraction((k as f64 + xi) / nt as f64) + delay;
+                let ray = self.camera.ray_from(&self.camera.frame(t), x, y, lens);
+                acc = add(acc, f(&ray, &self.poses(t)));
+            }
+        }
+        scale(acc, 1.0 / (n * n * nt) as f64)
+    }
+}
+
+/// The shared part of a reference's sampling (see [`Renderer::render_reference`]).
+struct TimePlan {
+    shutter: crate::psf::shutter::Shutter,
+    timing: Option<crate::scene::Timing>,
+    n: usize,
+    nt: usize,
+    seed: u64,
+    width: u64,
 }
 
 /// Most primary rays a reference render may trace (minutes of work on a few cores), checked

@@ -2,7 +2,8 @@
 
 use crate::args::extension;
 use crate::calibration;
-use blurlab::blur::Settings;
+use blurlab::blur::predict::MAX_PROBES;
+use blurlab::blur::{HybridOptions, Settings};
 use blurlab::error::{positive, Error, Result};
 use blurlab::io;
 use blurlab::pipeline::{self, Summary};
@@ -44,6 +45,16 @@ pub struct RenderArgs {
     /// centre may cost; smaller gives more, narrower bands (THEORY §4.3).
     #[arg(long, default_value_t = 0.1)]
     pub band_tolerance: f64,
+    /// Hybrid rendering: predict the paper's method's error per pixel from probes of the
+    /// exposure (no reference) and re-render by stratified time sampling the pixels whose
+    /// predicted error exceeds E (RMS over R, G, B, linear light), with as many samples as each
+    /// pixel's variation needs for E (THEORY §6.6). Writes `hybrid.png`, `predicted-error.png`
+    /// and a `hybrid` entry in `summary.json`.
+    #[arg(long, value_name = "E")]
+    pub tolerance: Option<f64>,
+    /// Probes per pixel for `--tolerance` (1..=256).
+    #[arg(long, value_name = "K")]
+    pub probes: Option<usize>,
     /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
     /// object's PSF (THEORY §4.3).
     #[arg(long, value_name = "D")]
@@ -58,11 +69,11 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
             return Err(Error::invalid("reference", n, "1..=4096 time samples"));
         }
     }
-    if let (Some(seed), None) = (a.seed, a.reference) {
+    if let (Some(seed), None, None) = (a.seed, a.reference, a.tolerance) {
         return Err(Error::invalid(
             "seed",
             seed,
-            "no value without --reference (it seeds the reference's jitter)",
+            "no value without --reference or --tolerance (it seeds their time jitter)",
         ));
     }
     let ext = a
@@ -71,6 +82,11 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
         .and_then(|o| o.extension())
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
+        Some("png" | "exr") if a.tolerance.is_some() || a.probes.is_some() => Err(Error::invalid(
+            if a.tolerance.is_some() { "tolerance" } else { "probes" },
+            a.tolerance.map_or_else(|| a.probes.unwrap_or(0).to_string(), |t| t.to_string()),
+            "no value with --out FILE: the hybrid render writes a folder",
+        )),
         Some("png" | "exr") => render_image(a),
         // A name with an extension is a file the user wants, not a folder to make.
         Some(other) => Err(Error::invalid(
@@ -119,7 +135,25 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         }
         d => d,
     };
+    if let (Some(k), None) = (a.probes, a.tolerance) {
+        return Err(Error::invalid("probes", k, "no value without --tolerance (it sets the hybrid's probes)"));
+    }
+    let hybrid = a
+        .tolerance
+        .map(|e| -> Result<HybridOptions> {
+            let mut h = HybridOptions::at(positive("tolerance", e)?);
+            if let Some(k) = a.probes {
+                if !(1..=MAX_PROBES).contains(&k) {
+                    return Err(Error::invalid("probes", k, format!("1..={MAX_PROBES} probes per pixel")));
+                }
+                h.probes = k;
+            }
+            h.seed = a.seed.unwrap_or(1);
+            Ok(h)
+        })
+        .transpose()?;
     let opts = pipeline::Options {
+        hybrid,
         reference: a.reference,
         seed: a.seed.unwrap_or(1),
         settings: Settings {
@@ -136,8 +170,25 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
     let (images, summary) = pipeline::compute(&scene, &name, &opts)?;
     pipeline::write(&dir, &images, &summary, true)?;
     print_summary(&name, &summary, a.reference);
+    print_hybrid(&summary);
     blurlab::outln!("wrote {}", dir.display());
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_hybrid(summary: &Summary) {
+    let Some(h) = &summary.hybrid else { return };
+    blurlab::outln!(
+        "  hybrid at tolerance {}: {} of {} probed pixels re-rendered ({:.1} % of the frame, mean {:.1} time samples); predict {:.2} s, re-render {:.2} s, total {:.2} s{}",
+        h.tolerance,
+        h.pixels_rerendered,
+        h.pixels_probed,
+        100.0 * h.share_rerendered,
+        h.mean_samples,
+        h.seconds_predict,
+        h.seconds_rerender,
+        h.seconds_total,
+        h.rmse.map_or(String::new(), |e| format!("; RMSE {e:.5}"))
+    );
 }
 
 fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {

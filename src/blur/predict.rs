@@ -1,0 +1,259 @@
+//! Where the paper's method errs, predicted without a reference (THEORY §6.6): probes of the
+//! exposure (`render::Renderer::probe_pixels`) on the pixels stage 2 says something moving
+//! touches, turned into a per-pixel error estimate.
+//!
+//! Two kinds of estimate. Where the only departure from the paper's model is a moving surface
+//! whose appearance changes (it turns, its shading or highlight moves, it refracts a different
+//! background), the estimate is the mean appearance change the probes measured at the same body
+//! points, which is the model's own error term and is free of the probes' sampling noise at
+//! moving edges. Where a probe saw something the model cannot represent at all (a moving object
+//! in a mirror or through glass, a moving shadow, a point the instant does not show, or two
+//! moving objects whose depth order may change), the estimate is the probes' mean against the
+//! paper's value, `|Ī_K − I_paper|`, which carries the probes' own stratified error (at most
+//! the pixel's variation over `K`).
+
+use super::Processed;
+use crate::error::{Error, Result};
+use crate::render::{Causes, LayerModel, PixelProbe, Renderer};
+use crate::scene::Scene;
+use ndarray::Array2;
+
+/// Probes per pixel unless told otherwise: enough that a moving edge's probes are a few pixels
+/// apart on the paths of the built-in scenes, few enough to cost a small share of a reference.
+pub const DEFAULT_PROBES: usize = 8;
+
+/// How many times more probes a pixel gets when its first probes see a moving shadow, a moving
+/// object indirectly, or two moving objects.
+pub const REFINE: usize = 4;
+
+/// Most probes per pixel a prediction may take.
+pub const MAX_PROBES: usize = 256;
+
+/// A predicted error map of the paper's method, and what it was made from.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    /// Predicted `|I_paper − I_true|` per pixel (RMS over R, G, B, linear light); zero where
+    /// nothing moving touches the pixel.
+    pub error: Array2<f64>,
+    /// Each probed pixel's radiance variation over the probes (see [`PixelProbe::variation`]);
+    /// zero elsewhere.
+    pub variation: Array2<f64>,
+    /// Each probed pixel's jumps' root-sum-square (see [`PixelProbe::jumps`]); zero elsewhere.
+    pub jumps: Array2<f64>,
+    /// Each pixel's causes (see [`Causes`]).
+    pub causes: Array2<u8>,
+    /// Pixels probed.
+    pub probed: usize,
+    /// Probes per probed pixel.
+    pub probes: usize,
+}
+
+impl Prediction {
+    /// Pixels (in frame order) whose predicted error exceeds `tolerance`.
+    pub fn above(&self, tolerance: f64) -> Vec<(usize, usize)> {
+        self.error
+            .indexed_iter()
+            .filter(|(_, &e)| e > tolerance)
+            .map(|((y, x), _)| (x, y))
+            .collect()
+    }
+}
+
+/// Predicts the error of the paper's result `processed` on `scene` with `probes` probes per
+/// pixel (1 … [`MAX_PROBES`]) on every pixel something moving touches. Pixels whose probes see a
+/// moving shadow, a moving object indirectly or two moving objects get [`REFINE`] times as many,
+/// unless their first estimate already exceeds `decided` (the hybrid's tolerance: more probes
+/// would not change its choice).
+pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Option<f64>) -> Result<Prediction> {
+    if probes == 0 || probes > MAX_PROBES {
+        return Err(Error::invalid("probes", probes, format!("1 … {MAX_PROBES}")));
+    }
+    let (h, w) = processed.merged.time.dim();
+    let (touched, overlap) = touched(scene, processed, (h, w));
+    let pixels: Vec<(usize, usize)> = touched
+        .indexed_iter()
+        .filter(|(_, &t)| t)
+        .map(|((y, x), _)| (x, y))
+        .collect();
+    let model = LayerModel {
+        layers: &processed.layers,
+    };
+    let renderer = Renderer::new(scene);
+    let mut found = renderer.probe_pixels(&pixels, probes, &model)?;
+    // Where a shadow, a mirror image or a second object is involved the model's error comes and
+    // goes within the exposure: those pixels get REFINE times as many probes.
+    let paper = &processed.merged.rgb;
+    let value = |(x, y): (usize, usize)| [paper[0][[y, x]], paper[1][[y, x]], paper[2][[y, x]]];
+    let busy: Vec<usize> = (0..pixels.len())
+        .filter(|&n| found[n].causes.0 != 0)
+        .filter(|&n| decided.is_none_or(|e| estimate(&found[n], found[n].causes, value(pixels[n])) <= e))
+        .collect();
+    let again: Vec<(usize, usize)> = busy.iter().map(|&n| pixels[n]).collect();
+    let refined = renderer.probe_pixels(&again, (probes * REFINE).min(MAX_PROBES), &model)?;
+    for (&n, probe) in busy.iter().zip(refined) {
+        found[n] = probe;
+    }
+    let mut out = Prediction {
+        error: Array2::zeros((h, w)),
+        variation: Array2::zeros((h, w)),
+        jumps: Array2::zeros((h, w)),
+        causes: Array2::zeros((h, w)),
+        probed: pixels.len(),
+        probes,
+    };
+    let silhouettes = super::aliasing::silhouette_error(scene, processed, &pixels)?;
+    for ((&(x, y), probe), silhouette) in pixels.iter().zip(&found).zip(&silhouettes) {
+        let mut causes = probe.causes;
+        if overlap[[y, x]] {
+            causes.0 |= Causes::OVERLAP;
+        }
+        out.error[[y, x]] = estimate(probe, causes, value((x, y))).max(rms(*silhouette));
+        out.variation[[y, x]] = probe.variation;
+        out.jumps[[y, x]] = probe.jumps;
+        out.causes[[y, x]] = causes.0;
+    }
+    Ok(out)
+}
+
+/// One pixel's estimate (see the module docs).
+fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3]) -> f64 {
+    let model = rms(probe.model);
+    if causes.has(Causes::OVERLAP) {
+        model.max(rms([0, 1, 2].map(|k| probe.mean[k] - paper[k])))
+    } else {
+        model
+    }
+}
+
+/// The pixels something moving touches: where stage 2 put a moving layer's blurred time, gain or
+/// loss, or its instantaneous coverage, and where [`reach`] says the objects, their mirror images
+/// and their shadows on planes go (which stage 2's paths need not follow: an object coming
+/// towards the camera grows), grown by one pixel for the probes' pinhole centres; every pixel when
+/// the camera moves. And the pixels two or more moving layers share.
+fn touched(scene: &Scene, p: &Processed, (h, w): (usize, usize)) -> (Array2<bool>, Array2<bool>) {
+    if scene.camera.motion.is_some() {
+        return (Array2::from_elem((h, w), true), layers_sharing(p, (h, w)));
+    }
+    let mut seen = reach(scene, (h, w));
+    for b in &p.blurred[1..] {
+        let (x0, y0) = b.origin;
+        for ((y, x), &t) in b.time.indexed_iter() {
+            let indirect = (0..3).any(|k| b.gain[k][[y, x]] != 0.0 || b.loss[k][[y, x]] != 0.0);
+            if t > 0.0 || indirect {
+                seen[[y + y0, x + x0]] = true;
+            }
+        }
+    }
+    for l in &p.layers[1..] {
+        ndarray::Zip::from(&mut seen).and(&l.coverage).for_each(|s, &c| *s |= c > 0.0);
+    }
+    (grown(&seen), layers_sharing(p, (h, w)))
+}
+
+/// Pixels where two or more moving layers have blurred time.
+fn layers_sharing(p: &Processed, (h, w): (usize, usize)) -> Array2<bool> {
+    let mut count = Array2::<u8>::zeros((h, w));
+    for b in &p.blurred[1..] {
+        let (x0, y0) = b.origin;
+        for ((y, x), &t) in b.time.indexed_iter() {
+            if t > 0.0 {
+                count[[y + y0, x + x0]] = count[[y + y0, x + x0]].saturating_add(1);
+            }
+        }
+    }
+    count.mapv(|c| c > 1)
+}
+
+/// `mask` grown by one pixel (8-neighbourhood).
+pub fn grown(mask: &Array2<bool>) -> Array2<bool> {
+    let (h, w) = mask.dim();
+    Array2::from_shape_fn((h, w), |(y, x)| {
+        (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| (x.saturating_sub(1)..(x + 2).min(w)).any(|xx| mask[[yy, xx]]))
+    })
+}
+
+/// RMS over R, G, B.
+fn rms(v: [f64; 3]) -> f64 {
+    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / 3.0).sqrt()
+}
+
+/// Times at which [`reach`] places the objects: enough that consecutive boxes overlap for the
+/// built-in scenes' speeds, and a small cost (corners × planes per time).
+const REACH_TIMES: usize = 64;
+
+/// Pixels a moving object may cover during the exposure, directly, in a stationary planar mirror,
+/// or as a shadow on a stationary plane: at [`REACH_TIMES`] + 1 times over the shutter's window,
+/// the image bounding box of the object's bounding corners (a sphere's circumscribed cube, else
+/// its outline points; the projection of the convex hull is the hull of the projections), of
+/// their reflections in each stationary reflecting plane, and of their shadows from each light on
+/// each stationary plane, each box grown by two pixels.
+pub fn reach(scene: &Scene, (h, w): (usize, usize)) -> Array2<bool> {
+    use crate::geometry::{add, dot, scale, sub};
+    use crate::scene::Shape;
+    let mut out = Array2::from_elem((h, w), false);
+    let Ok(shutter) = scene.exposure() else {
+        return out;
+    };
+    let camera = crate::render::Projector::new(scene);
+    let (w0, w1) = shutter.window();
+    let planes: Vec<([f64; 3], [f64; 3], bool)> = scene
+        .objects
+        .iter()
+        .filter(|o| !o.moves())
+        .filter_map(|o| match o.shape {
+            Shape::Plane { point, normal } => {
+                let pose = o.pose(w0);
+                Some((pose.apply(point), pose.rotate(normal), o.material.reflection > 0.0))
+            }
+            _ => None,
+        })
+        .collect();
+    let mut fill = |pts: &[[f64; 2]]| {
+        if pts.is_empty() {
+            return;
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for p in pts {
+            (x0, y0, x1, y1) = (x0.min(p[0]), y0.min(p[1]), x1.max(p[0]), y1.max(p[1]));
+        }
+        let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+        let (a0, a1) = (clamp(x0 - 2.0, w), clamp(x1 + 3.0, w));
+        let (b0, b1) = (clamp(y0 - 2.0, h), clamp(y1 + 3.0, h));
+        out.slice_mut(ndarray::s![b0..b1, a0..a1]).fill(true);
+    };
+    for o in scene.objects.iter().filter(|o| o.moves()) {
+        let corners: Vec<[f64; 3]> = match o.shape {
+            Shape::Sphere { centre, radius } => (0..8)
+                .map(|c| [0, 1, 2].map(|k| centre[k] + if c >> k & 1 == 1 { radius } else { -radius }))
+                .collect(),
+            _ => o.shape.outline_points(),
+        };
+        for step in 0..=REACH_TIMES {
+            let t = w0 + (w1 - w0) * step as f64 / REACH_TIMES as f64;
+            let (pose, frame) = (o.pose(t), camera.frame(t));
+            let world: Vec<[f64; 3]> = corners.iter().map(|c| pose.apply(*c)).collect();
+            let seen = |pts: &[[f64; 3]]| -> Vec<[f64; 2]> { pts.iter().filter_map(|p| camera.project_from(&frame, *p)).collect() };
+            fill(&seen(&world));
+            for (q, n, mirror) in &planes {
+                let nn = scale(*n, 1.0 / dot(*n, *n).sqrt());
+                if *mirror {
+                    let images: Vec<[f64; 3]> = world.iter().map(|p| sub(*p, scale(nn, 2.0 * dot(sub(*p, *q), nn)))).collect();
+                    fill(&seen(&images));
+                }
+                for light in &scene.lights {
+                    let shadows: Vec<[f64; 3]> = world
+                        .iter()
+                        .filter_map(|p| {
+                            let d = sub(*p, light.position);
+                            let denom = dot(d, nn);
+                            let s = dot(sub(*q, light.position), nn) / denom;
+                            (denom.abs() > 1e-12 && s >= 1.0).then(|| add(light.position, scale(d, s)))
+                        })
+                        .collect();
+                    fill(&seen(&shadows));
+                }
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,249 @@
+//! Probes of the exposure (THEORY §6.6): a few pinhole rays per pixel at fixed instants spread
+//! over the exposure, each compared with what the paper's method assumes the pixel shows at that
+//! instant. Stage 2 convolves each layer with a pixel-integrated PSF, which is the same as moving
+//! the layer's nearest-neighbour reconstruction along the object's image path and integrating
+//! over time; so at instant `t` the model shows, at pixel `p`, each moving layer's pixel under
+//! `p − Δ(t)` (the body point the probe sees, projected at the instant, for the object the probe
+//! hits; the object's reference-point displacement for the others), composited front to back over
+//! the stationary layer, plus the gains and minus the losses moved the same way. A probe's
+//! difference from that model value is the model's own error at that instant: zero where the
+//! method is exact, and nonzero where a surface turns or its shading changes, where stage 1's
+//! point samples miss part of a silhouette, where a shadow or a reflection does not follow the
+//! object's path, or where the stationary layer lacks what the motion reveals. Stage 2 turns the
+//! probes into a predicted error map (`blur::predict`); no reference is involved.
+
+use super::intersect::Ray;
+use super::layers::Layer;
+use super::shade::{Branch, SampleKind};
+use super::{Frame, Renderer};
+use crate::error::Result;
+use crate::geometry::{add, scale, sub, Rigid, V3};
+use rayon::prelude::*;
+
+/// Why the paper's method may err at a pixel beyond what its model shows (bit flags).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Causes(pub u8);
+
+impl Causes {
+    /// A moving object seen indirectly: reflected in, or refracted through, a stationary surface.
+    pub const INDIRECT: u8 = 1;
+    /// A shadow cast by a moving object.
+    pub const SHADOW: u8 = 2;
+    /// Two or more moving objects as the primary surface over the exposure (their depth order
+    /// may change, which the time-and-depth merge cannot follow).
+    pub const OVERLAP: u8 = 8;
+
+    /// Whether cause `bit` is set.
+    pub fn has(self, bit: u8) -> bool {
+        self.0 & bit != 0
+    }
+}
+
+/// What the probes of one pixel saw.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PixelProbe {
+    /// Mean radiance (linear RGB) over the probes: a K-sample estimate of the pixel's exposure.
+    pub mean: V3,
+    /// `Σ_k |I(t_{k+1}) − I(t_k)|` (RMS over R, G, B): a lower estimate of the total variation of
+    /// the pixel's radiance over the exposure, which bounds stratified sampling's error (THEORY §6.6).
+    pub variation: f64,
+    /// `√(Σ_k |I(t_{k+1}) − I(t_k)|²)` (RMS over R, G, B): the jumps' root-sum-square, which
+    /// bounds stratified sampling's RMS error over its jitter (THEORY §6.6).
+    pub jumps: f64,
+    /// Mean over the probes of `I(t_k) − M(t_k)`, the probe against the paper's model at the same
+    /// instant (see the module docs): an estimate of the paper's error at the pixel.
+    pub model: V3,
+    /// What the probes saw that the model may not follow.
+    pub causes: Causes,
+}
+
+/// Stage 1's layers over the frame, as the paper's model moves them (see the module docs).
+pub struct LayerModel<'l> {
+    /// The stationary layer first, then one per moving object (as `render::layers` makes them),
+    /// cropped to the frame.
+    pub layers: &'l [Layer],
+}
+
+impl<'a> Renderer<'a> {
+    /// Probes the listed `(column, row)` pixels at `k` instants, the midpoints of `k` equal
+    /// shares of the shutter's weight (each delayed by the travelling curtain at the pixel's
+    /// centre), with pinhole rays through the pixel centres, against the model of `model`.
+    /// Deterministic; pixels in parallel.
+    pub fn probe_pixels(&self, pixels: &[(usize, usize)], k: usize, model: &LayerModel) -> Result<Vec<PixelProbe>> {
+        let shutter = self.scene.exposure()?;
+        let timing = self.scene.camera.timing(self.camera.margin());
+        let shares: Vec<f64> = (0..k.max(1))
+            .map(|s| shutter.time_at_fraction((s as f64 + 0.5) / k.max(1) as f64))
+            .collect();
+        let instant = self.camera.instant();
+        let at_instant = (self.poses(instant), self.camera.frame(instant));
+        Ok(pixels
+            .par_iter()
+            .map(|&(i, j)| {
+                let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
+                let delay = timing.map_or(0.0, |c| c.delay(x, y, None));
+                let times: Vec<f64> = shares.iter().map(|t| t + delay).collect();
+                self.probe_pixel((i, j), &times, &at_instant, model)
+            })
+            .collect())
+    }
+
+    /// One pixel's probes at `times`.
+    fn probe_pixel(&self, (i, j): (usize, usize), times: &[f64], at_instant: &(Vec<Rigid>, Frame), model: &LayerModel) -> PixelProbe {
+        let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
+        let mut out = PixelProbe::default();
+        let mut previous: Option<V3> = None;
+        let mut primaries: Vec<usize> = vec![];
+        for &t in times {
+            let poses = self.poses(t);
+            let ray = self.camera.ray_from(&self.camera.frame(t), x, y, None);
+            let (rgb, causes) = self.walk_causes(&ray, &poses);
+            out.causes.0 |= causes.0;
+            out.mean = add(out.mean, rgb);
+            if let Some(p) = previous {
+                let jump = rms(sub(rgb, p));
+                out.variation += jump;
+                out.jumps += jump * jump;
+            }
+            previous = Some(rgb);
+            let hit = self.nearest(&ray, &poses).map(|(o, h)| {
+                if self.moving[o] && !primaries.contains(&o) {
+                    primaries.push(o);
+                }
+                let point = add(ray.origin, scale(ray.dir, h.t));
+                (o, self.at_instant(o, point, &poses[o], at_instant))
+            });
+            let predicted = self.model_at(model, (x, y), t, hit, at_instant);
+            out.model = add(out.model, sub(rgb, predicted));
+        }
+        if primaries.len() > 1 {
+            out.causes.0 |= Causes::OVERLAP;
+        }
+        let k = times.len().max(1) as f64;
+        out.jumps = out.jumps.sqrt();
+        out.mean = scale(out.mean, 1.0 / k);
+        out.model = scale(out.model, 1.0 / k);
+        out
+    }
+
+    /// The model's value at pixel centre `(x, y)` at time `t`: `hit` is the object the probe
+    /// sees and where that surface point was in the instant's image.
+    fn model_at(
+        &self,
+        model: &LayerModel,
+        (x, y): (f64, f64),
+        t: f64,
+        hit: Option<(usize, Option<[f64; 2]>)>,
+        (poses, frame): &(Vec<Rigid>, Frame),
+    ) -> V3 {
+        let layers = model.layers;
+        let (h, w) = layers[0].coverage.dim();
+        let cell = |p: [f64; 2]| {
+            let (cx, cy) = (p[0].floor(), p[1].floor());
+            (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then(|| (cy as usize, cx as usize))
+        };
+        // Where each layer's content at this pixel sat at the instant.
+        let source = |l: &Layer| -> Option<(usize, usize)> {
+            match (l.object, hit) {
+                (o, Some((seen, Some(then)))) if o == Some(seen) || (o.is_none() && !self.moving[seen]) => cell(then),
+                (Some(o), _) => {
+                    let d = self.displacement(o, t, &poses[o], frame)?;
+                    cell([x - d[0], y - d[1]])
+                }
+                (None, _) => cell([x, y]),
+            }
+        };
+        let stationary = &layers[0];
+        let Some(s) = source(stationary) else {
+            return [0.0; 3];
+        };
+        // Moving layers visible in front of the stationary surface, front to back.
+        let mut front: Vec<(f64, &Layer, (usize, usize))> = layers[1..]
+            .iter()
+            .filter_map(|l| source(l).map(|q| (l.depth[q], l, q)))
+            .filter(|(d, l, q)| l.coverage[*q] > 0.0 && *d <= stationary.depth[s])
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (mut acc, mut covered) = ([0.0; 3], 0.0f64);
+        for (_, l, q) in &front {
+            let c = l.coverage[*q];
+            acc = add(acc, scale([0, 1, 2].map(|k| l.rgb[k][*q]), 1.0 - covered));
+            covered += (1.0 - covered) * c.min(1.0);
+        }
+        let mut rest = [0, 1, 2].map(|k| stationary.rgb[k][s]);
+        for l in &layers[1..] {
+            if let Some(q) = source(l) {
+                rest = [0, 1, 2].map(|k| rest[k] + l.gain[k][q] - l.loss[k][q]);
+            }
+        }
+        add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered))
+    }
+
+    /// The image displacement of object `o`'s reference point from the instant (where the object
+    /// is in pose `then`, seen from `frame`) to time `t`, in pixels: the motion the paper's PSF
+    /// gives the whole object. `None` for unbounded shapes or points behind the camera.
+    pub fn displacement(&self, o: usize, t: f64, then: &Rigid, frame: &Frame) -> Option<[f64; 2]> {
+        let reference = self.scene.objects[o].shape.reference_point()?;
+        let now = self
+            .camera
+            .project_from(&self.camera.frame(t), self.scene.objects[o].pose(t).apply(reference))?;
+        let before = self.camera.project_from(frame, then.apply(reference))?;
+        Some([now[0] - before[0], now[1] - before[1]])
+    }
+
+    /// Object `o` at the instant, seen in detail: for each listed `(column, row)` pixel, an
+    /// `m × m` grid of pinhole rays through sub-pixel centres (row by row), each `Some(radiance)`
+    /// where the ray's primary surface is object `o` and `None` where it is not. What stage 1's
+    /// coarser samples of a silhouette miss (`blur::aliasing`).
+    pub fn object_detail(&self, o: usize, pixels: &[(usize, usize)], m: usize) -> Vec<Vec<Option<V3>>> {
+        let instant = self.camera.instant();
+        let (poses, frame) = (self.poses(instant), self.camera.frame(instant));
+        pixels
+            .par_iter()
+            .map(|&(i, j)| {
+                (0..m * m)
+                    .map(|s| {
+                        let x = i as f64 + ((s % m) as f64 + 0.5) / m as f64;
+                        let y = j as f64 + ((s / m) as f64 + 0.5) / m as f64;
+                        let ray = self.camera.ray_from(&frame, x, y, None);
+                        match self.nearest(&ray, &poses) {
+                            Some((seen, _)) if seen == o => Some(self.trace(&ray, self.scene.max_depth, &poses)),
+                            _ => None,
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// A probe's radiance, and whether its shading tree shows a moving object indirectly or a
+    /// moving shadow.
+    fn walk_causes(&self, ray: &Ray, poses: &[Rigid]) -> (V3, Causes) {
+        let (mut rgb, mut causes) = ([0.0; 3], Causes::default());
+        self.walk(ray, self.scene.max_depth, poses, Branch::primary(1.0), &mut |node| {
+            if node.kind == SampleKind::Shadow {
+                if node.object.is_some_and(|o| self.moving[o]) {
+                    causes.0 |= Causes::SHADOW;
+                }
+                return;
+            }
+            rgb = add(rgb, node.rgb);
+            if node.layer.is_some() && !node.direct {
+                causes.0 |= Causes::INDIRECT;
+            }
+        });
+        (rgb, causes)
+    }
+
+    /// Where object `o`'s surface point `point` (the object in pose `pose`) was in the instant's
+    /// image, in pixels (`None` behind the camera).
+    fn at_instant(&self, o: usize, point: V3, pose: &Rigid, (poses, frame): &(Vec<Rigid>, Frame)) -> Option<[f64; 2]> {
+        let body = pose.unrotate(sub(point, pose.d));
+        self.camera.project_from(frame, poses[o].apply(body))
+    }
+}
+
+/// RMS over R, G, B.
+fn rms(v: V3) -> f64 {
+    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / 3.0).sqrt()
+}
