@@ -498,7 +498,7 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
     }
     let csv = blurlab::render::to_csv(&samples).unwrap();
     assert!(
-        csv.starts_with("kind,x,y,r,g,b,depth,object,weight,layer,direct\n")
+        csv.starts_with("kind,x,y,r,g,b,depth,object,weight,layer,direct,mirror\n")
             && csv.lines().count() == samples.len() + 1
     );
 }

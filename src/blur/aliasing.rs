@@ -32,13 +32,15 @@ pub fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, 
     let stationary = &processed.layers[0];
     let mut out = vec![[0.0; 3]; pixels.len()];
     for layer in &processed.layers[1..] {
-        let Some(o) = layer.object else { continue };
+        let (Some(o), None) = (layer.object, layer.mirror) else {
+            continue;
+        };
         let detail = Detail::measure(&renderer, layer, o);
         if detail.cells.is_empty() {
             continue;
         }
         // The path as the PSF has it: the reference point's displacement, m steps a pixel.
-        let at = |u: f64| renderer.displacement(o, shutter.time_at_fraction(u), &poses[o], &frame);
+        let at = |u: f64| renderer.displacement(o, None, shutter.time_at_fraction(u), &poses[o], &frame);
         let coarse: Vec<[f64; 2]> = (0..=64).filter_map(|k| at(k as f64 / 64.0)).collect();
         let travel: f64 = coarse
             .windows(2)

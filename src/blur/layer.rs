@@ -19,9 +19,11 @@ pub fn blur_layer(
     layer: &Layer,
     settings: &Settings,
 ) -> Result<(Blurred, LayerReport)> {
-    let name = layer
-        .object
-        .map_or("stationary".to_string(), |i| scene.objects[i].name.clone());
+    let name = match (layer.object, layer.mirror) {
+        (None, _) => "stationary".to_string(),
+        (Some(i), None) => scene.objects[i].name.clone(),
+        (Some(i), Some(m)) => format!("{} in {}", scene.objects[i].name, scene.objects[m].name),
+    };
     let mut report = LayerReport {
         object: layer.object,
         name,

@@ -83,6 +83,7 @@ pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<
             .iter()
             .map(|l| Layer {
                 object: l.object,
+                mirror: l.mirror,
                 rgb: crop3(&l.rgb),
                 coverage: crop(&l.coverage),
                 depth: crop(&l.depth),

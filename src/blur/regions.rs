@@ -185,7 +185,8 @@ fn depth_slices(scene: &Scene, layer: &Layer, tile: Rect, path: &[[f64; 3]], len
         .collect()
 }
 
-/// A moving object's jobs: one for the whole region when its space-variance figure is within
+/// A moving object's jobs (for a mirror-image layer, along the object's path reflected in the
+/// mirror): one for the whole region when its space-variance figure is within
 /// [`Settings::max_variance`], else one per square region with the path of the region's own
 /// coverage-weighted mean surface point (piecewise space-invariant). Records the figure in
 /// `report`.
@@ -199,7 +200,9 @@ pub fn object_jobs(
     report: &mut LayerReport,
 ) -> Result<Vec<Job>> {
     let steps = settings.path_steps.max(2);
-    let (path, variance) = camera.image_path(object, steps)?.unwrap_or((vec![], f64::INFINITY));
+    let (path, variance) = camera
+        .image_path_in(object, layer.mirror, steps)?
+        .unwrap_or((vec![], f64::INFINITY));
     report.variance = variance;
     let z_ref = mean_depth(layer, roi);
     if variance <= settings.max_variance && !path.is_empty() {

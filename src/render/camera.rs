@@ -202,7 +202,24 @@ impl<'a> Projector<'a> {
     /// point's (both measured from the scene's instant). `None` for unbounded shapes or points
     /// behind the camera.
     pub fn image_path(&self, i: usize, steps: usize) -> crate::error::Result<Option<(Vec<V3>, f64)>> {
+        self.image_path_in(i, None, steps)
+    }
+
+    /// [`Projector::image_path`] of object `i`'s image in the planar mirror `mirror` (an object
+    /// whose shape is a plane; `None`: the object itself): every point reflected in the plane
+    /// before it is projected, so the path is exact for a plane mirror (THEORY §6.5). `None`
+    /// also when `mirror` is not a plane.
+    pub fn image_path_in(&self, i: usize, mirror: Option<usize>, steps: usize) -> crate::error::Result<Option<(Vec<V3>, f64)>> {
         let ((w0, w1), windows) = self.path_window()?;
+        let plane = match mirror.map(|m| (&self.scene.objects[m].shape, self.scene.objects[m].pose(w0))) {
+            None => None,
+            Some((crate::scene::Shape::Plane { point, normal }, pose)) => Some((pose.apply(*point), pose.rotate(*normal))),
+            Some(_) => return Ok(None),
+        };
+        let image = |p: V3| match plane {
+            None => p,
+            Some((q, n)) => mirror_point(p, q, n),
+        };
         let t_ref = self.instant;
         let o = &self.scene.objects[i];
         let Some(reference) = o.shape.reference_point() else {
@@ -218,7 +235,7 @@ impl<'a> Projector<'a> {
             )
         };
         let at = |t: f64, p: V3| {
-            self.project_from(&self.frame(t), o.pose(t).apply(p))
+            self.project_from(&self.frame(t), image(o.pose(t).apply(p)))
                 .filter(|q| q[0].is_finite() && q[1].is_finite())
                 .ok_or_else(|| behind(t))
         };
@@ -268,4 +285,13 @@ impl<'a> Projector<'a> {
         let f = self.frame(self.instant);
         dot(sub(p, f.origin), f.forward)
     }
+}
+
+/// `p` reflected in the plane through `q` with normal `n` (any length, non-zero):
+/// `p − 2((p − q)·n̂)n̂`.
+pub fn mirror_point(p: V3, q: V3, n: V3) -> V3 {
+    let len = dot(n, n).sqrt();
+    let u = [n[0] / len, n[1] / len, n[2] / len];
+    let d = 2.0 * dot(sub(p, q), u);
+    [p[0] - d * u[0], p[1] - d * u[1], p[2] - d * u[2]]
 }

@@ -1,6 +1,8 @@
 //! The layers stage 2 blurs, built from stage 1's typed samples (THEORY §6.1): the stationary
 //! layer (what the scene without its moving objects shows) and one layer per moving object,
-//! each with R, G, B, coverage, depth and the gain and loss bands of its indirect appearances.
+//! each with R, G, B, coverage, depth and the gain and loss bands of its indirect appearances;
+//! and one more per moving object and stationary planar mirror it is seen in, holding only the
+//! gain and loss of that mirror image (it moves along the object's path reflected in the plane).
 
 use super::samples::Sample;
 use super::shade::SampleKind;
@@ -11,6 +13,10 @@ use ndarray::Array2;
 pub struct Layer {
     /// Object id (`None`: the stationary layer).
     pub object: Option<usize>,
+    /// For a mirror-image layer, the stationary planar mirror the object is seen in: the layer
+    /// holds only gain and loss bands, blurred along the object's path reflected in the plane
+    /// (THEORY §6.5). `None` for the object's own layer.
+    pub mirror: Option<usize>,
     /// R, G, B (linear).
     pub rgb: [Array2<f64>; 3],
     /// Coverage before blurring (the paper's time band divided by the exposure length): the
@@ -36,23 +42,35 @@ pub struct Layer {
 /// depth come from primary samples only (an opaque sample, or a direct hidden one for the
 /// stationary layer): exactly one per sub-pixel sample, so the stationary layer covers every
 /// pixel once. Samples of an object seen indirectly go to its layer's `gain` bands, the stationary
-/// light it hides there and its shadows to its `loss` bands.
+/// light it hides there and its shadows to its `loss` bands; those seen by exactly one reflection
+/// off a stationary plane go to the mirror-image layer of that object and plane instead.
 pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) -> Vec<Layer> {
-    let empty = |object| Layer {
+    let empty = |(object, mirror)| Layer {
         object,
+        mirror,
         rgb: [0, 1, 2].map(|_| Array2::zeros((height, width))),
         coverage: Array2::zeros((height, width)),
         depth: Array2::zeros((height, width)),
         gain: [0, 1, 2].map(|_| Array2::zeros((height, width))),
         loss: [0, 1, 2].map(|_| Array2::zeros((height, width))),
     };
-    let mut out = vec![empty(None)];
-    let ids: Vec<usize> = (0..moving.len()).filter(|&i| moving[i]).collect();
-    out.extend(ids.iter().map(|&i| empty(Some(i))));
-    let slot = |object: Option<usize>| {
+    // Slots: the stationary layer, each moving object's own layer, then one per (object,
+    // mirror) pair the samples show, in object then mirror order.
+    let mut keys: Vec<(Option<usize>, Option<usize>)> = vec![(None, None)];
+    keys.extend((0..moving.len()).filter(|&i| moving[i]).map(|i| (Some(i), None)));
+    let mut mirrored: Vec<(Option<usize>, Option<usize>)> = samples
+        .iter()
+        .filter(|s| s.layer.is_some() && !s.direct && s.mirror.is_some())
+        .map(|s| (s.layer, s.mirror))
+        .collect();
+    mirrored.sort_unstable();
+    mirrored.dedup();
+    keys.extend(mirrored);
+    let mut out: Vec<Layer> = keys.iter().map(|&k| empty(k)).collect();
+    let slot = |object: Option<usize>, mirror: Option<usize>| {
         object
-            .and_then(|o| ids.iter().position(|&i| i == o))
-            .map_or(0, |p| p + 1)
+            .and_then(|o| keys.iter().position(|&k| k == (Some(o), mirror)))
+            .unwrap_or(0)
     };
     // Per sample: (layer slot, colour target, counts towards coverage and depth).
     enum Into {
@@ -89,18 +107,18 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             // it away again, blurred along the caster's path.
             (SampleKind::Shadow, None) if moving_caster => {
                 add(0, Into::Colour, false);
-                add(slot(s.object), Into::Loss, false);
+                add(slot(s.object, None), Into::Loss, false);
             }
             (SampleKind::Shadow, _) => {}
             (SampleKind::Hidden, layer) => {
                 add(0, Into::Colour, s.direct);
                 if !s.direct {
-                    add(slot(layer), Into::Loss, false);
+                    add(slot(layer, s.mirror), Into::Loss, false);
                 }
             }
             (kind, None) => add(0, Into::Colour, kind == SampleKind::Opaque),
-            (kind, layer) if s.direct => add(slot(layer), Into::Colour, kind == SampleKind::Opaque),
-            (_, layer) => add(slot(layer), Into::Gain, false),
+            (kind, layer) if s.direct => add(slot(layer, None), Into::Colour, kind == SampleKind::Opaque),
+            (_, layer) => add(slot(layer, s.mirror), Into::Gain, false),
         }
     }
     for (l, dw) in out.iter_mut().zip(&depth_weights) {
@@ -112,13 +130,17 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
 }
 
 /// The layers as one multi-layer OpenEXR file (f32): one EXR layer per [`Layer`], named
-/// `stationary` or `object-<id>`, with channels `R`, `G`, `B`, `coverage` and `Z` (depth; +inf
+/// `stationary`, `object-<id>` or `object-<id>-in-<mirror id>`, with channels `R`, `G`, `B`, `coverage` and `Z` (depth; +inf
 /// where empty). Readable by any OpenEXR tool (e.g. `exrheader`, Nuke, Blender).
 pub fn layers_exr(layers: &[Layer]) -> crate::error::Result<Vec<u8>> {
     let named: Vec<crate::io::NamedLayer> = layers
         .iter()
         .map(|l| {
-            let name = l.object.map_or("stationary".to_string(), |o| format!("object-{o}"));
+            let name = match (l.object, l.mirror) {
+                (None, _) => "stationary".to_string(),
+                (Some(o), None) => format!("object-{o}"),
+                (Some(o), Some(m)) => format!("object-{o}-in-{m}"),
+            };
             let channels = vec![
                 ("R", &l.rgb[0]),
                 ("G", &l.rgb[1]),

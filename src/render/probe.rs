@@ -145,9 +145,13 @@ impl<'a> Renderer<'a> {
         // Where each layer's content at this pixel sat at the instant.
         let source = |l: &Layer| -> Option<(usize, usize)> {
             match (l.object, hit) {
-                (o, Some((seen, Some(then)))) if o == Some(seen) || (o.is_none() && !self.moving[seen]) => cell(then),
+                (o, Some((seen, Some(then))))
+                    if l.mirror.is_none() && (o == Some(seen) || (o.is_none() && !self.moving[seen])) =>
+                {
+                    cell(then)
+                }
                 (Some(o), _) => {
-                    let d = self.displacement(o, t, &poses[o], frame)?;
+                    let d = self.displacement(o, l.mirror, t, &poses[o], frame)?;
                     cell([x - d[0], y - d[1]])
                 }
                 (None, _) => cell([x, y]),
@@ -179,15 +183,28 @@ impl<'a> Renderer<'a> {
         add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered))
     }
 
-    /// The image displacement of object `o`'s reference point from the instant (where the object
-    /// is in pose `then`, seen from `frame`) to time `t`, in pixels: the motion the paper's PSF
-    /// gives the whole object. `None` for unbounded shapes or points behind the camera.
-    pub fn displacement(&self, o: usize, t: f64, then: &Rigid, frame: &Frame) -> Option<[f64; 2]> {
+    /// The image displacement of object `o`'s reference point (reflected in the planar mirror
+    /// `mirror`, if any) from the instant (where the object is in pose `then`, seen from `frame`)
+    /// to time `t`, in pixels: the motion the paper's PSF gives the whole object or its mirror
+    /// image. `None` for unbounded shapes, points behind the camera, or a mirror that is no plane.
+    pub fn displacement(&self, o: usize, mirror: Option<usize>, t: f64, then: &Rigid, frame: &Frame) -> Option<[f64; 2]> {
         let reference = self.scene.objects[o].shape.reference_point()?;
+        let image = |p: V3| -> Option<V3> {
+            match mirror.map(|m| &self.scene.objects[m]) {
+                None => Some(p),
+                Some(m) => match m.shape {
+                    crate::scene::Shape::Plane { point, normal } => {
+                        let pose = m.pose(t);
+                        Some(super::camera::mirror_point(p, pose.apply(point), pose.rotate(normal)))
+                    }
+                    _ => None,
+                },
+            }
+        };
         let now = self
             .camera
-            .project_from(&self.camera.frame(t), self.scene.objects[o].pose(t).apply(reference))?;
-        let before = self.camera.project_from(frame, then.apply(reference))?;
+            .project_from(&self.camera.frame(t), image(self.scene.objects[o].pose(t).apply(reference))?)?;
+        let before = self.camera.project_from(frame, image(then.apply(reference))?)?;
         Some([now[0] - before[0], now[1] - before[1]])
     }
 

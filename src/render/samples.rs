@@ -59,6 +59,11 @@ pub struct Sample {
     /// Whether that moving object is the pixel's primary surface (`false`: seen through a
     /// stationary mirror or glass).
     pub direct: bool,
+    /// The stationary planar mirror the moving object is seen in, when the path from the eye
+    /// reaches it by exactly one reflection off that plane (`None` otherwise): its image there
+    /// moves along the object's path reflected in the plane (THEORY §6.5).
+    #[serde(default)]
+    pub mirror: Option<usize>,
 }
 
 /// What stage 1 hands stage 2: every typed sample of the instantaneous image and the image
@@ -144,6 +149,7 @@ impl<'a> Renderer<'a> {
                                 weight: nd.weight,
                                 layer: nd.layer,
                                 direct: nd.direct,
+                                mirror: nd.mirror,
                             };
                             if let Some((r, levels)) = nd.entry {
                                 let radiance = still.trace(&r, levels, &still_poses);
@@ -193,8 +199,9 @@ impl<'a> Renderer<'a> {
 }
 
 /// The documented sample-list file: CSV with a header
-/// `kind,x,y,r,g,b,depth,object,weight,layer,direct` (object and layer empty for the background
-/// and the stationary layer, depth `inf` for the background, direct 0 or 1).
+/// `kind,x,y,r,g,b,depth,object,weight,layer,direct,mirror` (object and layer empty for the background
+/// and the stationary layer, depth `inf` for the background, direct 0 or 1, mirror empty unless
+/// the object is seen by one reflection off a stationary plane).
 pub fn to_csv(samples: &[Sample]) -> Result<String> {
     // A line is at most about 200 bytes (kind, two coordinates, five numbers of up to 24
     // characters, two ids; whitted's longest is 131): checked, and reserved once so the text
@@ -205,7 +212,7 @@ pub fn to_csv(samples: &[Sample]) -> Result<String> {
         samples.len() as f64 * CSV_LINE_BYTES as f64,
     )?;
     let mut s = String::with_capacity(64 + samples.len() * CSV_LINE_BYTES);
-    s.push_str("kind,x,y,r,g,b,depth,object,weight,layer,direct\n");
+    s.push_str("kind,x,y,r,g,b,depth,object,weight,layer,direct,mirror\n");
     for p in samples {
         let kind = serde_json::to_value(p.kind)
             .ok()
@@ -213,9 +220,10 @@ pub fn to_csv(samples: &[Sample]) -> Result<String> {
             .unwrap_or_default();
         let obj = p.object.map(|o| o.to_string()).unwrap_or_default();
         let layer = p.layer.map(|o| o.to_string()).unwrap_or_default();
+        let mirror = p.mirror.map(|o| o.to_string()).unwrap_or_default();
         let _ = writeln!(
             s,
-            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e},{layer},{}",
+            "{kind},{},{},{:e},{:e},{:e},{},{obj},{:e},{layer},{},{mirror}",
             p.x, p.y, p.rgb[0], p.rgb[1], p.rgb[2], p.depth, p.weight, p.direct as u8
         );
     }

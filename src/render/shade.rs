@@ -38,6 +38,21 @@ pub(super) struct Node {
     /// Set on the node where the path first reaches a moving object: the ray that reached it and
     /// the recursion levels left, so the caller can trace what the stationary scene shows there.
     pub(super) entry: Option<(Ray, u32)>,
+    /// The stationary planar mirror the moving object is seen in, when the path from the eye to
+    /// it is exactly one reflection off that plane (its image then moves along the object's path
+    /// reflected in the plane, THEORY §6.5).
+    pub(super) mirror: Option<usize>,
+}
+
+/// The indirections on a path before it reaches a moving object.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Via {
+    /// None yet: the eye's own ray.
+    Eye,
+    /// Exactly one reflection, off stationary plane `i`.
+    Plane(usize),
+    /// Anything else (refraction, a curved mirror, two reflections).
+    Other,
 }
 
 /// Where a node of the walk sits: its type, its weight, the primary surface's depth, and the
@@ -49,6 +64,7 @@ pub(super) struct Branch {
     root_depth: Option<f64>,
     layer: Option<usize>,
     direct: bool,
+    via: Via,
 }
 
 impl Branch {
@@ -60,6 +76,7 @@ impl Branch {
             root_depth: None,
             layer: None,
             direct: false,
+            via: Via::Eye,
         }
     }
 }
@@ -136,6 +153,7 @@ impl<'a> Renderer<'a> {
                 layer: b.layer,
                 direct: b.direct,
                 entry: None,
+                mirror: None,
             });
             return;
         };
@@ -144,6 +162,10 @@ impl<'a> Renderer<'a> {
             (Some(i), kind == SampleKind::Opaque)
         } else {
             (b.layer, b.direct)
+        };
+        let mirror = match b.via {
+            Via::Plane(m) if layer.is_some() => Some(m),
+            _ => None,
         };
         let m = &self.scene.objects[i].material;
         let shape = &self.scene.objects[i].shape;
@@ -179,6 +201,7 @@ impl<'a> Renderer<'a> {
                     layer,
                     direct,
                     entry: None,
+                    mirror,
                 }),
                 None => local = add(local, term),
             }
@@ -192,13 +215,22 @@ impl<'a> Renderer<'a> {
             layer,
             direct,
             entry: entering.then_some((*ray, depth)),
+            mirror,
         });
+        // Before a moving object is reached, each indirection is recorded: one reflection off a
+        // stationary plane keeps the path exact for a mirror image, anything more does not.
+        let onward = |reflected: bool| match b.via {
+            _ if layer.is_some() => b.via,
+            Via::Eye if reflected && matches!(shape, Shape::Plane { .. }) => Via::Plane(i),
+            _ => Via::Other,
+        };
         let child = |kind, w| Branch {
             kind,
             weight: w,
             root_depth: Some(zd),
             layer,
             direct,
+            via: onward(kind == SampleKind::Reflected),
         };
         if depth == 0 {
             return;

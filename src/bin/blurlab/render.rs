@@ -27,7 +27,7 @@ pub struct RenderArgs {
     /// Seed of the reference's time jitter (default 1; only with --reference).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct`).
+    /// Also write the typed samples as CSV (`kind,x,y,r,g,b,depth,object,weight,layer,direct,mirror`).
     #[arg(long)]
     pub samples: Option<PathBuf>,
     /// Also write the layers as one multi-layer OpenEXR file: layers `stationary` and
