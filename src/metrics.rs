@@ -119,3 +119,27 @@ pub fn detection(predicted: &Array2<f64>, truth: &Array2<f64>, tolerance: f64) -
     let share = |a: usize, b: usize| if b == 0 { 1.0 } else { a as f64 / b as f64 };
     (share(both, real), share(both, flagged), real, flagged)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spearman_ranks_ties_at_their_mean() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        assert!((spearman(&a, &[10.0, 20.0, 30.0, 40.0]) - 1.0).abs() < 1e-15);
+        assert!((spearman(&a, &[4.0, 3.0, 2.0, 1.0]) + 1.0).abs() < 1e-15);
+        // Ties: ranks [1.5, 1.5, 3, 4] against [1, 2, 3, 4]: r = 4.5 / √(4.5 · 5).
+        let r = spearman(&[0.0, 0.0, 1.0, 2.0], &a);
+        assert!((r - 4.5 / (4.5f64 * 5.0).sqrt()).abs() < 1e-15, "{r}");
+        assert!(spearman(&[1.0, 1.0], &[1.0, 2.0]).is_nan());
+    }
+
+    #[test]
+    fn detection_counts_hits_against_truth() {
+        let p = Array2::from_shape_vec((1, 4), vec![0.5, 0.5, 0.0, 0.0]).unwrap();
+        let t = Array2::from_shape_vec((1, 4), vec![0.5, 0.0, 0.5, 0.0]).unwrap();
+        assert_eq!(detection(&p, &t, 0.1), (0.5, 0.5, 2, 2));
+        assert_eq!(detection(&p, &p.mapv(|_| 0.0), 0.1), (1.0, 0.0, 0, 2));
+    }
+}

@@ -68,7 +68,7 @@ pub struct Summary {
     pub hybrid: Option<HybridSummary>,
 }
 
-/// The hybrid render's line in the summary (THEORY §6.6).
+/// The hybrid render's line in the summary (THEORY §6.7).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct HybridSummary {
     /// Largest accepted predicted error per pixel (RMS over R, G, B, linear light).

@@ -481,3 +481,28 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn shutter_times_invert_the_cumulative_exposure() {
+    // The closed form inside constant pieces and the bisection inside the others both put
+    // ∫ s up to t(u) at u of the total, for every kind of shutter.
+    let specs = [
+        "box:length=1.5",
+        "trapezoid:length=1,ramp=0.3",
+        "multi:count=3,period=0.5,open=0.2",
+        "table:points=[[0,0],[0.2,1],[0.7,0.4],[1,0]]",
+    ];
+    for spec in specs {
+        let model = Model::from_motion("uniform:length=1", Some(spec)).unwrap();
+        let shutter = model.shutter.expect("a shutter").compile("shutter").unwrap();
+        let (w0, w1) = shutter.window();
+        let total = shutter.integral(w0, w1);
+        for k in 0..=64 {
+            let u = k as f64 / 64.0;
+            let t = shutter.time_at_fraction(u);
+            assert!((w0..=w1).contains(&t), "{spec}: t({u}) = {t} outside the window");
+            let got = shutter.integral(w0, t) / total;
+            assert!((got - u).abs() < 1e-12, "{spec}: ∫ to t({u}) is {got}");
+        }
+    }
+}

@@ -1,4 +1,4 @@
-//! Stage 1's point samples at a moving object's silhouette, swept along its path (THEORY §6.6).
+//! Stage 1's point samples at a moving object's silhouette, swept along its path (THEORY §6.7).
 //!
 //! Stage 2 convolves a layer with the pixel-integrated PSF, which moves the layer's
 //! nearest-neighbour reconstruction along the path: inside each pixel the model holds the pixel's
@@ -47,9 +47,7 @@ pub fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, 
             .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
             .sum();
         let steps = ((travel * DETAIL as f64).ceil() as usize).clamp(1, MAX_STEPS);
-        let path: Vec<[f64; 2]> = (0..steps)
-            .filter_map(|s| at((s as f64 + 0.5) / steps as f64))
-            .collect();
+        let path: Vec<[f64; 2]> = (0..steps).filter_map(|s| at((s as f64 + 0.5) / steps as f64)).collect();
         // Only pixels whose centre minus some displacement falls in a silhouette pixel can err.
         let (lo, hi) = detail.bounds();
         let (mut d0, mut d1) = ([f64::MAX; 2], [f64::MIN; 2]);
@@ -69,7 +67,9 @@ pub fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, 
             let behind = stationary.rgb.each_ref().map(|b| b[[y, x]]);
             let mut sum = [0.0; 3];
             for d in &path {
-                if let Some((delta, coverage)) = detail.at([x as f64 + 0.5 - d[0], y as f64 + 0.5 - d[1]], stationary.depth[[y, x]]) {
+                if let Some((delta, coverage)) =
+                    detail.at([x as f64 + 0.5 - d[0], y as f64 + 0.5 - d[1]], stationary.depth[[y, x]])
+                {
                     for k in 0..3 {
                         sum[k] += delta[k] - coverage * behind[k];
                     }

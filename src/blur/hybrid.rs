@@ -1,4 +1,4 @@
-//! The hybrid renderer (THEORY §6.6): the paper's result where its predicted error is within the
+//! The hybrid renderer (THEORY §6.7): the paper's result where its predicted error is within the
 //! tolerance, and distribution ray tracing with stratified time samples only at the pixels where
 //! it is not, each with as many samples as its own variation asks for.
 //!

@@ -26,8 +26,8 @@ pub mod settings;
 
 pub use hybrid::{hybrid, Hybrid, HybridOptions};
 pub use merge::{merge, Blurred, Merged};
-pub use predict::{predict, Prediction};
 pub use overscan::overscan;
+pub use predict::{predict, Prediction};
 pub use settings::{LayerReport, Settings};
 
 use crate::error::{positive, Result};

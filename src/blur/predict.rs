@@ -1,4 +1,4 @@
-//! Where the paper's method errs, predicted without a reference (THEORY §6.6): probes of the
+//! Where the paper's method errs, predicted without a reference (THEORY §6.7): probes of the
 //! exposure (`render::Renderer::probe_pixels`) on the pixels stage 2 says something moving
 //! touches, turned into a per-pixel error estimate.
 //!
@@ -145,7 +145,9 @@ fn touched(scene: &Scene, p: &Processed, (h, w): (usize, usize)) -> (Array2<bool
         }
     }
     for l in &p.layers[1..] {
-        ndarray::Zip::from(&mut seen).and(&l.coverage).for_each(|s, &c| *s |= c > 0.0);
+        ndarray::Zip::from(&mut seen)
+            .and(&l.coverage)
+            .for_each(|s, &c| *s |= c > 0.0);
     }
     (grown(&seen), layers_sharing(p, (h, w)))
 }
@@ -232,12 +234,17 @@ pub fn reach(scene: &Scene, (h, w): (usize, usize)) -> Array2<bool> {
             let t = w0 + (w1 - w0) * step as f64 / REACH_TIMES as f64;
             let (pose, frame) = (o.pose(t), camera.frame(t));
             let world: Vec<[f64; 3]> = corners.iter().map(|c| pose.apply(*c)).collect();
-            let seen = |pts: &[[f64; 3]]| -> Vec<[f64; 2]> { pts.iter().filter_map(|p| camera.project_from(&frame, *p)).collect() };
+            let seen = |pts: &[[f64; 3]]| -> Vec<[f64; 2]> {
+                pts.iter().filter_map(|p| camera.project_from(&frame, *p)).collect()
+            };
             fill(&seen(&world));
             for (q, n, mirror) in &planes {
                 let nn = scale(*n, 1.0 / dot(*n, *n).sqrt());
                 if *mirror {
-                    let images: Vec<[f64; 3]> = world.iter().map(|p| sub(*p, scale(nn, 2.0 * dot(sub(*p, *q), nn)))).collect();
+                    let images: Vec<[f64; 3]> = world
+                        .iter()
+                        .map(|p| sub(*p, scale(nn, 2.0 * dot(sub(*p, *q), nn))))
+                        .collect();
                     fill(&seen(&images));
                 }
                 for light in &scene.lights {

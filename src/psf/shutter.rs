@@ -512,24 +512,30 @@ impl Shutter {
     }
 
     /// The time `t` with `∫_{start}^{t} s = u·E` for `u ∈ [0, 1]` (inverse of the normalised
-    /// cumulative exposure, by bisection to one ulp): maps uniform samples to shutter-weighted
-    /// times.
+    /// cumulative exposure): maps uniform samples to shutter-weighted times. The piece holding
+    /// the target is found by its integrals; inside a constant piece the time is closed-form,
+    /// inside any other it is found by bisection to one ulp. (Every reference sample calls this,
+    /// so a box shutter's closed form is most of a sample's cost saved.)
     pub fn time_at_fraction(&self, u: f64) -> f64 {
         let (w0, w1) = self.window();
         let target = u.clamp(0.0, 1.0) * self.total;
-        let (mut a, mut b) = (w0, w1);
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
+        let mut before = 0.0;
+        for p in &self.pieces {
+            let (lo, hi) = (p.t0.max(w0), p.t1.min(w1));
+            if hi <= lo {
+                continue;
             }
-            if self.integral(w0, m) < target {
-                a = m;
-            } else {
-                b = m;
+            let inside = p.primitive(hi) - p.primitive(lo);
+            if inside > 0.0 && before + inside >= target {
+                let rest = target - before;
+                if p.c[1] == 0.0 && p.c[2] == 0.0 {
+                    return (lo + rest / p.c[0]).clamp(lo, hi);
+                }
+                return bisect(lo, hi, |m| p.primitive(m) - p.primitive(lo) < rest);
             }
+            before += inside;
         }
-        0.5 * (a + b)
+        bisect(w0, w1, |m| self.integral(w0, m) < target)
     }
 
     /// Transmittance `s(t)` (0 outside the pieces).
@@ -555,4 +561,21 @@ impl Shutter {
         }
         out
     }
+}
+
+/// The point of `[a, b]` where `below` turns false, by bisection to one ulp.
+fn bisect(a: f64, b: f64, below: impl Fn(f64) -> bool) -> f64 {
+    let (mut a, mut b) = (a, b);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        if below(m) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
 }

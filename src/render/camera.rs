@@ -207,13 +207,20 @@ impl<'a> Projector<'a> {
 
     /// [`Projector::image_path`] of object `i`'s image in the planar mirror `mirror` (an object
     /// whose shape is a plane; `None`: the object itself): every point reflected in the plane
-    /// before it is projected, so the path is exact for a plane mirror (THEORY §6.5). `None`
+    /// before it is projected, so the path is exact for a plane mirror (THEORY §6.6). `None`
     /// also when `mirror` is not a plane.
-    pub fn image_path_in(&self, i: usize, mirror: Option<usize>, steps: usize) -> crate::error::Result<Option<(Vec<V3>, f64)>> {
+    pub fn image_path_in(
+        &self,
+        i: usize,
+        mirror: Option<usize>,
+        steps: usize,
+    ) -> crate::error::Result<Option<(Vec<V3>, f64)>> {
         let ((w0, w1), windows) = self.path_window()?;
         let plane = match mirror.map(|m| (&self.scene.objects[m].shape, self.scene.objects[m].pose(w0))) {
             None => None,
-            Some((crate::scene::Shape::Plane { point, normal }, pose)) => Some((pose.apply(*point), pose.rotate(*normal))),
+            Some((crate::scene::Shape::Plane { point, normal }, pose)) => {
+                Some((pose.apply(*point), pose.rotate(*normal)))
+            }
             Some(_) => return Ok(None),
         };
         let image = |p: V3| match plane {

@@ -15,7 +15,7 @@ pub struct Layer {
     pub object: Option<usize>,
     /// For a mirror-image layer, the stationary planar mirror the object is seen in: the layer
     /// holds only gain and loss bands, blurred along the object's path reflected in the plane
-    /// (THEORY §6.5). `None` for the object's own layer.
+    /// (THEORY §6.6). `None` for the object's own layer.
     pub mirror: Option<usize>,
     /// R, G, B (linear).
     pub rgb: [Array2<f64>; 3],

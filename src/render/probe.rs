@@ -1,4 +1,4 @@
-//! Probes of the exposure (THEORY §6.6): a few pinhole rays per pixel at fixed instants spread
+//! Probes of the exposure (THEORY §6.7): a few pinhole rays per pixel at fixed instants spread
 //! over the exposure, each compared with what the paper's method assumes the pixel shows at that
 //! instant. Stage 2 convolves each layer with a pixel-integrated PSF, which is the same as moving
 //! the layer's nearest-neighbour reconstruction along the object's image path and integrating
@@ -45,10 +45,10 @@ pub struct PixelProbe {
     /// Mean radiance (linear RGB) over the probes: a K-sample estimate of the pixel's exposure.
     pub mean: V3,
     /// `Σ_k |I(t_{k+1}) − I(t_k)|` (RMS over R, G, B): a lower estimate of the total variation of
-    /// the pixel's radiance over the exposure, which bounds stratified sampling's error (THEORY §6.6).
+    /// the pixel's radiance over the exposure, which bounds stratified sampling's error (THEORY §6.7).
     pub variation: f64,
     /// `√(Σ_k |I(t_{k+1}) − I(t_k)|²)` (RMS over R, G, B): the jumps' root-sum-square, which
-    /// bounds stratified sampling's RMS error over its jitter (THEORY §6.6).
+    /// bounds stratified sampling's RMS error over its jitter (THEORY §6.7).
     pub jumps: f64,
     /// Mean over the probes of `I(t_k) − M(t_k)`, the probe against the paper's model at the same
     /// instant (see the module docs): an estimate of the paper's error at the pixel.
@@ -89,7 +89,13 @@ impl<'a> Renderer<'a> {
     }
 
     /// One pixel's probes at `times`.
-    fn probe_pixel(&self, (i, j): (usize, usize), times: &[f64], at_instant: &(Vec<Rigid>, Frame), model: &LayerModel) -> PixelProbe {
+    fn probe_pixel(
+        &self,
+        (i, j): (usize, usize),
+        times: &[f64],
+        at_instant: &(Vec<Rigid>, Frame),
+        model: &LayerModel,
+    ) -> PixelProbe {
         let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
         let mut out = PixelProbe::default();
         let mut previous: Option<V3> = None;
@@ -113,8 +119,11 @@ impl<'a> Renderer<'a> {
                 let point = add(ray.origin, scale(ray.dir, h.t));
                 (o, self.at_instant(o, point, &poses[o], at_instant))
             });
-            let predicted = self.model_at(model, (x, y), t, hit, at_instant);
-            out.model = add(out.model, sub(rgb, predicted));
+            // Content that was outside the frame at the instant is outside the cropped layers:
+            // such a probe says nothing about the model.
+            if let Some(predicted) = self.model_at(model, (x, y), t, hit, at_instant) {
+                out.model = add(out.model, sub(rgb, predicted));
+            }
         }
         if primaries.len() > 1 {
             out.causes.0 |= Causes::OVERLAP;
@@ -127,7 +136,8 @@ impl<'a> Renderer<'a> {
     }
 
     /// The model's value at pixel centre `(x, y)` at time `t`: `hit` is the object the probe
-    /// sees and where that surface point was in the instant's image.
+    /// sees and where that surface point was in the instant's image. `None` when that point, or
+    /// the stationary surface behind the pixel, was outside the frame at the instant.
     fn model_at(
         &self,
         model: &LayerModel,
@@ -135,12 +145,12 @@ impl<'a> Renderer<'a> {
         t: f64,
         hit: Option<(usize, Option<[f64; 2]>)>,
         (poses, frame): &(Vec<Rigid>, Frame),
-    ) -> V3 {
+    ) -> Option<V3> {
         let layers = model.layers;
         let (h, w) = layers[0].coverage.dim();
         let cell = |p: [f64; 2]| {
             let (cx, cy) = (p[0].floor(), p[1].floor());
-            (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then(|| (cy as usize, cx as usize))
+            (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then_some((cy as usize, cx as usize))
         };
         // Where each layer's content at this pixel sat at the instant.
         let source = |l: &Layer| -> Option<(usize, usize)> {
@@ -158,9 +168,15 @@ impl<'a> Renderer<'a> {
             }
         };
         let stationary = &layers[0];
-        let Some(s) = source(stationary) else {
-            return [0.0; 3];
-        };
+        let s = source(stationary)?;
+        if let Some((seen, _)) = hit {
+            let own = layers[1..]
+                .iter()
+                .find(|l| l.object == Some(seen) && l.mirror.is_none());
+            if own.is_some_and(|l| source(l).is_none()) {
+                return None;
+            }
+        }
         // Moving layers visible in front of the stationary surface, front to back.
         let mut front: Vec<(f64, &Layer, (usize, usize))> = layers[1..]
             .iter()
@@ -180,14 +196,21 @@ impl<'a> Renderer<'a> {
                 rest = [0, 1, 2].map(|k| rest[k] + l.gain[k][q] - l.loss[k][q]);
             }
         }
-        add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered))
+        Some(add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered)))
     }
 
     /// The image displacement of object `o`'s reference point (reflected in the planar mirror
     /// `mirror`, if any) from the instant (where the object is in pose `then`, seen from `frame`)
     /// to time `t`, in pixels: the motion the paper's PSF gives the whole object or its mirror
     /// image. `None` for unbounded shapes, points behind the camera, or a mirror that is no plane.
-    pub fn displacement(&self, o: usize, mirror: Option<usize>, t: f64, then: &Rigid, frame: &Frame) -> Option<[f64; 2]> {
+    pub fn displacement(
+        &self,
+        o: usize,
+        mirror: Option<usize>,
+        t: f64,
+        then: &Rigid,
+        frame: &Frame,
+    ) -> Option<[f64; 2]> {
         let reference = self.scene.objects[o].shape.reference_point()?;
         let image = |p: V3| -> Option<V3> {
             match mirror.map(|m| &self.scene.objects[m]) {
@@ -201,9 +224,10 @@ impl<'a> Renderer<'a> {
                 },
             }
         };
-        let now = self
-            .camera
-            .project_from(&self.camera.frame(t), image(self.scene.objects[o].pose(t).apply(reference))?)?;
+        let now = self.camera.project_from(
+            &self.camera.frame(t),
+            image(self.scene.objects[o].pose(t).apply(reference))?,
+        )?;
         let before = self.camera.project_from(frame, image(then.apply(reference))?)?;
         Some([now[0] - before[0], now[1] - before[1]])
     }

@@ -61,7 +61,7 @@ pub struct Sample {
     pub direct: bool,
     /// The stationary planar mirror the moving object is seen in, when the path from the eye
     /// reaches it by exactly one reflection off that plane (`None` otherwise): its image there
-    /// moves along the object's path reflected in the plane (THEORY §6.5).
+    /// moves along the object's path reflected in the plane (THEORY §6.6).
     #[serde(default)]
     pub mirror: Option<usize>,
 }

@@ -40,7 +40,7 @@ pub(super) struct Node {
     pub(super) entry: Option<(Ray, u32)>,
     /// The stationary planar mirror the moving object is seen in, when the path from the eye to
     /// it is exactly one reflection off that plane (its image then moves along the object's path
-    /// reflected in the plane, THEORY §6.5).
+    /// reflected in the plane, THEORY §6.6).
     pub(super) mirror: Option<usize>,
 }
 
@@ -177,35 +177,21 @@ impl<'a> Renderer<'a> {
         let c = Self::colour_at(m, shape, poses[i].unrotate(sub(p, poses[i].d)));
         let eps = 1e-7 * (1.0 + norm(p));
         let lifted = add(p, scale(n, eps));
-        let mut local = scale(c, m.ambient);
-        for light in &self.scene.lights {
-            let to = sub(light.position, lifted);
-            let dist = norm(to);
-            let l = scale(to, 1.0 / dist);
-            let ndl = dot(n, l);
-            if ndl <= 0.0 {
-                continue;
-            }
-            let r = reflect(scale(l, -1.0), n);
-            let spec = m.specular * dot(r, scale(ray.dir, -1.0)).max(0.0).powf(m.exponent);
-            let term = mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3]));
-            let shadow = Ray { origin: lifted, dir: l };
-            match (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
-                // Hard shadow: this light's diffuse and specular are removed.
-                Some(k) => visit(Node {
-                    kind: SampleKind::Shadow,
-                    rgb: scale(term, weight),
-                    depth: zd,
-                    object: Some(k),
-                    weight,
-                    layer,
-                    direct,
-                    entry: None,
-                    mirror,
-                }),
-                None => local = add(local, term),
-            }
-        }
+        let ambient = scale(c, m.ambient);
+        let local = self.direct_light(ambient, (m, c, n), lifted, ray.dir, poses, |k, term| {
+            // Hard shadow: this light's diffuse and specular are removed.
+            visit(Node {
+                kind: SampleKind::Shadow,
+                rgb: scale(term, weight),
+                depth: zd,
+                object: Some(k),
+                weight,
+                layer,
+                direct,
+                entry: None,
+                mirror,
+            })
+        });
         visit(Node {
             kind,
             rgb: scale(local, weight),
@@ -262,6 +248,40 @@ impl<'a> Renderer<'a> {
             };
             self.walk(&r, depth - 1, poses, child(SampleKind::Reflected, weight * kr), visit);
         }
+    }
+
+    /// `ambient` plus the diffuse and specular light of every unshadowed light at surface point
+    /// `lifted` (material `m`, colour `c`, normal `n`, seen along `view`), added in the lights'
+    /// order; each shadowed light's term goes to `shadowed` with the index of the first object
+    /// casting the shadow.
+    fn direct_light(
+        &self,
+        ambient: V3,
+        (m, c, n): (&Material, V3, V3),
+        lifted: V3,
+        view: V3,
+        poses: &[Rigid],
+        mut shadowed: impl FnMut(usize, V3),
+    ) -> V3 {
+        let mut sum = ambient;
+        for light in &self.scene.lights {
+            let to = sub(light.position, lifted);
+            let dist = norm(to);
+            let l = scale(to, 1.0 / dist);
+            let ndl = dot(n, l);
+            if ndl <= 0.0 {
+                continue;
+            }
+            let r = reflect(scale(l, -1.0), n);
+            let spec = m.specular * dot(r, scale(view, -1.0)).max(0.0).powf(m.exponent);
+            let term = mul(light.colour, add(scale(c, m.diffuse * ndl), [spec; 3]));
+            let shadow = Ray { origin: lifted, dir: l };
+            match (0..poses.len()).find(|&k| self.hit_posed(k, &poses[k], &shadow).is_some_and(|h| h.t < dist)) {
+                Some(k) => shadowed(k, term),
+                None => sum = add(sum, term),
+            }
+        }
+        sum
     }
 
     /// Radiance along `ray` with objects in `poses` (Whitted recursion, `depth` levels left).

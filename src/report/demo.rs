@@ -182,6 +182,52 @@ fn panel(
     Ok((row, summary))
 }
 
+/// The hybrid's tolerance in the demo (per-pixel RMS, linear light).
+pub const HYBRID_TOLERANCE: f64 = 0.005;
+
+/// The hybrid renderer on `fig8` and `crossing`, where the paper's method has its floor: each
+/// run's folder `<scene>-hybrid/`, and the page's section.
+fn hybrid_section(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
+    let mut rows = String::new();
+    for name in ["fig8", "crossing"] {
+        let scene = scaled(name, size)?;
+        let key = format!("{name}-hybrid");
+        let opts = Options {
+            reference: Some(size.reference),
+            settings: Settings {
+                costs: *costs,
+                ..Settings::default()
+            },
+            hybrid: Some(crate::blur::HybridOptions::at(HYBRID_TOLERANCE)),
+            ..Options::default()
+        };
+        let (images, summary) = compute(&scene, &key, &opts)?;
+        crate::pipeline::write(&dir.join(&key), &images, &summary, false)?;
+        let h = summary.hybrid.as_ref().expect("asked for");
+        let _ = writeln!(
+            rows,
+            "| {name} | ![]({key}/blurred.png) | ![]({key}/predicted-error.png) | ![]({key}/error.png) | \
+             ![]({key}/hybrid.png) | {:.4} | {:.4} | {:.1} % (mean N {:.1}) | {:.2} s + {:.2} s + {:.2} s |",
+            summary.rmse_blurred.unwrap_or(f64::NAN),
+            h.rmse.unwrap_or(f64::NAN),
+            100.0 * h.share_rerendered,
+            h.mean_samples,
+            summary.seconds_paper,
+            h.seconds_predict,
+            h.seconds_rerender,
+        );
+    }
+    Ok(format!(
+        "## Exactness only where the method errs: the hybrid\n\n`blurlab render SCENE --tolerance {HYBRID_TOLERANCE}`: \
+         the paper's error predicted per pixel without the reference (THEORY §6.7), and only the pixels predicted \
+         above the tolerance re-rendered by stratified time sampling. RMSEs against the reference of {} time \
+         samples (whose own error they include); times: paper + prediction + re-render.\n\n| scene | paper's method | \
+         predicted error | true error | hybrid | paper's RMSE | hybrid's RMSE | re-rendered | time |\n\
+         |---|---|---|---|---|---|---|---|---|\n{rows}\n",
+        size.reference
+    ))
+}
+
 fn scaled(name: &str, size: Size) -> Result<Scene> {
     let mut s = Scene::load_or_builtin(Path::new(name))?;
     s.camera.width = (s.camera.width / size.divisor).max(8);
@@ -241,7 +287,8 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
         md,
         "## Figure 8: a moving die and three glass balls in a mirror\n\n(a) instantaneous: second column. The \
          reflections and refractions of each moving object are blurred with that object's PSF (its `gain` \
-         and `loss` bands).\n\n{header}{row}\n"
+         and `loss` bands); its images in the planar mirror move along its path reflected in the mirror \
+         (THEORY §6.6).\n\n{header}{row}\n"
     );
     // The two scenes with known closed form and known failure.
     let mut rows = String::new();
@@ -259,6 +306,7 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
          depth order changes during the exposure; each layer has one mean depth, so the merge cannot \
          change their order mid-exposure (the paper's known limitation).\n\n"
     );
+    md += &hybrid_section(dir, size, costs)?;
     // Validation and MTF gallery: the table on the page (no second page heading), the files
     // beside it or linked.
     let results = crate::report::validate::run_all()?;

@@ -15,6 +15,7 @@ pub mod rendered_curtain;
 pub mod rendered_expected;
 pub mod rendered_page;
 pub mod rendered_target;
+pub mod speed_measure;
 pub mod speed_vs_error;
 pub mod validate;
 
@@ -109,8 +110,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
                 ok &= pass;
                 "regenerated".into()
             }),
-            "speed-vs-error" => speed_vs_error::run(out, speed_vs_error::WIDTH, speed_vs_error::HIGH, costs)
-                .map(|_| "regenerated".into()),
+            "speed-vs-error" => speed_vs_error::run(out, &speed_vs_error::SIZES, costs).map(|_| "regenerated".into()),
             "convolution" => convolution::report(out).map(|_| "regenerated".into()),
             "fuzz" => Ok(run_fuzz(&out.join("fuzz.md"))),
             _ => {

@@ -1,269 +1,308 @@
 //! Speed against error, the user's central question: for `fig7`, `fig8`, `disc` and `crossing`,
-//! the paper's method (one render plus the processor) against distribution ray tracing with
-//! N = 1, 2, 4, … 256 time samples: wall time and RMSE against a high-sample reference (and for
-//! `disc` also against its closed form), the paper's error split by region, and the time ratio
-//! at equal error. Writes `reports/speed-vs-error.md` and one chart per scene.
+//! at 160 px wide (the quick case) and at 640 × 480, the paper's method, the hybrid renderer at
+//! several tolerances (THEORY §6.7), the compositor's accumulation of K instants, and
+//! distribution ray tracing with N = 1, 2, 4, … time samples: wall time and RMSE against a
+//! high-sample reference (for `disc` also its closed form), each method's error by region, how
+//! well the hybrid's predicted error map finds the true one, and time ratios at equal error.
+//! Writes `reports/speed-vs-error.md` and one chart per scene and size.
 //!
 //! Run with `cargo run --release --bin speed-vs-error [-- OUT_DIR [WIDTH HIGH_N]]` (defaults:
-//! `reports`, 160 px wide, 1024 reference samples; a few minutes on 2 cores), or as part of
-//! `blurlab report`.
+//! `reports`, both sizes; with a width, that size alone), or as part of `blurlab report`.
 
-use crate::blur::{Processed, Settings};
+use super::speed_measure::{measure, time_at_error, Measured, Point, Size, PAPER_RUNS, REPEAT_BUDGET, TOLERANCES};
+use crate::blur::Settings;
 use crate::convolve::planner::Costs;
 use crate::metrics::{masked_rmse, rmse};
-use crate::pipeline::stages;
 use crate::plot::{palette, LineChart, Series};
-use crate::render::Renderer;
-use crate::scene::Scene;
-use ndarray::Array2;
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
 
-/// One scene's measurements: the high-sample reference, the paper's method (time, RMSE),
-/// DRT at N = 1 … 256 `(time, RMSE, N)`, and the four regions' masks.
-struct Measured {
-    scene: Scene,
-    truth: Vec<Array2<f64>>,
-    paper: Processed,
-    t_paper: f64,
-    /// Fastest and slowest of the paper's runs.
-    t_range: (f64, f64),
-    e_paper: f64,
-    drt: Vec<(f64, f64, u32)>,
-    regions: [(&'static str, Array2<bool>); 4],
+/// The sizes `blurlab report` measures: the quick case (160 px wide, reference N = 1024, DRT to
+/// N = 256) and the real size (640 × 480, reference N = 256, DRT to N = 64; about two minutes a
+/// scene on 2 cores).
+pub const SIZES: [Size; 2] = [
+    Size {
+        width: 160,
+        high: 1024,
+        most: 256,
+    },
+    Size {
+        width: 640,
+        high: 256,
+        most: 64,
+    },
+];
+
+/// The scenes compared.
+pub const SCENES: [&str; 4] = ["fig7", "fig8", "disc", "crossing"];
+
+/// The hybrid's target against DRT at equal RMSE.
+const TARGET_RATIO: f64 = 20.0;
+
+/// Writes `speed-vs-error.md` and its charts into `out` for each of `sizes`.
+pub fn run(out: &Path, sizes: &[Size], costs: &Costs) -> crate::Result<()> {
+    let settings = Settings {
+        costs: *costs,
+        ..Settings::default()
+    };
+    std::fs::create_dir_all(out.join("speed-vs-error")).map_err(|e| crate::Error::Io {
+        path: out.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let mut md = intro(sizes);
+    let mut details = String::new();
+    md += "## Summary\n\n| scene | size | paper: time, RMSE | hybrid: tolerance, time, RMSE | DRT N = 16 RMSE | DRT at the hybrid's RMSE: N, time | hybrid's time ratio | re-rendered | recall |\n|---|---|---|---|---|---|---|---|---|\n";
+    let mut verdicts = String::new();
+    for size in sizes {
+        for name in SCENES {
+            let m = measure(name, *size, &settings)?;
+            let (row, verdict) = summary(name, &m);
+            md += &row;
+            verdicts += &verdict;
+            details += &scene_section(out, name, &m)?;
+        }
+    }
+    md += "\n";
+    md += &verdicts;
+    md += &definitions();
+    md += &details;
+    crate::io::write_atomic(&out.join("speed-vs-error.md"), md.as_bytes())?;
+    crate::outln!("wrote {}", out.join("speed-vs-error.md").display());
+    Ok(())
 }
 
-/// Runs the reference, the paper's method and DRT on the built-in scene `name` at `width`.
-fn measure(name: &str, width: u32, high: u32, settings: &Settings) -> crate::Result<Measured> {
-    let mut s = Scene::load_or_builtin(Path::new(name))?;
-    let aspect = s.camera.height as f64 / s.camera.width as f64;
-    s.camera.width = width;
-    s.camera.height = ((width as f64 * aspect).round() as u32).max(1);
-    let r = Renderer::new(&s);
-    crate::errln!("{name}: high-sample reference…");
-    let truth = r.render_reference(high, 1_000_003)?;
-    // The paper's method is fast enough to time PAPER_RUNS times: the median, and the range.
-    let mut times = Vec::with_capacity(PAPER_RUNS);
-    let mut p = None;
-    for _ in 0..PAPER_RUNS {
-        let t = Instant::now();
-        p = Some(stages(&s, settings)?);
-        times.push(t.elapsed().as_secs_f64());
-    }
-    let p = p.expect("at least one run");
-    times.sort_by(f64::total_cmp);
-    let (t_paper, t_range) = (times[PAPER_RUNS / 2], (times[0], times[PAPER_RUNS - 1]));
-    let e_paper = rmse(&p.merged.rgb, &truth);
-    let mut drt = vec![];
-    let mut n = 1u32;
-    while n <= 256 {
-        let t = Instant::now();
-        let img = r.render_reference(n, 7)?;
-        let dt = t.elapsed().as_secs_f64();
-        drt.push((dt, rmse(&img, &truth), n));
-        n *= 2;
-    }
-    // Regions from the instantaneous coverage α0 and the true time band α1 (the fraction of
-    // the exposure a moving object is the primary surface, by the reference's own sampling).
-    let (h, w) = truth[0].dim();
-    let mut a0 = Array2::<f64>::zeros((h, w));
-    for l in &p.layers[1..] {
-        a0 += &l.coverage;
-    }
-    let a1 = &r.moving_coverage(high.min(256), 1_000_003)?;
-    let region = |f: &dyn Fn(f64, f64) -> bool| Array2::from_shape_fn((h, w), |ix| f(a0[ix], a1[ix]));
-    let interior = region(&|x, y| x >= 0.999 && y >= 0.999);
-    let covered = region(&|x, y| x <= 1e-3 && y > 1e-3);
-    let revealed = region(&|x, y| x > 1e-3 && y < 0.999);
-    let still = region(&|x, y| x <= 1e-3 && y <= 1e-3);
-    Ok(Measured {
-        truth,
-        t_paper,
-        t_range,
-        e_paper,
-        drt,
-        regions: [
-            ("moving object interior", interior),
-            ("covered background", covered),
-            ("revealed background", revealed),
-            ("no moving silhouette (shadows, reflections)", still),
-        ],
-        paper: p,
-        scene: s,
+fn intro(sizes: &[Size]) -> String {
+    let list: Vec<String> = sizes
+        .iter()
+        .map(|s| {
+            format!(
+                "{} px wide (reference N = {}, DRT and accumulation to {})",
+                s.width, s.high, s.most
+            )
+        })
+        .collect();
+    format!(
+        "# Speed against error\n\nRegenerate with `cargo run --release --bin speed-vs-error` (this run: {}; {} threads). \
+         Error: RMSE in linear light against the high-sample reference, which has its own error (the DRT curve's \
+         slope gives it: about the DRT RMSE at N equal to the reference's, so RMSEs near it are inflated). Times: the \
+         paper's method is the median of {PAPER_RUNS} runs; the hybrid's prediction and re-render, DRT and accumulation \
+         are medians of up to three runs while they take under {REPEAT_BUDGET} s, else one run, on a shared machine \
+         (±30 %). Stage 1 is counted once: the hybrid's time is the paper's median plus its prediction and re-render.\n\n",
+        list.join(" and "),
+        rayon::current_num_threads()
+    )
+}
+
+fn definitions() -> String {
+    "\nDefinitions. *DRT*: distribution ray tracing in time with N stratified, jittered samples per pixel. \
+     *Accumulation*: the compositor's frame average of K instantaneous images at the midpoints of K equal shares of \
+     the shutter. *Hybrid* (THEORY §6.7, `render --tolerance E`): the paper's method, its error predicted per pixel \
+     without the reference (probes of the exposure against the method's own model, and stage 1's silhouette samples \
+     swept along the path), and DRT only at the pixels predicted above E, each with N = ⌈jumps / 2E⌉ (16 … 256) \
+     samples. *Recall*: the share of the pixels whose true error (against the reference) exceeds E that the \
+     prediction puts above E; *precision*: the share of the pixels predicted above E whose true error exceeds it; \
+     *kept RMSE*: the hybrid's RMSE over the pixels it kept from the paper's method. *Time ratio*: DRT's time to reach \
+     the hybrid's RMSE (log-log interpolation between its N) over the hybrid's time. Regions, from the instantaneous \
+     coverage α₀ and the true time band α (the fraction of the exposure a moving object is the primary surface, \
+     sampled like the reference): *interior*, α₀ = α = 1; *covered background*, α₀ = 0 < α; *revealed background*, \
+     α₀ > 0 and α < 1; *no moving silhouette*, α₀ = α = 0, where only moving shadows and reflections err.\n\n"
+        .into()
+}
+
+/// The hybrid point the summary shows: the fastest whose RMSE is at or below DRT's at N = 16,
+/// else the most accurate.
+fn chosen(m: &Measured) -> usize {
+    let d16 = m.drt.iter().find(|p| p.n == 16).map_or(0.0, |p| p.rmse);
+    let meeting = (0..m.hybrid.len())
+        .filter(|&i| m.hybrid[i].rmse <= d16)
+        .min_by(|&a, &b| m.hybrid[a].total.total_cmp(&m.hybrid[b].total));
+    meeting.unwrap_or_else(|| {
+        (0..m.hybrid.len())
+            .min_by(|&a, &b| m.hybrid[a].rmse.total_cmp(&m.hybrid[b].rmse))
+            .unwrap_or(0)
     })
 }
 
-/// The scene's conclusion line and summary-table row.
-fn verdict(name: &str, m: &Measured) -> (String, String) {
-    let (drt, t_paper, e_paper) = (&m.drt, m.t_paper, m.e_paper);
-    let (mut conclusions, mut summary) = (String::new(), String::new());
-    let equal = time_at_error(drt, e_paper);
-    let e256 = drt.last().map_or(f64::NAN, |d| d.1);
-    let _ = writeln!(
-        conclusions,
-        "- **{name}**: {}",
-        match equal {
-            Some((t, n)) if (t / t_paper - 1.0).abs() < 0.2 => format!(
-                "a tie in time (DRT with N ≈ {n:.1} matches the paper's RMSE {e_paper:.5} in {:.2}× its time, \
-                 within this machine's timing noise), and the paper's method is at its error floor: DRT at \
-                 N = 256 reaches {e256:.5}.",
-                t / t_paper
-            ),
-            Some((t, n)) if t > t_paper => format!(
-                "the paper's method wins: DRT needs N ≈ {n:.1} and {:.1}× the time to match its RMSE {e_paper:.5}; \
-                 past that DRT keeps improving (N = 256: {e256:.5}) while the paper's method stays at its floor.",
-                t / t_paper
-            ),
-            Some((t, n)) => format!(
-                "DRT wins: N ≈ {n:.1} already matches the paper's RMSE {e_paper:.5}, in {:.2}× its time — the \
-                 paper's method is at its error floor here.",
-                t / t_paper
-            ),
-            None => format!("DRT does not reach the paper's RMSE {e_paper:.5} by N = 256 ({e256:.5})."),
-        }
-    );
-    let _ = writeln!(
-        summary,
-        "| {name} | {t_paper:.3} s | {e_paper:.5} | {} | {} | {} | {e256:.5} |",
-        equal.map_or("—".into(), |e| format!("{:.1}", e.1)),
-        equal.map_or("not reached by N = 256".into(), |e| format!("{:.3} s", e.0)),
-        equal.map_or(
-            "> ".to_string() + &format!("{:.1}×", drt.last().unwrap().0 / t_paper),
-            |e| format!("{:.1}×", e.0 / t_paper)
+/// The scene's summary row and its conclusion.
+fn summary(name: &str, m: &Measured) -> (String, String) {
+    let (w, h) = (m.scene.camera.width, m.scene.camera.height);
+    let d16 = m.drt.iter().find(|p| p.n == 16).map_or(f64::NAN, |p| p.rmse);
+    let hp = m.hybrid[chosen(m)];
+    let at = time_at_error(&m.drt, hp.rmse);
+    let ratio = at.map(|(t, _)| t / hp.total);
+    let row = format!(
+        "| {name} | {w}×{h} | {:.3} s, {:.5} | {}, {:.3} s, {:.5} | {d16:.5} | {} | {} | {:.1} % | {:.1} % |\n",
+        m.t_paper.0,
+        m.e_paper,
+        hp.tolerance,
+        hp.total,
+        hp.rmse,
+        at.map_or(
+            format!("not reached by N = {}", m.drt.last().map_or(0, |p| p.n)),
+            |(t, n)| format!("{n:.1}, {t:.3} s")
         ),
+        ratio.map_or("—".into(), |r| format!("{r:.2}×")),
+        100.0 * hp.share,
+        100.0 * hp.recall,
     );
-    (conclusions, summary)
+    let mut why = vec![];
+    if hp.rmse > d16 {
+        why.push(format!("its RMSE {:.5} stays above DRT N = 16's {d16:.5}", hp.rmse));
+    }
+    if ratio.is_none_or(|r| r < TARGET_RATIO) {
+        why.push(format!(
+            "it is {} DRT at equal RMSE, short of {TARGET_RATIO}×: the paper's method takes {:.3} s, the prediction {:.3} s \
+             over {} probed pixels, and the re-render {:.3} s for {:.1} % of the frame at a mean N of {:.1}",
+            ratio.map_or("not comparable with".into(), |r| format!("{r:.2}× faster than")),
+            m.t_paper.0,
+            hp.predict,
+            hp.probed,
+            hp.rerender,
+            100.0 * hp.share,
+            hp.mean_samples
+        ));
+    }
+    if hp.recall < 0.9 {
+        why.push(format!(
+            "its prediction finds {:.1} % of the pixels above the tolerance (target 90 %)",
+            100.0 * hp.recall
+        ));
+    }
+    let verdict = if why.is_empty() {
+        format!(
+            "- **{name}, {w}×{h}**: the hybrid at E = {} meets every target.\n",
+            hp.tolerance
+        )
+    } else {
+        format!(
+            "- **{name}, {w}×{h}**, hybrid at E = {}: {}.\n",
+            hp.tolerance,
+            why.join("; ")
+        )
+    };
+    (row, verdict)
 }
 
-/// The scene's chart (written into `out/speed-vs-error/`) and its section of the page.
-fn scene_details(out: &Path, name: &str, width: u32, m: &Measured) -> crate::Result<String> {
-    let (drt, t_paper, e_paper, truth, p, s) = (&m.drt, m.t_paper, m.e_paper, &m.truth, &m.paper, &m.scene);
-    let mut details = String::new();
-    let mut chart = LineChart {
-        title: format!("{name}: wall time against RMSE ({width} px wide)"),
+/// The scene's chart and its section of the page.
+fn scene_section(out: &Path, name: &str, m: &Measured) -> crate::Result<String> {
+    let (w, h) = (m.scene.camera.width, m.scene.camera.height);
+    let file = format!("speed-vs-error/{name}-{w}.png");
+    crate::io::write_atomic(&out.join(&file), &chart(name, m).png(800, 500)?)?;
+    let mut s = format!("## {name}, {w}×{h}\n\n![]({file})\n\n");
+    if let Some(exact) = crate::report::closed_form::disc_exposure(&m.scene, m.scene.camera.samples as usize) {
+        let ex = [exact.clone(), exact.clone(), exact];
+        let _ = writeln!(
+            s,
+            "Against the closed form: paper's method {:.5}, hybrid at E = {} {:.5}, high-sample reference {:.5} (its own error).\n",
+            rmse(&m.paper.merged.rgb, &ex),
+            TOLERANCES[2],
+            rmse(&m.hybrid_image, &ex),
+            rmse(&m.truth, &ex)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Paper's method: {:.3} s (median of {PAPER_RUNS} runs, {:.3}–{:.3} s), RMSE {:.5}.\n",
+        m.t_paper.0, m.t_paper.1, m.t_paper.2, m.e_paper
+    );
+    s += "| N or K | DRT time | DRT RMSE | accumulation time | accumulation RMSE |\n|---|---|---|---|---|\n";
+    for (d, a) in m.drt.iter().zip(&m.accumulated) {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} s | {:.5} | {:.3} s | {:.5} |",
+            d.n, d.seconds, d.rmse, a.seconds, a.rmse
+        );
+    }
+    s += "\nThe hybrid, and its prediction against the true error map (Spearman's rank correlation of the two maps over the frame: ";
+    let _ = writeln!(s, "{:.3}):\n", m.spearman);
+    s += "| tolerance | predict | re-render | total | RMSE | kept RMSE | re-rendered | mean N | probed | recall | precision | truly above / predicted above |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for p in &m.hybrid {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} s | {:.3} s | {:.3} s | {:.5} | {:.5} | {:.1} % | {:.1} | {} | {:.1} % | {:.1} % | {} / {} |",
+            p.tolerance,
+            p.predict,
+            p.rerender,
+            p.total,
+            p.rmse,
+            p.kept_rmse,
+            100.0 * p.share,
+            p.mean_samples,
+            p.probed,
+            100.0 * p.recall,
+            100.0 * p.precision,
+            p.counts.0,
+            p.counts.1
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nError by region (RMSE; pixels):\n\n| region | pixels | instantaneous | paper | hybrid E = {} | accumulation K = 16 | DRT N = 16 |\n|---|---|---|---|---|---|---|",
+        TOLERANCES[2]
+    );
+    for (label, mask) in &m.regions {
+        let e = |img: &[ndarray::Array2<f64>]| {
+            if img.is_empty() {
+                "—".to_string()
+            } else {
+                format!("{:.5}", masked_rmse(img, &m.truth, mask).0)
+            }
+        };
+        let count = mask.iter().filter(|&&b| b).count();
+        let _ = writeln!(
+            s,
+            "| {label} | {count} | {} | {} | {} | {} | {} |",
+            e(&m.paper.instantaneous),
+            e(&m.paper.merged.rgb),
+            e(&m.hybrid_image),
+            e(&m.at16.1),
+            e(&m.at16.0)
+        );
+    }
+    s += "\n";
+    crate::errln!("{name} {w}×{h}: paper {:.3} s / {:.5}", m.t_paper.0, m.e_paper);
+    Ok(s)
+}
+
+fn chart(name: &str, m: &Measured) -> LineChart {
+    let pts = |c: &[Point]| c.iter().map(|p| (p.seconds, p.rmse)).collect::<Vec<_>>();
+    LineChart {
+        title: format!(
+            "{name}: wall time against RMSE ({}×{})",
+            m.scene.camera.width, m.scene.camera.height
+        ),
         x_label: "wall time (s)".into(),
         y_label: "RMSE vs reference".into(),
         series: vec![
             Series {
-                label: "distribution ray tracing, N = 1 … 256".into(),
-                points: drt.iter().map(|d| (d.0, d.1)).collect(),
+                label: format!("distribution ray tracing, N = 1 … {}", m.drt.last().map_or(0, |p| p.n)),
+                points: pts(&m.drt),
                 colour: palette(0),
                 dashed: false,
             },
             Series {
+                label: format!(
+                    "accumulation of K instants, K = 1 … {}",
+                    m.accumulated.last().map_or(0, |p| p.n)
+                ),
+                points: pts(&m.accumulated),
+                colour: palette(3),
+                dashed: false,
+            },
+            Series {
+                label: format!("hybrid, E = {} … {}", TOLERANCES[0], TOLERANCES[TOLERANCES.len() - 1]),
+                points: m.hybrid.iter().map(|p| (p.total, p.rmse)).collect(),
+                colour: palette(2),
+                dashed: false,
+            },
+            Series {
                 label: "paper's method".into(),
-                points: vec![(t_paper, e_paper)],
+                points: vec![(m.t_paper.0, m.e_paper)],
                 colour: palette(1),
                 dashed: true,
             },
         ],
         log_x: true,
         log_y: true,
-    };
-    let mut closed = String::new();
-    if let Some(exact) = crate::report::closed_form::disc_exposure(s, s.camera.samples as usize) {
-        let ex = [exact.clone(), exact.clone(), exact];
-        let e_truth = rmse(truth, &ex);
-        let e_p = rmse(&p.merged.rgb, &ex);
-        closed = format!(
-            "Against the closed form: paper's method {e_p:.5}, high-sample reference {e_truth:.5} (its own error).\n\n"
-        );
-        chart.series.push(Series {
-            label: "paper's method vs closed form".into(),
-            points: vec![(t_paper, e_p)],
-            colour: palette(2),
-            dashed: true,
-        });
     }
-    crate::io::write_atomic(&out.join(format!("speed-vs-error/{name}.png")), &chart.png(800, 500)?)?;
-    let mut rows = String::new();
-    for (label, mask) in &m.regions {
-        let (e, count) = masked_rmse(&p.merged.rgb, truth, mask);
-        let (e0, _) = masked_rmse(&p.instantaneous, truth, mask);
-        let _ = writeln!(rows, "| {label} | {count} | {e:.5} | {e0:.5} |");
-    }
-    let _ = write!(
-        details,
-        "## {name}\n\n![](speed-vs-error/{name}.png)\n\n{closed}| N | DRT time | DRT RMSE |\n|---|---|---|\n{}\n\
-         Paper's method: {t_paper:.3} s (median of {PAPER_RUNS} runs, {:.3}–{:.3} s), RMSE {e_paper:.5}. Its error by region (pixels; instantaneous image's \
-         error beside it):\n\n| region | pixels | paper's RMSE | instantaneous RMSE |\n|---|---|---|---|\n{rows}\n",
-        drt.iter()
-            .map(|d| format!("| {} | {:.3} s | {:.5} |", d.2, d.0, d.1))
-            .collect::<Vec<_>>()
-            .join("\n"),
-        m.t_range.0,
-        m.t_range.1,
-    );
-    crate::errln!("{name}: paper {t_paper:.3} s / {e_paper:.5}");
-    Ok(details)
-}
-
-/// Runs of the paper's method per scene (its time is their median).
-const PAPER_RUNS: usize = 5;
-
-/// Log-log interpolation of the DRT time at which its RMSE reaches `target`.
-fn time_at_error(points: &[(f64, f64, u32)], target: f64) -> Option<(f64, f64)> {
-    for w in points.windows(2) {
-        let ((t0, e0, _), (t1, e1, _)) = ((w[0].0, w[0].1, w[0].2), (w[1].0, w[1].1, w[1].2));
-        if e0 >= target && e1 <= target && e1 < e0 {
-            let f = (e0.ln() - target.ln()) / (e0.ln() - e1.ln());
-            let n = (w[0].2 as f64).ln() + f * ((w[1].2 as f64).ln() - (w[0].2 as f64).ln());
-            return Some(((t0.ln() + f * (t1.ln() - t0.ln())).exp(), n.exp()));
-        }
-    }
-    points.first().filter(|p| p.1 <= target).map(|p| (p.0, p.2 as f64))
-}
-
-/// Default image width of the comparison, pixels.
-pub const WIDTH: u32 = 160;
-/// Default time samples of the high-sample reference.
-pub const HIGH: u32 = 1024;
-
-/// Writes `speed-vs-error.md` and its charts into `out`, at `width` pixels wide, against a
-/// reference of `high` time samples.
-pub fn run(out: &Path, width: u32, high: u32, costs: &Costs) -> crate::Result<()> {
-    let settings = Settings {
-        costs: *costs,
-        ..Settings::default()
-    };
-    let out = out.to_path_buf();
-    std::fs::create_dir_all(out.join("speed-vs-error")).map_err(|e| crate::Error::Io {
-        path: out.clone(),
-        message: e.to_string(),
-    })?;
-    let mut md = format!(
-        "# Speed against error\n\nRegenerate with `cargo run --release --bin speed-vs-error` \
-         (this run: {width} px wide, high-sample reference N = {high}, {} threads). The paper's time is the median of 5 runs; DRT times are one run \
-         each on a shared machine (±30 %). Error: RMSE in linear light against the high-sample reference \
-         (`disc`: also against its closed form). DRT = distribution ray tracing in time with N stratified \
-         samples per pixel.\n\n",
-        rayon::current_num_threads()
-    );
-    let mut summary = String::from(
-        "## Summary\n\n| scene | paper's time | paper's RMSE | DRT N at equal RMSE | DRT time at equal RMSE | \
-         time ratio | DRT N=256 RMSE |\n|---|---|---|---|---|---|---|\n",
-    );
-    let mut details = String::new();
-    let mut conclusions = String::from("\n");
-    for name in ["fig7", "fig8", "disc", "crossing"] {
-        let m = measure(name, width, high, &settings)?;
-        let (conclusion, row) = verdict(name, &m);
-        conclusions += &conclusion;
-        summary += &row;
-        details += &scene_details(&out, name, width, &m)?;
-        crate::errln!("{name}: paper {:.3} s / {:.5}", m.t_paper, m.e_paper);
-    }
-    md += &summary;
-    md += &conclusions;
-    md += "\nTime ratio: DRT's time to reach the paper's RMSE (log-log interpolation between its N), over the \
-           paper's time. Regions, from the instantaneous coverage α₀ and the true time band α (the fraction of the \
-           exposure a moving object is the primary surface, sampled like the reference): *interior*, α₀ = α = 1; \
-           *covered background*, α₀ = 0 < α (swept over during the exposure); *revealed background*, α₀ > 0 and \
-           α < 1 (covered at the instant, uncovered for part of the exposure: where the paper's method relies on \
-           hidden samples); *no moving silhouette*, α₀ = α = 0, where only moving shadows and reflections err.\n\n";
-    md += &details;
-    crate::io::write_atomic(&out.join("speed-vs-error.md"), md.as_bytes())?;
-    crate::outln!("wrote {}", out.join("speed-vs-error.md").display());
-    Ok(())
 }

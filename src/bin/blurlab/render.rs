@@ -48,7 +48,7 @@ pub struct RenderArgs {
     /// Hybrid rendering: predict the paper's method's error per pixel from probes of the
     /// exposure (no reference) and re-render by stratified time sampling the pixels whose
     /// predicted error exceeds E (RMS over R, G, B, linear light), with as many samples as each
-    /// pixel's variation needs for E (THEORY §6.6). Writes `hybrid.png`, `predicted-error.png`
+    /// pixel's variation needs for E (THEORY §6.7). Writes `hybrid.png`, `predicted-error.png`
     /// and a `hybrid` entry in `summary.json`.
     #[arg(long, value_name = "E")]
     pub tolerance: Option<f64>,
@@ -84,7 +84,8 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
     match ext.as_deref() {
         Some("png" | "exr") if a.tolerance.is_some() || a.probes.is_some() => Err(Error::invalid(
             if a.tolerance.is_some() { "tolerance" } else { "probes" },
-            a.tolerance.map_or_else(|| a.probes.unwrap_or(0).to_string(), |t| t.to_string()),
+            a.tolerance
+                .map_or_else(|| a.probes.unwrap_or(0).to_string(), |t| t.to_string()),
             "no value with --out FILE: the hybrid render writes a folder",
         )),
         Some("png" | "exr") => render_image(a),
@@ -136,7 +137,11 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         d => d,
     };
     if let (Some(k), None) = (a.probes, a.tolerance) {
-        return Err(Error::invalid("probes", k, "no value without --tolerance (it sets the hybrid's probes)"));
+        return Err(Error::invalid(
+            "probes",
+            k,
+            "no value without --tolerance (it sets the hybrid's probes)",
+        ));
     }
     let hybrid = a
         .tolerance
@@ -144,7 +149,11 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
             let mut h = HybridOptions::at(positive("tolerance", e)?);
             if let Some(k) = a.probes {
                 if !(1..=MAX_PROBES).contains(&k) {
-                    return Err(Error::invalid("probes", k, format!("1..={MAX_PROBES} probes per pixel")));
+                    return Err(Error::invalid(
+                        "probes",
+                        k,
+                        format!("1..={MAX_PROBES} probes per pixel"),
+                    ));
                 }
                 h.probes = k;
             }
