@@ -12,11 +12,7 @@ use blurlab::scene::Scene;
 use std::path::Path;
 
 fn sized(name: &str, width: u32) -> Scene {
-    let mut s = Scene::load_or_builtin(Path::new(name)).unwrap();
-    let aspect = s.camera.height as f64 / s.camera.width as f64;
-    s.camera.width = width;
-    s.camera.height = (width as f64 * aspect).round() as u32;
-    s
+    blurlab::report::speed_measure::sized(name, width).unwrap()
 }
 
 #[test]

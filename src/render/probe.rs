@@ -77,15 +77,51 @@ impl<'a> Renderer<'a> {
             .collect();
         let instant = self.camera.instant();
         let at_instant = (self.poses(instant), self.camera.frame(instant));
+        // Each layer's displacement at each probe time, shared by every pixel unless a curtain
+        // gives each pixel its own times.
+        let shared = timing
+            .is_none()
+            .then(|| self.displacements(model, &shares, &at_instant));
         Ok(pixels
             .par_iter()
             .map(|&(i, j)| {
                 let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
                 let delay = timing.map_or(0.0, |c| c.delay(x, y, None));
                 let times: Vec<f64> = shares.iter().map(|t| t + delay).collect();
-                self.probe_pixel((i, j), &times, &at_instant, model)
+                let own;
+                let moves = match &shared {
+                    Some(d) => d,
+                    None => {
+                        own = self.displacements(model, &times, &at_instant);
+                        &own
+                    }
+                };
+                self.probe_pixel((i, j), &times, moves, &at_instant, model)
             })
             .collect())
+    }
+
+    /// Per time, per layer of `model`: its displacement since the instant (`None` for the
+    /// stationary layer and where there is none, see [`Renderer::displacement`]).
+    fn displacements(
+        &self,
+        model: &LayerModel,
+        times: &[f64],
+        (poses, frame): &(Vec<Rigid>, Frame),
+    ) -> Vec<Vec<Option<[f64; 2]>>> {
+        times
+            .iter()
+            .map(|&t| {
+                model
+                    .layers
+                    .iter()
+                    .map(|l| {
+                        l.object
+                            .and_then(|o| self.displacement(o, l.mirror, t, &poses[o], frame))
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     /// One pixel's probes at `times`.
@@ -93,6 +129,7 @@ impl<'a> Renderer<'a> {
         &self,
         (i, j): (usize, usize),
         times: &[f64],
+        moves: &[Vec<Option<[f64; 2]>>],
         at_instant: &(Vec<Rigid>, Frame),
         model: &LayerModel,
     ) -> PixelProbe {
@@ -100,10 +137,10 @@ impl<'a> Renderer<'a> {
         let mut out = PixelProbe::default();
         let mut previous: Option<V3> = None;
         let mut primaries: Vec<usize> = vec![];
-        for &t in times {
+        for (&t, moved) in times.iter().zip(moves) {
             let poses = self.poses(t);
             let ray = self.camera.ray_from(&self.camera.frame(t), x, y, None);
-            let (rgb, causes) = self.walk_causes(&ray, &poses);
+            let (rgb, causes, primary) = self.walk_causes(&ray, &poses);
             out.causes.0 |= causes.0;
             out.mean = add(out.mean, rgb);
             if let Some(p) = previous {
@@ -112,16 +149,15 @@ impl<'a> Renderer<'a> {
                 out.jumps += jump * jump;
             }
             previous = Some(rgb);
-            let hit = self.nearest(&ray, &poses).map(|(o, h)| {
+            let hit = primary.map(|(o, point)| {
                 if self.moving[o] && !primaries.contains(&o) {
                     primaries.push(o);
                 }
-                let point = add(ray.origin, scale(ray.dir, h.t));
                 (o, self.at_instant(o, point, &poses[o], at_instant))
             });
             // Content that was outside the frame at the instant is outside the cropped layers:
             // such a probe says nothing about the model.
-            if let Some(predicted) = self.model_at(model, (x, y), t, hit, at_instant) {
+            if let Some(predicted) = self.model_at(model, (x, y), moved, hit) {
                 out.model = add(out.model, sub(rgb, predicted));
             }
         }
@@ -135,16 +171,16 @@ impl<'a> Renderer<'a> {
         out
     }
 
-    /// The model's value at pixel centre `(x, y)` at time `t`: `hit` is the object the probe
-    /// sees and where that surface point was in the instant's image. `None` when that point, or
+    /// The model's value at pixel centre `(x, y)` at a probe's time: `moved` holds each layer's
+    /// displacement since the instant then, `hit` the object the probe sees and where that
+    /// surface point was in the instant's image. `None` when that point, or
     /// the stationary surface behind the pixel, was outside the frame at the instant.
     fn model_at(
         &self,
         model: &LayerModel,
         (x, y): (f64, f64),
-        t: f64,
+        moved: &[Option<[f64; 2]>],
         hit: Option<(usize, Option<[f64; 2]>)>,
-        (poses, frame): &(Vec<Rigid>, Frame),
     ) -> Option<V3> {
         let layers = model.layers;
         let (h, w) = layers[0].coverage.dim();
@@ -153,34 +189,32 @@ impl<'a> Renderer<'a> {
             (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then_some((cy as usize, cx as usize))
         };
         // Where each layer's content at this pixel sat at the instant.
-        let source = |l: &Layer| -> Option<(usize, usize)> {
+        let source = |n: usize| -> Option<(usize, usize)> {
+            let l = &layers[n];
             match (l.object, hit) {
                 (o, Some((seen, Some(then))))
                     if l.mirror.is_none() && (o == Some(seen) || (o.is_none() && !self.moving[seen])) =>
                 {
                     cell(then)
                 }
-                (Some(o), _) => {
-                    let d = self.displacement(o, l.mirror, t, &poses[o], frame)?;
+                (Some(_), _) => {
+                    let d = moved[n]?;
                     cell([x - d[0], y - d[1]])
                 }
                 (None, _) => cell([x, y]),
             }
         };
         let stationary = &layers[0];
-        let s = source(stationary)?;
+        let s = source(0)?;
         if let Some((seen, _)) = hit {
-            let own = layers[1..]
-                .iter()
-                .find(|l| l.object == Some(seen) && l.mirror.is_none());
-            if own.is_some_and(|l| source(l).is_none()) {
+            let own = (1..layers.len()).find(|&n| layers[n].object == Some(seen) && layers[n].mirror.is_none());
+            if own.is_some_and(|n| source(n).is_none()) {
                 return None;
             }
         }
         // Moving layers visible in front of the stationary surface, front to back.
-        let mut front: Vec<(f64, &Layer, (usize, usize))> = layers[1..]
-            .iter()
-            .filter_map(|l| source(l).map(|q| (l.depth[q], l, q)))
+        let mut front: Vec<(f64, &Layer, (usize, usize))> = (1..layers.len())
+            .filter_map(|n| source(n).map(|q| (layers[n].depth[q], &layers[n], q)))
             .filter(|(d, l, q)| l.coverage[*q] > 0.0 && *d <= stationary.depth[s])
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -191,8 +225,8 @@ impl<'a> Renderer<'a> {
             covered += (1.0 - covered) * c.min(1.0);
         }
         let mut rest = [0, 1, 2].map(|k| stationary.rgb[k][s]);
-        for l in &layers[1..] {
-            if let Some(q) = source(l) {
+        for (n, l) in layers.iter().enumerate().skip(1) {
+            if let Some(q) = source(n) {
                 rest = [0, 1, 2].map(|k| rest[k] + l.gain[k][q] - l.loss[k][q]);
             }
         }
@@ -257,10 +291,10 @@ impl<'a> Renderer<'a> {
             .collect()
     }
 
-    /// A probe's radiance, and whether its shading tree shows a moving object indirectly or a
-    /// moving shadow.
-    fn walk_causes(&self, ray: &Ray, poses: &[Rigid]) -> (V3, Causes) {
-        let (mut rgb, mut causes) = ([0.0; 3], Causes::default());
+    /// A probe's radiance; whether its shading tree shows a moving object indirectly or a moving
+    /// shadow; and its primary surface (object and the point hit), if any.
+    fn walk_causes(&self, ray: &Ray, poses: &[Rigid]) -> (V3, Causes, Option<(usize, V3)>) {
+        let (mut rgb, mut causes, mut primary) = ([0.0; 3], Causes::default(), None);
         self.walk(ray, self.scene.max_depth, poses, Branch::primary(1.0), &mut |node| {
             if node.kind == SampleKind::Shadow {
                 if node.object.is_some_and(|o| self.moving[o]) {
@@ -272,8 +306,11 @@ impl<'a> Renderer<'a> {
             if node.layer.is_some() && !node.direct {
                 causes.0 |= Causes::INDIRECT;
             }
+            if node.kind == SampleKind::Opaque {
+                primary = node.object.zip(node.point);
+            }
         });
-        (rgb, causes)
+        (rgb, causes, primary)
     }
 
     /// Where object `o`'s surface point `point` (the object in pose `pose`) was in the instant's

@@ -42,6 +42,8 @@ pub(super) struct Node {
     /// it is exactly one reflection off that plane (its image then moves along the object's path
     /// reflected in the plane, THEORY §6.6).
     pub(super) mirror: Option<usize>,
+    /// Where the node's surface was hit (`None` for the background and for shadows).
+    pub(super) point: Option<V3>,
 }
 
 /// The indirections on a path before it reaches a moving object.
@@ -154,6 +156,7 @@ impl<'a> Renderer<'a> {
                 direct: b.direct,
                 entry: None,
                 mirror: None,
+                point: None,
             });
             return;
         };
@@ -190,6 +193,7 @@ impl<'a> Renderer<'a> {
                 direct,
                 entry: None,
                 mirror,
+                point: None,
             })
         });
         visit(Node {
@@ -202,6 +206,7 @@ impl<'a> Renderer<'a> {
             direct,
             entry: entering.then_some((*ray, depth)),
             mirror,
+            point: Some(p),
         });
         // Before a moving object is reached, each indirection is recorded: one reflection off a
         // stationary plane keeps the path exact for a mirror image, anything more does not.
