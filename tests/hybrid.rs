@@ -2,7 +2,8 @@
 //! mirror-image paths (THEORY §6.6): re-rendered pixels are the reference's own values, a scene
 //! the paper's method gets right re-renders nothing, the hybrid's error on `crossing` (where the
 //! paper's method has a floor) is within the stratified bound, and a planar mirror's image path
-//! is the closed-form projection of the reflected point.
+//! is the closed-form projection of the reflected point; and the velocity-buffer baseline keeps a
+//! still scene as it is.
 
 use blurlab::blur::{hybrid, predict, HybridOptions, Settings};
 use blurlab::metrics::{detection, error_map, rmse, spearman};
@@ -227,5 +228,50 @@ fn mirror_images_follow_the_reflected_path_in_the_image() {
     assert!(
         e_exact < e_direct / 4.0,
         "reflected path {e_exact:.5}, own path {e_direct:.5}"
+    );
+}
+
+#[test]
+fn the_velocity_buffer_blur_keeps_a_still_scene_and_blurs_a_moving_one() {
+    use blurlab::blur::vector::vector_blur;
+    let still = sized("whitted", 48);
+    let b = Renderer::new(&still).velocity_buffer().unwrap();
+    assert!(b.velocity.iter().all(|v| v.iter().all(|&x| x == 0.0)));
+    assert_eq!(vector_blur(&b), b.rgb, "nothing moves, nothing changes");
+    // The disc moves uniformly along x over black. Where every sample a pixel can take lies on the
+    // uniformly lit disc, the weighted mean is the disc's own colour, exactly; elsewhere the
+    // filter spreads the disc along its velocity, nearer the exposure than the sharp image it
+    // starts from (the filter is plausible, not exact: the speed-against-error report measures
+    // how far off it is).
+    let mut disc = sized("disc", 80);
+    disc.objects[0].motion = Some(blurlab::scene::Motion::Linear {
+        velocity: [0.5, 0.0, 0.0],
+    });
+    let r = Renderer::new(&disc);
+    let b = r.velocity_buffer().unwrap();
+    let speed = b.velocity[0].iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+    assert!(speed > 1.0, "the disc's half-exposure speed {speed} px");
+    let out = vector_blur(&b);
+    let reach = speed.ceil() as usize + 2;
+    let (h, w) = b.depth.dim();
+    let mut inside = 0;
+    for y in reach..h - reach {
+        for x in reach..w - reach {
+            // The disc moves along x, so every velocity here is horizontal.
+            let all_disc = (x - reach..=x + reach).all(|xx| b.depth[[y, xx]].is_finite());
+            if all_disc {
+                inside += 1;
+                for (o, i) in out.iter().zip(&b.rgb) {
+                    assert!((o[[y, x]] - i[[y, x]]).abs() < 1e-12, "({x}, {y})");
+                }
+            }
+        }
+    }
+    assert!(inside > 0, "the disc has an interior wider than its blur");
+    let truth = r.render_reference(64, 11).unwrap();
+    let (blurred, sharp) = (rmse(&out, &truth), rmse(&b.rgb, &truth));
+    assert!(
+        blurred < sharp,
+        "vector blur {blurred:.4} against the sharp image's {sharp:.4}"
     );
 }

@@ -23,6 +23,7 @@ pub mod overscan;
 pub mod predict;
 pub mod regions;
 pub mod settings;
+pub mod vector;
 
 pub use hybrid::{hybrid, Hybrid, HybridOptions};
 pub use merge::{merge, Blurred, Merged};

@@ -21,6 +21,7 @@ mod probe;
 mod reference;
 mod samples;
 mod shade;
+mod velocity;
 
 pub use camera::{concentric_disc, Frame, Projector};
 pub use intersect::{intersect, reflect, refract, Hit, Ray, T_MIN};
@@ -29,6 +30,7 @@ pub use probe::{Causes, LayerModel, PixelProbe};
 pub use reference::MAX_REFERENCE_RAYS;
 pub use samples::{to_csv, FirstPass, Sample};
 pub use shade::SampleKind;
+pub use velocity::VelocityBuffer;
 
 use crate::geometry::{add, scale, Rigid, V3};
 use crate::scene::Scene;

@@ -1,7 +1,8 @@
 //! The measurements behind the speed-against-error report: for one built-in scene at one size,
 //! the high-sample reference, the paper's method, the hybrid at several tolerances (with how well
 //! its predicted error map finds the true one), distribution ray tracing and the compositor's
-//! accumulation of K instants at N, K = 1, 2, 4, …, and the regions the page splits errors by.
+//! accumulation of K instants at N, K = 1, 2, 4, …, a game engine's velocity-buffer blur, and the
+//! regions the page splits errors by.
 //!
 //! Times: the paper's method is timed [`PAPER_RUNS`] times (median); the hybrid's prediction and
 //! re-render, DRT and accumulation are repeated while a run is short (median of up to three runs
@@ -103,6 +104,8 @@ pub struct Measured {
     pub accumulated: Vec<Point>,
     /// DRT and accumulation images at N = K = 16 (for the region table).
     pub at16: (Vec<Array2<f64>>, Vec<Array2<f64>>),
+    /// The velocity-buffer blur (`blur::vector`): its time (buffer and filter), RMSE and image.
+    pub vector: (Point, Vec<Array2<f64>>),
     /// The four regions' names and masks.
     pub regions: [(&'static str, Array2<bool>); 4],
 }
@@ -178,8 +181,21 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
     crate::errln!("{name}: DRT and accumulation…");
     let (drt, drt16) = curve(size.most, |n| r.render_reference(n, 7), &truth)?;
     let (accumulated, acc16) = curve(size.most, |k| r.accumulate(k), &truth)?;
+    let (seconds, image) = timed(|| {
+        let buffer = r.velocity_buffer()?;
+        Ok(crate::blur::vector::vector_blur(&buffer).to_vec())
+    })?;
+    let vector = (
+        Point {
+            n: crate::blur::vector::SAMPLES as u32,
+            seconds,
+            rmse: rmse(&image, &truth),
+        },
+        image,
+    );
     let regions = regions(&r, &paper, size.high)?;
     Ok(Measured {
+        vector,
         truth,
         e_paper,
         t_paper,

@@ -96,7 +96,9 @@ fn intro(sizes: &[Size]) -> String {
 fn definitions() -> String {
     "\nDefinitions. *DRT*: distribution ray tracing in time with N stratified, jittered samples per pixel. \
      *Accumulation*: the compositor's frame average of K instantaneous images at the midpoints of K equal shares of \
-     the shutter. *Hybrid* (THEORY §6.7, `render --tolerance E`): the paper's method, its error predicted per pixel \
+     the shutter. *Velocity-buffer blur*: a game engine's post-process (McGuire et al. 2012, `blur::vector`): one image \
+     at mid-exposure, each pixel's screen velocity, tile and neighbour maxima, and 15 depth-weighted samples along the \
+     neighbourhood's velocity. *Hybrid* (THEORY §6.7, `render --tolerance E`): the paper's method, its error predicted per pixel \
      without the reference (probes of the exposure against the method's own model, and stage 1's silhouette samples \
      swept along the path), and DRT only at the pixels predicted above E, each with N = ⌈jumps / 2E⌉ (16 … 256) \
      samples. *Recall*: the share of the pixels whose true error (against the reference) exceeds E that the \
@@ -202,8 +204,9 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> crate::Result<String> 
     }
     let _ = writeln!(
         s,
-        "Paper's method: {:.3} s (median of {PAPER_RUNS} runs, {:.3}–{:.3} s), RMSE {:.5}.\n",
-        m.t_paper.0, m.t_paper.1, m.t_paper.2, m.e_paper
+        "Paper's method: {:.3} s (median of {PAPER_RUNS} runs, {:.3}–{:.3} s), RMSE {:.5}. Velocity-buffer blur \
+         (one image at mid-exposure, {} gather samples): {:.3} s, RMSE {:.5}.\n",
+        m.t_paper.0, m.t_paper.1, m.t_paper.2, m.e_paper, m.vector.0.n, m.vector.0.seconds, m.vector.0.rmse
     );
     s += "| N or K | DRT time | DRT RMSE | accumulation time | accumulation RMSE |\n|---|---|---|---|---|\n";
     for (d, a) in m.drt.iter().zip(&m.accumulated) {
@@ -237,7 +240,7 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> crate::Result<String> 
     }
     let _ = writeln!(
         s,
-        "\nError by region (RMSE; pixels):\n\n| region | pixels | instantaneous | paper | hybrid E = {} | accumulation K = 16 | DRT N = 16 |\n|---|---|---|---|---|---|---|",
+        "\nError by region (RMSE; pixels):\n\n| region | pixels | instantaneous | paper | hybrid E = {} | velocity-buffer blur | accumulation K = 16 | DRT N = 16 |\n|---|---|---|---|---|---|---|---|",
         TOLERANCES[2]
     );
     for (label, mask) in &m.regions {
@@ -251,10 +254,11 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> crate::Result<String> 
         let count = mask.iter().filter(|&&b| b).count();
         let _ = writeln!(
             s,
-            "| {label} | {count} | {} | {} | {} | {} | {} |",
+            "| {label} | {count} | {} | {} | {} | {} | {} | {} |",
             e(&m.paper.instantaneous),
             e(&m.paper.merged.rgb),
             e(&m.hybrid_image),
+            e(&m.vector.1),
             e(&m.at16.1),
             e(&m.at16.0)
         );
@@ -294,6 +298,12 @@ fn chart(name: &str, m: &Measured) -> LineChart {
                 points: m.hybrid.iter().map(|p| (p.total, p.rmse)).collect(),
                 colour: palette(2),
                 dashed: false,
+            },
+            Series {
+                label: "velocity-buffer blur (McGuire et al. 2012)".into(),
+                points: vec![(m.vector.0.seconds, m.vector.0.rmse)],
+                colour: palette(4),
+                dashed: true,
             },
             Series {
                 label: "paper's method".into(),
