@@ -163,6 +163,9 @@ fn summary(name: &str, m: &Measured) -> (String, String) {
             100.0 * hp.share,
             hp.mean_samples
         ));
+        if let Some((t, _)) = at {
+            why.push(closing(t, m.t_paper.0));
+        }
     }
     if hp.recall < 0.9 {
         why.push(format!(
@@ -183,6 +186,26 @@ fn summary(name: &str, m: &Measured) -> (String, String) {
         )
     };
     (row, verdict)
+}
+
+/// What would close a time-ratio shortfall, given DRT's time `t_drt` at the hybrid's RMSE and
+/// the paper's time `t_paper`: the paper's method alone bounds the ratio, whatever the predictor.
+fn closing(t_drt: f64, t_paper: f64) -> String {
+    let cap = t_drt / t_paper;
+    let need = if cap < TARGET_RATIO {
+        format!(
+            "so {TARGET_RATIO}× needs the paper's method itself {:.1}× faster, not a better predictor",
+            TARGET_RATIO / cap
+        )
+    } else {
+        format!(
+            "so the prediction and the re-render together must cost under {:.3} s",
+            t_drt / TARGET_RATIO - t_paper
+        )
+    };
+    format!(
+        "what would close it: with a free prediction and re-render the ratio would be {cap:.1}× (DRT's {t_drt:.3} s over          the paper's {t_paper:.3} s), {need}"
+    )
 }
 
 /// The scene's chart and its section of the page.
