@@ -39,48 +39,58 @@ pub fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, 
         if detail.cells.is_empty() {
             continue;
         }
-        // The path as the PSF has it: the reference point's displacement, m steps a pixel.
         let at = |u: f64| renderer.displacement(o, None, shutter.time_at_fraction(u), &poses[o], &frame);
-        let coarse: Vec<[f64; 2]> = (0..=64).filter_map(|k| at(k as f64 / 64.0)).collect();
-        let travel: f64 = coarse
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
-        let steps = ((travel * DETAIL as f64).ceil() as usize).clamp(1, MAX_STEPS);
-        let path: Vec<[f64; 2]> = (0..steps).filter_map(|s| at((s as f64 + 0.5) / steps as f64)).collect();
-        // Only pixels whose centre minus some displacement falls in a silhouette pixel can err.
-        let (lo, hi) = detail.bounds();
-        let (mut d0, mut d1) = ([f64::MAX; 2], [f64::MIN; 2]);
-        for d in &path {
-            for k in 0..2 {
-                (d0[k], d1[k]) = (d0[k].min(d[k]), d1[k].max(d[k]));
-            }
-        }
-        let reachable = |x: usize, y: usize| {
-            let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
-            cx - d1[0] < hi[0] + 1.0 && cx - d0[0] >= lo[0] && cy - d1[1] < hi[1] + 1.0 && cy - d0[1] >= lo[1]
-        };
-        for (&(x, y), acc) in pixels.iter().zip(out.iter_mut()) {
-            if !reachable(x, y) {
-                continue;
-            }
-            let behind = stationary.rgb.each_ref().map(|b| b[[y, x]]);
-            let mut sum = [0.0; 3];
-            for d in &path {
-                if let Some((delta, coverage)) =
-                    detail.at([x as f64 + 0.5 - d[0], y as f64 + 0.5 - d[1]], stationary.depth[[y, x]])
-                {
-                    for k in 0..3 {
-                        sum[k] += delta[k] - coverage * behind[k];
-                    }
-                }
-            }
-            for k in 0..3 {
-                acc[k] += sum[k] / path.len().max(1) as f64;
-            }
-        }
+        let path = path_steps(at);
+        sweep(&detail, &path, stationary, pixels, &mut out);
     }
     Ok(out)
+}
+
+/// The path as the PSF has it, the reference point's displacement at shutter fraction `u`
+/// (`at(u)`), at [`DETAIL`] steps per pixel travelled (stratum midpoints of the shutter's weight).
+fn path_steps(at: impl Fn(f64) -> Option<[f64; 2]>) -> Vec<[f64; 2]> {
+    let coarse: Vec<[f64; 2]> = (0..=64).filter_map(|k| at(k as f64 / 64.0)).collect();
+    let travel: f64 = coarse
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    let steps = ((travel * DETAIL as f64).ceil() as usize).clamp(1, MAX_STEPS);
+    (0..steps).filter_map(|s| at((s as f64 + 0.5) / steps as f64)).collect()
+}
+
+/// Adds to `out` (one entry per listed pixel) each pixel's time average, along `path`, of the
+/// silhouette error `δ colour − δ coverage · S` that `detail` holds, `S` the stationary light.
+fn sweep(detail: &Detail, path: &[[f64; 2]], stationary: &Layer, pixels: &[(usize, usize)], out: &mut [V3]) {
+    // Only pixels whose centre minus some displacement falls in a silhouette pixel can err.
+    let (lo, hi) = detail.bounds();
+    let (mut d0, mut d1) = ([f64::MAX; 2], [f64::MIN; 2]);
+    for d in path {
+        for k in 0..2 {
+            (d0[k], d1[k]) = (d0[k].min(d[k]), d1[k].max(d[k]));
+        }
+    }
+    let reachable = |x: usize, y: usize| {
+        let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
+        cx - d1[0] < hi[0] + 1.0 && cx - d0[0] >= lo[0] && cy - d1[1] < hi[1] + 1.0 && cy - d0[1] >= lo[1]
+    };
+    for (&(x, y), acc) in pixels.iter().zip(out.iter_mut()) {
+        if !reachable(x, y) {
+            continue;
+        }
+        let behind = stationary.rgb.each_ref().map(|b| b[[y, x]]);
+        let mut sum = [0.0; 3];
+        for d in path {
+            let z = [x as f64 + 0.5 - d[0], y as f64 + 0.5 - d[1]];
+            if let Some((delta, coverage)) = detail.at(z, stationary.depth[[y, x]]) {
+                for k in 0..3 {
+                    sum[k] += delta[k] - coverage * behind[k];
+                }
+            }
+        }
+        for k in 0..3 {
+            acc[k] += sum[k] / path.len().max(1) as f64;
+        }
+    }
 }
 
 /// One layer's silhouette pixels seen in detail: per pixel, per sub-pixel point, the layer's

@@ -1,16 +1,14 @@
-//! Where the paper's method errs, predicted without a reference (THEORY §6.7): probes of the
-//! exposure (`render::Renderer::probe_pixels`) on the pixels stage 2 says something moving
-//! touches, turned into a per-pixel error estimate.
+//! Where the paper's method errs, predicted without a reference (THEORY §6.7), on the pixels
+//! something moving can reach.
 //!
-//! Two kinds of estimate. Where the only departure from the paper's model is a moving surface
-//! whose appearance changes (it turns, its shading or highlight moves, it refracts a different
-//! background), the estimate is the mean appearance change the probes measured at the same body
-//! points, which is the model's own error term and is free of the probes' sampling noise at
-//! moving edges. Where a probe saw something the model cannot represent at all (a moving object
-//! in a mirror or through glass, a moving shadow, a point the instant does not show, or two
-//! moving objects whose depth order may change), the estimate is the probes' mean against the
-//! paper's value, `|Ī_K − I_paper|`, which carries the probes' own stratified error (at most
-//! the pixel's variation over `K`).
+//! Two estimates, and the larger counts. The probes (`render::Renderer::probe_pixels`) compare
+//! what the camera sees at a few instants with what the paper's own model asserts then (its
+//! layers moved along their paths), so they catch turning faces, changing shading, refractions,
+//! shadows and reflections that do not follow the object, and background the instant never saw,
+//! without the noise a moving edge would add. The silhouette sweep (`aliasing`) measures what
+//! stage 1's point samples miss at silhouettes, an error too brief for the probes. Where two
+//! moving layers meet, the merge's own error lies outside the model, so there the estimate is at
+//! least the probes' mean against the paper's value, `|Ī_K − I_paper|`.
 
 use super::Processed;
 use crate::error::{Error, Result};
@@ -44,7 +42,8 @@ pub struct Prediction {
     pub causes: Array2<u8>,
     /// Pixels probed.
     pub probed: usize,
-    /// Probes per probed pixel.
+    /// Probes per probed pixel ([`REFINE`] times as many where a moving shadow, a moving object
+    /// seen indirectly or two moving objects show).
     pub probes: usize,
 }
 
@@ -78,21 +77,11 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
     let model = LayerModel {
         layers: &processed.layers,
     };
-    let renderer = Renderer::new(scene);
-    let mut found = renderer.probe_pixels(&pixels, probes, &model)?;
-    // Where a shadow, a mirror image or a second object is involved the model's error comes and
-    // goes within the exposure: those pixels get REFINE times as many probes.
     let paper = &processed.merged.rgb;
     let value = |(x, y): (usize, usize)| [paper[0][[y, x]], paper[1][[y, x]], paper[2][[y, x]]];
-    let busy: Vec<usize> = (0..pixels.len())
-        .filter(|&n| found[n].causes.0 != 0)
-        .filter(|&n| decided.is_none_or(|e| estimate(&found[n], found[n].causes, value(pixels[n])) <= e))
-        .collect();
-    let again: Vec<(usize, usize)> = busy.iter().map(|&n| pixels[n]).collect();
-    let refined = renderer.probe_pixels(&again, (probes * REFINE).min(MAX_PROBES), &model)?;
-    for (&n, probe) in busy.iter().zip(refined) {
-        found[n] = probe;
-    }
+    let found = probe_and_refine(scene, &model, &pixels, probes, |n, probe| {
+        decided.is_none_or(|e| estimate(probe, probe.causes, value(pixels[n])) <= e)
+    })?;
     let mut out = Prediction {
         error: Array2::zeros((h, w)),
         variation: Array2::zeros((h, w)),
@@ -115,7 +104,30 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
     Ok(out)
 }
 
-/// One pixel's estimate (see the module docs).
+/// `probes` probes of every listed pixel, then [`REFINE`] times as many at those whose first
+/// probes saw a moving shadow, a moving object indirectly or two moving objects (the model's
+/// error there comes and goes within the exposure) and for which `undecided(index, probe)` holds.
+fn probe_and_refine(
+    scene: &Scene,
+    model: &LayerModel,
+    pixels: &[(usize, usize)],
+    probes: usize,
+    undecided: impl Fn(usize, &PixelProbe) -> bool,
+) -> Result<Vec<PixelProbe>> {
+    let renderer = Renderer::new(scene);
+    let mut found = renderer.probe_pixels(pixels, probes, model)?;
+    let busy: Vec<usize> = (0..pixels.len())
+        .filter(|&n| found[n].causes.0 != 0 && undecided(n, &found[n]))
+        .collect();
+    let again: Vec<(usize, usize)> = busy.iter().map(|&n| pixels[n]).collect();
+    let refined = renderer.probe_pixels(&again, (probes * REFINE).min(MAX_PROBES), model)?;
+    for (&n, probe) in busy.iter().zip(refined) {
+        found[n] = probe;
+    }
+    Ok(found)
+}
+
+/// One pixel's estimate from its probes (see the module docs).
 fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3]) -> f64 {
     let model = rms(probe.model);
     if causes.has(Causes::OVERLAP) {

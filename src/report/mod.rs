@@ -45,7 +45,7 @@ pub const PARTS: &[(&str, &str, &str)] = &[
     (
         "speed-vs-error",
         "speed-vs-error.md",
-        "the paper's method against distribution ray tracing, N = 1 … 256: time, error, error by region, time ratio at equal error",
+        "the paper's method, the hybrid at four tolerances, accumulation of K instants, a velocity-buffer blur and distribution ray tracing at 160 px and 640 × 480: time, error, error by region, the predicted error's recall, precision and rank correlation, time ratios at equal error",
     ),
     (
         "convolution",

@@ -51,7 +51,7 @@ pub fn run(out: &Path, sizes: &[Size], costs: &Costs) -> crate::Result<()> {
     })?;
     let mut md = intro(sizes);
     let mut details = String::new();
-    md += "## Summary\n\n| scene | size | paper: time, RMSE | hybrid: tolerance, time, RMSE | DRT N = 16 RMSE | DRT at the hybrid's RMSE: N, time | hybrid's time ratio | re-rendered | recall |\n|---|---|---|---|---|---|---|---|---|\n";
+    md += "## Summary\n\n| scene | size | paper: time, RMSE | hybrid: tolerance, time, RMSE | DRT N = 16 RMSE | DRT at the hybrid's RMSE: N, time | hybrid's time ratio | re-rendered | recall (of pixels truly above) |\n|---|---|---|---|---|---|---|---|---|\n";
     let mut verdicts = String::new();
     for size in sizes {
         for name in SCENES {
@@ -87,7 +87,10 @@ fn intro(sizes: &[Size]) -> String {
          slope gives it: about the DRT RMSE at N equal to the reference's, so RMSEs near it are inflated). Times: the \
          paper's method is the median of {PAPER_RUNS} runs; the hybrid's prediction and re-render, DRT and accumulation \
          are medians of up to three runs while they take under {REPEAT_BUDGET} s, else one run, on a shared machine \
-         (±30 %). Stage 1 is counted once: the hybrid's time is the paper's median plus its prediction and re-render.\n\n",
+         (±30 %). Stage 1 is counted once: the hybrid's time is the paper's median plus its prediction and re-render. \
+         The true error map is the paper's against the reference, so it holds the reference's own error too: at a \
+         moving edge a reference of N samples can be off by up to 2/N (0.008 at N = 256), so recall and precision at \
+         tolerances near that count the reference's noise as the paper's error.\n\n",
         list.join(" and "),
         rayon::current_num_threads()
     )
@@ -133,7 +136,7 @@ fn summary(name: &str, m: &Measured) -> (String, String) {
     let at = time_at_error(&m.drt, hp.rmse);
     let ratio = at.map(|(t, _)| t / hp.total);
     let row = format!(
-        "| {name} | {w}×{h} | {:.3} s, {:.5} | {}, {:.3} s, {:.5} | {d16:.5} | {} | {} | {:.1} % | {:.1} % |\n",
+        "| {name} | {w}×{h} | {:.3} s, {:.5} | {}, {:.3} s, {:.5} | {d16:.5} | {} | {} | {:.1} % | {:.1} % (of {}) |\n",
         m.t_paper.0,
         m.e_paper,
         hp.tolerance,
@@ -146,6 +149,7 @@ fn summary(name: &str, m: &Measured) -> (String, String) {
         ratio.map_or("—".into(), |r| format!("{r:.2}×")),
         100.0 * hp.share,
         100.0 * hp.recall,
+        hp.counts.0,
     );
     let mut why = vec![];
     if hp.rmse > d16 {
@@ -204,7 +208,8 @@ fn closing(t_drt: f64, t_paper: f64) -> String {
         )
     };
     format!(
-        "what would close it: with a free prediction and re-render the ratio would be {cap:.1}× (DRT's {t_drt:.3} s over          the paper's {t_paper:.3} s), {need}"
+        "what would close it: with a free prediction and re-render the ratio would be {cap:.1}× (DRT's {t_drt:.3} s over \
+         the paper's {t_paper:.3} s), {need}"
     )
 }
 
