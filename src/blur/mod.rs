@@ -12,7 +12,10 @@
 //! Inside the folder: [`overscan`](mod@overscan) (how much border stage 1 renders) → [`regions`] (which
 //! rectangles of a layer get which path and circle of confusion) → [`layer`] (kernels, the
 //! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
-//! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer.
+//! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer. After it:
+//! [`predict`](mod@predict) and [`aliasing`] (where its result errs, predicted without a
+//! reference), [`hybrid`](mod@hybrid) (re-rendering only there), and [`vector`] (the
+//! velocity-buffer baseline users pick instead); these drive the tracer.
 
 pub mod aliasing;
 pub mod bands;

@@ -12,7 +12,9 @@
 //! at one instant through a pinhole (the paper's stage 1; stage 2 adds motion and defocus as
 //! PSFs) and [`Renderer::render_reference`] integrates over the exposure, and over the thin
 //! lens's aperture when the camera has one, by distribution ray tracing (stratified, seeded,
-//! shutter-weighted time samples), the ground truth for stage 2.
+//! shutter-weighted time samples), the ground truth for stage 2. Beside them: probes of the
+//! exposure against stage 2's model (`probe`, for the predicted error), the velocity buffer a
+//! game engine's blur starts from (`velocity`), and the accumulation of K instants.
 
 mod camera;
 mod intersect;
