@@ -485,11 +485,19 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
         .filter(|p| p.kind == SampleKind::Shadow)
         .all(|p| p.object.is_some()));
     // Layers: the stationary layer covers every pixel exactly once (no holes); each moving layer
-    // is non-empty, with coverage in [0, 1].
+    // is non-empty, with coverage in [0, 1]; after them, one mirror-image layer per moving object
+    // seen in the stationary mirror, with gain but no coverage of its own.
     let layers = blurlab::render::layers(&samples, &moving, 40, 30);
-    assert_eq!(layers.len(), 1 + moving.iter().filter(|m| **m).count());
+    let own = 1 + moving.iter().filter(|m| **m).count();
+    assert!(layers[..own].iter().all(|l| l.mirror.is_none()));
+    let mirror = s.objects.iter().position(|o| o.name == "mirror");
+    for l in &layers[own..] {
+        assert!(l.object.is_some_and(|o| moving[o]) && l.mirror == mirror && mirror.is_some());
+        assert!(l.coverage.iter().all(|&c| c == 0.0) && l.gain[0].iter().any(|&g| g > 0.0));
+    }
+    assert!(layers.len() > own, "fig8's moving objects show in its mirror");
     assert!(layers[0].coverage.iter().all(|c| (c - 1.0).abs() < 1e-12));
-    for l in &layers[1..] {
+    for l in &layers[1..own] {
         assert!(
             l.coverage.iter().any(|c| *c > 0.0) && l.coverage.iter().all(|c| *c >= 0.0 && *c <= 1.0 + 1e-12),
             "{:?}",

@@ -179,6 +179,8 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
         out.to_str().unwrap(),
         "--reference",
         "8",
+        "--tolerance",
+        "0.01",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in blurlab::pipeline::RUN_FILES {
@@ -186,6 +188,15 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
     }
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["rmse_blurred"].as_f64().unwrap() < summary["rmse_instantaneous"].as_f64().unwrap());
+    // The hybrid's entry: what it re-rendered, how, and its error against the same reference.
+    let h = &summary["hybrid"];
+    assert_eq!(h["tolerance"].as_f64(), Some(0.01));
+    let (probed, redone) = (
+        h["pixels_probed"].as_u64().unwrap(),
+        h["pixels_rerendered"].as_u64().unwrap(),
+    );
+    assert!(redone <= probed && probed <= 40 * 30);
+    assert!(h["rmse"].as_f64().is_some() && h["seconds_total"].as_f64().unwrap() > 0.0);
     let exr = exr::prelude::read_all_flat_layers_from_file(out.join("render.exr")).unwrap();
     let names: Vec<String> = exr
         .layer_data
@@ -193,7 +204,17 @@ fn render_writes_the_end_to_end_folder_and_refuses_bad_input() {
         .map(|l| l.attributes.layer_name.as_ref().unwrap().to_string())
         .collect();
     // The main result first (readers of one part, such as OpenCV, see it).
-    assert_eq!(names, ["blurred", "instantaneous", "reference", "error"]);
+    assert_eq!(
+        names,
+        [
+            "blurred",
+            "instantaneous",
+            "reference",
+            "error",
+            "hybrid",
+            "predicted-error"
+        ]
+    );
     // Zero exposure and a bad reference count: exit 2, field named, nothing written.
     std::fs::write(&scene, src.replace("length = 1.0", "length = 0.0")).unwrap();
     let bad = dir.join("bad");
