@@ -74,6 +74,21 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
         .filter(|(_, &t)| t)
         .map(|((y, x), _)| (x, y))
         .collect();
+    // The probes' rays, refinement included, are refused past a reference's ray budget before any
+    // is traced.
+    let rays = pixels.len() as f64 * probes as f64 * (1 + REFINE) as f64;
+    if rays > crate::render::MAX_REFERENCE_RAYS {
+        return Err(Error::invalid(
+            "probes",
+            probes,
+            format!(
+                "at most {:.1e} probe rays: {} pixels × {probes} probes (× {} where refined) is {rays:.2e}",
+                crate::render::MAX_REFERENCE_RAYS,
+                pixels.len(),
+                1 + REFINE
+            ),
+        ));
+    }
     let model = LayerModel {
         layers: &processed.layers,
     };
@@ -196,7 +211,7 @@ fn rms(v: [f64; 3]) -> f64 {
 const REACH_TIMES: usize = 64;
 
 /// Pixels a moving object may cover during the exposure, directly, in a stationary planar mirror,
-/// or as a shadow on a stationary plane: at [`REACH_TIMES`] + 1 times over the shutter's window,
+/// or as a shadow on a stationary plane: at 65 times over the shutter's window (`REACH_TIMES` + 1),
 /// the image bounding box of the object's bounding corners (a sphere's circumscribed cube, else
 /// its outline points; the projection of the convex hull is the hull of the projections), of
 /// their reflections in each stationary reflecting plane, and of their shadows from each light on
