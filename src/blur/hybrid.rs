@@ -21,6 +21,9 @@ use crate::scene::Scene;
 use ndarray::Array2;
 use std::time::Instant;
 
+/// Mixed into the hybrid's seed so its re-render is independent of a reference of the same seed.
+pub const SEED_SALT: u64 = 0x6A09_E667_F3BC_C909;
+
 /// How the hybrid renderer chooses and re-renders pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridOptions {
@@ -32,7 +35,7 @@ pub struct HybridOptions {
     pub min_samples: u32,
     /// Most time samples a re-rendered pixel gets.
     pub max_samples: u32,
-    /// Seed of the re-render's jitter.
+    /// Seed of the re-render's jitter (salted with [`SEED_SALT`] before use).
     pub seed: u64,
 }
 
@@ -112,7 +115,10 @@ pub fn hybrid(scene: &Scene, processed: &Processed, opts: &HybridOptions) -> Res
         .map(|(x, y)| (x, y, opts.samples_for(prediction.jumps[[y, x]])))
         .collect();
     let start = Instant::now();
-    let values = Renderer::new(scene).render_reference_pixels(&chosen, opts.seed)?;
+    // Salted, so a reference rendered with the same seed (`render --seed S --reference N
+    // --tolerance E`) draws independent times: a re-rendered pixel with N samples would otherwise
+    // equal the reference's value bit for bit, and the hybrid's RMSE against it would read low.
+    let values = Renderer::new(scene).render_reference_pixels(&chosen, opts.seed ^ SEED_SALT)?;
     let seconds_rerender = start.elapsed().as_secs_f64();
     let mut rgb = processed.merged.rgb.clone();
     let mut samples = Array2::<u32>::zeros(prediction.error.dim());
