@@ -93,6 +93,11 @@ impl Rigid {
         [r[0] + self.d[0], r[1] + self.d[1], r[2] + self.d[2]]
     }
 
+    /// The inverse, `Rᵀ (x − d)`: a world point in the transform's own (body) frame.
+    pub fn to_local(&self, x: V3) -> V3 {
+        self.unrotate(sub(x, self.d))
+    }
+
     /// `R x`.
     pub fn rotate(&self, x: V3) -> V3 {
         let m = &self.r;
@@ -113,4 +118,9 @@ impl Rigid {
         let d = self.apply(other.d);
         Rigid { r, d }
     }
+}
+
+/// RMS over the three components (over R, G, B for a colour).
+pub fn rms(v: V3) -> f64 {
+    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / 3.0).sqrt()
 }

@@ -62,7 +62,7 @@ fn path_steps(at: impl Fn(f64) -> Option<[f64; 2]>) -> Vec<[f64; 2]> {
 /// silhouette error `δ colour − δ coverage · S` that `detail` holds, `S` the stationary light.
 fn sweep(detail: &Detail, path: &[[f64; 2]], stationary: &Layer, pixels: &[(usize, usize)], out: &mut [V3]) {
     // Only pixels whose centre minus some displacement falls in a silhouette pixel can err.
-    let (lo, hi) = detail.bounds();
+    let (lo, hi) = detail.bounds;
     let (mut d0, mut d1) = ([f64::MAX; 2], [f64::MIN; 2]);
     for d in path {
         for k in 0..2 {
@@ -100,6 +100,8 @@ struct Detail {
     index: Array2<usize>,
     /// Per silhouette pixel: `DETAIL²` pairs `(δ colour, δ coverage)`, and the layer's depth.
     cells: Vec<(Vec<(V3, f64)>, f64)>,
+    /// The smallest and largest column and row of the silhouette pixels.
+    bounds: ([f64; 2], [f64; 2]),
 }
 
 impl Detail {
@@ -116,6 +118,10 @@ impl Detail {
                 pixels.push((x, y));
             }
         }
+        let bounds = pixels.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), &(x, y)| {
+            let (x, y) = (x as f64, y as f64);
+            ([lo[0].min(x), lo[1].min(y)], [hi[0].max(x), hi[1].max(y)])
+        });
         let traced = renderer.object_detail(o, &pixels, DETAIL);
         let mut index = Array2::from_elem((h, w), usize::MAX);
         let cells = pixels
@@ -135,19 +141,7 @@ impl Detail {
                 (deltas, layer.depth[[y, x]])
             })
             .collect();
-        Detail { index, cells }
-    }
-
-    /// The smallest and largest column and row of the silhouette pixels.
-    fn bounds(&self) -> ([f64; 2], [f64; 2]) {
-        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-        for ((y, x), &n) in self.index.indexed_iter() {
-            if n != usize::MAX {
-                lo = [lo[0].min(x as f64), lo[1].min(y as f64)];
-                hi = [hi[0].max(x as f64), hi[1].max(y as f64)];
-            }
-        }
-        (lo, hi)
+        Detail { index, cells, bounds }
     }
 
     /// `(δ colour, δ coverage)` at image point `z`, if it falls in a silhouette pixel whose layer

@@ -12,6 +12,7 @@
 
 use super::Processed;
 use crate::error::{Error, Result};
+use crate::geometry::rms;
 use crate::render::{Causes, LayerModel, PixelProbe, Renderer};
 use crate::scene::Scene;
 use ndarray::Array2;
@@ -199,11 +200,6 @@ pub fn grown(mask: &Array2<bool>) -> Array2<bool> {
     Array2::from_shape_fn((h, w), |(y, x)| {
         (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| (x.saturating_sub(1)..(x + 2).min(w)).any(|xx| mask[[yy, xx]]))
     })
-}
-
-/// RMS over R, G, B.
-fn rms(v: [f64; 3]) -> f64 {
-    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / 3.0).sqrt()
 }
 
 /// Times at which [`reach`] places the objects: enough that consecutive boxes overlap for the

@@ -538,6 +538,15 @@ impl Shutter {
         bisect(w0, w1, |m| self.integral(w0, m) < target)
     }
 
+    /// The times at the middle of `k` equal shares of the shutter's weight (at least one):
+    /// `t_s = time_at_fraction((s + ½)/k)`, the unjittered stratified instants.
+    pub fn stratum_midpoints(&self, k: usize) -> Vec<f64> {
+        let k = k.max(1);
+        (0..k)
+            .map(|s| self.time_at_fraction((s as f64 + 0.5) / k as f64))
+            .collect()
+    }
+
     /// Transmittance `s(t)` (0 outside the pieces).
     pub fn value(&self, t: f64) -> f64 {
         let i = self.pieces.partition_point(|p| p.t1 < t);

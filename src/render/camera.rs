@@ -276,7 +276,7 @@ impl<'a> Projector<'a> {
         let p = add(ray.origin, scale(ray.dir, z / dot(ray.dir, f0.forward)));
         let pose = |t: f64| object.map_or(Rigid::IDENTITY, |i| self.scene.objects[i].pose(t));
         let p0 = pose(self.instant);
-        let local = p0.unrotate(sub(p, p0.d));
+        let local = p0.to_local(p);
         let steps = steps.max(1) * windows;
         (0..=steps)
             .map(|k| {

@@ -17,7 +17,7 @@ use super::layers::Layer;
 use super::shade::{Branch, SampleKind};
 use super::{Frame, Renderer};
 use crate::error::Result;
-use crate::geometry::{add, scale, sub, Rigid, V3};
+use crate::geometry::{add, rms, scale, sub, Rigid, V3};
 use rayon::prelude::*;
 
 /// Why the paper's method may err at a pixel beyond what its model shows (bit flags).
@@ -72,9 +72,7 @@ impl<'a> Renderer<'a> {
     pub fn probe_pixels(&self, pixels: &[(usize, usize)], k: usize, model: &LayerModel) -> Result<Vec<PixelProbe>> {
         let shutter = self.scene.exposure()?;
         let timing = self.scene.camera.timing(self.camera.margin());
-        let shares: Vec<f64> = (0..k.max(1))
-            .map(|s| shutter.time_at_fraction((s as f64 + 0.5) / k.max(1) as f64))
-            .collect();
+        let shares = shutter.stratum_midpoints(k);
         let instant = self.camera.instant();
         let at_instant = (self.poses(instant), self.camera.frame(instant));
         // Each layer's displacement at each probe time, shared by every pixel unless a curtain
@@ -205,16 +203,17 @@ impl<'a> Renderer<'a> {
             }
         };
         let stationary = &layers[0];
-        let s = source(0)?;
+        let sources: Vec<Option<(usize, usize)>> = (0..layers.len()).map(source).collect();
+        let s = sources[0]?;
         if let Some((seen, _)) = hit {
             let own = (1..layers.len()).find(|&n| layers[n].object == Some(seen) && layers[n].mirror.is_none());
-            if own.is_some_and(|n| source(n).is_none()) {
+            if own.is_some_and(|n| sources[n].is_none()) {
                 return None;
             }
         }
         // Moving layers visible in front of the stationary surface, front to back.
         let mut front: Vec<(f64, &Layer, (usize, usize))> = (1..layers.len())
-            .filter_map(|n| source(n).map(|q| (layers[n].depth[q], &layers[n], q)))
+            .filter_map(|n| sources[n].map(|q| (layers[n].depth[q], &layers[n], q)))
             .filter(|(d, l, q)| l.coverage[*q] > 0.0 && *d <= stationary.depth[s])
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -225,8 +224,8 @@ impl<'a> Renderer<'a> {
             covered += (1.0 - covered) * c.min(1.0);
         }
         let mut rest = [0, 1, 2].map(|k| stationary.rgb[k][s]);
-        for (n, l) in layers.iter().enumerate().skip(1) {
-            if let Some(q) = source(n) {
+        for (l, q) in layers.iter().zip(&sources).skip(1) {
+            if let Some(q) = *q {
                 rest = [0, 1, 2].map(|k| rest[k] + l.gain[k][q] - l.loss[k][q]);
             }
         }
@@ -316,12 +315,7 @@ impl<'a> Renderer<'a> {
     /// Where object `o`'s surface point `point` (the object in pose `pose`) was in the instant's
     /// image, in pixels (`None` behind the camera).
     fn at_instant(&self, o: usize, point: V3, pose: &Rigid, (poses, frame): &(Vec<Rigid>, Frame)) -> Option<[f64; 2]> {
-        let body = pose.unrotate(sub(point, pose.d));
+        let body = pose.to_local(point);
         self.camera.project_from(frame, poses[o].apply(body))
     }
-}
-
-/// RMS over R, G, B.
-fn rms(v: V3) -> f64 {
-    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / 3.0).sqrt()
 }

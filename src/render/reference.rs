@@ -26,8 +26,7 @@ impl<'a> Renderer<'a> {
         self.check_reference(k)?;
         let shutter = self.scene.exposure()?;
         let mut acc: Option<Vec<Array2<f64>>> = None;
-        for s in 0..k.max(1) {
-            let t = shutter.time_at_fraction((s as f64 + 0.5) / k.max(1) as f64);
+        for t in shutter.stratum_midpoints(k as usize) {
             let image = self.render_at(t);
             acc = Some(match acc {
                 None => image,

@@ -177,7 +177,7 @@ impl<'a> Renderer<'a> {
         let inside = dot(ray.dir, hit.normal) > 0.0;
         let n = if inside { scale(hit.normal, -1.0) } else { hit.normal };
         // Textures move with the object: look them up in its own frame.
-        let c = Self::colour_at(m, shape, poses[i].unrotate(sub(p, poses[i].d)));
+        let c = Self::colour_at(m, shape, poses[i].to_local(p));
         let eps = 1e-7 * (1.0 + norm(p));
         let lifted = add(p, scale(n, eps));
         let ambient = scale(c, m.ambient);

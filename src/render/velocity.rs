@@ -4,7 +4,7 @@
 
 use super::Renderer;
 use crate::error::Result;
-use crate::geometry::{add, scale, sub};
+use crate::geometry::{add, scale};
 use ndarray::Array2;
 use rayon::prelude::*;
 
@@ -48,7 +48,7 @@ impl<'a> Renderer<'a> {
                             return (f64::INFINITY, [0.0; 2]);
                         };
                         let point = add(ray.origin, scale(ray.dir, hit.t));
-                        let body = poses[o].unrotate(sub(point, poses[o].d));
+                        let body = poses[o].to_local(point);
                         let at = |(p, f): &(Vec<crate::geometry::Rigid>, super::Frame)| {
                             self.camera.project_from(f, p[o].apply(body))
                         };
