@@ -66,19 +66,48 @@ real_impl!(f32);
 real_impl!(f64);
 
 /// Columns a task transforms at once: a block of `COLS × n` spectrum cells stays in L2 through
-/// its forward transform, the kernel product and the inverse transform (48 columns of 1152 in
-/// f64 are 864 KiB), and the transposes between row and column layout move whole cache lines.
+/// its forward transform, the kernel product and the inverse transform (16 columns of 1152 in
+/// f64 are 288 KiB).
 const COLS: usize = 16;
+
+/// Rows a task transforms forward at once before scattering them into column-major order: their
+/// half spectra stay in L2 while they are scattered, and each column receives `ROWS` consecutive
+/// cells (four cache lines in f64) per visit.
+const ROWS: usize = 16;
+
+/// The column-major spectrum under construction, written by the row tasks; each task writes
+/// only its own rows' cells (see [`Convolver::rows_forward`]).
+#[derive(Clone, Copy)]
+struct Cells<T>(*mut Complex<T>);
+
+// SAFETY: the row tasks write pairwise disjoint cells of one allocation that outlives them, and
+// nothing reads it until all have finished.
+unsafe impl<T> Send for Cells<T> {}
+// SAFETY: as above.
+unsafe impl<T> Sync for Cells<T> {}
+
+impl<T> Cells<T> {
+    /// Writes cell `i` (a method, so that closures capture the whole `Cells`, which is `Sync`).
+    ///
+    /// # Safety
+    /// `i` is inside the allocation and no other task writes or reads cell `i`.
+    unsafe fn write(&self, i: usize, v: Complex<T>) {
+        // SAFETY: the caller's contract.
+        unsafe { self.0.add(i).write(v) }
+    }
+}
 
 /// A prepared circular convolver on an `n × m` grid (rows × columns) holding the kernel's
 /// spectrum, reused across bands and blocks.
 ///
-/// Layout (why it is fast): the row transforms write row-major half spectra; these are
-/// transposed `COLS` columns at a time into column-major blocks, so each column transform runs
-/// on contiguous memory, and forward transform, kernel product and inverse transform happen
-/// while a block is in cache. Only rows that hold data are transformed forward, and only the
-/// rows and columns the caller keeps are transformed back and written. Every transform reuses
-/// its task's scratch (no allocation per transform).
+/// Layout (why it is fast): the row transforms run `ROWS` rows at a time into a task-local
+/// buffer, which is scattered straight into the column-major spectrum while it is in cache, so
+/// no row-major spectrum is ever written to memory, read back and transposed (that round trip
+/// and its two zeroed buffers were two thirds of a 1152² transform's time). Each column
+/// transform then runs on contiguous memory, with forward transform, kernel product and inverse
+/// transform while a block of columns is in cache. Only rows that hold data are transformed
+/// forward, and only the rows and columns the caller keeps are transformed back and written.
+/// Every transform reuses its task's scratch (no allocation per transform).
 pub struct Convolver<T: Real> {
     n: usize,
     m: usize,
@@ -116,60 +145,56 @@ impl<T: Real> Convolver<T> {
     /// The 2-D real transform of `x` zero-padded to `n × m`: the half spectrum, column-major
     /// (cell `(row j, column k)` at `k·n + j`, `k ≤ m/2`).
     fn transform(&self, x: ndarray::ArrayView2<f64>) -> Vec<Complex<T>> {
-        let rowspec = self.rows_forward(x);
-        self.by_columns(&rowspec, |block, _, scratch| {
-            self.col_fwd.process_with_scratch(block, scratch)
-        })
+        let mut cols = self.rows_forward(x);
+        cols.par_chunks_mut(self.n * COLS).for_each_init(
+            || vec![Complex::<T>::default(); self.column_scratch()],
+            |scratch, block| self.col_fwd.process_with_scratch(block, scratch),
+        );
+        cols
     }
 
     fn half(&self) -> usize {
         self.m / 2 + 1
     }
 
-    /// Real transforms of `x`'s rows (zero-padded to `m`), row-major: `x.nrows() × (m/2 + 1)`.
+    /// Real transforms of `x`'s rows (zero-padded to `m`; rows past `x`'s end are zero), in
+    /// column-major order: `(m/2 + 1) × n`, cell `(row j, column k)` at `k·n + j`.
     fn rows_forward(&self, x: ndarray::ArrayView2<f64>) -> Vec<Complex<T>> {
-        let half = self.half();
-        let rows = x.nrows().min(self.n);
-        let mut rowspec = vec![Complex::<T>::default(); rows * half];
-        rowspec.par_chunks_mut(half * COLS).enumerate().for_each(|(b, chunk)| {
-            let mut input = vec![T::default(); self.m];
-            let mut scratch = self.r2c.make_scratch_vec();
-            for (i, out) in chunk.chunks_mut(half).enumerate() {
-                fill_row(&mut input, x.row(b * COLS + i));
-                self.r2c
-                    .process_with_scratch(&mut input, out, &mut scratch)
-                    .expect("sizes match the plan");
-            }
-        });
-        rowspec
-    }
-
-    /// Runs `f` on every block of `COLS` columns of the column-major spectrum whose row-major
-    /// row transforms are `rowspec` (rows past its end are zero), in parallel; `f` gets the
-    /// block, the block's index and a scratch buffer. The transpose happens inside the task, so
-    /// the block is in cache for the column transforms that follow.
-    fn by_columns(
-        &self,
-        rowspec: &[Complex<T>],
-        f: impl Fn(&mut [Complex<T>], usize, &mut [Complex<T>]) + Sync,
-    ) -> Vec<Complex<T>> {
         let (n, half) = (self.n, self.half());
-        let rows = rowspec.len() / half;
-        let mut cols = vec![Complex::<T>::default(); half * n];
-        cols.par_chunks_mut(n * COLS).enumerate().for_each_init(
-            || vec![Complex::<T>::default(); self.column_scratch()],
-            |scratch, (b, block)| {
-                let k0 = b * COLS;
-                let width = block.len() / n;
-                for j in 0..rows {
-                    let src = &rowspec[j * half + k0..j * half + k0 + width];
-                    for (c, v) in src.iter().enumerate() {
-                        block[c * n + j] = *v;
+        let rows = x.nrows().min(n);
+        let mut cols: Vec<Complex<T>> = Vec::with_capacity(half * n);
+        let cells = Cells(cols.as_mut_ptr());
+        (0..n.div_ceil(ROWS)).into_par_iter().for_each_init(
+            || {
+                let local = vec![Complex::<T>::default(); ROWS * half];
+                (vec![T::default(); self.m], self.r2c.make_scratch_vec(), local)
+            },
+            |(input, scratch, local), g| {
+                let j0 = g * ROWS;
+                let count = ROWS.min(n - j0);
+                let data = count.min(rows.saturating_sub(j0));
+                for (i, out) in local.chunks_mut(half).take(count).enumerate() {
+                    if i < data {
+                        fill_row(input, x.row(j0 + i));
+                        self.r2c
+                            .process_with_scratch(input, out, scratch)
+                            .expect("sizes match the plan");
+                    } else {
+                        out.fill(Complex::<T>::default());
                     }
                 }
-                f(block, b, scratch);
+                for k in 0..half {
+                    for i in 0..count {
+                        // SAFETY: `k·n + j0 + i < half·n`, the capacity; the groups partition
+                        // the rows `0..n`, so no other task writes this cell.
+                        unsafe { cells.write(k * n + j0 + i, local[i * half + k]) };
+                    }
+                }
             },
         );
+        // SAFETY: every cell `k·n + j` (`k < half`, `j < n`) was written above, by the one group
+        // holding row `j`, and the parallel loop has returned.
+        unsafe { cols.set_len(half * n) };
         cols
     }
 
@@ -190,53 +215,70 @@ impl<T: Real> Convolver<T> {
     ) -> Array2<f64> {
         let (n, half) = (self.n, self.half());
         assert!(rows.end <= n && cols.end <= self.m, "window inside the grid");
-        let rowspec = self.rows_forward(x);
-        // Forward column transform, kernel product and inverse column transform per block,
-        // while the block is in cache.
-        let spec = self.by_columns(&rowspec, |block, b, scratch| {
-            self.col_fwd.process_with_scratch(block, scratch);
-            let kernel = &self.kernel[b * n * COLS..b * n * COLS + block.len()];
-            for (a, k) in block.iter_mut().zip(kernel) {
-                *a = *a * *k;
-            }
-            self.col_inv.process_with_scratch(block, scratch);
-        });
-        drop(rowspec);
-        let scale = 1.0 / (n * self.m) as f64;
-        let mut out = Array2::<f64>::zeros((rows.len(), cols.len()));
+        let mut spec = self.rows_forward(x);
         let width = cols.len();
-        let flat = out.as_slice_mut().expect("fresh arrays are contiguous");
-        if width == 0 {
-            return out;
+        if width == 0 || rows.is_empty() {
+            return Array2::zeros((rows.len(), width));
         }
-        // Inverse row transforms of the kept rows only, `COLS` rows per task: the gather from
-        // column-major reads `COLS` consecutive cells of each column.
-        flat.par_chunks_mut(width * COLS).enumerate().for_each(|(b, chunk)| {
-            let j0 = rows.start + b * COLS;
-            let count = chunk.len() / width;
-            let mut gathered = vec![Complex::<T>::default(); count * half];
-            for k in 0..half {
-                for (i, v) in spec[k * n + j0..k * n + j0 + count].iter().enumerate() {
-                    gathered[i * half + k] = *v;
+        // Forward column transform, kernel product and inverse column transform per block,
+        // while the block is in cache; then the block's kept rows are scattered into row-major
+        // order (`COLS` consecutive cells of each row), so the inverse row transforms read
+        // contiguous rows instead of gathering across every column from memory.
+        let kept = rows.len();
+        let mut back: Vec<Complex<T>> = Vec::with_capacity(kept * half);
+        let cells = Cells(back.as_mut_ptr());
+        spec.par_chunks_mut(n * COLS).enumerate().for_each_init(
+            || vec![Complex::<T>::default(); self.column_scratch()],
+            |scratch, (b, block)| {
+                self.col_fwd.process_with_scratch(block, scratch);
+                let kernel = &self.kernel[b * n * COLS..b * n * COLS + block.len()];
+                for (a, k) in block.iter_mut().zip(kernel) {
+                    *a = *a * *k;
                 }
-            }
-            let mut output = self.c2r.make_output_vec();
-            let mut scratch = self.c2r.make_scratch_vec();
-            for (input, dst) in gathered.chunks_mut(half).zip(chunk.chunks_mut(width)) {
-                // The inverse real transform needs exactly real DC (and Nyquist for even m).
-                input[0].im = T::default();
-                if self.m.is_multiple_of(2) {
-                    input[half - 1].im = T::default();
+                self.col_inv.process_with_scratch(block, scratch);
+                let (k0, count) = (b * COLS, block.len() / n);
+                for (i, j) in rows.clone().enumerate() {
+                    for c in 0..count {
+                        // SAFETY: `i·half + k0 + c < kept·half`, the capacity; the blocks
+                        // partition the columns `0..half`, so no other task writes this cell.
+                        unsafe { cells.write(i * half + k0 + c, block[c * n + j]) };
+                    }
                 }
-                self.c2r
-                    .process_with_scratch(input, &mut output, &mut scratch)
-                    .expect("sizes match the plan");
-                for (o, v) in dst.iter_mut().zip(&output[cols.clone()]) {
-                    *o = v.as_f64() * scale;
-                }
-            }
-        });
-        out
+            },
+        );
+        // SAFETY: every cell `i·half + k` (`i < kept`, `k < half`) was written above, by the one
+        // block holding column `k`, and the parallel loop has returned.
+        unsafe { back.set_len(kept * half) };
+        drop(spec);
+        let scale = 1.0 / (n * self.m) as f64;
+        let mut flat: Vec<f64> = Vec::with_capacity(kept * width);
+        // Inverse row transforms of the kept rows only, `ROWS` rows per task, each straight
+        // into its output row (no zeroed output to overwrite).
+        flat.spare_capacity_mut()
+            .par_chunks_mut(width * ROWS)
+            .zip(back.par_chunks_mut(half * ROWS))
+            .for_each_init(
+                || (self.c2r.make_output_vec(), self.c2r.make_scratch_vec()),
+                |(output, scratch), (chunk, spectra)| {
+                    for (input, dst) in spectra.chunks_mut(half).zip(chunk.chunks_mut(width)) {
+                        // The inverse real transform needs exactly real DC (and Nyquist for
+                        // even m).
+                        input[0].im = T::default();
+                        if self.m.is_multiple_of(2) {
+                            input[half - 1].im = T::default();
+                        }
+                        self.c2r
+                            .process_with_scratch(input, output, scratch)
+                            .expect("sizes match the plan");
+                        for (o, v) in dst.iter_mut().zip(&output[cols.clone()]) {
+                            o.write(v.as_f64() * scale);
+                        }
+                    }
+                },
+            );
+        // SAFETY: the chunks partition the `kept·width` cells and every one was written.
+        unsafe { flat.set_len(kept * width) };
+        Array2::from_shape_vec((kept, width), flat).expect("the shape matches the cells")
     }
 }
 
@@ -357,9 +399,9 @@ impl Engine for Fft {
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
         // What is held while a band is transformed: every band's window (the problem's), the
         // outputs made so far (all of them, at the end), and per transform cell about one T
-        // each for the kernel's spectrum, the band's row spectra and its column blocks (half
-        // spectra: (m/2 + 1)·n complex values ≈ m·n reals), with one T spare for the per-task
-        // scratch and input rows: 4 T a cell.
+        // each for the kernel's spectrum and the band's column-major spectrum (half spectra:
+        // (m/2 + 1)·n complex values ≈ m·n reals), with one T spare for the per-task rows,
+        // scratch and gathered inverse rows: 3 T a cell.
         let (ph, pw) = p.padded.first().map_or((0, 0), |a| a.dim());
         let cells = (fft_size(ph) * fft_size(pw)) as f64;
         let t = match self.precision {
@@ -377,7 +419,7 @@ impl Engine for Fft {
                 fft_size(pw),
                 fft_size(ph)
             ),
-            windows + cells * 4.0 * t + outputs,
+            windows + cells * 3.0 * t + outputs,
         )?;
         Ok(match self.precision {
             Precision::F64 => run_typed::<f64>(p),
