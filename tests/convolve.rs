@@ -481,13 +481,15 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     //   for N ≈ 2²² cells) miss the tolerance, so only the exact sums remain; a disc's columns
     //   are constant inside, so its difference down a column has 240 non-zeros (the rim) where
     //   the disc has 1376, and the lattice running sum beats the sparse sum;
-    // - the same at 1e-4: every transform is eligible, and overlap-add's small tiles beat one
-    //   full-frame FFT.
+    // - the same disc on 1100² at 1e-4: every transform is eligible; the padded frame (1140²)
+    //   sits just under the transform size 1152², while overlap-add's 25 tiles of 300² hold
+    //   1.7× as many cells, so one full-frame FFT wins. (On 2048² the two are predicted within
+    //   2 % of each other, too close for a test of the rule.)
     let cases = [
         ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
         ("disc:radius=20", 2048, 1, 1e-9, EngineKind::LATTICE),
-        ("disc:radius=20", 2048, 1, 1e-4, EngineKind::OVERLAP_ADD),
+        ("disc:radius=20", 1100, 1, 1e-4, EngineKind::FFT),
     ];
     for (spec, out, bands, tolerance, expected) in cases {
         let p = checked_choice(spec, out, bands, tolerance);

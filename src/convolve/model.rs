@@ -34,19 +34,19 @@ pub struct Costs {
 }
 
 impl Default for Costs {
-    /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-13,
-    /// medians of five runs, after the FFT engine's rewrite and with the lattice engine).
+    /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-14,
+    /// medians of nine runs, after the FFT engine's scatter rewrite).
     fn default() -> Self {
         Costs {
-            overhead: 2.3e-5,
-            per_output: 1.0e-9,
-            direct: 9.0e-11,
-            separable: 1.1e-10,
-            running: 2.8e-10,
-            running_prefix: 2.3e-9,
+            overhead: 2.6e-5,
+            per_output: 6.9e-10,
+            direct: 1.7e-10,
+            separable: 2.2e-10,
+            running: 4.9e-10,
+            running_prefix: 3.2e-9,
             fft: 1.4e-10,
-            fft32: 7.6e-11,
-            overlap_add: 1.7e-10,
+            fft32: 8.8e-11,
+            overlap_add: 2.0e-10,
         }
     }
 }

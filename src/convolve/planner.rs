@@ -228,8 +228,8 @@ pub fn calibrate() -> Result<Costs> {
         fft32: 1.0,
         overlap_add: 1.0,
     };
+    // `sparse` shares `direct`'s constant (one inner loop), so it is not timed here.
     for engine in [
-        EngineKind::SPARSE,
         EngineKind::SEPARABLE,
         EngineKind::FFT,
         EngineKind::FFT32,
