@@ -483,13 +483,15 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     //   the disc has 1376, and the lattice running sum beats the sparse sum;
     // - the same disc on 1100² at 1e-4: every transform is eligible; the padded frame (1140²)
     //   sits just under the transform size 1152², while overlap-add's 25 tiles of 300² hold
-    //   1.7× as many cells, so one full-frame FFT wins. (On 2048² the two are predicted within
-    //   2 % of each other, too close for a test of the rule.)
+    //   1.7× as many cells, so one full-frame FFT wins;
+    // - on 2048² at 1e-4 the full frame's 2304² spectrum is far out of cache and costs the
+    //   large-transform constant per operation, while the tiles stay in cache: overlap-add.
     let cases = [
         ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
         ("disc:radius=20", 2048, 1, 1e-9, EngineKind::LATTICE),
         ("disc:radius=20", 1100, 1, 1e-4, EngineKind::FFT),
+        ("disc:radius=20", 2048, 1, 1e-4, EngineKind::OVERLAP_ADD),
     ];
     for (spec, out, bands, tolerance, expected) in cases {
         let p = checked_choice(spec, out, bands, tolerance);
@@ -511,4 +513,37 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
 fn calibration_files_round_trip() {
     let text = toml::to_string(&Costs::default()).unwrap();
     assert_eq!(Costs::parse(&text, "t").unwrap(), Costs::default());
+}
+
+#[test]
+fn the_full_frame_constant_runs_from_the_small_to_the_large_transform() {
+    use blurlab::convolve::planner::{LARGE_TRANSFORM, SMALL_TRANSFORM};
+    use blurlab::convolve::Precision;
+    let c = Costs::default();
+    for (p, small, large) in [
+        (Precision::F64, c.fft, c.fft_large),
+        (Precision::F32, c.fft32, c.fft32_large),
+    ] {
+        assert_eq!(c.full_frame(p, 16), small, "{p:?}: below the small size");
+        assert_eq!(c.full_frame(p, SMALL_TRANSFORM), small, "{p:?}");
+        assert_eq!(c.full_frame(p, LARGE_TRANSFORM), large, "{p:?}");
+        assert_eq!(
+            c.full_frame(p, 4 * LARGE_TRANSFORM),
+            large,
+            "{p:?}: past the large size"
+        );
+        // Halfway in log₂ N (the geometric mean of the two sizes) is halfway between the constants.
+        let mid = ((SMALL_TRANSFORM as f64) * (LARGE_TRANSFORM as f64)).sqrt() as usize;
+        assert!(
+            (c.full_frame(p, mid) - (small + large) / 2.0).abs() <= 1e-9 * large,
+            "{p:?}"
+        );
+        let mut last = 0.0;
+        for k in 0..=16 {
+            let cells = (SMALL_TRANSFORM as f64 * 16f64.powf(k as f64 / 16.0)) as usize;
+            let v = c.full_frame(p, cells);
+            assert!(v >= last, "{p:?}: not monotone at {cells}");
+            last = v;
+        }
+    }
 }

@@ -9,6 +9,7 @@
 //! errors against it, on a 4096² image in f32.
 
 use super::engine::Engine;
+pub use super::model::Precision;
 use super::model::{nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
 use super::problem::Problem;
 use crate::error::Result;
@@ -19,15 +20,6 @@ use rayon::prelude::*;
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::{Fft as ComplexFft, FftPlanner};
 use std::sync::{Arc, Mutex, OnceLock};
-
-/// Arithmetic of the transforms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Precision {
-    /// f64 throughout.
-    F64,
-    /// f32 transforms (input and output converted at the edges).
-    F32,
-}
 
 /// The FFT engine.
 #[derive(Debug, Clone, Copy)]
@@ -378,16 +370,18 @@ impl Engine for Fft {
         }
     }
 
-    /// `c·(2B + 1)·N log₂ N` seconds (`B` forward and inverse transforms, one of the kernel) on
-    /// the fast `n × m` size covering the padded source; error the derived FFT bound
+    /// `c(N)·(2B + 1)·N log₂ N` seconds (`B` forward and inverse transforms, one of the kernel)
+    /// on the fast `n × m` size covering the padded source, `c(N)` the size-dependent constant
+    /// of [`Costs::full_frame`]; error the derived FFT bound
     /// ([`fft_convolution_bound`], THEORY §7.2) in the transforms' precision, relative to the
     /// source's peak.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (pw, ph) = p.padded(k.size);
         let (n, m) = (fft_size(ph), fft_size(pw));
-        let (c, u, rounded) = match self.precision {
-            Precision::F64 => (costs.fft, EPS64, false),
-            Precision::F32 => (costs.fft32, EPS32, true),
+        let c = costs.full_frame(self.precision, n * m);
+        let (u, rounded) = match self.precision {
+            Precision::F64 => (EPS64, false),
+            Precision::F32 => (EPS32, true),
         };
         let time = c * (2.0 * p.bands as f64 + 1.0) * nlogn(n, m);
         Some((

@@ -8,6 +8,15 @@ use crate::spectrum::Norms;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Arithmetic of the FFT engines' transforms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// f64 throughout.
+    F64,
+    /// f32 transforms (input and output converted at the edges).
+    F32,
+}
+
 /// Per-engine time constants (seconds per unit of the time model).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
@@ -25,35 +34,45 @@ pub struct Costs {
     pub running: f64,
     /// Per padded source cell (the running engine's prefix sums).
     pub running_prefix: f64,
-    /// Per `nm log₂(nm)` of an f64 transform.
+    /// Per `nm log₂(nm)` of an f64 transform of at most [`SMALL_TRANSFORM`] cells.
     pub fft: f64,
-    /// Per `nm log₂(nm)` of an f32 transform.
+    /// Per `nm log₂(nm)` of an f64 transform of at least [`LARGE_TRANSFORM`] cells: a full-frame
+    /// spectrum that no longer fits in the cache costs more per operation (see
+    /// [`Costs::full_frame`]).
+    pub fft_large: f64,
+    /// Per `nm log₂(nm)` of an f32 transform of at most [`SMALL_TRANSFORM`] cells.
     pub fft32: f64,
+    /// Per `nm log₂(nm)` of an f32 transform of at least [`LARGE_TRANSFORM`] cells.
+    pub fft32_large: f64,
     /// Per `nm log₂(nm)` of an overlap-add tile transform.
     pub overlap_add: f64,
 }
 
 impl Default for Costs {
     /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-14,
-    /// medians of nine runs, after the FFT engine's scatter rewrite).
+    /// after the FFT engine's scatter rewrite): geometric means of the medians of two batches of
+    /// nine runs, which disagreed by up to 1.5× on a noisy machine (the large-transform keys
+    /// from the second batch, scaled by the ratio of its `fft` to the mean).
     fn default() -> Self {
         Costs {
-            overhead: 2.6e-5,
-            per_output: 6.9e-10,
-            direct: 1.7e-10,
-            separable: 2.2e-10,
-            running: 4.9e-10,
-            running_prefix: 3.2e-9,
-            fft: 1.4e-10,
-            fft32: 8.8e-11,
-            overlap_add: 2.0e-10,
+            overhead: 2.5e-5,
+            per_output: 8.0e-10,
+            direct: 1.6e-10,
+            separable: 2.1e-10,
+            running: 4.7e-10,
+            running_prefix: 3.3e-9,
+            fft: 1.5e-10,
+            fft_large: 2.5e-10,
+            fft32: 9.7e-11,
+            fft32_large: 1.5e-10,
+            overlap_add: 2.5e-10,
         }
     }
 }
 
 impl Costs {
     /// The constants with their calibration-file keys, in file order.
-    pub fn entries(&self) -> [(&'static str, f64); 9] {
+    pub fn entries(&self) -> [(&'static str, f64); 11] {
         [
             ("overhead", self.overhead),
             ("per-output", self.per_output),
@@ -62,12 +81,14 @@ impl Costs {
             ("running", self.running),
             ("running-prefix", self.running_prefix),
             ("fft", self.fft),
+            ("fft-large", self.fft_large),
             ("fft32", self.fft32),
+            ("fft32-large", self.fft32_large),
             ("overlap-add", self.overlap_add),
         ]
     }
 
-    /// Parses a calibration file's text (`source` names it in errors): every one of the nine
+    /// Parses a calibration file's text (`source` names it in errors): every one of the eleven
     /// keys must be present, known, and a finite positive number of seconds. The library never
     /// looks for this file itself; the CLI reads it and hands the result on.
     pub fn parse(text: &str, source: &str) -> Result<Costs> {
@@ -83,7 +104,7 @@ impl Costs {
                 format!("one of the keys {}", keys.join(", ")),
             ));
         }
-        let mut values = [0.0; 9];
+        let mut values = [0.0; 11];
         for (slot, key) in values.iter_mut().zip(&keys) {
             let v = match table.get(*key) {
                 Some(toml::Value::Float(x)) => *x,
@@ -93,7 +114,7 @@ impl Costs {
                     return Err(Error::invalid(
                         format!("{source}: {key}"),
                         "missing",
-                        "a number of seconds",
+                        "a number of seconds (a file from an older blurlab lacks the two-size FFT constants: run `blurlab calibrate` again)",
                     ))
                 }
             };
@@ -106,7 +127,8 @@ impl Costs {
             }
             *slot = v;
         }
-        let [overhead, per_output, direct, separable, running, running_prefix, fft, fft32, overlap_add] = values;
+        let [overhead, per_output, direct, separable, running, running_prefix, fft, fft_large, fft32, fft32_large, overlap_add] =
+            values;
         Ok(Costs {
             overhead,
             per_output,
@@ -115,9 +137,29 @@ impl Costs {
             running,
             running_prefix,
             fft,
+            fft_large,
             fft32,
+            fft32_large,
             overlap_add,
         })
+    }
+
+    /// Seconds per `N log₂ N` of a full-frame transform of `cells` cells in `precision`: the
+    /// small-transform constant up to [`SMALL_TRANSFORM`] cells, the large one from
+    /// [`LARGE_TRANSFORM`] on, and in between interpolated linearly in `log₂ N`. One constant
+    /// cannot serve both: on this machine a 576² f64 transform's half spectrum (2.7 MB) about
+    /// fits in a core's L2 and a 1152² one (10.6 MB) does not, and the time per `N log₂ N` rose
+    /// 1.7× between 512² and 1024² images (`reports/convolution.md`, time against image size),
+    /// which made the planner take one full-frame FFT where cache-sized overlap-add tiles were
+    /// 10–20 % faster.
+    pub fn full_frame(&self, precision: Precision, cells: usize) -> f64 {
+        let (small, large) = match precision {
+            Precision::F64 => (self.fft, self.fft_large),
+            Precision::F32 => (self.fft32, self.fft32_large),
+        };
+        let lg = |n: usize| (n.max(2) as f64).log2();
+        let t = ((lg(cells) - lg(SMALL_TRANSFORM)) / (lg(LARGE_TRANSFORM) - lg(SMALL_TRANSFORM))).clamp(0.0, 1.0);
+        small + t * (large - small)
     }
 
     /// Reads and parses a calibration file (see [`Costs::parse`]).
@@ -129,6 +171,14 @@ impl Costs {
         Costs::parse(&text, &path.display().to_string())
     }
 }
+
+/// Cells of the transform `blurlab calibrate` times for the small-transform constants (a 512²
+/// band with a radius-8 disc: 576²).
+pub const SMALL_TRANSFORM: usize = 576 * 576;
+
+/// Cells of the transform `blurlab calibrate` times for the large-transform constants (a 2048²
+/// band with a radius-8 disc: 2304²).
+pub const LARGE_TRANSFORM: usize = 2304 * 2304;
 
 /// What the planner knows of a problem.
 #[derive(Debug, Clone, Copy, PartialEq)]

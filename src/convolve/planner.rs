@@ -4,7 +4,7 @@
 //! **Time model** (seconds, constants in [`Costs`](crate::convolve::planner::Costs), measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `lattice: c_d·B·(O·nnz(D) + S·nnz) + c'·B·O`
-//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c·(2B + 1)·nm·log₂(nm)`, `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
+//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`]), `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
@@ -16,7 +16,7 @@
 //! §7.2), from the source's and the kernel's norms. Each engine states its own model in
 //! [`crate::convolve::Engine::estimate`].
 
-pub use super::model::{gamma, nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
+pub use super::model::{gamma, nlogn, Costs, KernelFacts, Shape, EPS32, EPS64, LARGE_TRANSFORM, SMALL_TRANSFORM};
 
 use super::kernel::Kernel;
 use super::registry::EngineKind;
@@ -153,7 +153,8 @@ fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
 /// Measures the time constants on this machine, on a 512² band (medians of 7 runs): the fixed
 /// overhead from a 16² problem; `per_output` and `direct` from a 1-cell and a 289-cell kernel;
 /// the running engine's two constants from a 1-run and a 33-run kernel; every other engine's
-/// constant from one kernel it supports, after subtracting the common base cost.
+/// constant from one kernel it supports, after subtracting the common base cost; and the
+/// full-frame transforms' large-transform constants from the same disc on a 2048² band.
 pub fn calibrate() -> Result<Costs> {
     use super::problem::{Boundary, Problem};
     use ndarray::Array2;
@@ -225,18 +226,23 @@ pub fn calibrate() -> Result<Costs> {
         running: 1.0,
         running_prefix: 1.0,
         fft: 1.0,
+        fft_large: 1.0,
         fft32: 1.0,
+        fft32_large: 1.0,
         overlap_add: 1.0,
     };
+    let large = crate::numeric::uniform_noise(2048, 2048, 1);
     // `sparse` shares `direct`'s constant (one inner loop), so it is not timed here.
-    for engine in [
-        EngineKind::SEPARABLE,
-        EngineKind::FFT,
-        EngineKind::FFT32,
-        EngineKind::OVERLAP_ADD,
+    for (engine, big) in [
+        (EngineKind::SEPARABLE, false),
+        (EngineKind::FFT, false),
+        (EngineKind::FFT, true),
+        (EngineKind::FFT32, false),
+        (EngineKind::FFT32, true),
+        (EngineKind::OVERLAP_ADD, false),
     ] {
         let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
-        let (t, p) = timed(&image, kernel, engine)?;
+        let (t, p) = timed(if big { &large } else { &image }, kernel, engine)?;
         let seconds = (t - base(&p)).max(1e-9);
         let est = plan(
             Shape {
@@ -255,10 +261,12 @@ pub fn calibrate() -> Result<Costs> {
             .map(|e| e.time)
             .unwrap_or(1.0);
         let k = seconds / units;
-        *match engine.name() {
-            "separable" => &mut c.separable,
-            "fft" => &mut c.fft,
-            "fft32" => &mut c.fft32,
+        *match (engine.name(), big) {
+            ("separable", _) => &mut c.separable,
+            ("fft", false) => &mut c.fft,
+            ("fft", true) => &mut c.fft_large,
+            ("fft32", false) => &mut c.fft32,
+            ("fft32", true) => &mut c.fft32_large,
             _ => &mut c.overlap_add,
         } = k;
     }
