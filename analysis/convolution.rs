@@ -1,6 +1,7 @@
 //! The convolution report as its own program (also part of `blurlab report`): see
 //! `blurlab::report::convolution`. Run: `cargo run --release --bin convolution [-- report
-//! [OUT_DIR]]` (about 9 minutes on 2 cores), or `peers-data DIR` for `analysis/peers`.
+//! [OUT_DIR]]` (about 9 minutes on 2 cores), or `peers-data DIR` and `peers-time …` for
+//! `analysis/peers`.
 
 use std::path::{Path, PathBuf};
 
@@ -18,10 +19,12 @@ fn main() -> std::process::ExitCode {
             Some(d) => blurlab::report::peers_data::peers_data(Path::new(d)),
             None => Err(blurlab::Error::invalid("DIR", "missing", "a folder for the peer data")),
         },
+        // One timing for analysis/peers, which interleaves these with its peers' timings.
+        Some("peers-time") => blurlab::report::peers_data::peers_time(&args[1..], 5).map(|s| println!("{s:e}")),
         Some(other) => Err(blurlab::Error::invalid(
             "command",
             other,
-            "`report [OUT]` or `peers-data DIR`",
+            "`report [OUT]`, `peers-data DIR` or `peers-time (case NAME ENGINE 1|all | transform ROWS COLUMNS f64|f32)`",
         )),
     };
     match result {

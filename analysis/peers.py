@@ -1,13 +1,16 @@
 """Times SciPy, OpenCV and FFTW on the cases blurlab wrote (same images, same PSFs, same transform
 sizes) and compares outputs.
 
-Usage: peers.py DATA_DIR OUT_MD. Called by analysis/peers after blurlab's own timings, so both
-are measured on the same machine in the same run.
+Usage: peers.py DATA_DIR OUT_MD BLURLAB_CONVOLUTION_BINARY. Called by analysis/peers after
+blurlab's own timings. The per-case tables time every tool once after another; the summary and the
+FFTW table interleave blurlab (through the binary's `peers-time`) with the peer round by round,
+because a shared machine's speed drifts by up to 2x over minutes.
 """
 import json
 import os
 import platform
 import sys
+import subprocess
 import tempfile
 import time
 
@@ -29,17 +32,40 @@ def median_time(fn, reps=9):
     return ts[len(ts) // 2], out
 
 
-def fftw_forward(rows, cols, dtype):
-    """Median seconds of FFTW's 2-D real forward transform (FFTW_MEASURE plan, one thread)."""
+ROUNDS = 7
+
+
+def fftw_plan(rows, cols, dtype):
+    """FFTW's 2-D real forward transform (FFTW_MEASURE plan, one thread), ready to execute."""
     a = pyfftw.empty_aligned((rows, cols), dtype=dtype)
     a[:] = np.random.default_rng(7).random((rows, cols))
     plan = pyfftw.builders.rfft2(a, threads=1, planner_effort="FFTW_MEASURE", overwrite_input=False)
     plan()
-    t, _ = median_time(plan.execute)
-    return t
+    return plan.execute
 
 
-def main(data, out_md):
+def blurlab_time(binary, *args):
+    """Median seconds of 5 runs (after a warm-up) of one blurlab timing, in its own process."""
+    out = subprocess.run([binary, "peers-time", *args], check=True, capture_output=True, text=True)
+    return float(out.stdout.strip())
+
+
+def interleaved(mine, theirs):
+    """ROUNDS rounds, each timing blurlab then the peer (medians of 5 each), so that both sides
+    of every ratio see the same spell of a shared machine. Returns the median of blurlab's times,
+    of the peer's, and the median, lowest and highest of the per-round ratios peer ÷ blurlab."""
+    a, b, r = [], [], []
+    for _ in range(ROUNDS):
+        x = mine()
+        y, _ = median_time(theirs, reps=5)
+        a.append(x)
+        b.append(y)
+        r.append(y / x)
+    med = lambda v: sorted(v)[len(v) // 2]
+    return med(a), med(b), med(r), min(r), max(r)
+
+
+def main(data, out_md, binary):
     meta = json.load(open(os.path.join(data, "cases.json")))
     cases = meta["cases"]
     lines = [
@@ -105,33 +131,42 @@ def main(data, out_md):
             diff = float(np.max(np.abs(out - ref)))
             lines.append(f"| {label} | {t * 1e3:.2f} ms | {t / base:.2f} | {diff:.2e} |")
         lines.append("")
-        mine = c["timings"][choice]
-        one = measured["cv2.filter2D (1 thread)"] / mine["one_thread_s"]
-        alls = measured["cv2.filter2D (default threads)"] / mine["all_threads_s"]
-        summary.append(f"| `{c['spec']}` on {c['size']}² | {choice} | {one:.2f}× | {alls:.2f}× |")
-        for engine in ("fft32",):
-            if engine in c["timings"]:
-                t = c["timings"][engine]
-                summary.append(f"| ↳ same case, fft32 | fft32 | {measured['cv2.filter2D (1 thread)'] / t['one_thread_s']:.2f}× | "
-                               f"{measured['cv2.filter2D (default threads)'] / t['all_threads_s']:.2f}× |")
+        engines = [choice] + [e for e in ("fft32",) if e in c["timings"] and e != choice]
+        for engine in engines:
+            cells = []
+            for threads, cv_threads in (("1", 1), ("all", -1)):
+                tb, tc, r, lo, hi = interleaved(lambda: blurlab_time(binary, "case", name, engine, threads), cv(cv_threads))
+                cells.append(f"{tb * 1e3:.2f} ms | {tc * 1e3:.2f} ms | **{r:.2f}×** ({lo:.2f}–{hi:.2f})")
+            label = f"`{c['spec']}` on {c['size']}²" if engine == choice else "↳ same case, fft32"
+            summary.append(f"| {label} | {engine} | " + " | ".join(cells) + " |")
     lines += ["## Summary: cv2.filter2D's time ÷ blurlab's", "",
               f"At the default tolerance ({cases[0]['planner']['tolerance']:g} of the peak) the planner's choice; "
               "fft32 as well where the case has it (its derived error bound is far above its measured "
-              "error, so the planner picks it only at loose tolerances). Above 1 blurlab is faster.", "",
-              "| case | blurlab engine | 1 thread | all threads |", "|---|---|---|---|"] + summary + [""]
+              "error, so the planner picks it only at loose tolerances). Above 1 blurlab is faster. "
+              f"Interleaved: {ROUNDS} rounds, each timing blurlab (in its own process, median of 5 after a "
+              "warm-up) and then filter2D (median of 5); the ratio is the median of the rounds' ratios, "
+              "with the lowest and highest in brackets, and the times are the medians of the rounds.", "",
+              "| case | blurlab engine | blurlab, 1 thread | filter2D, 1 thread | ratio, 1 thread "
+              "| blurlab, all threads | filter2D, all threads | ratio, all threads |",
+              "|---|---|---|---|---|---|---|---|"] + summary + [""]
     lines += ["## The raw 2-D real transform against FFTW", "",
               "One thread, forward real-to-complex 2-D transform of a random array at the sizes blurlab's "
               "engines use on these cases (overlap-add tiles, 512² + 33, 1024² + 64, 2048² + 256), "
               "FFTW with `FFTW_MEASURE` plans through pyFFTW (`execute()` on prepared aligned arrays). "
-              "Ratio = blurlab ÷ FFTW (below 1.3 meets the issue's target).", "",
-              "| size (rows × columns) | blurlab f64 | FFTW f64 | ratio | blurlab f32 | FFTW f32 | ratio |",
+              f"Interleaved as in the summary ({ROUNDS} rounds of blurlab then FFTW, medians of 5 each). "
+              "Ratio = blurlab ÷ FFTW, the median of the rounds' ratios with the lowest and highest "
+              "(below 1.3 meets the issue's target).", "",
+              "| size (rows × columns) | blurlab f64 | FFTW f64 | ratio f64 | blurlab f32 | FFTW f32 | ratio f32 |",
               "|---|---|---|---|---|---|---|"]
     for t in meta["transforms"]:
         n, m = t["rows"], t["columns"]
-        w64 = fftw_forward(n, m, "float64")
-        w32 = fftw_forward(n, m, "float32")
-        lines.append(f"| {n} × {m} | {t['f64_s'] * 1e3:.3f} ms | {w64 * 1e3:.3f} ms | {t['f64_s'] / w64:.2f} | "
-                     f"{t['f32_s'] * 1e3:.3f} ms | {w32 * 1e3:.3f} ms | {t['f32_s'] / w32:.2f} |")
+        cells = []
+        for precision, dtype in (("f64", "float64"), ("f32", "float32")):
+            plan = fftw_plan(n, m, dtype)
+            tb, tw, r, lo, hi = interleaved(lambda: blurlab_time(binary, "transform", str(n), str(m), precision), plan)
+            # interleaved gives peer ÷ blurlab; this table states blurlab ÷ FFTW.
+            cells.append(f"{tb * 1e3:.3f} ms | {tw * 1e3:.3f} ms | **{1 / r:.2f}** ({1 / hi:.2f}–{1 / lo:.2f})")
+        lines.append(f"| {n} × {m} | " + " | ".join(cells) + " |")
     lines.append("")
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out_md)) or ".")
     with os.fdopen(fd, "w") as f:
@@ -141,4 +176,4 @@ def main(data, out_md):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    main(sys.argv[1], sys.argv[2], sys.argv[3])
