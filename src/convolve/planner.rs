@@ -4,7 +4,7 @@
 //! **Time model** (seconds, constants in [`Costs`](crate::convolve::planner::Costs), measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `lattice: c_d·B·(O·nnz(D) + S·nnz) + c'·B·O`
-//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`]), `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
+//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`](crate::convolve::planner::Costs::full_frame)), `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
