@@ -207,11 +207,11 @@ impl<T: Real> Convolver<T> {
     ) -> Array2<f64> {
         let (n, half) = (self.n, self.half());
         assert!(rows.end <= n && cols.end <= self.m, "window inside the grid");
-        let mut spec = self.rows_forward(x);
         let width = cols.len();
         if width == 0 || rows.is_empty() {
             return Array2::zeros((rows.len(), width));
         }
+        let mut spec = self.rows_forward(x);
         // Forward column transform, kernel product and inverse column transform per block,
         // while the block is in cache; then the block's kept rows are scattered into row-major
         // order (`COLS` consecutive cells of each row), so the inverse row transforms read

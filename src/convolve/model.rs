@@ -147,11 +147,11 @@ impl Costs {
     /// Seconds per `N log₂ N` of a full-frame transform of `cells` cells in `precision`: the
     /// small-transform constant up to [`SMALL_TRANSFORM`] cells, the large one from
     /// [`LARGE_TRANSFORM`] on, and in between interpolated linearly in `log₂ N`. One constant
-    /// cannot serve both: on this machine a 576² f64 transform's half spectrum (2.7 MB) about
-    /// fits in a core's L2 and a 1152² one (10.6 MB) does not, and the time per `N log₂ N` rose
-    /// 1.7× between 512² and 1024² images (`reports/convolution.md`, time against image size),
-    /// which made the planner take one full-frame FFT where cache-sized overlap-add tiles were
-    /// 10–20 % faster.
+    /// cannot serve both: on this machine a 576² f64 transform's half spectrum (2.7 MB) is near
+    /// a core's 2 MB L2 and a 1152² one (10.6 MB) is five times it; the time per `N log₂ N` rose
+    /// 1.3–1.7× from 512² to 1024² images and about 1.6× to 2048² (two runs of
+    /// `reports/convolution.md`, time against image size), which made the planner take one
+    /// full-frame FFT where cache-sized overlap-add tiles were 10–20 % faster.
     pub fn full_frame(&self, precision: Precision, cells: usize) -> f64 {
         let (small, large) = match precision {
             Precision::F64 => (self.fft, self.fft_large),
