@@ -68,11 +68,11 @@ impl Engine for OverlapAdd {
         let (ph0, pw0) = p.padded.first().map_or((0, 0), |a| a.dim());
         let tiles_per_band = ph0.div_ceil(b) * pw0.div_ceil(b);
         let cells = (n * m) as f64;
-        let full_cells = ((ph0 + kh - 1) * (pw0 + kw - 1)) as f64;
+        let out_cells = (p.out.w * p.out.h) as f64;
         crate::budget::check(
             "engine",
             format!("overlap-add ({} tiles of {n}×{m})", tiles_per_band * p.padded.len()),
-            full_cells * 16.0 + cells * 16.0 + batch.min(tiles_per_band) as f64 * cells * 24.0,
+            out_cells * 16.0 + cells * 16.0 + batch.min(tiles_per_band) as f64 * cells * 24.0,
         )?;
         let conv = Convolver::<f64>::new(&p.kernel.weights, n, m);
         Ok(p.padded
@@ -83,26 +83,36 @@ impl Engine for OverlapAdd {
                     .step_by(b)
                     .flat_map(|y| (0..pw).step_by(b).map(move |x| (y, x)))
                     .collect();
-                // Full linear convolution of the window, then its valid part.
-                let mut full = Array2::<f64>::zeros((ph + kh - 1, pw + kw - 1));
+                // Each tile's full linear convolution, clipped to the output window (rows
+                // `kh − 1 …` and columns `kw − 1 …` of the window's full convolution): only the
+                // kept rows are transformed back, and they are added straight into the output.
+                let (oh, ow) = (p.out.h, p.out.w);
+                let mut out = Array2::<f64>::zeros((oh, ow));
+                let clip = |start: usize, len: usize, origin: usize, keep: usize| {
+                    let lo = start.max(origin);
+                    let hi = (start + len).min(origin + keep);
+                    (lo - start)..hi.max(lo) - start
+                };
                 for group in tiles.chunks(batch) {
-                    let results: Vec<Array2<f64>> = group
+                    let results: Vec<(usize, usize, Array2<f64>)> = group
                         .par_iter()
                         .map(|&(y, x)| {
                             let tile = pad.slice(s![y..(y + b).min(ph), x..(x + b).min(pw)]);
                             // The tile's full linear convolution: its size grown by the kernel.
                             let (th, tw) = (tile.nrows() + kh - 1, tile.ncols() + kw - 1);
-                            conv.apply_window(tile, 0..th, 0..tw)
+                            let rows = clip(y, th, kh - 1, oh);
+                            let cols = clip(x, tw, kw - 1, ow);
+                            let (r0, c0) = (y + rows.start + 1 - kh, x + cols.start + 1 - kw);
+                            (r0, c0, conv.apply_window(tile, rows, cols))
                         })
                         .collect();
-                    for (&(y, x), r) in group.iter().zip(&results) {
-                        let (th, tw) = r.dim();
-                        let mut dst = full.slice_mut(s![y..y + th, x..x + tw]);
+                    for (r0, c0, r) in &results {
+                        let (rh, rw) = r.dim();
+                        let mut dst = out.slice_mut(s![*r0..r0 + rh, *c0..c0 + rw]);
                         dst += r;
                     }
                 }
-                full.slice(s![kh - 1..kh - 1 + p.out.h, kw - 1..kw - 1 + p.out.w])
-                    .to_owned()
+                out
             })
             .collect())
     }
