@@ -246,7 +246,7 @@ impl<T: Real> Convolver<T> {
         let mut flat: Vec<f64> = Vec::with_capacity(kept * width);
         // Inverse row transforms of the kept rows only, `ROWS` rows per task, each straight
         // into its output row (no zeroed output to overwrite).
-        flat.spare_capacity_mut()
+        flat.spare_capacity_mut()[..kept * width]
             .par_chunks_mut(width * ROWS)
             .zip(back.par_chunks_mut(half * ROWS))
             .for_each_init(

@@ -52,7 +52,9 @@ impl Default for Costs {
     /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-14,
     /// after the FFT engine's scatter rewrite): geometric means of the medians of two batches of
     /// nine runs, which disagreed by up to 1.5× on a noisy machine (the large-transform keys
-    /// from the second batch, scaled by the ratio of its `fft` to the mean).
+    /// from the second batch, scaled by the ratio of its `fft` to the mean); `running-prefix`
+    /// scaled by its ratio to `direct` in a third batch of nine, after the interleaved prefix
+    /// sums (17.5 there against 23.3 before).
     fn default() -> Self {
         Costs {
             overhead: 2.5e-5,
@@ -60,7 +62,7 @@ impl Default for Costs {
             direct: 1.6e-10,
             separable: 2.1e-10,
             running: 4.7e-10,
-            running_prefix: 3.3e-9,
+            running_prefix: 2.5e-9,
             fft: 1.5e-10,
             fft_large: 2.5e-10,
             fft32: 9.7e-11,

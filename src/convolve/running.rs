@@ -23,19 +23,67 @@ use rayon::prelude::*;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Running;
 
-/// Double-double prefix sums of `x`: `(hi[k], lo[k]) ≈ Σ_{m<k} x[m]`.
-fn prefix(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let mut hi = vec![0.0; x.len() + 1];
-    let mut lo = vec![0.0; x.len() + 1];
-    let (mut h, mut l) = (0.0, 0.0);
-    for (k, &v) in x.iter().enumerate() {
-        let (s, e) = two_sum(h, v);
-        h = s;
-        l += e;
-        hi[k + 1] = h;
-        lo[k + 1] = l;
+/// Rows whose prefix sums run together: each row's sum is a chain of dependent additions, so
+/// one row at a time waits on the adder's latency; four independent chains keep it busy.
+const CHAINS: usize = 4;
+
+/// Double-double prefix sums along every row of `pad`: `(hi, lo)` of shape `(ph, pw + 1)` with
+/// `hi[r][k] + lo[r][k] ≈ Σ_{m<k} pad[r][m]`. Rows are summed [`CHAINS`] at a time, interleaved
+/// element by element; each row's arithmetic is the same as alone, so results do not depend on
+/// the grouping or the thread count.
+fn row_prefixes(pad: &Array2<f64>) -> (Array2<f64>, Array2<f64>) {
+    let (ph, pw) = pad.dim();
+    let line = pw + 1;
+    if ph == 0 || pw == 0 {
+        return (Array2::zeros((ph, line)), Array2::zeros((ph, line)));
     }
-    (hi, lo)
+    let src = pad.as_slice().expect("padded windows are in standard layout");
+    // Every cell is written below (column 0 with the empty sum), so nothing is zeroed first.
+    let (mut hi, mut lo) = (
+        Vec::<f64>::with_capacity(ph * line),
+        Vec::<f64>::with_capacity(ph * line),
+    );
+    hi.spare_capacity_mut()[..ph * line]
+        .par_chunks_mut(CHAINS * line)
+        .zip(lo.spare_capacity_mut()[..ph * line].par_chunks_mut(CHAINS * line))
+        .zip(src.par_chunks(CHAINS * pw))
+        .for_each(|((hi, lo), src)| {
+            let rows = src.len() / pw;
+            let (mut h, mut l) = ([0.0; CHAINS], [0.0; CHAINS]);
+            for j in 0..rows {
+                hi[j * line].write(0.0);
+                lo[j * line].write(0.0);
+            }
+            for k in 0..pw {
+                for j in 0..rows {
+                    let (s, e) = two_sum(h[j], src[j * pw + k]);
+                    h[j] = s;
+                    l[j] += e;
+                    hi[j * line + k + 1].write(s);
+                    lo[j * line + k + 1].write(l[j]);
+                }
+            }
+        });
+    // SAFETY: the chunks partition the `ph·line` cells and every cell of each was written.
+    unsafe {
+        hi.set_len(ph * line);
+        lo.set_len(ph * line);
+    }
+    let shape = (ph, line);
+    (
+        Array2::from_shape_vec(shape, hi).expect("the shape matches the cells"),
+        Array2::from_shape_vec(shape, lo).expect("the shape matches the cells"),
+    )
+}
+
+/// Whether every source value is non-negative (then the exact sums are, and outputs are clamped
+/// at 0); a plain slice scan where the window is contiguous, since ndarray's general iterator
+/// costs several times as much.
+fn non_negative(pad: &Array2<f64>) -> bool {
+    match pad.as_slice() {
+        Some(s) => s.iter().all(|v| *v >= 0.0),
+        None => pad.iter().all(|v| *v >= 0.0),
+    }
 }
 
 impl Engine for Running {
@@ -100,16 +148,13 @@ fn add_run(out: &mut [f64], run: &Run, first: &[f64], last: &[f64], prefix: Opti
 fn row_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
     let (kw, kh) = p.kernel.size();
     let (ow, oh) = (p.out.w, p.out.h);
-    let nonneg = pad.iter().all(|v| *v >= 0.0);
-    let prefixes: Vec<(Vec<f64>, Vec<f64>)> = pad
-        .axis_iter(ndarray::Axis(0))
-        .into_par_iter()
-        .map(|r| prefix(r.as_slice().expect("contiguous")))
-        .collect();
+    let nonneg = non_negative(pad);
+    let (his, los) = row_prefixes(pad);
     output_rows(oh, ow, nonneg, |oy, row| {
         for run in runs {
             let py = oy + kh - 1 - run.line;
-            let (hi, lo) = &prefixes[py];
+            let (hi, lo) = (his.row(py), los.row(py));
+            let (hi, lo) = (hi.as_slice().expect("contiguous"), lo.as_slice().expect("contiguous"));
             let srow = pad.row(py);
             let srow = srow.as_slice().expect("contiguous");
             // Cell i of the run reads srow[ox + kw − 1 − i].
@@ -153,7 +198,7 @@ fn column_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
     let (kw, kh) = p.kernel.size();
     let (ow, oh) = (p.out.w, p.out.h);
     let (ph, pw) = pad.dim();
-    let nonneg = pad.iter().all(|v| *v >= 0.0);
+    let nonneg = non_negative(pad);
     // hi[r], lo[r] ≈ Σ_{q<r} pad[q] per column, in double-double.
     let mut hi = Array2::<f64>::zeros((ph + 1, pw));
     let mut lo = Array2::<f64>::zeros((ph + 1, pw));
