@@ -19,8 +19,8 @@ const CASES: [(&str, usize, &str); 4] = [
     ("line45-1024", 1024, "uniform:length=512,angle=45"),
 ];
 
-/// A case's image, kernel (the disc cropped to 64 × 64) and prepared problem.
-fn case(name: &str) -> R<(Array2<f64>, Kernel, Problem)> {
+/// A case's image and prepared problem (its kernel the disc cropped to 64 × 64).
+fn case(name: &str) -> R<(Array2<f64>, Problem)> {
     let &(_, size, spec) = CASES
         .iter()
         .find(|c| c.0 == name)
@@ -33,8 +33,8 @@ fn case(name: &str) -> R<(Array2<f64>, Kernel, Problem)> {
             anchor: (32, 32),
         };
     }
-    let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-    Ok((img, k, p))
+    let p = Problem::new(std::slice::from_ref(&img), k, Boundary::Zero, None)?;
+    Ok((img, p))
 }
 
 /// What `analysis/peers` times in turn with its peers, so that both sides of a ratio see the
@@ -54,10 +54,10 @@ pub fn peers_time(args: &[String], reps: usize) -> R<f64> {
             .filter(|n| (1..=8192).contains(n))
             .ok_or_else(|| crate::Error::invalid(what, v, "a whole number 1 … 8192"))
     };
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    let one = || rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     match arg(0, "what")? {
         "case" => {
-            let (_, _, p) = case(arg(1, "case")?)?;
+            let (_, p) = case(arg(1, "case")?)?;
             let e = arg(2, "engine")?;
             let engine =
                 EngineKind::from_name(e).ok_or_else(|| crate::Error::invalid("engine", e, "an engine name"))?;
@@ -69,7 +69,7 @@ pub fn peers_time(args: &[String], reps: usize) -> R<f64> {
                 ));
             }
             match arg(3, "threads")? {
-                "1" => Ok(one.install(|| time(&p, engine, reps))),
+                "1" => Ok(one().install(|| time(&p, engine, reps))),
                 "all" => Ok(time(&p, engine, reps)),
                 other => Err(crate::Error::invalid("threads", other, "1 or all")),
             }
@@ -78,8 +78,8 @@ pub fn peers_time(args: &[String], reps: usize) -> R<f64> {
             let (n, m) = (count(1, "rows")?, count(2, "columns")?);
             let x = image(m, n, 7);
             match arg(3, "precision")? {
-                "f64" => Ok(one.install(|| crate::convolve::time_forward_transform::<f64>(&x, reps))),
-                "f32" => Ok(one.install(|| crate::convolve::time_forward_transform::<f32>(&x, reps))),
+                "f64" => Ok(one().install(|| crate::convolve::time_forward_transform::<f64>(&x, reps))),
+                "f32" => Ok(one().install(|| crate::convolve::time_forward_transform::<f32>(&x, reps))),
                 other => Err(crate::Error::invalid("precision", other, "f64 or f32")),
             }
         }
@@ -98,7 +98,8 @@ pub fn peers_data(dir: &Path) -> R<()> {
     };
     let mut json = vec![];
     for (name, size, spec) in CASES {
-        let (img, k, p) = case(name)?;
+        let (img, p) = case(name)?;
+        let k = &p.kernel;
         write(format!("{name}-image.npy"), &img)?;
         write(format!("{name}-psf.npy"), &k.weights)?;
         // The direct f64 sum over the non-zero weights (bit for bit the dense sum: the zero
@@ -111,7 +112,7 @@ pub fn peers_data(dir: &Path) -> R<()> {
             // The dense sum is left out where it has over 2000 cells (the disc: 4096; the 512 px
             // line: 131 769, minutes a run); the sparse sum gives the same numbers.
             let (kw, kh) = k.size();
-            if !e.engine().supports(&k) || (e == EngineKind::DIRECT && kw * kh > 2000) {
+            if !e.engine().supports(k) || (e == EngineKind::DIRECT && kw * kh > 2000) {
                 continue;
             }
             let t1 = one.install(|| time(&p, e, 9));
