@@ -151,7 +151,7 @@ def main(data, out_md, binary):
               "|---|---|---|---|---|---|---|---|"] + summary + [""]
     lines += ["## The raw 2-D real transform against FFTW", "",
               "One thread, forward real-to-complex 2-D transform of a random array at the sizes blurlab's "
-              "engines use on these cases (overlap-add tiles, 512² + 33, 1024² + 64, 2048² + 256), "
+              "engines use on these cases (overlap-save tiles, 512² + 33, 1024² + 64, 2048² + 256), "
               "FFTW with `FFTW_MEASURE` plans through pyFFTW (`execute()` on prepared aligned arrays). "
               f"Interleaved as in the summary ({ROUNDS} rounds of blurlab then FFTW, medians of 5 each). "
               "Ratio = blurlab ÷ FFTW, the median of the rounds' ratios with the lowest and highest "

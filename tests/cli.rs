@@ -391,7 +391,7 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
         0
     );
     let good = "overhead = 1.8e-5\nper-output = 2.2e-10\ndirect = 1.0e-10\nseparable = 1.1e-10\nrunning = 2.7e-10\n\
-                running-prefix = 2.5e-9\nfft = 1.2e-10\nfft-large = 2.2e-10\nfft32 = 7.8e-11\nfft32-large = 1.3e-10\noverlap-add = 1.4e-10\n";
+                running-prefix = 2.5e-9\nfft = 1.2e-10\nfft-large = 2.2e-10\nfft32 = 7.8e-11\nfft32-large = 1.3e-10\noverlap-save = 1.4e-10\noverlap-save32 = 9.6e-11\n";
     let cases = [
         (good.replace("fft = 1.2e-10", "fft = -1.0"), "fft"),
         (good.replace("fft32 = 7.8e-11", "fft32 = nan"), "fft32"),
@@ -399,6 +399,9 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
         // A file from before the two-size FFT constants: refused, naming the missing key.
         (good.replace("fft-large = 2.2e-10\n", ""), "fft-large"),
         (format!("{good}typo = 1.0\n"), "typo"),
+        // A file from before overlap-save replaced overlap-add: its old key is refused, and the
+        // message says to calibrate again.
+        (good.replace("overlap-save = ", "overlap-add = "), "overlap-add"),
         (good.replace("direct = 1.0e-10", "direct = \"fast\""), "direct"),
     ];
     let out = dir.join("out.png");
@@ -423,6 +426,9 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{key}: {err}");
         assert!(err.contains(key), "{key}: {err}");
+        if ["fft-large", "overlap-add"].contains(&key) {
+            assert!(err.contains("run `blurlab calibrate` again"), "{key}: {err}");
+        }
         assert!(!out.exists(), "{key}: output written");
     }
     // The same file, valid, is used.

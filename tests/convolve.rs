@@ -136,7 +136,7 @@ fn psf_longer_than_the_image_does_not_wrap() {
     for engine in [
         EngineKind::FFT,
         EngineKind::FFT32,
-        EngineKind::OVERLAP_ADD,
+        EngineKind::OVERLAP_SAVE,
         EngineKind::RUNNING,
         EngineKind::DIRECT,
     ] {
@@ -148,6 +148,43 @@ fn psf_longer_than_the_image_does_not_wrap() {
             assert!((out[0][[1, x]] - expected).abs() <= tol, "{} x = {x}", engine.name());
         }
         assert!(out[0].row(0).iter().chain(out[0].row(2).iter()).all(|v| v.abs() <= tol));
+    }
+}
+
+#[test]
+fn overlap_save_tiles_join_without_seams() {
+    // Images of several tiles whose sides are no multiple of the tile's, with small tiles
+    // forced (side 48: 12 × 9 tiles and ragged last ones) and the default ones, in both
+    // precisions: every output within the engine's own error model of the direct sum. In f64
+    // that model is about 1e-10 of the peak, so a tile that read the wrong source block, kept
+    // the wrong rows or missed a cell would show; the f32 model is loose (about 0.1 here, the
+    // measured error 3e-7), but the tiling is the same generic code.
+    let img = image(613, 419, 23);
+    for (specs, boundary) in [
+        (&["disc:radius=6"][..], Boundary::Zero),
+        (&["uniform:length=30,angle=30"], Boundary::Reflect),
+    ] {
+        let k = kernel(specs);
+        let p = Problem::new(std::slice::from_ref(&img), k.clone(), boundary, None).unwrap();
+        let reference = convolve(std::slice::from_ref(&img), &k, boundary, None, EngineKind::DIRECT).unwrap();
+        let shape = Shape {
+            out: (p.out.w, p.out.h),
+            bands: 1,
+            source: p.norms,
+        };
+        let direct = engine_bound(std::slice::from_ref(&img), &k, boundary, None, EngineKind::DIRECT);
+        for precision in [Precision::F64, Precision::F32] {
+            for side in [48, 0] {
+                let engine = OverlapSave { side, precision };
+                let out = p.assemble(engine.run(&p).unwrap());
+                let (_, error) = engine
+                    .estimate(&shape, &KernelFacts::of(&k), &Costs::default())
+                    .unwrap();
+                let bound = error * p.norms.peak + direct;
+                let d = max_diff(&out, &reference);
+                assert!(d <= bound, "{} side {side} {specs:?}: {d:e} > {bound:e}", engine.name());
+            }
+        }
     }
 }
 
@@ -238,7 +275,7 @@ fn results_do_not_depend_on_the_thread_count() {
     for (specs, engine) in [
         (&["disc:radius=4"][..], EngineKind::FFT),
         (&["uniform:length=30,angle=15"], EngineKind::RUNNING),
-        (&["disc:radius=4"], EngineKind::OVERLAP_ADD),
+        (&["disc:radius=4"], EngineKind::OVERLAP_SAVE),
         (&["uniform:length=30"], EngineKind::SEPARABLE),
         (&["disc:radius=4"], EngineKind::DIRECT),
         (&["disc:radius=4"], EngineKind::SPARSE),
@@ -477,30 +514,37 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     //   where the sums cost 500 cells per output and the transforms N log N;
     // - a 1.5 px line on 256²: its grid has a zero cell, so the sparse sum does less work than
     //   direct's, and both beat a transform's set-up;
-    // - a radius-20 disc on 2048² at 1e-9: the f64 transforms' derived bounds (≈ 1e-9 × peak
-    //   for N ≈ 2²² cells) miss the tolerance, so only the exact sums remain; a disc's columns
-    //   are constant inside, so its difference down a column has 240 non-zeros (the rim) where
-    //   the disc has 1376, and the lattice running sum beats the sparse sum;
-    // - the same disc on 1100² at 1e-4: every transform is eligible; the padded frame (1140²)
-    //   sits just under the transform size 1152², while overlap-add's 25 tiles of 300² hold
-    //   1.7× as many cells, so one full-frame FFT wins;
-    // - on 2048² at 1e-4 the full frame's 2304² spectrum is far out of cache and costs the
-    //   large-transform constant per operation, while the tiles stay in cache: overlap-add.
+    // - a radius-20 disc on 2048² at 5e-10: the f64 transforms' derived bounds (1.2e-9 × peak
+    //   for the full frame's 2²² cells, 8.8e-10 for overlap-save's tiles, whose bound takes the
+    //   whole source's norms) miss the tolerance, so only the exact sums remain; a disc's
+    //   columns are constant inside, so its difference down a column has 240 non-zeros (the
+    //   rim) where the disc has 1376, and the lattice running sum beats the sparse sum;
+    // - a radius-100 disc on 512² at 1e-4: every transform is eligible; the padded frame
+    //   (712²) fits one 729² transform, while overlap-save's 648² tiles keep only 448² outputs
+    //   each and need four, so one full-frame FFT wins;
+    // - the radius-20 disc on 1100² at 1e-4: overlap-save's 16 tiles of 324² (284² outputs
+    //   each) hold 1.3× the full frame's 1152² cells, but the kernel's spectrum is one small
+    //   tile instead of a third full-frame transform, and the tiles stay in cache where the
+    //   full frame's 10.6 MB spectrum costs 1.33× the small-transform constant: overlap-save
+    //   (9.4 ms predicted against 17.2 ms).
     let cases = [
         ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
-        ("disc:radius=20", 2048, 1, 1e-9, EngineKind::LATTICE),
-        ("disc:radius=20", 1100, 1, 1e-4, EngineKind::FFT),
-        ("disc:radius=20", 2048, 1, 1e-4, EngineKind::OVERLAP_ADD),
+        ("disc:radius=20", 2048, 1, 5e-10, EngineKind::LATTICE),
+        ("disc:radius=100", 512, 1, 1e-4, EngineKind::FFT),
+        ("disc:radius=20", 1100, 1, 1e-4, EngineKind::OVERLAP_SAVE),
     ];
     for (spec, out, bands, tolerance, expected) in cases {
         let p = checked_choice(spec, out, bands, tolerance);
         assert_eq!(p.choice, expected, "{spec} at {tolerance:e}\n{}", p.explain());
     }
-    // At 1e-9 the transforms are excluded by their error, not by their time.
-    let p = checked_choice("disc:radius=20", 2048, 1, 1e-9);
-    let fft = p.estimates.iter().find(|e| e.engine == EngineKind::FFT).unwrap();
-    assert!(fft.error > 1e-9 && fft.time < p.estimates.iter().find(|e| e.engine == p.choice).unwrap().time);
+    // At 5e-10 the transforms are excluded by their error, not by their time.
+    let p = checked_choice("disc:radius=20", 2048, 1, 5e-10);
+    let chosen = p.estimates.iter().find(|e| e.engine == p.choice).unwrap().time;
+    for engine in [EngineKind::FFT, EngineKind::OVERLAP_SAVE] {
+        let e = p.estimates.iter().find(|e| e.engine == engine).unwrap();
+        assert!(e.error > 5e-10 && e.time < chosen, "{}", p.explain());
+    }
     // The rule holds over a spread of kernels, sizes and tolerances.
     for spec in ["uniform:length=9,angle=30", "accel:length=40", "disc:radius=3", "still"] {
         for (out, tolerance) in [(64, 1e-12), (512, 1e-6), (2048, 1e-3), (4096, 1e-1)] {

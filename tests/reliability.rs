@@ -41,7 +41,7 @@ fn work_past_the_budget_is_refused_before_it_starts() {
             &["camera", "64²", "memory budget"],
         ),
         (&["--max-memory", "lots", "specs"], &["max-memory", "lots"]),
-        // An engine's own buffers: overlap-add's tiles for a 736 px line.
+        // An engine's own buffers: overlap-save's tiles for a 736 px line.
         (
             &[
                 "--max-memory",
@@ -51,11 +51,11 @@ fn work_past_the_budget_is_refused_before_it_starts() {
                 "--motion",
                 "uniform:length=736",
                 "--engine",
-                "overlap-add",
+                "overlap-save",
                 "--out",
                 "o.exr",
             ],
-            &["engine", "overlap-add", "memory budget"],
+            &["engine", "overlap-save", "memory budget"],
         ),
         // Work: PSFs whose pieces or cells would run out of memory, references of absurd length.
         (

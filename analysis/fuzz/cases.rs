@@ -408,7 +408,7 @@ fn blur_case(r: &mut Rng, assets: &Assets) -> Built {
             "running",
             "fft",
             "fft32",
-            "overlap-add",
+            "overlap-save",
         ]);
         args.extend(["--engine".into(), engine.into()]);
     }

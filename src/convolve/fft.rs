@@ -67,13 +67,15 @@ const COLS: usize = 16;
 /// cells (four cache lines in f64) per visit.
 const ROWS: usize = 16;
 
-/// The column-major spectrum under construction, written by the row tasks; each task writes
-/// only its own rows' cells (see [`Convolver::rows_forward`]).
+/// An array under construction that parallel tasks write without locks: the column-major
+/// spectrum (each row task writes only its own rows' cells, see [`Convolver::rows_forward`]), or
+/// an output image (each tile task only its own tile's cells). Every user states why its tasks'
+/// cells are disjoint.
 #[derive(Clone, Copy)]
-struct Cells<T>(*mut Complex<T>);
+pub(super) struct Cells<T>(pub(super) *mut T);
 
-// SAFETY: the row tasks write pairwise disjoint cells of one allocation that outlives them, and
-// nothing reads it until all have finished.
+// SAFETY: the tasks write pairwise disjoint cells of one allocation that outlives them, and
+// nothing reads it until all have finished (each user's contract).
 unsafe impl<T> Send for Cells<T> {}
 // SAFETY: as above.
 unsafe impl<T> Sync for Cells<T> {}
@@ -83,7 +85,7 @@ impl<T> Cells<T> {
     ///
     /// # Safety
     /// `i` is inside the allocation and no other task writes or reads cell `i`.
-    unsafe fn write(&self, i: usize, v: Complex<T>) {
+    pub(super) unsafe fn write(&self, i: usize, v: T) {
         // SAFETY: the caller's contract.
         unsafe { self.0.add(i).write(v) }
     }
@@ -153,7 +155,6 @@ impl<T: Real> Convolver<T> {
     /// column-major order: `(m/2 + 1) × n`, cell `(row j, column k)` at `k·n + j`.
     fn rows_forward(&self, x: ndarray::ArrayView2<f64>) -> Vec<Complex<T>> {
         let (n, half) = (self.n, self.half());
-        let rows = x.nrows().min(n);
         let mut cols: Vec<Complex<T>> = Vec::with_capacity(half * n);
         let cells = Cells(cols.as_mut_ptr());
         (0..n.div_ceil(ROWS)).into_par_iter().for_each_init(
@@ -164,17 +165,7 @@ impl<T: Real> Convolver<T> {
             |(input, scratch, local), g| {
                 let j0 = g * ROWS;
                 let count = ROWS.min(n - j0);
-                let data = count.min(rows.saturating_sub(j0));
-                for (i, out) in local.chunks_mut(half).take(count).enumerate() {
-                    if i < data {
-                        fill_row(input, x.row(j0 + i));
-                        self.r2c
-                            .process_with_scratch(input, out, scratch)
-                            .expect("sizes match the plan");
-                    } else {
-                        out.fill(Complex::<T>::default());
-                    }
-                }
+                self.forward_group(x, j0, count, input, scratch, local);
                 for k in 0..half {
                     for i in 0..count {
                         // SAFETY: `k·n + j0 + i < half·n`, the capacity; the groups partition
@@ -188,6 +179,124 @@ impl<T: Real> Convolver<T> {
         // holding row `j`, and the parallel loop has returned.
         unsafe { cols.set_len(half * n) };
         cols
+    }
+
+    /// Real transforms of `x`'s rows `j0 .. j0 + count` (zero past `x`'s end) into `local`,
+    /// row-major, `half` cells a row.
+    fn forward_group(
+        &self,
+        x: ndarray::ArrayView2<f64>,
+        j0: usize,
+        count: usize,
+        input: &mut [T],
+        scratch: &mut [Complex<T>],
+        local: &mut [Complex<T>],
+    ) {
+        let data = count.min(x.nrows().min(self.n).saturating_sub(j0));
+        for (i, out) in local.chunks_mut(self.half()).take(count).enumerate() {
+            if i < data {
+                fill_row(input, x.row(j0 + i));
+                self.r2c
+                    .process_with_scratch(input, out, scratch)
+                    .expect("sizes match the plan");
+            } else {
+                out.fill(Complex::<T>::default());
+            }
+        }
+    }
+
+    /// Forward column transform, kernel product and inverse column transform of a block of
+    /// whole columns (`block.len() / n` of them) starting at column `k0`.
+    fn columns_product(&self, block: &mut [Complex<T>], k0: usize, scratch: &mut [Complex<T>]) {
+        let n = self.n;
+        self.col_fwd.process_with_scratch(block, scratch);
+        let kernel = &self.kernel[k0 * n..k0 * n + block.len()];
+        for (a, k) in block.iter_mut().zip(kernel) {
+            *a = *a * *k;
+        }
+        self.col_inv.process_with_scratch(block, scratch);
+    }
+
+    /// One inverse real row transform of the half spectrum `input` (destroyed) into `output`.
+    fn inverse_row(&self, input: &mut [Complex<T>], output: &mut [T], scratch: &mut [Complex<T>]) {
+        // The inverse real transform needs exactly real DC (and Nyquist for even m).
+        input[0].im = T::default();
+        if self.m.is_multiple_of(2) {
+            input[self.half() - 1].im = T::default();
+        }
+        self.c2r
+            .process_with_scratch(input, output, scratch)
+            .expect("sizes match the plan");
+    }
+
+    /// The factor that scales an inverse transform's output to the convolution.
+    pub fn scale(&self) -> f64 {
+        1.0 / (self.n * self.m) as f64
+    }
+
+    /// Buffers for [`Convolver::tile`] on this grid, one per thread.
+    pub fn workspace(&self) -> Workspace<T> {
+        let half = self.half();
+        Workspace {
+            spec: vec![Complex::<T>::default(); half * self.n],
+            local: vec![Complex::<T>::default(); ROWS * half],
+            row: vec![T::default(); self.m],
+            forward: self.r2c.make_scratch_vec(),
+            inverse: self.c2r.make_scratch_vec(),
+            columns: vec![Complex::<T>::default(); self.column_scratch()],
+        }
+    }
+
+    /// [`Convolver::apply_window`] on the calling thread, in `ws`'s buffers (no allocation):
+    /// for tiles that many threads convolve at once. `emit(i, values)` receives kept row `i`
+    /// (`rows.start + i` of the grid), columns `cols`, unscaled (multiply by
+    /// [`Convolver::scale`]).
+    pub fn tile(
+        &self,
+        x: ndarray::ArrayView2<f64>,
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+        ws: &mut Workspace<T>,
+        mut emit: impl FnMut(usize, &[T]),
+    ) {
+        let (n, half) = (self.n, self.half());
+        assert!(rows.end <= n && cols.end <= self.m, "window inside the grid");
+        let Workspace {
+            spec,
+            local,
+            row,
+            forward,
+            inverse,
+            columns,
+        } = ws;
+        for j0 in (0..n).step_by(ROWS) {
+            let count = ROWS.min(n - j0);
+            self.forward_group(x, j0, count, row, forward, local);
+            for k in 0..half {
+                spec[k * n + j0..k * n + j0 + count]
+                    .iter_mut()
+                    .zip(local.iter().skip(k).step_by(half))
+                    .for_each(|(d, v)| *d = *v);
+            }
+        }
+        for (b, block) in spec.chunks_mut(n * COLS).enumerate() {
+            self.columns_product(block, b * COLS, columns);
+        }
+        // The kept rows, `ROWS` at a time, gathered back into row-major order (each column
+        // gives `ROWS` consecutive cells) and transformed.
+        for j0 in rows.clone().step_by(ROWS) {
+            let count = ROWS.min(rows.end - j0);
+            for k in 0..half {
+                let column = &spec[k * n + j0..k * n + j0 + count];
+                for (i, v) in column.iter().enumerate() {
+                    local[i * half + k] = *v;
+                }
+            }
+            for (i, input) in local.chunks_mut(half).take(count).enumerate() {
+                self.inverse_row(input, row, inverse);
+                emit(j0 - rows.start + i, &row[cols.clone()]);
+            }
+        }
     }
 
     /// Scratch length that serves every column transform.
@@ -222,12 +331,7 @@ impl<T: Real> Convolver<T> {
         spec.par_chunks_mut(n * COLS).enumerate().for_each_init(
             || vec![Complex::<T>::default(); self.column_scratch()],
             |scratch, (b, block)| {
-                self.col_fwd.process_with_scratch(block, scratch);
-                let kernel = &self.kernel[b * n * COLS..b * n * COLS + block.len()];
-                for (a, k) in block.iter_mut().zip(kernel) {
-                    *a = *a * *k;
-                }
-                self.col_inv.process_with_scratch(block, scratch);
+                self.columns_product(block, b * COLS, scratch);
                 let (k0, count) = (b * COLS, block.len() / n);
                 for (i, j) in rows.clone().enumerate() {
                     for c in 0..count {
@@ -242,7 +346,7 @@ impl<T: Real> Convolver<T> {
         // block holding column `k`, and the parallel loop has returned.
         unsafe { back.set_len(kept * half) };
         drop(spec);
-        let scale = 1.0 / (n * self.m) as f64;
+        let scale = self.scale();
         let mut flat: Vec<f64> = Vec::with_capacity(kept * width);
         // Inverse row transforms of the kept rows only, `ROWS` rows per task, each straight
         // into its output row (no zeroed output to overwrite).
@@ -253,15 +357,7 @@ impl<T: Real> Convolver<T> {
                 || (self.c2r.make_output_vec(), self.c2r.make_scratch_vec()),
                 |(output, scratch), (chunk, spectra)| {
                     for (input, dst) in spectra.chunks_mut(half).zip(chunk.chunks_mut(width)) {
-                        // The inverse real transform needs exactly real DC (and Nyquist for
-                        // even m).
-                        input[0].im = T::default();
-                        if self.m.is_multiple_of(2) {
-                            input[half - 1].im = T::default();
-                        }
-                        self.c2r
-                            .process_with_scratch(input, output, scratch)
-                            .expect("sizes match the plan");
+                        self.inverse_row(input, output, scratch);
                         for (o, v) in dst.iter_mut().zip(&output[cols.clone()]) {
                             o.write(v.as_f64() * scale);
                         }
@@ -272,6 +368,18 @@ impl<T: Real> Convolver<T> {
         unsafe { flat.set_len(kept * width) };
         Array2::from_shape_vec((kept, width), flat).expect("the shape matches the cells")
     }
+}
+
+/// One thread's buffers for [`Convolver::tile`]: the column-major half spectrum, a group of
+/// rows, one real row and the transforms' scratch (about `8·n·m` bytes in f64: a 324² tile's
+/// 0.84 MB stays in a core's L2 through all three passes).
+pub struct Workspace<T> {
+    spec: Vec<Complex<T>>,
+    local: Vec<Complex<T>>,
+    row: Vec<T>,
+    forward: Vec<Complex<T>>,
+    inverse: Vec<Complex<T>>,
+    columns: Vec<Complex<T>>,
 }
 
 /// Seconds (median of `reps`, after one warm-up) of the engines' forward 2-D real transform of

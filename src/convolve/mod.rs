@@ -17,7 +17,7 @@ mod fft;
 mod kernel;
 mod lattice;
 mod model;
-mod overlap_add;
+mod overlap_save;
 mod picture;
 /// Cost and error models, and the engine choice.
 pub mod planner;
@@ -32,7 +32,7 @@ pub use engine::Engine;
 pub use fft::{fft_size, time_forward_transform, Fft, Precision};
 pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};
 pub use lattice::Lattice;
-pub use overlap_add::OverlapAdd;
+pub use overlap_save::OverlapSave;
 pub use picture::blur_picture;
 pub use problem::{Boundary, Problem, Rect};
 pub use registry::{EngineKind, ENGINES};

@@ -44,8 +44,10 @@ pub struct Costs {
     pub fft32: f64,
     /// Per `nm log₂(nm)` of an f32 transform of at least [`LARGE_TRANSFORM`] cells.
     pub fft32_large: f64,
-    /// Per `nm log₂(nm)` of an overlap-add tile transform.
-    pub overlap_add: f64,
+    /// Per `nm log₂(nm)` of an overlap-save tile transform.
+    pub overlap_save: f64,
+    /// Per `nm log₂(nm)` of an f32 overlap-save tile transform.
+    pub overlap_save32: f64,
 }
 
 impl Default for Costs {
@@ -54,7 +56,10 @@ impl Default for Costs {
     /// nine runs, which disagreed by up to 1.5× on a noisy machine (the large-transform keys
     /// from the second batch, scaled by the ratio of its `fft` to the mean); `running-prefix`
     /// scaled by its ratio to `direct` in a third batch of nine, after the interleaved prefix
-    /// sums (17.5 there against 23.3 before).
+    /// sums (17.5 there against 23.3 before); `overlap-save` and `overlap-save32`, when they
+    /// replaced overlap-add, scaled likewise by their ratios to `fft` and `fft32` in two more
+    /// batches of nine (`overlap-save`/`fft` medians 0.97 and 1.00, ranges 0.72–1.52;
+    /// `overlap-save32`/`fft32` median 1.04, range 0.76–1.60).
     fn default() -> Self {
         Costs {
             overhead: 2.5e-5,
@@ -67,14 +72,18 @@ impl Default for Costs {
             fft_large: 2.5e-10,
             fft32: 9.7e-11,
             fft32_large: 1.5e-10,
-            overlap_add: 2.5e-10,
+            overlap_save: 1.45e-10,
+            overlap_save32: 1.0e-10,
         }
     }
 }
 
+/// What a calibration file's key errors add: the keys changed with the engines.
+const OLDER: &str = "a file from an older blurlab has other keys: run `blurlab calibrate` again";
+
 impl Costs {
     /// The constants with their calibration-file keys, in file order.
-    pub fn entries(&self) -> [(&'static str, f64); 11] {
+    pub fn entries(&self) -> [(&'static str, f64); 12] {
         [
             ("overhead", self.overhead),
             ("per-output", self.per_output),
@@ -86,11 +95,12 @@ impl Costs {
             ("fft-large", self.fft_large),
             ("fft32", self.fft32),
             ("fft32-large", self.fft32_large),
-            ("overlap-add", self.overlap_add),
+            ("overlap-save", self.overlap_save),
+            ("overlap-save32", self.overlap_save32),
         ]
     }
 
-    /// Parses a calibration file's text (`source` names it in errors): every one of the eleven
+    /// Parses a calibration file's text (`source` names it in errors): every one of the twelve
     /// keys must be present, known, and a finite positive number of seconds. The library never
     /// looks for this file itself; the CLI reads it and hands the result on.
     pub fn parse(text: &str, source: &str) -> Result<Costs> {
@@ -103,10 +113,10 @@ impl Costs {
             return Err(Error::invalid(
                 format!("{source}: {unknown}"),
                 &table[unknown],
-                format!("one of the keys {}", keys.join(", ")),
+                format!("one of the keys {} ({OLDER})", keys.join(", ")),
             ));
         }
-        let mut values = [0.0; 11];
+        let mut values = [0.0; 12];
         for (slot, key) in values.iter_mut().zip(&keys) {
             let v = match table.get(*key) {
                 Some(toml::Value::Float(x)) => *x,
@@ -116,7 +126,7 @@ impl Costs {
                     return Err(Error::invalid(
                         format!("{source}: {key}"),
                         "missing",
-                        "a number of seconds (a file from an older blurlab lacks the two-size FFT constants: run `blurlab calibrate` again)",
+                        format!("a number of seconds ({OLDER})"),
                     ))
                 }
             };
@@ -129,7 +139,7 @@ impl Costs {
             }
             *slot = v;
         }
-        let [overhead, per_output, direct, separable, running, running_prefix, fft, fft_large, fft32, fft32_large, overlap_add] =
+        let [overhead, per_output, direct, separable, running, running_prefix, fft, fft_large, fft32, fft32_large, overlap_save, overlap_save32] =
             values;
         Ok(Costs {
             overhead,
@@ -142,7 +152,8 @@ impl Costs {
             fft_large,
             fft32,
             fft32_large,
-            overlap_add,
+            overlap_save,
+            overlap_save32,
         })
     }
 
@@ -153,7 +164,8 @@ impl Costs {
     /// a core's 2 MB L2 and a 1152² one (10.6 MB) is five times it; the time per `N log₂ N` rose
     /// 1.3–1.7× from 512² to 1024² images and about 1.6× to 2048² (two runs of
     /// `reports/convolution.md`, time against image size), which made the planner take one
-    /// full-frame FFT where cache-sized overlap-add tiles were 10–20 % faster.
+    /// full-frame FFT where cache-sized overlap-add tiles (since replaced by overlap-save) were
+    /// 10–20 % faster.
     pub fn full_frame(&self, precision: Precision, cells: usize) -> f64 {
         let (small, large) = match precision {
             Precision::F64 => (self.fft, self.fft_large),

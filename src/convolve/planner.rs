@@ -4,7 +4,7 @@
 //! **Time model** (seconds, constants in [`Costs`](crate::convolve::planner::Costs), measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `lattice: c_d·B·(O·nnz(D) + S·nnz) + c'·B·O`
-//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`](crate::convolve::planner::Costs::full_frame)), `overlap-add: c·(2B·T + 1)·nm·log₂(nm)`
+//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`](crate::convolve::planner::Costs::full_frame)), `overlap-save: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
@@ -12,7 +12,7 @@
 //! direct and sparse `γ_K Σ|w|` (K terms summed, `ε = 2⁻⁵³`); separable `γ_{kw+kh} Σ|w|` plus the
 //! rank-1 residual; running `4 ε` per run plus the interior-weight deviation; lattice the chain
 //! bound of THEORY §7.4; FFT, f32 FFT and
-//! overlap-add the one derived FFT bound, [`crate::spectrum::fft_convolution_bound`] (THEORY
+//! overlap-save the one derived FFT bound, [`crate::spectrum::fft_convolution_bound`] (THEORY
 //! §7.2), from the source's and the kernel's norms. Each engine states its own model in
 //! [`crate::convolve::Engine::estimate`].
 
@@ -229,7 +229,8 @@ pub fn calibrate() -> Result<Costs> {
         fft_large: 1.0,
         fft32: 1.0,
         fft32_large: 1.0,
-        overlap_add: 1.0,
+        overlap_save: 1.0,
+        overlap_save32: 1.0,
     };
     let large = crate::numeric::uniform_noise(2048, 2048, 1);
     // `sparse` shares `direct`'s constant (one inner loop), so it is not timed here.
@@ -239,7 +240,8 @@ pub fn calibrate() -> Result<Costs> {
         (EngineKind::FFT, true),
         (EngineKind::FFT32, false),
         (EngineKind::FFT32, true),
-        (EngineKind::OVERLAP_ADD, false),
+        (EngineKind::OVERLAP_SAVE, false),
+        (EngineKind::OVERLAP_SAVE32, false),
     ] {
         let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
         let (t, p) = timed(if big { &large } else { &image }, kernel, engine)?;
@@ -267,7 +269,8 @@ pub fn calibrate() -> Result<Costs> {
             ("fft", true) => &mut c.fft_large,
             ("fft32", false) => &mut c.fft32,
             ("fft32", true) => &mut c.fft32_large,
-            _ => &mut c.overlap_add,
+            ("overlap-save", _) => &mut c.overlap_save,
+            _ => &mut c.overlap_save32,
         } = k;
     }
     Ok(c)

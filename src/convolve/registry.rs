@@ -5,7 +5,7 @@ use super::direct::Direct;
 use super::engine::Engine;
 use super::fft::Fft;
 use super::lattice::Lattice;
-use super::overlap_add::OverlapAdd;
+use super::overlap_save::OverlapSave;
 use super::running::Running;
 use super::separable::Separable;
 use super::sparse::Sparse;
@@ -19,7 +19,8 @@ pub static ENGINES: &[&dyn Engine] = &[
     &Lattice,
     &Fft::F64,
     &Fft::F32,
-    &OverlapAdd::AUTO,
+    &OverlapSave::AUTO,
+    &OverlapSave::AUTO32,
 ];
 
 /// A handle on one engine of [`ENGINES`] (compared by name).
@@ -61,8 +62,10 @@ impl EngineKind {
     pub const FFT: EngineKind = EngineKind(&Fft::F64);
     /// FFT in f32.
     pub const FFT32: EngineKind = EngineKind(&Fft::F32);
-    /// FFT overlap-add in blocks.
-    pub const OVERLAP_ADD: EngineKind = EngineKind(&OverlapAdd::AUTO);
+    /// FFT overlap-save in cache-sized tiles, f64.
+    pub const OVERLAP_SAVE: EngineKind = EngineKind(&OverlapSave::AUTO);
+    /// FFT overlap-save in cache-sized tiles, f32.
+    pub const OVERLAP_SAVE32: EngineKind = EngineKind(&OverlapSave::AUTO32);
 
     /// Every engine, in [`ENGINES`] order.
     pub fn all() -> Vec<EngineKind> {

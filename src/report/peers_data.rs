@@ -137,7 +137,7 @@ pub fn peers_data(dir: &Path) -> R<()> {
     )
 }
 
-/// The sizes the engines transform on the peers cases (overlap-add's 324² tiles for a 64² kernel,
+/// The sizes the engines transform on the peers cases (overlap-save's 324² tiles for a 64² kernel,
 /// 512² + 33 → 512 × 576, 1024² + 64 → 1152², and 2048² + 256 → 2304²), at which
 /// `analysis/peers` times the forward 2-D real transform against FFTW through `peers-time`.
 fn forward_transform_sizes() -> Vec<serde_json::Value> {

@@ -191,8 +191,8 @@ pub struct BlurArgs {
     /// Shutter spec (default box over [0, 1]).
     #[arg(long)]
     pub shutter: Option<String>,
-    /// Convolution engine: auto, direct, sparse, separable, running, lattice, fft, fft32 or
-    /// overlap-add.
+    /// Convolution engine: auto, direct, sparse, separable, running, lattice, fft, fft32,
+    /// overlap-save or overlap-save32.
     #[arg(long, default_value = "auto", value_parser = parse_engine)]
     pub engine: EngineChoice,
     /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
