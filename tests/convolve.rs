@@ -317,6 +317,41 @@ fn running_sums_stay_non_negative_and_do_not_drift() {
 }
 
 #[test]
+fn running_sums_match_direct_in_row_blocks_and_whole_frames() {
+    // Row runs sum their prefixes per block of output rows where the kernel is short (one row:
+    // 16-row blocks; 9 rows: 32-row blocks sharing 8 prefix rows) and over the whole frame
+    // where the blocks' prefixes would pass 1 MB (33 rows on 520 columns); every output within
+    // the engine's model of the direct sum, so a block that read the wrong prefix row shows.
+    let img = image(520, 203, 29);
+    for spec in [
+        "uniform:length=40",
+        "uniform:length=30,angle=15",
+        "uniform:length=64,angle=30",
+    ] {
+        let k = kernel(&[spec]);
+        let run = convolve(
+            std::slice::from_ref(&img),
+            &k,
+            Boundary::Clamp,
+            None,
+            EngineKind::RUNNING,
+        )
+        .unwrap();
+        let dir = convolve(
+            std::slice::from_ref(&img),
+            &k,
+            Boundary::Clamp,
+            None,
+            EngineKind::DIRECT,
+        )
+        .unwrap();
+        let bound = model_error(std::slice::from_ref(&img), &k, Boundary::Clamp, EngineKind::RUNNING);
+        let d = max_diff(&run, &dir);
+        assert!(d <= bound, "{spec} ({:?}): {d:e} > {bound:e}", k.size());
+    }
+}
+
+#[test]
 fn lattice_sums_find_the_step_of_a_rational_slope_and_stay_within_their_bound() {
     // Slopes p/q repeat along (q, p): 45°, 2:1 and vertical motion have 4 or 8 non-zero
     // differences whatever their length; a disc's columns are constant inside, so its

@@ -54,9 +54,11 @@ impl Default for Costs {
     /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-14,
     /// after the FFT engine's scatter rewrite): geometric means of the medians of two batches of
     /// nine runs, which disagreed by up to 1.5× on a noisy machine (the large-transform keys
-    /// from the second batch, scaled by the ratio of its `fft` to the mean); `running-prefix`
-    /// scaled by its ratio to `direct` in a third batch of nine, after the interleaved prefix
-    /// sums (17.5 there against 23.3 before); `overlap-save` and `overlap-save32`, when they
+    /// from the second batch, scaled by the ratio of its `fft` to the mean); `running` and
+    /// `running-prefix` scaled by their ratios to `direct` in a later batch of nine, after the
+    /// running engine's blocked prefix sums (medians 3.5 and 10.6; the prefix ratio is the
+    /// less certain, ranging 0.001–14 because it is solved from two timings in which it is
+    /// the smaller part); `overlap-save` and `overlap-save32`, when they
     /// replaced overlap-add, scaled likewise by their ratios to `fft` and `fft32` in two more
     /// batches of nine (`overlap-save`/`fft` medians 0.97 and 1.00, ranges 0.72–1.52;
     /// `overlap-save32`/`fft32` median 1.04, range 0.76–1.60).
@@ -66,8 +68,8 @@ impl Default for Costs {
             per_output: 8.0e-10,
             direct: 1.6e-10,
             separable: 2.1e-10,
-            running: 4.7e-10,
-            running_prefix: 2.5e-9,
+            running: 5.6e-10,
+            running_prefix: 1.7e-9,
             fft: 1.5e-10,
             fft_large: 2.5e-10,
             fft32: 9.7e-11,

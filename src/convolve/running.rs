@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::numeric::two_sum;
 use ndarray::Array2;
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 
 /// Running-sum engine.
 #[derive(Debug, Clone, Copy, Default)]
@@ -28,9 +29,7 @@ pub struct Running;
 const CHAINS: usize = 4;
 
 /// Double-double prefix sums along every row of `pad`: `(hi, lo)` of shape `(ph, pw + 1)` with
-/// `hi[r][k] + lo[r][k] ≈ Σ_{m<k} pad[r][m]`. Rows are summed [`CHAINS`] at a time, interleaved
-/// element by element; each row's arithmetic is the same as alone, so results do not depend on
-/// the grouping or the thread count.
+/// `hi[r][k] + lo[r][k] ≈ Σ_{m<k} pad[r][m]`, in parallel over groups of rows.
 fn row_prefixes(pad: &Array2<f64>) -> (Array2<f64>, Array2<f64>) {
     let (ph, pw) = pad.dim();
     let line = pw + 1;
@@ -47,24 +46,8 @@ fn row_prefixes(pad: &Array2<f64>) -> (Array2<f64>, Array2<f64>) {
         .par_chunks_mut(CHAINS * line)
         .zip(lo.spare_capacity_mut()[..ph * line].par_chunks_mut(CHAINS * line))
         .zip(src.par_chunks(CHAINS * pw))
-        .for_each(|((hi, lo), src)| {
-            let rows = src.len() / pw;
-            let (mut h, mut l) = ([0.0; CHAINS], [0.0; CHAINS]);
-            for j in 0..rows {
-                hi[j * line].write(0.0);
-                lo[j * line].write(0.0);
-            }
-            for k in 0..pw {
-                for j in 0..rows {
-                    let (s, e) = two_sum(h[j], src[j * pw + k]);
-                    h[j] = s;
-                    l[j] += e;
-                    hi[j * line + k + 1].write(s);
-                    lo[j * line + k + 1].write(l[j]);
-                }
-            }
-        });
-    // SAFETY: the chunks partition the `ph·line` cells and every cell of each was written.
+        .for_each(|((hi, lo), src)| prefix_rows_into(src, pw, hi, lo));
+    // SAFETY: the chunks partition the `ph·line` cells and prefix_rows_into wrote every cell.
     unsafe {
         hi.set_len(ph * line);
         lo.set_len(ph * line);
@@ -74,6 +57,56 @@ fn row_prefixes(pad: &Array2<f64>) -> (Array2<f64>, Array2<f64>) {
         Array2::from_shape_vec(shape, hi).expect("the shape matches the cells"),
         Array2::from_shape_vec(shape, lo).expect("the shape matches the cells"),
     )
+}
+
+/// Double-double prefix sums of the rows of `src` (`pw` cells each) on the calling thread, in
+/// two new buffers of `pw + 1` cells a row.
+fn prefix_rows(src: &[f64], pw: usize) -> (Vec<f64>, Vec<f64>) {
+    let cells = src.len() / pw.max(1) * (pw + 1);
+    let (mut hi, mut lo) = (Vec::<f64>::with_capacity(cells), Vec::<f64>::with_capacity(cells));
+    if pw > 0 {
+        prefix_rows_into(
+            src,
+            pw,
+            &mut hi.spare_capacity_mut()[..cells],
+            &mut lo.spare_capacity_mut()[..cells],
+        );
+    }
+    // SAFETY: prefix_rows_into wrote every one of the `cells` cells.
+    unsafe {
+        hi.set_len(cells);
+        lo.set_len(cells);
+    }
+    (hi, lo)
+}
+
+/// Writes every cell of `hi`, `lo` (`pw + 1` a row: the empty sum, then each prefix) for the
+/// rows of `src`. Rows are summed [`CHAINS`] at a time, interleaved element by element; each
+/// row's arithmetic is the same as alone, so results do not depend on the grouping, the
+/// blocking or the thread count.
+fn prefix_rows_into(src: &[f64], pw: usize, hi: &mut [MaybeUninit<f64>], lo: &mut [MaybeUninit<f64>]) {
+    let line = pw + 1;
+    for ((src, hi), lo) in src
+        .chunks(CHAINS * pw)
+        .zip(hi.chunks_mut(CHAINS * line))
+        .zip(lo.chunks_mut(CHAINS * line))
+    {
+        let rows = src.len() / pw;
+        let (mut h, mut l) = ([0.0; CHAINS], [0.0; CHAINS]);
+        for j in 0..rows {
+            hi[j * line].write(0.0);
+            lo[j * line].write(0.0);
+        }
+        for k in 0..pw {
+            for j in 0..rows {
+                let (s, e) = two_sum(h[j], src[j * pw + k]);
+                h[j] = s;
+                l[j] += e;
+                hi[j * line + k + 1].write(s);
+                lo[j * line + k + 1].write(l[j]);
+            }
+        }
+    }
 }
 
 /// Whether every source value is non-negative (then the exact sums are, and outputs are clamped
@@ -144,19 +177,35 @@ fn add_run(out: &mut [f64], run: &Run, first: &[f64], last: &[f64], prefix: Opti
     }
 }
 
-/// Runs along kernel rows: prefix sums along each padded row.
+/// Output rows a row-runs task computes from its own prefix sums: enough that the `kh − 1`
+/// prefix rows it shares with the next task add at most a quarter (`4(kh − 1)`, at least 16),
+/// unless its prefix rows would then pass [`TASK_BYTES`].
+fn task_rows(kh: usize, line: usize) -> Option<usize> {
+    let rows = (4 * (kh - 1)).max(16);
+    ((rows + kh - 1) * line * 16 <= TASK_BYTES).then_some(rows)
+}
+
+/// The most a row-runs task keeps of prefix sums (hi and lo): within a core's L2 with its
+/// source rows and output.
+const TASK_BYTES: usize = 1 << 20;
+
+/// Runs along kernel rows: prefix sums along each padded row. Where the kernel is short enough
+/// ([`task_rows`]), each task sums the rows its block of output rows reads into its own
+/// buffers and uses them while they are in cache (a 1-row kernel then reads each prefix once,
+/// from L2, instead of writing two frames of prefixes to memory and reading them back);
+/// otherwise the frame's prefixes are made first. The arithmetic is the same either way.
 fn row_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
     let (kw, kh) = p.kernel.size();
     let (ow, oh) = (p.out.w, p.out.h);
     let nonneg = non_negative(pad);
-    let (his, los) = row_prefixes(pad);
-    output_rows(oh, ow, nonneg, |oy, row| {
+    let pw = pad.ncols();
+    let src = pad.as_slice().expect("padded windows are in standard layout");
+    let one_row = |row: &mut [f64], oy: usize, hi: &[f64], lo: &[f64], p0: usize| {
+        let line = pw + 1;
         for run in runs {
             let py = oy + kh - 1 - run.line;
-            let (hi, lo) = (his.row(py), los.row(py));
-            let (hi, lo) = (hi.as_slice().expect("contiguous"), lo.as_slice().expect("contiguous"));
-            let srow = pad.row(py);
-            let srow = srow.as_slice().expect("contiguous");
+            let (hi, lo) = (&hi[(py - p0) * line..][..line], &lo[(py - p0) * line..][..line]);
+            let srow = &src[py * pw..][..pw];
             // Cell i of the run reads srow[ox + kw − 1 − i].
             let first = &srow[kw - 1 - run.first..][..ow];
             let last = &srow[kw - 1 - run.last..][..ow];
@@ -167,24 +216,52 @@ fn row_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
             });
             add_run(row, run, first, last, interior);
         }
-    })
+    };
+    match task_rows(kh, pw + 1) {
+        Some(rows) => output_blocks(oh, ow, rows, nonneg, |oy0, block| {
+            let count = block.len() / ow.max(1);
+            let (hi, lo) = prefix_rows(&src[oy0 * pw..(oy0 + count + kh - 1) * pw], pw);
+            for (i, row) in block.chunks_mut(ow).enumerate() {
+                one_row(row, oy0 + i, &hi, &lo, oy0);
+            }
+        }),
+        None => {
+            let (hi, lo) = row_prefixes(pad);
+            let (hi, lo) = (hi.as_slice().expect("standard"), lo.as_slice().expect("standard"));
+            output_blocks(oh, ow, 1, nonneg, |oy, row| one_row(row, oy, hi, lo, 0))
+        }
+    }
 }
 
-/// An `oh × ow` output whose rows `fill(oy, row)` computes in parallel (each row's arithmetic in
-/// a fixed order: thread-count independent), clamped at 0 when the source is non-negative.
-fn output_rows(oh: usize, ow: usize, nonneg: bool, fill: impl Fn(usize, &mut [f64]) + Sync) -> Array2<f64> {
-    let mut out = Array2::<f64>::zeros((oh, ow));
-    out.axis_iter_mut(ndarray::Axis(0))
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(oy, mut row)| {
-            let row = row.as_slice_mut().expect("contiguous");
-            fill(oy, row);
-            if nonneg {
-                row.iter_mut().for_each(|v| *v = v.max(0.0));
-            }
-        });
-    out
+/// An `oh × ow` output whose blocks of `rows` rows `fill(first row, block)` computes in
+/// parallel (each row's arithmetic in a fixed order: thread-count independent), clamped at 0
+/// when the source is non-negative. Each block is summed in a task-local buffer that stays in
+/// cache and is written to the output once, so the output is never zeroed in memory first.
+fn output_blocks(
+    oh: usize,
+    ow: usize,
+    rows: usize,
+    nonneg: bool,
+    fill: impl Fn(usize, &mut [f64]) + Sync,
+) -> Array2<f64> {
+    let cells = oh * ow;
+    let mut out = Vec::<f64>::with_capacity(cells);
+    if ow > 0 {
+        out.spare_capacity_mut()[..cells]
+            .par_chunks_mut(rows * ow)
+            .enumerate()
+            .for_each_init(Vec::new, |acc, (b, block)| {
+                acc.clear();
+                acc.resize(block.len(), 0.0);
+                fill(b * rows, acc);
+                for (d, v) in block.iter_mut().zip(acc.iter()) {
+                    d.write(if nonneg { v.max(0.0) } else { *v });
+                }
+            });
+    }
+    // SAFETY: the blocks partition the `oh·ow` cells and every cell of each was written.
+    unsafe { out.set_len(cells) };
+    Array2::from_shape_vec((oh, ow), out).expect("the shape matches the cells")
 }
 
 /// `m[r][c0 .. c0 + len]` as a slice.
@@ -218,7 +295,7 @@ fn column_runs(pad: &Array2<f64>, runs: &[Run], p: &Problem) -> Array2<f64> {
             }
         }
     }
-    output_rows(oh, ow, nonneg, |oy, row| {
+    output_blocks(oh, ow, 1, nonneg, |oy, row| {
         for run in runs {
             // Column i = run.line of the kernel reads source column ox + kw − 1 − i; its cell j
             // reads source row oy + kh − 1 − j.
