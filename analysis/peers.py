@@ -21,6 +21,9 @@ import cv2
 import pyfftw
 
 
+# The f32 engines the summary times beside the planner's choice.
+F32_ENGINES = ("fft32", "overlap-save32")
+
 def median_time(fn, reps=9):
     ts = []
     out = None
@@ -131,18 +134,19 @@ def main(data, out_md, binary):
             diff = float(np.max(np.abs(out - ref)))
             lines.append(f"| {label} | {t * 1e3:.2f} ms | {t / base:.2f} | {diff:.2e} |")
         lines.append("")
-        engines = [choice] + [e for e in ("fft32",) if e in c["timings"] and e != choice]
+        engines = [choice] + [e for e in F32_ENGINES if e in c["timings"] and e != choice]
         for engine in engines:
             cells = []
             for threads, cv_threads in (("1", 1), ("all", -1)):
                 tb, tc, r, lo, hi = interleaved(lambda: blurlab_time(binary, "case", name, engine, threads), cv(cv_threads))
                 cells.append(f"{tb * 1e3:.2f} ms | {tc * 1e3:.2f} ms | **{r:.2f}×** ({lo:.2f}–{hi:.2f})")
-            label = f"`{c['spec']}` on {c['size']}²" if engine == choice else "↳ same case, fft32"
+            label = f"`{c['spec']}` on {c['size']}²" if engine == choice else f"↳ same case, {engine}"
             summary.append(f"| {label} | {engine} | " + " | ".join(cells) + " |")
     lines += ["## Summary: cv2.filter2D's time ÷ blurlab's", "",
               f"At the default tolerance ({cases[0]['planner']['tolerance']:g} of the peak) the planner's choice; "
-              "fft32 as well where the case has it (its derived error bound is far above its measured "
-              "error, so the planner picks it only at loose tolerances). Above 1 blurlab is faster. "
+              "the f32 engines as well (fft32, full frame; overlap-save32, cache-sized tiles), whose derived "
+              "error bounds are far above their measured errors, so the planner picks them only at loose "
+              "tolerances. Above 1 blurlab is faster. "
               f"Interleaved: {ROUNDS} rounds, each timing blurlab (in its own process, median of 5 after a "
               "warm-up) and then filter2D (median of 5); the ratio is the median of the rounds' ratios, "
               "with the lowest and highest in brackets, and the times are the medians of the rounds.", "",
