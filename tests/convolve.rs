@@ -1,12 +1,12 @@
 //! Convolution engines: agreement with the direct f64 reference within each engine's stated
-//! error model, energy, no wrap-around, boundary modes, regions of interest, determinism and
-//! the f32 error model on a 4096² image.
+//! error model, energy, no wrap-around, overlap-save's tiles, boundary modes, regions of
+//! interest, determinism, running and lattice sums, and the f32 error model on a 4096² image
+//! (the planner's tests are in `planner.rs`).
 
-use blurlab::convolve::planner::{plan, Costs, KernelFacts, Shape};
+use blurlab::convolve::planner::{Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
-use blurlab::spectrum::Norms;
 use ndarray::Array2;
 use proptest::prelude::*;
 
@@ -36,15 +36,6 @@ fn engine_bound(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, roi: Opti
 /// error.
 fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
     engine_bound(bands, k, boundary, None, engine) + engine_bound(bands, k, boundary, None, EngineKind::DIRECT)
-}
-
-/// The norms of a band of `cells` values uniform in [0, 1) (mean 1/2, mean square 1/3).
-fn noise_norms(cells: usize) -> Norms {
-    Norms {
-        peak: 1.0,
-        l1: cells as f64 / 2.0,
-        l2: (cells as f64 / 3.0).sqrt(),
-    }
 }
 
 const SPECS: &[&[&str]] = &[
@@ -185,6 +176,24 @@ fn overlap_save_tiles_join_without_seams() {
                 assert!(d <= bound, "{} side {side} {specs:?}: {d:e} > {bound:e}", engine.name());
             }
         }
+    }
+}
+
+#[test]
+fn overlap_save_sizes_its_tiles_to_the_window_and_the_cache() {
+    // A 65² kernel on 1024² keeps the least side, 324 (16 tiles; 432 would need 9 and 576
+    // leaves the cache). A 161² kernel's least side, 486, keeps 326 outputs a tile and needs
+    // 4 × 4 tiles, where 512 keeps 352 and needs 3 × 3; a 223² kernel's, 768, needs 2 × 2,
+    // where one 1296² tile covers the window (as the full frame would). A window one tile
+    // covers keeps the least side. None of it depends on the thread count.
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            assert_eq!(OverlapSave::AUTO.side_for(65, 65, (1024, 1024), 1), 324);
+            assert_eq!(OverlapSave::AUTO.side_for(161, 161, (1024, 1024), 1), 512);
+            assert_eq!(OverlapSave::AUTO.side_for(223, 223, (1024, 1024), 1), 1296);
+            assert_eq!(OverlapSave::AUTO.side_for(17, 17, (256, 256), 1), 288);
+        });
     }
 }
 
@@ -418,24 +427,6 @@ fn fft32_error_stays_within_the_derived_bound_on_a_4096_image() {
 }
 
 #[test]
-fn the_derived_fft_bound_keeps_f64_transforms_eligible_at_the_default_tolerance() {
-    // A full-frame 4096² band of peak 1 (every cell 1: the largest L1 and L2 norms a band of
-    // that size and peak can have) with a delta (the largest kernel L2 norm for L1 = 1): the
-    // worst case of the bound still meets 5e-6 in f64, so the planner's choice between f64
-    // engines is by time alone; in f32 it does not, so fft32 needs a looser tolerance.
-    let n = 4096 * 4096;
-    let ones = Norms {
-        peak: 1.0,
-        l1: n as f64,
-        l2: (n as f64).sqrt(),
-    };
-    let f64_bound = blurlab::spectrum::fft_convolution_bound(n, planner::EPS64, ones, 1.0, 1.0, false);
-    let f32_bound = blurlab::spectrum::fft_convolution_bound(n, planner::EPS32, ones, 1.0, 1.0, true);
-    assert!(f64_bound < 5e-6, "{f64_bound:e}");
-    assert!(f32_bound > 5e-6, "{f32_bound:e}");
-}
-
-#[test]
 fn bad_input_is_refused() {
     let k = kernel(&["uniform:length=3"]);
     assert!(Problem::new(&[], k.clone(), Boundary::Zero, None).is_err());
@@ -478,151 +469,4 @@ fn bad_input_is_refused() {
         EngineKind::SEPARABLE
     )
     .is_err());
-}
-
-/// The planner's choice on `spec` over an `out²` image of `bands` uniform-noise bands, checked
-/// against its documented rule: the fastest predicted engine among those that support the kernel
-/// and whose predicted error meets `tolerance`; a tie between `direct` and `sparse` (a kernel
-/// without zero weights) goes to `sparse`; with none eligible, `direct`.
-fn checked_choice(spec: &str, out: usize, bands: usize, tolerance: f64) -> planner::Plan {
-    let facts = KernelFacts::of(&kernel(&[spec]));
-    let shape = Shape {
-        out: (out, out),
-        bands,
-        source: noise_norms(out * out),
-    };
-    let p = plan(shape, &facts, tolerance, &Costs::default());
-    let best = p
-        .estimates
-        .iter()
-        .filter(|e| e.supported && e.error <= tolerance)
-        .min_by(|a, b| {
-            let rank = |e: &planner::Estimate| (e.time, e.engine == EngineKind::DIRECT);
-            rank(a).partial_cmp(&rank(b)).unwrap()
-        })
-        .map_or(EngineKind::DIRECT, |e| e.engine);
-    assert_eq!(
-        p.choice,
-        best,
-        "{spec}: not the fastest eligible engine\n{}",
-        p.explain()
-    );
-    assert!(p.explain().contains("chosen"));
-    p
-}
-
-#[test]
-fn the_planner_reports_the_derived_error_models() {
-    // The bounds the tests above hold each engine to come from the planner; here they are
-    // rebuilt from their derivations. Exact sums (Higham's inner-product bound): an output of n
-    // products is within γₙ Σ|w||x| ≤ γₙ ‖w‖₁ max|x|. Transforms: THEORY §7.2's bound at the
-    // transform's size N, which lies between the padded image's cells and four times them (each
-    // side rounds up to a fast size below twice it), and the bound grows with N.
-    let img = image(300, 200, 23);
-    for spec in ["disc:radius=4", "uniform:length=30,angle=15", "accel:length=12"] {
-        let k = kernel(&[spec]);
-        let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
-        let est = plan_for(&p, 1.0, &Costs::default());
-        let error = |e: EngineKind| est.estimates.iter().find(|x| x.engine == e).unwrap().error;
-        let (l1, nnz, cells) = (k.l1(), k.nonzeros() as f64, k.weights.len() as f64);
-        let gamma = |n: f64| n * planner::EPS64 / (1.0 - n * planner::EPS64);
-        assert_eq!(error(EngineKind::DIRECT), gamma(cells) * l1, "{spec}: direct");
-        assert_eq!(error(EngineKind::SPARSE), gamma(nnz) * l1, "{spec}: sparse");
-        let l2 = k.weights.mapv(|w| w * w).sum().sqrt();
-        let padded = (p.out.w + k.size().0 - 1) * (p.out.h + k.size().1 - 1);
-        let peak = p.norms.peak;
-        let at = |n: usize| blurlab::spectrum::fft_convolution_bound(n, planner::EPS64, p.norms, l1, l2, false) / peak;
-        let fft = error(EngineKind::FFT);
-        assert!(
-            at(padded) <= fft && fft <= at(4 * padded),
-            "{spec}: fft {fft:e} outside [{:e}, {:e}]",
-            at(padded),
-            at(4 * padded)
-        );
-    }
-}
-
-#[test]
-fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
-    // Each case names the one engine the shipped cost constants make fastest, with why:
-    // - a 500 px line on 2048² × 4: running sums cost one run per output (plus a prefix pass)
-    //   where the sums cost 500 cells per output and the transforms N log N;
-    // - a 1.5 px line on 256²: its grid has a zero cell, so the sparse sum does less work than
-    //   direct's, and both beat a transform's set-up;
-    // - a radius-20 disc on 2048² at 5e-10: the f64 transforms' derived bounds (1.2e-9 × peak
-    //   for the full frame's 2²² cells, 8.8e-10 for overlap-save's tiles, whose bound takes the
-    //   whole source's norms) miss the tolerance, so only the exact sums remain; a disc's
-    //   columns are constant inside, so its difference down a column has 240 non-zeros (the
-    //   rim) where the disc has 1376, and the lattice running sum beats the sparse sum;
-    // - a radius-100 disc on 512² at 1e-4: every transform is eligible; the padded frame
-    //   (712²) fits one 729² transform, while overlap-save's 648² tiles keep only 448² outputs
-    //   each and need four, so one full-frame FFT wins;
-    // - the radius-20 disc on 1100² at 1e-4: overlap-save's 16 tiles of 324² (284² outputs
-    //   each) hold 1.3× the full frame's 1152² cells, but the kernel's spectrum is one small
-    //   tile instead of a third full-frame transform, and the tiles stay in cache where the
-    //   full frame's 10.6 MB spectrum costs 1.33× the small-transform constant: overlap-save
-    //   (9.4 ms predicted against 17.2 ms).
-    let cases = [
-        ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
-        ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
-        ("disc:radius=20", 2048, 1, 5e-10, EngineKind::LATTICE),
-        ("disc:radius=100", 512, 1, 1e-4, EngineKind::FFT),
-        ("disc:radius=20", 1100, 1, 1e-4, EngineKind::OVERLAP_SAVE),
-    ];
-    for (spec, out, bands, tolerance, expected) in cases {
-        let p = checked_choice(spec, out, bands, tolerance);
-        assert_eq!(p.choice, expected, "{spec} at {tolerance:e}\n{}", p.explain());
-    }
-    // At 5e-10 the transforms are excluded by their error, not by their time.
-    let p = checked_choice("disc:radius=20", 2048, 1, 5e-10);
-    let chosen = p.estimates.iter().find(|e| e.engine == p.choice).unwrap().time;
-    for engine in [EngineKind::FFT, EngineKind::OVERLAP_SAVE] {
-        let e = p.estimates.iter().find(|e| e.engine == engine).unwrap();
-        assert!(e.error > 5e-10 && e.time < chosen, "{}", p.explain());
-    }
-    // The rule holds over a spread of kernels, sizes and tolerances.
-    for spec in ["uniform:length=9,angle=30", "accel:length=40", "disc:radius=3", "still"] {
-        for (out, tolerance) in [(64, 1e-12), (512, 1e-6), (2048, 1e-3), (4096, 1e-1)] {
-            checked_choice(spec, out, 3, tolerance);
-        }
-    }
-}
-
-#[test]
-fn calibration_files_round_trip() {
-    let text = toml::to_string(&Costs::default()).unwrap();
-    assert_eq!(Costs::parse(&text, "t").unwrap(), Costs::default());
-}
-
-#[test]
-fn the_full_frame_constant_runs_from_the_small_to_the_large_transform() {
-    use blurlab::convolve::planner::{LARGE_TRANSFORM, SMALL_TRANSFORM};
-    use blurlab::convolve::Precision;
-    let c = Costs::default();
-    for (p, small, large) in [
-        (Precision::F64, c.fft, c.fft_large),
-        (Precision::F32, c.fft32, c.fft32_large),
-    ] {
-        assert_eq!(c.full_frame(p, 16), small, "{p:?}: below the small size");
-        assert_eq!(c.full_frame(p, SMALL_TRANSFORM), small, "{p:?}");
-        assert_eq!(c.full_frame(p, LARGE_TRANSFORM), large, "{p:?}");
-        assert_eq!(
-            c.full_frame(p, 4 * LARGE_TRANSFORM),
-            large,
-            "{p:?}: past the large size"
-        );
-        // Halfway in log₂ N (the geometric mean of the two sizes) is halfway between the constants.
-        let mid = ((SMALL_TRANSFORM as f64) * (LARGE_TRANSFORM as f64)).sqrt() as usize;
-        assert!(
-            (c.full_frame(p, mid) - (small + large) / 2.0).abs() <= 1e-9 * large,
-            "{p:?}"
-        );
-        let mut last = 0.0;
-        for k in 0..=16 {
-            let cells = (SMALL_TRANSFORM as f64 * 16f64.powf(k as f64 / 16.0)) as usize;
-            let v = c.full_frame(p, cells);
-            assert!(v >= last, "{p:?}: not monotone at {cells}");
-            last = v;
-        }
-    }
 }

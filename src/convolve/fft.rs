@@ -420,13 +420,19 @@ fn fill_row<T: Real>(dst: &mut [T], row: ndarray::ArrayView1<f64>) {
     dst[len..].fill(T::default());
 }
 
-/// Smallest `2^a 3^b ≥ min`: rustfft's radix-2/3 kernels are markedly faster than its radix-5/7
-/// ones (measured on 1024² + 64: 1152 = 2⁷3² took 24 ms where 1125 = 3²5³ took 36 ms), and
-/// consecutive such sizes are at most 4/3 apart.
+/// Smallest `2^a 3^b ≥ min` with `a ≥ 1` (above 2): rustfft's radix-2/3 kernels are markedly
+/// faster than its radix-5/7 ones (measured on 1024² + 64: 1152 = 2⁷3² took 24 ms where
+/// 1125 = 3²5³ took 36 ms), and pure powers of 3 are slower again: per `N log₂ N` of a
+/// one-thread forward 2-D real transform (`convolution peers-time transform`), 243² took
+/// 0.22 ns, 729² 0.29 ns and 2187² 0.38 ns, where 256², 768² and 2304² took 0.13, 0.19 and
+/// 0.29–0.31 ns. Consecutive such sizes are at most 4/3 apart.
 pub fn fft_size(min: usize) -> usize {
     let min = min.max(1);
+    if min <= 2 {
+        return min;
+    }
     let mut best = usize::MAX;
-    let mut p2 = 1usize;
+    let mut p2 = 2usize;
     while p2 < 2 * min {
         let mut n = p2;
         while n < min {

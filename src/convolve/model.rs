@@ -17,6 +17,16 @@ pub enum Precision {
     F32,
 }
 
+impl Precision {
+    /// Bytes of one real value.
+    pub fn bytes(self) -> usize {
+        match self {
+            Precision::F64 => 8,
+            Precision::F32 => 4,
+        }
+    }
+}
+
 /// Per-engine time constants (seconds per unit of the time model).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]

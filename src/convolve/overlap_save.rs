@@ -41,24 +41,58 @@ impl OverlapSave {
         precision: Precision::F32,
     };
 
-    /// Transform side `s` (rows and columns) of a tile for a kernel of `(kw, kh)`: the
-    /// smallest `2^a 3^b` at least `max(256, 2k) + k − 1` (`k` the kernel's longer side), so a
-    /// tile keeps at least half of its grid as output and its f64 half spectrum (8·s² bytes,
-    /// 0.84 MB at 324²) stays in a core's L2 for kernels up to about 64 px.
-    pub fn side_for(&self, kw: usize, kh: usize) -> usize {
+    /// Transform side `s` (rows and columns) of a tile for a kernel of `(kw, kh)` on `bands`
+    /// bands of an `(ow, oh)` output window. The least side is the smallest `2^a 3^b` at least
+    /// `max(256, 2k) + k − 1` (`k` the kernel's longer side), so a tile keeps at least half of
+    /// its grid as output and its f64 half spectrum (8·s² bytes, 0.84 MB at 324²) stays in a
+    /// core's L2 for kernels up to about 64 px. Among the `2^a 3^b` sides from there to the
+    /// largest whose half spectrum fits [`TILE_CACHE`] (or to twice the least, when even that
+    /// does not fit), the one with the fewest transform operations (tiles × `s² log₂ s²`, as
+    /// in the estimate) is taken: tiles that just miss the
+    /// window's edge cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486²
+    /// tiles against nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²).
+    /// Larger tiles in cache-fit range are not taken on the
+    /// count alone: 576² f64 tiles (2.7 MB) on 1024² ⊛ 65² cost 4 tiles where 324² cost 16,
+    /// and took as long on one thread and 18 % longer on two (median of 7 interleaved rounds).
+    /// The side does not depend on the thread count, so neither do the results.
+    pub fn side_for(&self, kw: usize, kh: usize, out: (usize, usize), bands: usize) -> usize {
+        let k = kw.max(kh);
         if self.side > 0 {
-            self.side.max(kw.max(kh))
-        } else {
-            let k = kw.max(kh);
-            fft_size((2 * k).max(256) + k - 1)
+            return self.side.max(k);
         }
+        let least = fft_size((2 * k).max(256) + k - 1);
+        let spectrum = |s: usize| (s * s * self.precision.bytes()) as f64;
+        let most = if spectrum(least) <= TILE_CACHE {
+            (TILE_CACHE / self.precision.bytes() as f64).sqrt() as usize
+        } else {
+            2 * least
+        };
+        let work = |s: usize| (bands * tiles((s + 1 - kh, s + 1 - kw), out)) as f64 * nlogn(s, s);
+        let mut best = least;
+        let mut s = fft_size(least + 1);
+        while s <= most {
+            if work(s) < work(best) {
+                best = s;
+            }
+            s = fft_size(s + 1);
+        }
+        best
     }
 
     /// The tile grid `(n, m)` and the output tile `(rows, columns)` each grid yields.
-    fn tiling(&self, kw: usize, kh: usize) -> ((usize, usize), (usize, usize)) {
-        let s = self.side_for(kw, kh);
+    fn tiling(&self, kw: usize, kh: usize, out: (usize, usize), bands: usize) -> ((usize, usize), (usize, usize)) {
+        let s = self.side_for(kw, kh, out, bands);
         ((s, s), (s + 1 - kh, s + 1 - kw))
     }
+}
+
+/// Bytes of a tile's half spectrum (about `s²` reals) that stay in a core's L2 beside the
+/// transforms' other buffers (2 MB L2 on the development machine).
+pub const TILE_CACHE: f64 = 1.5e6;
+
+/// Tiles of `(rows, columns)` outputs covering an `(ow, oh)` window.
+fn tiles(tile: (usize, usize), out: (usize, usize)) -> usize {
+    out.1.div_ceil(tile.0) * out.0.div_ceil(tile.1)
 }
 
 impl Engine for OverlapSave {
@@ -69,20 +103,20 @@ impl Engine for OverlapSave {
         }
     }
 
-    /// `c·(2B·T + 1)·nm log₂ nm` seconds for `T` tiles on an `n × m` grid (forward and inverse
-    /// per tile and band, one kernel spectrum); error the derived FFT bound of one tile's
+    /// `c·(2B·T + 1)·nm log₂ nm` seconds for `T` tiles a band on an `n × m` grid (a forward and
+    /// an inverse transform per tile and band, one kernel spectrum); error the derived FFT
+    /// bound of one tile's
     /// transform (THEORY §7.2; a tile's source block has norms at most the source's, and each
     /// output cell comes from exactly one tile), in the transforms' precision.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (kw, kh) = k.size;
-        let ((n, m), (bh, bw)) = self.tiling(kw, kh);
-        let (ow, oh) = p.out;
-        let tiles = (oh.div_ceil(bh) * ow.div_ceil(bw)) as f64;
+        let ((n, m), tile) = self.tiling(kw, kh, p.out, p.bands);
+        let count = p.bands * tiles(tile, p.out);
         let (c, u, rounded) = match self.precision {
             Precision::F64 => (costs.overlap_save, EPS64, false),
             Precision::F32 => (costs.overlap_save32, EPS32, true),
         };
-        let time = c * (2.0 * p.bands as f64 * tiles + 1.0) * nlogn(n, m);
+        let time = c * (2.0 * count as f64 + 1.0) * nlogn(n, m);
         let tile = fft_convolution_bound(n * m, u, p.source, k.l1, k.l2, rounded);
         Some((time, relative(tile, p)))
     }
@@ -99,8 +133,8 @@ impl OverlapSave {
     /// Every band's tiles, in parallel, in transforms of type `T`.
     fn run_typed<T: Real>(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
         let (kw, kh) = p.kernel.size();
-        let ((n, m), (bh, bw)) = self.tiling(kw, kh);
         let (oh, ow) = (p.out.h, p.out.w);
+        let ((n, m), (bh, bw)) = self.tiling(kw, kh, (ow, oh), p.padded.len());
         let tiles: Vec<(usize, usize, usize)> = (0..p.padded.len())
             .flat_map(|band| {
                 (0..oh)
@@ -108,41 +142,69 @@ impl OverlapSave {
                     .flat_map(move |y| (0..ow).step_by(bw).map(move |x| (band, y, x)))
             })
             .collect();
+        // With fewer tiles than threads, a thread a tile would leave threads idle: the tiles
+        // then run one after another, each transform's passes in parallel
+        // ([`Convolver::apply_window`], the full-frame engine's path, whose per-row and
+        // per-column arithmetic is the same, so the results are too).
+        let threads = rayon::current_num_threads().max(1);
+        let few = tiles.len() < threads;
         // Memory: the outputs, the kernel's spectrum (a T a grid cell: `m/2 + 1` complex values
-        // a row) and one workspace per thread (the same spectrum plus a group of rows and
-        // scratch, within 1.2 T a cell), checked before any of it is allocated.
-        let threads = rayon::current_num_threads().max(1).min(tiles.len().max(1));
+        // a row), and one workspace per thread (the same spectrum plus a group of rows and
+        // scratch, within 1.2 T a cell) or, with few tiles, one tile's parallel buffers (3 T a
+        // cell, as the fft engine's), checked before any of it is allocated.
         let cells = (n * m) as f64;
         let t = std::mem::size_of::<T>() as f64;
+        let working = if few {
+            3.0
+        } else {
+            threads.min(tiles.len()) as f64 * 1.2
+        };
         crate::budget::check(
             "engine",
             format!("{} ({} tiles of {n}×{m})", self.name(), tiles.len()),
-            (p.padded.len() * oh * ow) as f64 * 8.0 + cells * t + threads as f64 * cells * 1.2 * t,
+            (p.padded.len() * oh * ow) as f64 * 8.0 + cells * t * (1.0 + working),
         )?;
         let conv = Convolver::<T>::new(&p.kernel.weights, n, m);
         let scale = conv.scale();
         let mut outputs: Vec<Vec<f64>> = p.padded.iter().map(|_| Vec::with_capacity(oh * ow)).collect();
         let targets: Vec<Cells<f64>> = outputs.iter_mut().map(|o| Cells(o.as_mut_ptr())).collect();
-        tiles.par_iter().for_each_init(
-            || conv.workspace(),
-            |ws, &(band, y, x)| {
-                // Output rows `y .. y + th` and columns `x .. x + tw` are the grid's rows
-                // `kh − 1 …` and columns `kw − 1 …` of the source block's circular convolution:
-                // the block starts at the same corner of the padded source.
-                let (th, tw) = (bh.min(oh - y), bw.min(ow - x));
-                let pad = &p.padded[band];
-                let block = pad.slice(s![y..(y + n).min(pad.nrows()), x..(x + m).min(pad.ncols())]);
-                let out = targets[band];
-                conv.tile(block, kh - 1..kh - 1 + th, kw - 1..kw - 1 + tw, ws, |i, row| {
-                    for (c, v) in row.iter().enumerate() {
-                        // SAFETY: `(y + i)·ow + x + c < oh·ow`, the capacity (`i < th ≤ oh − y`,
-                        // `c < tw ≤ ow − x`); the tiles of a band partition its output window,
-                        // so no other task writes this cell.
-                        unsafe { out.write((y + i) * ow + x + c, v.as_f64() * scale) };
-                    }
-                });
-            },
-        );
+        // A tile's source block and the grid rows and columns it keeps: output rows `y .. y + th`
+        // and columns `x .. x + tw` are the grid's rows `kh − 1 …` and columns `kw − 1 …` of the
+        // block's circular convolution (the block starts at the same corner of the padded source).
+        let window = |&(band, y, x): &(usize, usize, usize)| {
+            let (th, tw) = (bh.min(oh - y), bw.min(ow - x));
+            let pad = &p.padded[band];
+            let block = pad.slice(s![y..(y + n).min(pad.nrows()), x..(x + m).min(pad.ncols())]);
+            (block, kh - 1..kh - 1 + th, kw - 1..kw - 1 + tw)
+        };
+        // Output cell (row `y + i`, column `x + c`) of `band`.
+        let put = |(band, y, x): (usize, usize, usize), i: usize, c: usize, v: f64| {
+            // SAFETY: callers pass `i < th ≤ oh − y` and `c < tw ≤ ow − x` (a kept row and column
+            // of the tile), so the cell is below `oh·ow`, the capacity; the tiles of a band
+            // partition its output window, so no other task writes this cell.
+            unsafe { targets[band].write((y + i) * ow + x + c, v) }
+        };
+        if few {
+            for tile in &tiles {
+                let (block, rows, cols) = window(tile);
+                let r = conv.apply_window(block, rows, cols);
+                for (i, row) in r.rows().into_iter().enumerate() {
+                    row.iter().enumerate().for_each(|(c, v)| put(*tile, i, c, *v));
+                }
+            }
+        } else {
+            tiles.par_iter().for_each_init(
+                || conv.workspace(),
+                |ws, tile| {
+                    let (block, rows, cols) = window(tile);
+                    conv.tile(block, rows, cols, ws, |i, row| {
+                        for (c, v) in row.iter().enumerate() {
+                            put(*tile, i, c, v.as_f64() * scale);
+                        }
+                    });
+                },
+            );
+        }
         Ok(outputs
             .into_iter()
             .map(|mut o| {
