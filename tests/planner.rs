@@ -113,15 +113,15 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     // - a 1.5 px line on 256²: its grid has a zero cell, so the sparse sum does less work than
     //   direct's, and both beat a transform's set-up;
     // - a radius-20 disc on 2048² at 5e-10: the f64 transforms' derived bounds (1.2e-9 × peak
-    //   for the full frame's 2²² cells, 8.8e-10 for overlap-save's tiles, whose bound takes the
+    //   for the full frame's 2²² cells, 9.3e-10 for overlap-save's tiles, whose bound takes the
     //   whole source's norms) miss the tolerance, so only the exact sums remain; a disc's
     //   columns are constant inside, so its difference down a column has 240 non-zeros (the
     //   rim) where the disc has 1376, and the lattice running sum beats the sparse sum;
     // - the radius-20 disc on 1100² at 1e-4: overlap-save's 16 tiles of 324² (284² outputs
     //   each) hold 1.3× the full frame's 1152² cells, but the kernel's spectrum is one small
     //   tile instead of a third full-frame transform, and the tiles stay in cache where the
-    //   full frame's 10.6 MB spectrum costs 1.33× the small-transform constant: overlap-save
-    //   (9.4 ms predicted against 17.2 ms).
+    //   full frame's 10.6 MB spectrum costs more per operation: overlap-save (8.7 ms
+    //   predicted against 11.9 ms).
     let cases = [
         ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
@@ -191,11 +191,13 @@ fn the_full_frame_constant_runs_from_the_small_to_the_large_transform() {
             (c.full_frame(p, mid) - (small + large) / 2.0).abs() <= 1e-9 * large,
             "{p:?}"
         );
-        let mut last = 0.0;
+        // Monotone from the one to the other (on the development machine the f32 constant
+        // falls with size; the f64 one rises).
+        let mut last = small;
         for k in 0..=16 {
             let cells = (SMALL_TRANSFORM as f64 * 16f64.powf(k as f64 / 16.0)) as usize;
             let v = c.full_frame(p, cells);
-            assert!(v >= last, "{p:?}: not monotone at {cells}");
+            assert!((v - last) * (large - small) >= 0.0, "{p:?}: not monotone at {cells}");
             last = v;
         }
     }

@@ -10,7 +10,7 @@
 
 use super::engine::Engine;
 pub use super::model::Precision;
-use super::model::{nlogn, Costs, KernelFacts, Shape, EPS32, EPS64};
+use super::model::{convolution_units, nlogn, spectrum_units, Costs, KernelFacts, Shape, EPS32, EPS64};
 use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
@@ -484,9 +484,10 @@ impl Engine for Fft {
         }
     }
 
-    /// `c(N)·(2B + 1)·N log₂ N` seconds (`B` forward and inverse transforms, one of the kernel)
-    /// on the fast `n × m` size covering the padded source, `c(N)` the size-dependent constant
-    /// of [`Costs::full_frame`]; error the derived FFT bound
+    /// `c(N)·U·N log₂ N` seconds on the fast `n × m` size covering the padded source, `c(N)`
+    /// the size-dependent constant of [`Costs::full_frame`] and `U` the transforms' worth of
+    /// work: per band a forward transform of the padded rows and an inverse one of the kept
+    /// rows ([`convolution_units`]), and the kernel's spectrum ([`spectrum_units`]); error the derived FFT bound
     /// ([`fft_convolution_bound`], THEORY §7.2) in the transforms' precision, relative to the
     /// source's peak.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
@@ -497,7 +498,8 @@ impl Engine for Fft {
             Precision::F64 => (EPS64, false),
             Precision::F32 => (EPS32, true),
         };
-        let time = c * (2.0 * p.bands as f64 + 1.0) * nlogn(n, m);
+        let units = p.bands as f64 * convolution_units(n, ph, p.out.1) + spectrum_units(n, k.size.1);
+        let time = c * units * nlogn(n, m);
         Some((
             time,
             relative(fft_convolution_bound(n * m, u, p.source, k.l1, k.l2, rounded), p),

@@ -61,31 +61,27 @@ pub struct Costs {
 }
 
 impl Default for Costs {
-    /// Constants measured by `blurlab calibrate` on the 2-core development machine (2026-12-14,
-    /// after the FFT engine's scatter rewrite): geometric means of the medians of two batches of
-    /// nine runs, which disagreed by up to 1.5× on a noisy machine (the large-transform keys
-    /// from the second batch, scaled by the ratio of its `fft` to the mean); `running` and
-    /// `running-prefix` scaled by their ratios to `direct` in a later batch of nine, after the
-    /// running engine's blocked prefix sums (medians 3.5 and 10.6; the prefix ratio is the
-    /// less certain, ranging 0.001–14 because it is solved from two timings in which it is
-    /// the smaller part); `overlap-save` and `overlap-save32`, when they
-    /// replaced overlap-add, scaled likewise by their ratios to `fft` and `fft32` in two more
-    /// batches of nine (`overlap-save`/`fft` medians 0.97 and 1.00, ranges 0.72–1.52;
-    /// `overlap-save32`/`fft32` median 1.04, range 0.76–1.60).
+    /// Constants measured by `blurlab calibrate` on the 2-core development machine
+    /// (2026-12-14, after overlap-save, the running engine's blocked prefix sums, the
+    /// interleaved calibration and the transform models that count only the rows transformed):
+    /// the medians of nine runs. Their spread over the nine, as the largest over the smallest:
+    /// `overhead` 1.8, `overlap-save32` 1.5, the rest 1.11–1.34. On this machine an f32
+    /// transform of 2304² cost less per `N log₂ N` than one of 576² (`fft32-large` below
+    /// `fft32`, in all nine runs).
     fn default() -> Self {
         Costs {
-            overhead: 2.5e-5,
-            per_output: 8.0e-10,
-            direct: 1.6e-10,
-            separable: 2.1e-10,
-            running: 5.6e-10,
+            overhead: 4.2e-5,
+            per_output: 8.2e-10,
+            direct: 9.0e-11,
+            separable: 1.12e-10,
+            running: 3.2e-10,
             running_prefix: 1.7e-9,
-            fft: 1.5e-10,
-            fft_large: 2.5e-10,
-            fft32: 9.7e-11,
-            fft32_large: 1.5e-10,
-            overlap_save: 1.45e-10,
-            overlap_save32: 1.0e-10,
+            fft: 1.52e-10,
+            fft_large: 1.78e-10,
+            fft32: 1.11e-10,
+            fft32_large: 9.5e-11,
+            overlap_save: 1.41e-10,
+            overlap_save32: 9.5e-11,
         }
     }
 }
@@ -299,4 +295,24 @@ pub fn gamma(terms: f64) -> f64 {
 /// `N log₂ N` for an `n × m` transform (at least `N`).
 pub fn nlogn(n: usize, m: usize) -> f64 {
     (n * m) as f64 * ((n * m) as f64).log2().max(1.0)
+}
+
+/// Share of a 2-D real transform's time in its row pass (the rest is the column pass): in a
+/// one-thread profile of the FFT engine on 1152², the forward row pass took 6.3–7.1 ms and each
+/// column pass about 5 ms, and the inverse row pass over 1024 of the 1152 rows 4.6–5.9 ms.
+pub const ROW_SHARE: f64 = 0.55;
+
+/// Transforms' worth of work (one = a whole `n`-row 2-D transform) in one circular convolution
+/// on an `n`-row grid whose source has `data` non-zero rows and whose result keeps `kept` rows:
+/// the engines transform forward only the rows that hold data and back only the rows kept, and
+/// every column both ways.
+pub fn convolution_units(n: usize, data: usize, kept: usize) -> f64 {
+    let rows = |r: usize| ROW_SHARE * r.min(n) as f64 / n.max(1) as f64;
+    2.0 * (1.0 - ROW_SHARE) + rows(data) + rows(kept)
+}
+
+/// Transforms' worth of work in a kernel's spectrum on an `n`-row grid: its `kh` rows forward,
+/// every column forward.
+pub fn spectrum_units(n: usize, kh: usize) -> f64 {
+    (1.0 - ROW_SHARE) + ROW_SHARE * kh.min(n) as f64 / n.max(1) as f64
 }

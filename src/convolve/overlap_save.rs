@@ -13,7 +13,7 @@
 
 use super::engine::Engine;
 use super::fft::{fft_size, relative, Cells, Convolver, Real};
-use super::model::{nlogn, Costs, KernelFacts, Precision, Shape, EPS32, EPS64};
+use super::model::{convolution_units, nlogn, spectrum_units, Costs, KernelFacts, Precision, Shape, EPS32, EPS64};
 use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
@@ -47,8 +47,8 @@ impl OverlapSave {
     /// its grid as output and its f64 half spectrum (8·s² bytes, 0.84 MB at 324²) stays in a
     /// core's L2 for kernels up to about 64 px. Among the `2^a 3^b` sides from there to the
     /// largest whose half spectrum fits [`TILE_CACHE`] (or to twice the least, when even that
-    /// does not fit), the one with the fewest transform operations (tiles × `s² log₂ s²`, as
-    /// in the estimate) is taken: tiles that just miss the
+    /// does not fit), the one with the fewest transform operations ([`units`] ×
+    /// `s² log₂ s²`, as in the estimate) is taken: tiles that just miss the
     /// window's edge cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486²
     /// tiles against nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²).
     /// Larger tiles in cache-fit range are not taken on the
@@ -67,7 +67,7 @@ impl OverlapSave {
         } else {
             2 * least
         };
-        let work = |s: usize| (bands * tiles((s + 1 - kh, s + 1 - kw), out)) as f64 * nlogn(s, s);
+        let work = |s: usize| units((s, s), (kw, kh), out, bands) * nlogn(s, s);
         let mut best = least;
         let mut s = fft_size(least + 1);
         while s <= most {
@@ -90,9 +90,19 @@ impl OverlapSave {
 /// transforms' other buffers (2 MB L2 on the development machine).
 pub const TILE_CACHE: f64 = 1.5e6;
 
-/// Tiles of `(rows, columns)` outputs covering an `(ow, oh)` window.
-fn tiles(tile: (usize, usize), out: (usize, usize)) -> usize {
-    out.1.div_ceil(tile.0) * out.0.div_ceil(tile.1)
+/// Transforms' worth of work on `(n, m)` grids for a `(kw, kh)` kernel and `bands` bands of an
+/// `(ow, oh)` window: per tile a forward transform of the rows its source block holds and an
+/// inverse one of the rows it keeps ([`convolution_units`]: the tiles along the bottom edge
+/// hold fewer), and one kernel spectrum ([`spectrum_units`]).
+fn units(grid: (usize, usize), kernel: (usize, usize), out: (usize, usize), bands: usize) -> f64 {
+    let ((n, m), (kw, kh), (ow, oh)) = (grid, kernel, out);
+    let (bh, bw) = (n + 1 - kh, m + 1 - kw);
+    let padded = oh + kh - 1;
+    let row_of_tiles: f64 = (0..oh)
+        .step_by(bh)
+        .map(|y| convolution_units(n, padded - y, bh.min(oh - y)))
+        .sum();
+    bands as f64 * ow.div_ceil(bw) as f64 * row_of_tiles + spectrum_units(n, kh)
 }
 
 impl Engine for OverlapSave {
@@ -103,20 +113,19 @@ impl Engine for OverlapSave {
         }
     }
 
-    /// `c·(2B·T + 1)·nm log₂ nm` seconds for `T` tiles a band on an `n × m` grid (a forward and
-    /// an inverse transform per tile and band, one kernel spectrum); error the derived FFT
-    /// bound of one tile's
+    /// `c·U·nm log₂ nm` seconds on `n × m` tile grids, `U` the transforms' worth of work of
+    /// every band's tiles and the kernel's spectrum ([`units`]); error the derived FFT bound of
+    /// one tile's
     /// transform (THEORY §7.2; a tile's source block has norms at most the source's, and each
     /// output cell comes from exactly one tile), in the transforms' precision.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (kw, kh) = k.size;
-        let ((n, m), tile) = self.tiling(kw, kh, p.out, p.bands);
-        let count = p.bands * tiles(tile, p.out);
+        let ((n, m), _) = self.tiling(kw, kh, p.out, p.bands);
         let (c, u, rounded) = match self.precision {
             Precision::F64 => (costs.overlap_save, EPS64, false),
             Precision::F32 => (costs.overlap_save32, EPS32, true),
         };
-        let time = c * (2.0 * count as f64 + 1.0) * nlogn(n, m);
+        let time = c * units((n, m), (kw, kh), p.out, p.bands) * nlogn(n, m);
         let tile = fft_convolution_bound(n * m, u, p.source, k.l1, k.l2, rounded);
         Some((time, relative(tile, p)))
     }

@@ -137,24 +137,56 @@ impl Plan {
     }
 }
 
-/// Median wall time of `runs` calls.
-fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = std::time::Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+/// One timed problem of the calibration: an engine and the prepared problem it runs.
+struct Job {
+    engine: EngineKind,
+    problem: super::problem::Problem,
 }
 
-/// Measures the time constants on this machine, on a 512² band (medians of 7 runs): the fixed
-/// overhead from a 16² problem; `per_output` and `direct` from a 1-cell and a 289-cell kernel;
-/// the running engine's two constants from a 1-run and a 33-run kernel; every other engine's
-/// constant from one kernel it supports, after subtracting the common base cost; and the
-/// full-frame transforms' large-transform constants from the same disc on a 2048² band.
+/// Medians of `rounds` rounds in which every job runs once, in turn, after one warm-up run each
+/// (plans, pages): a slow spell of a shared machine then hits every constant alike, so their
+/// ratios, which are what the planner compares, hold while the machine's speed drifts. Timed
+/// one engine after another (seven runs each), one run's `overlap-save`/`fft` ratio came out
+/// 1.64 where batches of runs gave medians of 0.97–1.03.
+fn interleaved_medians(jobs: &[Job], rounds: usize) -> Vec<f64> {
+    for j in jobs {
+        let _ = j.engine.engine().run(&j.problem);
+    }
+    let mut t = vec![Vec::with_capacity(rounds); jobs.len()];
+    for _ in 0..rounds.max(1) {
+        for (times, j) in t.iter_mut().zip(jobs) {
+            let s = std::time::Instant::now();
+            let _ = j.engine.engine().run(&j.problem);
+            times.push(s.elapsed().as_secs_f64());
+        }
+    }
+    t.into_iter()
+        .map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        })
+        .collect()
+}
+
+/// The engines whose constant is one timing divided by its model's units, in calibration-file
+/// order, with whether each is timed on the large (2048²) band; `sparse` shares `direct`'s
+/// constant (one inner loop), so it is not timed.
+const PER_ENGINE: [(EngineKind, bool); 7] = [
+    (EngineKind::SEPARABLE, false),
+    (EngineKind::FFT, false),
+    (EngineKind::FFT, true),
+    (EngineKind::FFT32, false),
+    (EngineKind::FFT32, true),
+    (EngineKind::OVERLAP_SAVE, false),
+    (EngineKind::OVERLAP_SAVE32, false),
+];
+
+/// Measures the time constants on this machine, on a 512² band (medians of 7 interleaved
+/// rounds, [`interleaved_medians`]): the fixed overhead from a 16² problem; `per_output` and
+/// `direct` from a 1-cell and a 289-cell kernel; the running engine's two constants from a
+/// 1-run and a 33-run kernel; every other engine's constant from one kernel it supports, after
+/// subtracting the common base cost; and the full-frame transforms' large-transform constants
+/// from the same disc on a 2048² band.
 pub fn calibrate() -> Result<Costs> {
     use super::problem::{Boundary, Problem};
     use ndarray::Array2;
@@ -167,20 +199,36 @@ pub fn calibrate() -> Result<Costs> {
         Kernel::from_psf(&p)
     };
     let image = crate::numeric::uniform_noise(512, 512, 1);
+    let large = crate::numeric::uniform_noise(2048, 2048, 1);
     let tiny = Array2::from_shape_fn((16, 16), |(j, i)| (i + j) as f64);
-    let timed = |img: &Array2<f64>, k: &Kernel, e: EngineKind| -> Result<(f64, Problem)> {
-        let p = Problem::new(std::slice::from_ref(img), k.clone(), Boundary::Zero, None)?;
-        let _ = e.engine().run(&p); // warm-up: plans, pages
-        let t = median_time(7, || {
-            let _ = e.engine().run(&p);
-        });
-        Ok((t, p))
+    let (delta, line, oblique, disc) = (
+        psf(&["still"])?,
+        psf(&["uniform:length=64"])?,
+        psf(&["uniform:length=64,angle=30"])?,
+        psf(&["disc:radius=8"])?,
+    );
+    let job = |img: &Array2<f64>, k: &Kernel, engine: EngineKind| -> Result<Job> {
+        let problem = Problem::new(std::slice::from_ref(img), k.clone(), Boundary::Zero, None)?;
+        Ok(Job { engine, problem })
     };
-    let delta = psf(&["still"])?;
-    let (overhead, _) = timed(&tiny, &delta, EngineKind::DIRECT)?;
-    let line = psf(&["uniform:length=64"])?;
-    let oblique = psf(&["uniform:length=64,angle=30"])?;
-    let disc = psf(&["disc:radius=8"])?;
+    // The jobs, in the order their medians are read below.
+    let mut jobs = vec![
+        job(&tiny, &delta, EngineKind::DIRECT)?,
+        job(&image, &delta, EngineKind::DIRECT)?,
+        job(&image, &disc, EngineKind::DIRECT)?,
+        job(&image, &line, EngineKind::RUNNING)?,
+        job(&image, &oblique, EngineKind::RUNNING)?,
+    ];
+    for (engine, big) in PER_ENGINE {
+        let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
+        jobs.push(job(if big { &large } else { &image }, kernel, engine)?);
+    }
+    let t = interleaved_medians(&jobs, 7);
+    Ok(constants(&jobs, &t))
+}
+
+/// The constants from the calibration jobs' medians `t` (in [`calibrate`]'s order).
+fn constants(jobs: &[Job], t: &[f64]) -> Costs {
     // Solves [a1 b1; a2 b2] [x; y] = [t1; t2] for two positive constants.
     let solve = |(t1, a1, b1): (f64, f64, f64), (t2, a2, b2): (f64, f64, f64)| -> (f64, f64) {
         let det = a1 * b2 - a2 * b1;
@@ -191,33 +239,25 @@ pub fn calibrate() -> Result<Costs> {
         };
         (x.max(1e-13), y.max(1e-13))
     };
-    let o = (512 * 512) as f64;
-    let (t_delta, _) = timed(&image, &delta, EngineKind::DIRECT)?;
-    let (t_disc, _) = timed(&image, &disc, EngineKind::DIRECT)?;
-    let cells = (disc.size().0 * disc.size().1) as f64;
+    let overhead = t[0];
+    let o = jobs[1].problem.output_cells() as f64;
+    let cells = jobs[2].problem.kernel.weights.len() as f64;
     // t − overhead = per_output·O + direct·O·K for K = 1 and K = cells.
-    let (per_output, direct) = solve((t_delta - overhead, o, o), (t_disc - overhead, o, o * cells));
+    let (per_output, direct) = solve((t[1] - overhead, o, o), (t[2] - overhead, o, o * cells));
     let mut c = Costs {
         overhead,
         per_output,
         direct,
         ..Costs::default()
     };
-    let base = |p: &Problem| overhead + per_output * (p.out.w * p.out.h) as f64;
-    {
-        let run = |k: &Kernel| -> Result<(f64, f64, f64)> {
-            let (t, p) = timed(&image, k, EngineKind::RUNNING)?;
-            let runs = KernelFacts::of(k).runs.map_or(1, |r| r.0) as f64;
-            Ok((
-                (t - base(&p)).max(1e-9),
-                (p.out.w * p.out.h) as f64 * runs,
-                p.padded[0].len() as f64,
-            ))
-        };
-        let (r, q) = solve(run(&line)?, run(&oblique)?);
-        c.running = r;
-        c.running_prefix = q;
-    }
+    let base = |j: &Job| overhead + per_output * j.problem.output_cells() as f64;
+    let running = |i: usize| {
+        let j = &jobs[i];
+        let runs = KernelFacts::of(&j.problem.kernel).runs.map_or(1, |r| r.0) as f64;
+        let out = j.problem.output_cells() as f64;
+        ((t[i] - base(j)).max(1e-9), out * runs, j.problem.padded[0].len() as f64)
+    };
+    (c.running, c.running_prefix) = solve(running(3), running(4));
     let unit = Costs {
         overhead: 0.0,
         per_output: 0.0,
@@ -232,37 +272,24 @@ pub fn calibrate() -> Result<Costs> {
         overlap_save: 1.0,
         overlap_save32: 1.0,
     };
-    let large = crate::numeric::uniform_noise(2048, 2048, 1);
-    // `sparse` shares `direct`'s constant (one inner loop), so it is not timed here.
-    for (engine, big) in [
-        (EngineKind::SEPARABLE, false),
-        (EngineKind::FFT, false),
-        (EngineKind::FFT, true),
-        (EngineKind::FFT32, false),
-        (EngineKind::FFT32, true),
-        (EngineKind::OVERLAP_SAVE, false),
-        (EngineKind::OVERLAP_SAVE32, false),
-    ] {
-        let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
-        let (t, p) = timed(if big { &large } else { &image }, kernel, engine)?;
-        let seconds = (t - base(&p)).max(1e-9);
+    for ((engine, big), (j, t)) in PER_ENGINE.iter().zip(jobs[5..].iter().zip(&t[5..])) {
+        let p = &j.problem;
         let est = plan(
             Shape {
                 out: (p.out.w, p.out.h),
                 bands: 1,
                 source: p.norms,
             },
-            &KernelFacts::of(kernel),
+            &KernelFacts::of(&p.kernel),
             f64::INFINITY,
             &unit,
         );
         let units = est
             .estimates
             .iter()
-            .find(|e| e.engine == engine)
+            .find(|e| e.engine == *engine)
             .map(|e| e.time)
             .unwrap_or(1.0);
-        let k = seconds / units;
         *match (engine.name(), big) {
             ("separable", _) => &mut c.separable,
             ("fft", false) => &mut c.fft,
@@ -271,9 +298,9 @@ pub fn calibrate() -> Result<Costs> {
             ("fft32", true) => &mut c.fft32_large,
             ("overlap-save", _) => &mut c.overlap_save,
             _ => &mut c.overlap_save32,
-        } = k;
+        } = (t - base(j)).max(1e-9) / units;
     }
-    Ok(c)
+    c
 }
 
 /// Asks glibc's allocator to keep freed memory in the process (no `mmap` for large blocks, no
