@@ -487,9 +487,9 @@ impl Engine for Fft {
     /// `c(N)·U·N log₂ N` seconds on the fast `n × m` size covering the padded source, `c(N)`
     /// the size-dependent constant of [`Costs::full_frame`] and `U` the transforms' worth of
     /// work: per band a forward transform of the padded rows and an inverse one of the kept
-    /// rows ([`convolution_units`]), and the kernel's spectrum ([`spectrum_units`]); error the derived FFT bound
-    /// ([`fft_convolution_bound`], THEORY §7.2) in the transforms' precision, relative to the
-    /// source's peak.
+    /// rows (`model::convolution_units`), and the kernel's spectrum (`model::spectrum_units`);
+    /// error the derived FFT bound ([`fft_convolution_bound`], THEORY §7.2) in the transforms'
+    /// precision, relative to the source's peak.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (pw, ph) = p.padded(k.size);
         let (n, m) = (fft_size(ph), fft_size(pw));

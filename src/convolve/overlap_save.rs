@@ -46,8 +46,8 @@ impl OverlapSave {
     /// `max(256, 2k) + k − 1` (`k` the kernel's longer side), so a tile keeps at least half of
     /// its grid as output and its f64 half spectrum (8·s² bytes, 0.84 MB at 324²) stays in a
     /// core's L2 for kernels up to about 64 px. Among the `2^a 3^b` sides from there to the
-    /// largest whose half spectrum fits [`TILE_CACHE`] (or to twice the least, when even that
-    /// does not fit), the one with the fewest transform operations ([`units`] ×
+    /// largest whose half spectrum fits `TILE_CACHE` (or to twice the least, when even that
+    /// does not fit), the one with the fewest transform operations (`units` ×
     /// `s² log₂ s²`, as in the estimate) is taken: tiles that just miss the
     /// window's edge cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486²
     /// tiles against nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²).
@@ -92,8 +92,8 @@ pub const TILE_CACHE: f64 = 1.5e6;
 
 /// Transforms' worth of work on `(n, m)` grids for a `(kw, kh)` kernel and `bands` bands of an
 /// `(ow, oh)` window: per tile a forward transform of the rows its source block holds and an
-/// inverse one of the rows it keeps ([`convolution_units`]: the tiles along the bottom edge
-/// hold fewer), and one kernel spectrum ([`spectrum_units`]).
+/// inverse one of the rows it keeps (`model::convolution_units`: the tiles along the bottom edge
+/// hold fewer), and one kernel spectrum (`model::spectrum_units`).
 fn units(grid: (usize, usize), kernel: (usize, usize), out: (usize, usize), bands: usize) -> f64 {
     let ((n, m), (kw, kh), (ow, oh)) = (grid, kernel, out);
     let (bh, bw) = (n + 1 - kh, m + 1 - kw);
@@ -114,7 +114,7 @@ impl Engine for OverlapSave {
     }
 
     /// `c·U·nm log₂ nm` seconds on `n × m` tile grids, `U` the transforms' worth of work of
-    /// every band's tiles and the kernel's spectrum ([`units`]); error the derived FFT bound of
+    /// every band's tiles and the kernel's spectrum (`units`); error the derived FFT bound of
     /// one tile's
     /// transform (THEORY §7.2; a tile's source block has norms at most the source's, and each
     /// output cell comes from exactly one tile), in the transforms' precision.

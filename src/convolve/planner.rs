@@ -182,7 +182,7 @@ const PER_ENGINE: [(EngineKind, bool); 7] = [
 ];
 
 /// Measures the time constants on this machine, on a 512² band (medians of 7 interleaved
-/// rounds, [`interleaved_medians`]): the fixed overhead from a 16² problem; `per_output` and
+/// rounds, `interleaved_medians`): the fixed overhead from a 16² problem; `per_output` and
 /// `direct` from a 1-cell and a 289-cell kernel; the running engine's two constants from a
 /// 1-run and a 33-run kernel; every other engine's constant from one kernel it supports, after
 /// subtracting the common base cost; and the full-frame transforms' large-transform constants
