@@ -32,7 +32,7 @@ pub use engine::Engine;
 pub use fft::{fft_size, time_forward_transform, Fft, Precision};
 pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};
 pub use lattice::Lattice;
-pub use overlap_save::OverlapSave;
+pub use overlap_save::{OverlapSave, TILE_CACHE};
 pub use picture::blur_picture;
 pub use problem::{Boundary, Problem, Rect};
 pub use registry::{EngineKind, ENGINES};

@@ -46,15 +46,15 @@ impl OverlapSave {
     /// `max(256, 2k) + k − 1` (`k` the kernel's longer side), so a tile keeps at least half of
     /// its grid as output and its f64 half spectrum (8·s² bytes, 0.84 MB at 324²) stays in a
     /// core's L2 for kernels up to about 64 px. Among the `2^a 3^b` sides from there to the
-    /// largest whose half spectrum fits `TILE_CACHE` (or to twice the least, when even that
-    /// does not fit), the one with the fewest transform operations (`units` ×
-    /// `s² log₂ s²`, as in the estimate) is taken: tiles that just miss the
-    /// window's edge cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486²
-    /// tiles against nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²).
-    /// Larger tiles in cache-fit range are not taken on the
-    /// count alone: 576² f64 tiles (2.7 MB) on 1024² ⊛ 65² cost 4 tiles where 324² cost 16,
-    /// and took as long on one thread and 18 % longer on two (median of 7 interleaved rounds).
-    /// The side does not depend on the thread count, so neither do the results.
+    /// largest whose half spectrum fits [`TILE_CACHE`] (or to twice the least, when even that
+    /// does not fit), the one with the fewest transform operations (transforms' worth of work
+    /// × `s² log₂ s²`, as in the estimate) is taken: tiles that just miss the window's edge
+    /// cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486² tiles against
+    /// nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²). Larger tiles are
+    /// not taken past the cache budget on the count alone: on 1024² ⊛ 65², four 576² f64 tiles
+    /// (2.7 MB spectra) took as long as sixteen 324² ones on one thread and 18 % longer on two
+    /// (medians of 7 interleaved rounds). The side does not depend on the thread count, so
+    /// neither do the results.
     pub fn side_for(&self, kw: usize, kh: usize, out: (usize, usize), bands: usize) -> usize {
         let k = kw.max(kh);
         if self.side > 0 {
@@ -114,8 +114,7 @@ impl Engine for OverlapSave {
     }
 
     /// `c·U·nm log₂ nm` seconds on `n × m` tile grids, `U` the transforms' worth of work of
-    /// every band's tiles and the kernel's spectrum (`units`); error the derived FFT bound of
-    /// one tile's
+    /// every band's tiles and the kernel's spectrum; error the derived FFT bound of one tile's
     /// transform (THEORY §7.2; a tile's source block has norms at most the source's, and each
     /// output cell comes from exactly one tile), in the transforms' precision.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
