@@ -143,29 +143,30 @@ struct Job {
     problem: super::problem::Problem,
 }
 
-/// Medians of `rounds` rounds in which every job runs once, in turn, after one warm-up run each
-/// (plans, pages): a slow spell of a shared machine then hits every constant alike, so their
-/// ratios, which are what the planner compares, hold while the machine's speed drifts. Timed
-/// one engine after another (seven runs each), one run's `overlap-save`/`fft` ratio came out
-/// 1.64 where batches of runs gave medians of 0.97–1.03.
-fn interleaved_medians(jobs: &[Job], rounds: usize) -> Vec<f64> {
-    for j in jobs {
-        let _ = j.engine.engine().run(&j.problem);
+/// Medians of `rounds` rounds in which every `(engine, problem)` runs once, in turn, after one
+/// warm-up run each (plans, pages): a slow spell of a shared machine then hits them all alike,
+/// so their ratios, which are what the planner compares, hold while the machine's speed
+/// drifts. Timed one engine after another (seven runs each), one calibration's
+/// `overlap-save`/`fft` ratio came out 1.64 where batches of runs gave medians of 0.97–1.03.
+/// Used by `calibrate` and by the convolution report's planner grids.
+pub fn interleaved_medians(jobs: &[(EngineKind, &super::problem::Problem)], rounds: usize) -> Result<Vec<f64>> {
+    for (engine, problem) in jobs {
+        let _ = engine.engine().run(problem);
     }
     let mut t = vec![Vec::with_capacity(rounds); jobs.len()];
     for _ in 0..rounds.max(1) {
-        for (times, j) in t.iter_mut().zip(jobs) {
+        for (times, (engine, problem)) in t.iter_mut().zip(jobs) {
             let s = std::time::Instant::now();
-            let _ = j.engine.engine().run(&j.problem);
+            engine.engine().run(problem)?;
             times.push(s.elapsed().as_secs_f64());
         }
     }
-    t.into_iter()
+    Ok(t.into_iter()
         .map(|mut v| {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         })
-        .collect()
+        .collect())
 }
 
 /// The engines whose constant is one timing divided by its model's units, in calibration-file
@@ -223,7 +224,8 @@ pub fn calibrate() -> Result<Costs> {
         let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
         jobs.push(job(if big { &large } else { &image }, kernel, engine)?);
     }
-    let t = interleaved_medians(&jobs, 7);
+    let pairs: Vec<_> = jobs.iter().map(|j| (j.engine, &j.problem)).collect();
+    let t = interleaved_medians(&pairs, 7)?;
     Ok(constants(&jobs, &t))
 }
 

@@ -42,26 +42,11 @@ pub(super) fn time(p: &Problem, engine: EngineKind, reps: usize) -> f64 {
 }
 
 /// Medians of `reps` rounds in which every engine in `engines` runs once, in turn: slow spells
-/// of a shared machine then hit all engines alike (after one warm-up run each).
+/// of a shared machine then hit all engines alike (after one warm-up run each;
+/// [`planner::interleaved_medians`]).
 pub(super) fn time_interleaved(p: &Problem, engines: &[EngineKind], reps: usize) -> Vec<f64> {
-    let objs: Vec<_> = engines.iter().map(|e| e.engine()).collect();
-    for e in &objs {
-        let _ = e.run(p);
-    }
-    let mut t = vec![vec![]; engines.len()];
-    for _ in 0..reps {
-        for (i, e) in objs.iter().enumerate() {
-            let s = std::time::Instant::now();
-            let _ = e.run(p).expect("engine supports the kernel");
-            t[i].push(s.elapsed().as_secs_f64());
-        }
-    }
-    t.into_iter()
-        .map(|mut v| {
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        })
-        .collect()
+    let jobs: Vec<_> = engines.iter().map(|e| (*e, p)).collect();
+    planner::interleaved_medians(&jobs, reps).expect("engine supports the kernel")
 }
 
 /// Times every engine the planner predicts within 25× of the fastest (and under 8 s); `None`
