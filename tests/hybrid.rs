@@ -87,7 +87,10 @@ fn the_hybrid_on_crossing_is_within_the_stratified_bound() {
         .filter(|(_, &n)| n > 0)
         .map(|((y, x), _)| (x, y))
         .collect();
-    let model = LayerModel { layers: &p.layers };
+    let model = LayerModel {
+        layers: &p.layers,
+        regions: vec![],
+    };
     let scans = r.probe_pixels(&chosen, 2048, &model).unwrap();
     for (&(x, y), scan) in chosen.iter().zip(&scans) {
         let n = h.samples[[y, x]] as f64;
@@ -116,6 +119,37 @@ fn the_hybrid_on_crossing_is_within_the_stratified_bound() {
     let rho = spearman(h.prediction.error.as_slice().unwrap(), true_error.as_slice().unwrap());
     let (recall, _, _, _) = detection(&h.prediction.error, &true_error, tolerance);
     assert!(rho > 0.5 && recall > 0.5, "Spearman {rho:.3}, recall {recall:.3}");
+}
+
+/// At 640 px the red ball of `crossing`, coming towards the camera, grows by about 29 px over the
+/// exposure, and stage 2 blurs it in regions, each along its own path; where neighbouring regions'
+/// paths part, the seam between them cracks and the background shows through (errors up to 0.34).
+/// The prediction moves each region along its own path, as stage 2 does, so it must see every such
+/// pixel: none whose true error exceeds 0.15 may be kept at a tolerance of 0.01. The reference's
+/// own error is within `V/N`, under 0.04 for a pixel whose radiance crosses a silhouette twice
+/// (`V ≤ 2`) at N = 64, so those pixels truly err by more than 0.11.
+#[test]
+fn seams_where_regions_part_are_predicted() {
+    let s = sized("crossing", 640);
+    let p = stages(&s, &Settings::default()).unwrap();
+    assert!(p.reports.iter().any(|r| r.paths.len() > 1), "the red ball is split");
+    let truth = Renderer::new(&s).render_reference(64, 21).unwrap();
+    let true_error = error_map(&p.merged.rgb, &truth);
+    let predicted = predict(&s, &p, blurlab::blur::predict::DEFAULT_PROBES, Some(0.01)).unwrap();
+    let large: Vec<((usize, usize), f64)> = true_error
+        .indexed_iter()
+        .filter(|(_, &e)| e > 0.15)
+        .map(|(ix, &e)| (ix, e))
+        .collect();
+    let missed: Vec<_> = large.iter().filter(|(ix, _)| predicted.error[*ix] <= 0.01).collect();
+    assert!(large.len() > 100, "{} pixels err by more than 0.15", large.len());
+    assert!(
+        missed.is_empty(),
+        "{} of {} missed, e.g. {:?}",
+        missed.len(),
+        large.len(),
+        &missed[..missed.len().min(5)]
+    );
 }
 
 #[test]

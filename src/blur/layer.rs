@@ -32,6 +32,7 @@ pub fn blur_layer(
         psf_size: (1, 1),
         engines: vec![],
         travel: 0.0,
+        paths: vec![],
     };
     let (fh, fw) = layer.coverage.dim();
     let frame = Rect {
@@ -90,6 +91,7 @@ pub fn blur_layer(
     }
     let jobs = kept;
     report.regions = jobs.len();
+    report.paths = region_paths(camera, layer, &jobs);
     let Some(win) = win else {
         return Ok((unblurred(layer, frame), report));
     };
@@ -391,6 +393,30 @@ fn path_psf(window: ShutterSpec, path: &[[f64; 3]], t_ref: f64, coc: f64, settin
         reference: Some(t_ref),
     };
     build(&model, &Options::default())
+}
+
+/// A moving layer's regions and their paths in frame pixels, when it was split into plain regions
+/// (no depth slices, masks or curtain bands, whose timing the probes' model does not follow).
+fn region_paths(camera: &Projector, layer: &Layer, jobs: &[Job]) -> Vec<crate::render::RegionPath> {
+    let plain = |j: &Job| j.mask.is_none() && j.slice.is_none() && j.lines.is_none() && j.delay == 0.0;
+    if layer.object.is_none() || jobs.len() < 2 || camera.timing().is_some() || !jobs.iter().all(plain) {
+        return vec![];
+    }
+    let m = camera.margin() as f64;
+    jobs.iter()
+        .map(|j| {
+            let r = j.rect;
+            crate::render::RegionPath {
+                bounds: [
+                    r.x0 as f64 - m,
+                    r.y0 as f64 - m,
+                    (r.x0 + r.w) as f64 - m,
+                    (r.y0 + r.h) as f64 - m,
+                ],
+                path: j.path.iter().map(|p| [p[0], p[1] - m, p[2] - m]).collect(),
+            }
+        })
+        .collect()
 }
 
 fn travel(path: &[[f64; 3]]) -> f64 {

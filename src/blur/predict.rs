@@ -10,7 +10,7 @@
 //! moving layers meet, the merge's own error lies outside the model, so there the estimate is at
 //! least the probes' mean against the paper's value, `|Ī_K − I_paper|`.
 
-use super::Processed;
+use super::{Blurred, Processed};
 use crate::error::{Error, Result};
 use crate::geometry::rms;
 use crate::render::{Causes, LayerModel, PixelProbe, Renderer};
@@ -70,6 +70,7 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
     }
     let (h, w) = processed.merged.time.dim();
     let (touched, overlap) = touched(scene, processed, (h, w));
+    let split = split_support(processed, (h, w));
     let pixels: Vec<(usize, usize)> = touched
         .indexed_iter()
         .filter(|(_, &t)| t)
@@ -92,11 +93,13 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
     }
     let model = LayerModel {
         layers: &processed.layers,
+        regions: processed.reports.iter().map(|r| r.paths.as_slice()).collect(),
     };
     let paper = &processed.merged.rgb;
     let value = |(x, y): (usize, usize)| [paper[0][[y, x]], paper[1][[y, x]], paper[2][[y, x]]];
     let found = probe_and_refine(scene, &model, &pixels, probes, |n, probe| {
-        decided.is_none_or(|e| estimate(probe, probe.causes, value(pixels[n])) <= e)
+        let (x, y) = pixels[n];
+        decided.is_none_or(|e| estimate(probe, probe.causes, value((x, y)), split[[y, x]]) <= e)
     })?;
     let mut out = Prediction {
         error: Array2::zeros((h, w)),
@@ -112,7 +115,7 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
         if overlap[[y, x]] {
             causes.0 |= Causes::OVERLAP;
         }
-        out.error[[y, x]] = estimate(probe, causes, value((x, y))).max(rms(*silhouette));
+        out.error[[y, x]] = estimate(probe, causes, value((x, y)), split[[y, x]]).max(rms(*silhouette));
         out.variation[[y, x]] = probe.variation;
         out.jumps[[y, x]] = probe.jumps;
         out.causes[[y, x]] = causes.0;
@@ -143,14 +146,46 @@ fn probe_and_refine(
     Ok(found)
 }
 
-/// One pixel's estimate from its probes (see the module docs).
-fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3]) -> f64 {
+/// One pixel's estimate from its probes (see the module docs): the model's error `ē`, and, where
+/// stage 2 did what the model does not follow, the probes' disagreement with the paper's value,
+/// `|Ī_K − I_paper|`. Where two moving layers meet (`causes` has [`Causes::OVERLAP`]) the merge's
+/// rules are outside the model and the whole disagreement counts. Where a layer was blurred in
+/// regions (`split`), the model follows each body point's own motion but stage 2 each region's
+/// path, so seams where two regions' paths part (a crack where an object grows) are outside it
+/// too; there the part the probes' own sampling error cannot explain counts,
+/// `|Ī_K − I_paper| − V̂/K`: midpoint probes are within `V/K` of the pixel centre's exposure.
+fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3], split: bool) -> f64 {
     let model = rms(probe.model);
+    let disagreement = rms([0, 1, 2].map(|k| probe.mean[k] - paper[k]));
     if causes.has(Causes::OVERLAP) {
-        model.max(rms([0, 1, 2].map(|k| probe.mean[k] - paper[k])))
+        model.max(disagreement)
+    } else if split {
+        model.max(disagreement - probe.variation / probe.probes.max(1) as f64)
     } else {
         model
     }
+}
+
+/// The pixels a layer blurred in regions reaches: its blurred time, gain or loss (the shadows and
+/// reflections it carries) or its instantaneous coverage, grown by one pixel (a seam's crack can
+/// be empty of all of them).
+fn split_support(p: &Processed, (h, w): (usize, usize)) -> Array2<bool> {
+    let mut split = Array2::from_elem((h, w), false);
+    for ((b, l), r) in p.blurred.iter().zip(&p.layers).zip(&p.reports).skip(1) {
+        if r.regions <= 1 {
+            continue;
+        }
+        let (x0, y0) = b.origin;
+        for ((y, x), &t) in b.time.indexed_iter() {
+            if t > 0.0 || carries_light(b, (y, x)) {
+                split[[y + y0, x + x0]] = true;
+            }
+        }
+        ndarray::Zip::from(&mut split)
+            .and(&l.coverage)
+            .for_each(|s, &c| *s |= c > 0.0);
+    }
+    grown(&split)
 }
 
 /// The pixels something moving touches: where stage 2 put a moving layer's blurred time, gain or
@@ -166,8 +201,7 @@ fn touched(scene: &Scene, p: &Processed, (h, w): (usize, usize)) -> (Array2<bool
     for b in &p.blurred[1..] {
         let (x0, y0) = b.origin;
         for ((y, x), &t) in b.time.indexed_iter() {
-            let indirect = (0..3).any(|k| b.gain[k][[y, x]] != 0.0 || b.loss[k][[y, x]] != 0.0);
-            if t > 0.0 || indirect {
+            if t > 0.0 || carries_light(b, (y, x)) {
                 seen[[y + y0, x + x0]] = true;
             }
         }
@@ -178,6 +212,11 @@ fn touched(scene: &Scene, p: &Processed, (h, w): (usize, usize)) -> (Array2<bool
             .for_each(|s, &c| *s |= c > 0.0);
     }
     (grown(&seen), layers_sharing(p, (h, w)))
+}
+
+/// Whether blurred layer `b` adds or takes light at its pixel `(y, x)` (a shadow or reflection).
+fn carries_light(b: &Blurred, (y, x): (usize, usize)) -> bool {
+    (0..3).any(|k| b.gain[k][[y, x]] != 0.0 || b.loss[k][[y, x]] != 0.0)
 }
 
 /// Pixels where two or more moving layers have blurred time.

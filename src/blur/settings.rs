@@ -59,4 +59,8 @@ pub struct LayerReport {
     pub engines: Vec<String>,
     /// Path length of the reference point, pixels.
     pub travel: f64,
+    /// A split moving layer's regions, each with the path stage 2 moved it along (frame pixels),
+    /// for the error prediction's model; empty for a layer blurred whole, depth-sliced or under a
+    /// travelling curtain.
+    pub paths: Vec<crate::render::RegionPath>,
 }

@@ -28,7 +28,7 @@ mod velocity;
 pub use camera::{concentric_disc, Frame, Projector};
 pub use intersect::{intersect, reflect, refract, Hit, Ray, T_MIN};
 pub use layers::{layers, layers_exr, Layer};
-pub use probe::{Causes, LayerModel, PixelProbe};
+pub use probe::{Causes, LayerModel, PixelProbe, RegionPath};
 pub use reference::MAX_REFERENCE_RAYS;
 pub use samples::{to_csv, FirstPass, Sample};
 pub use shade::SampleKind;

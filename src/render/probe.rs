@@ -55,6 +55,9 @@ pub struct PixelProbe {
     pub model: V3,
     /// What the probes saw that the model may not follow.
     pub causes: Causes,
+    /// Probes taken: `mean` is within `V/probes` of the pixel centre's exposure, `V` the
+    /// radiance's total variation (each probe sits at its share's midpoint; THEORY §6.7).
+    pub probes: usize,
 }
 
 /// Stage 1's layers over the frame, as the paper's model moves them (see the module docs).
@@ -62,6 +65,64 @@ pub struct LayerModel<'l> {
     /// The stationary layer first, then one per moving object (as `render::layers` makes them),
     /// cropped to the frame.
     pub layers: &'l [Layer],
+    /// Per layer (missing or empty: not split), the regions stage 2 blurred it in, each along its
+    /// own path: the model moves each region's pixels along that path, as stage 2 did.
+    pub regions: Vec<&'l [RegionPath]>,
+}
+
+/// A rectangle of a layer that stage 2 blurred along its own path (a region of THEORY §6.2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionPath {
+    /// `[x0, y0, x1, y1]` in frame pixels: the region holds the layer's pixels whose centres lie
+    /// in `x0 ≤ x < x1`, `y0 ≤ y < y1`.
+    pub bounds: [f64; 4],
+    /// Image path `[t, x, y]` of the region's content in frame pixels, piecewise linear in `t`
+    /// (increasing), as stage 2's PSF follows it.
+    pub path: Vec<[f64; 3]>,
+}
+
+impl RegionPath {
+    /// The path's position at `t` (its end positions outside its times).
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        let p = &self.path;
+        let Some(last) = p.last() else {
+            return [0.0, 0.0];
+        };
+        if t <= p[0][0] {
+            return [p[0][1], p[0][2]];
+        }
+        if t >= last[0] {
+            return [last[1], last[2]];
+        }
+        let k = p.partition_point(|q| q[0] <= t).clamp(1, p.len() - 1);
+        let (a, b) = (p[k - 1], p[k]);
+        let f = (t - a[0]) / (b[0] - a[0]);
+        [a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2])]
+    }
+
+    fn holds(&self, [x, y]: [f64; 2]) -> bool {
+        let [x0, y0, x1, y1] = self.bounds;
+        x >= x0 && x < x1 && y >= y0 && y < y1
+    }
+}
+
+/// Where each layer has moved since the instant, at one probe time.
+struct Moved {
+    /// Per layer: its reference point's displacement (`None` for the stationary layer and where
+    /// there is none, see [`Renderer::displacement`]).
+    layers: Vec<Option<[f64; 2]>>,
+    /// Per layer, per region of [`LayerModel::regions`]: the region's displacement.
+    regions: Vec<Vec<[f64; 2]>>,
+}
+
+/// Where a layer's content at a pixel came from at the instant: the cells of the cropped layers
+/// (none: no region of a split layer moved its content here, a seam's crack; several: regions
+/// whose paths converge, which stage 2's sum of regions adds up), or `Outside` the frame then, when
+/// the probe says nothing about the model.
+#[derive(Clone, PartialEq)]
+enum Source {
+    Cells(Vec<(usize, usize)>),
+    Outside,
 }
 
 impl<'a> Renderer<'a> {
@@ -99,25 +160,32 @@ impl<'a> Renderer<'a> {
             .collect())
     }
 
-    /// Per time, per layer of `model`: its displacement since the instant (`None` for the
-    /// stationary layer and where there is none, see [`Renderer::displacement`]).
-    fn displacements(
-        &self,
-        model: &LayerModel,
-        times: &[f64],
-        (poses, frame): &(Vec<Rigid>, Frame),
-    ) -> Vec<Vec<Option<[f64; 2]>>> {
+    /// Per time: each layer's displacement since the instant, and each of its regions'.
+    fn displacements(&self, model: &LayerModel, times: &[f64], (poses, frame): &(Vec<Rigid>, Frame)) -> Vec<Moved> {
+        let instant = self.camera.instant();
         times
             .iter()
-            .map(|&t| {
-                model
+            .map(|&t| Moved {
+                layers: model
                     .layers
                     .iter()
                     .map(|l| {
                         l.object
                             .and_then(|o| self.displacement(o, l.mirror, t, &poses[o], frame))
                     })
-                    .collect()
+                    .collect(),
+                regions: model
+                    .regions
+                    .iter()
+                    .map(|rs| {
+                        rs.iter()
+                            .map(|r| {
+                                let (a, b) = (r.at(instant), r.at(t));
+                                [b[0] - a[0], b[1] - a[1]]
+                            })
+                            .collect()
+                    })
+                    .collect(),
             })
             .collect()
     }
@@ -127,7 +195,7 @@ impl<'a> Renderer<'a> {
         &self,
         (i, j): (usize, usize),
         times: &[f64],
-        moves: &[Vec<Option<[f64; 2]>>],
+        moves: &[Moved],
         at_instant: &(Vec<Rigid>, Frame),
         model: &LayerModel,
     ) -> PixelProbe {
@@ -162,6 +230,7 @@ impl<'a> Renderer<'a> {
         if primaries.len() > 1 {
             out.causes.0 |= Causes::OVERLAP;
         }
+        out.probes = times.len();
         let k = times.len().max(1) as f64;
         out.jumps = out.jumps.sqrt();
         out.mean = scale(out.mean, 1.0 / k);
@@ -170,64 +239,94 @@ impl<'a> Renderer<'a> {
     }
 
     /// The model's value at pixel centre `(x, y)` at a probe's time: `moved` holds each layer's
-    /// displacement since the instant then, `hit` the object the probe sees and where that
-    /// surface point was in the instant's image. `None` when that point, or
-    /// the stationary surface behind the pixel, was outside the frame at the instant.
+    /// and each region's displacement since the instant then, `hit` the object the probe sees and
+    /// where that surface point was in the instant's image. `None` when that point, or the
+    /// stationary surface behind the pixel, was outside the frame at the instant.
     fn model_at(
         &self,
         model: &LayerModel,
         (x, y): (f64, f64),
-        moved: &[Option<[f64; 2]>],
+        moved: &Moved,
         hit: Option<(usize, Option<[f64; 2]>)>,
     ) -> Option<V3> {
         let layers = model.layers;
         let (h, w) = layers[0].coverage.dim();
         let cell = |p: [f64; 2]| {
             let (cx, cy) = (p[0].floor(), p[1].floor());
-            (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then_some((cy as usize, cx as usize))
+            if cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h {
+                Source::Cells(vec![(cy as usize, cx as usize)])
+            } else {
+                Source::Outside
+            }
+        };
+        // A split layer's content comes from every region whose own path brings it here.
+        let split = |n: usize| -> Option<Source> {
+            let regions = model.regions.get(n).filter(|r| !r.is_empty())?;
+            let cells = regions
+                .iter()
+                .zip(&moved.regions[n])
+                .map(|(r, d)| (r, [x - d[0], y - d[1]]))
+                .filter(|(r, q)| r.holds(*q))
+                .filter_map(|(_, q)| match cell(q) {
+                    Source::Cells(c) => c.first().copied(),
+                    Source::Outside => None,
+                })
+                .collect();
+            Some(Source::Cells(cells))
         };
         // Where each layer's content at this pixel sat at the instant.
-        let source = |n: usize| -> Option<(usize, usize)> {
+        let source = |n: usize| -> Source {
             let l = &layers[n];
             match (l.object, hit) {
                 (o, Some((seen, Some(then))))
                     if l.mirror.is_none() && (o == Some(seen) || (o.is_none() && !self.moving[seen])) =>
                 {
-                    cell(then)
+                    split(n).unwrap_or_else(|| cell(then))
                 }
-                (Some(_), _) => {
-                    let d = moved[n]?;
-                    cell([x - d[0], y - d[1]])
-                }
+                (Some(_), _) => match moved.layers[n] {
+                    Some(d) => split(n).unwrap_or_else(|| cell([x - d[0], y - d[1]])),
+                    None => Source::Outside,
+                },
                 (None, _) => cell([x, y]),
             }
         };
         let stationary = &layers[0];
-        let sources: Vec<Option<(usize, usize)>> = (0..layers.len()).map(source).collect();
-        let s = sources[0]?;
+        let found: Vec<Source> = (0..layers.len()).map(source).collect();
+        let s = match &found[0] {
+            Source::Cells(c) => *c.first()?,
+            Source::Outside => return None,
+        };
         if let Some((seen, _)) = hit {
             let own = (1..layers.len()).find(|&n| layers[n].object == Some(seen) && layers[n].mirror.is_none());
-            if own.is_some_and(|n| sources[n].is_none()) {
+            if own.is_some_and(|n| found[n] == Source::Outside) {
                 return None;
             }
         }
-        // Moving layers visible in front of the stationary surface, front to back.
-        let mut front: Vec<(f64, &Layer, (usize, usize))> = (1..layers.len())
-            .filter_map(|n| sources[n].map(|q| (layers[n].depth[q], &layers[n], q)))
-            .filter(|(d, l, q)| l.coverage[*q] > 0.0 && *d <= stationary.depth[s])
+        let cells = |n: usize| match &found[n] {
+            Source::Cells(c) => c.as_slice(),
+            Source::Outside => &[],
+        };
+        let sum = |n: usize, f: &dyn Fn((usize, usize)) -> f64| cells(n).iter().map(|&q| f(q)).sum::<f64>();
+        // Moving layers visible in front of the stationary surface, front to back: (depth,
+        // coverage, premultiplied colour), summed over the regions that land here.
+        let mut front: Vec<(f64, f64, V3)> = (1..layers.len())
+            .filter_map(|n| {
+                let l = &layers[n];
+                let q = *cells(n).first()?;
+                let c = sum(n, &|q| l.coverage[q]);
+                Some((l.depth[q], c, [0, 1, 2].map(|k| sum(n, &|q| l.rgb[k][q]))))
+            })
+            .filter(|(d, c, _)| *c > 0.0 && *d <= stationary.depth[s])
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (mut acc, mut covered) = ([0.0; 3], 0.0f64);
-        for (_, l, q) in &front {
-            let c = l.coverage[*q];
-            acc = add(acc, scale([0, 1, 2].map(|k| l.rgb[k][*q]), 1.0 - covered));
+        for (_, c, rgb) in &front {
+            acc = add(acc, scale(*rgb, 1.0 - covered));
             covered += (1.0 - covered) * c.min(1.0);
         }
         let mut rest = [0, 1, 2].map(|k| stationary.rgb[k][s]);
-        for (l, q) in layers.iter().zip(&sources).skip(1) {
-            if let Some(q) = *q {
-                rest = [0, 1, 2].map(|k| rest[k] + l.gain[k][q] - l.loss[k][q]);
-            }
+        for (n, l) in layers.iter().enumerate().skip(1) {
+            rest = [0, 1, 2].map(|k| rest[k] + sum(n, &|q| l.gain[k][q] - l.loss[k][q]));
         }
         Some(add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered)))
     }
