@@ -3,12 +3,13 @@
 //!
 //! Two estimates, and the larger counts. The probes (`render::Renderer::probe_pixels`) compare
 //! what the camera sees at a few instants with what the paper's own model asserts then (its
-//! layers moved along their paths), so they catch turning faces, changing shading, refractions,
+//! layers moved along their paths, a split layer's regions each along its own), so they catch turning faces, changing shading, refractions,
 //! shadows and reflections that do not follow the object, and background the instant never saw,
 //! without the noise a moving edge would add. The silhouette sweep (`aliasing`) measures what
 //! stage 1's point samples miss at silhouettes, an error too brief for the probes. Where two
 //! moving layers meet, the merge's own error lies outside the model, so there the estimate is at
-//! least the probes' mean against the paper's value, `|Ī_K − I_paper|`.
+//! least the probes' mean against the paper's value, `|Ī_K − I_paper|`; where a layer was split,
+//! at least the part of that disagreement the probes' own sampling error cannot explain.
 
 use super::{Blurred, Processed};
 use crate::error::{Error, Result};
