@@ -152,6 +152,24 @@ fn seams_where_regions_part_are_predicted() {
     );
 }
 
+/// Issue 12's target on the quick case of the report: the prediction finds at least 90 % of the
+/// pixels of `fig7` at 160 px whose true error (against the report's reference, N = 1024) exceeds
+/// the tolerance 0.01. Before the probes' estimate was widened by its own sampling error
+/// (THEORY §6.7) it found 89.2 %: the misses were moving shadows' edges, predicted just below.
+#[test]
+fn the_prediction_finds_nine_in_ten_of_fig7s_errors() {
+    let s = sized("fig7", 160);
+    let p = stages(&s, &Settings::default()).unwrap();
+    let truth = Renderer::new(&s).render_reference(1024, 1_000_003).unwrap();
+    let true_error = error_map(&p.merged.rgb, &truth);
+    let predicted = predict(&s, &p, blurlab::blur::predict::DEFAULT_PROBES, Some(0.01)).unwrap();
+    let (recall, precision, real, flagged) = detection(&predicted.error, &true_error, 0.01);
+    assert!(
+        recall >= 0.9,
+        "recall {recall:.3} of {real} (precision {precision:.3} of {flagged})"
+    );
+}
+
 #[test]
 fn prediction_refuses_bad_probe_counts() {
     let s = sized("crossing", 16);

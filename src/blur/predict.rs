@@ -147,21 +147,22 @@ fn probe_and_refine(
     Ok(found)
 }
 
-/// One pixel's estimate from its probes (see the module docs): the model's error `ē`, and, where
-/// stage 2 did what the model does not follow, the probes' disagreement with the paper's value,
-/// `|Ī_K − I_paper|`. Where two moving layers meet (`causes` has [`Causes::OVERLAP`]) the merge's
-/// rules are outside the model and the whole disagreement counts. Where a layer was blurred in
-/// regions (`split`), the model follows each body point's own motion but stage 2 each region's
-/// path, so seams where two regions' paths part (a crack where an object grows) are outside it
-/// too; there the part the probes' own sampling error cannot explain counts,
+/// One pixel's estimate from its probes (see the module docs): the model's error, as an upper
+/// estimate `ē + V̂_d/K` (the probes' mean of `d_k = I(t_k) − M(t_k)` is within `V_d/K` of the
+/// time mean of `d`, its total variation `V_d` estimated from below by the probes' own), and,
+/// where stage 2 did what the model does not follow, the probes' disagreement with the paper's
+/// value, `|Ī_K − I_paper|`. Where two moving layers meet (`causes` has [`Causes::OVERLAP`]) the
+/// merge's rules are outside the model and the whole disagreement counts. Where a layer was
+/// blurred in regions (`split`), the part the probes' own sampling error cannot explain counts,
 /// `|Ī_K − I_paper| − V̂/K`: midpoint probes are within `V/K` of the pixel centre's exposure.
 fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3], split: bool) -> f64 {
-    let model = rms(probe.model);
+    let k = probe.probes.max(1) as f64;
+    let model = rms(probe.model) + probe.model_variation / k;
     let disagreement = rms([0, 1, 2].map(|k| probe.mean[k] - paper[k]));
     if causes.has(Causes::OVERLAP) {
         model.max(disagreement)
     } else if split {
-        model.max(disagreement - probe.variation / probe.probes.max(1) as f64)
+        model.max(disagreement - probe.variation / k)
     } else {
         model
     }

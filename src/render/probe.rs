@@ -54,6 +54,10 @@ pub struct PixelProbe {
     /// Mean over the probes of `I(t_k) − M(t_k)`, the probe against the paper's model at the same
     /// instant (see the module docs): an estimate of the paper's error at the pixel.
     pub model: V3,
+    /// `Σ_k |d_{k+1} − d_k|` (RMS over R, G, B) over consecutive probes with a model value, `d_k =
+    /// I(t_k) − M(t_k)`: a lower estimate of the total variation of the model's error over the
+    /// exposure, so `model` is within about `model_variation / probes` of its time mean.
+    pub model_variation: f64,
     /// What the probes saw that the model may not follow.
     pub causes: Causes,
     /// Probes taken: `mean` is within `V/probes` of the pixel centre's exposure, `V` the
@@ -203,6 +207,7 @@ impl<'a> Renderer<'a> {
         let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
         let mut out = PixelProbe::default();
         let mut previous: Option<V3> = None;
+        let mut previous_d: Option<V3> = None;
         let mut primaries: Vec<usize> = vec![];
         for (&t, moved) in times.iter().zip(moves) {
             let poses = self.poses(t);
@@ -224,9 +229,14 @@ impl<'a> Renderer<'a> {
             });
             // Content that was outside the frame at the instant is outside the cropped layers:
             // such a probe says nothing about the model.
-            if let Some(predicted) = self.model_at(model, (x, y), moved, hit) {
-                out.model = add(out.model, sub(rgb, predicted));
+            let d = self.model_at(model, (x, y), moved, hit).map(|m| sub(rgb, m));
+            if let Some(d) = d {
+                out.model = add(out.model, d);
+                if let Some(e) = previous_d {
+                    out.model_variation += rms(sub(d, e));
+                }
             }
+            previous_d = d;
         }
         if primaries.len() > 1 {
             out.causes.0 |= Causes::OVERLAP;
