@@ -77,6 +77,9 @@ pub struct HybridPoint {
     pub counts: (usize, usize),
     /// RMSE over the pixels kept from the paper's method.
     pub kept_rmse: f64,
+    /// Recall, precision and the two counts against the closed form where the scene has one
+    /// (`disc`): the true error without the reference's own noise.
+    pub exact: Option<(f64, f64, usize, usize)>,
 }
 
 /// One scene measured at one size.
@@ -143,6 +146,8 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
     let (paper, t_paper) = paper_runs(&s, settings)?;
     let e_paper = rmse(&paper.merged.rgb, &truth);
     let true_error = error_map(&paper.merged.rgb, &truth);
+    let exact_error = crate::report::closed_form::disc_exposure(&s, s.camera.samples as usize)
+        .map(|e| error_map(&paper.merged.rgb, &[e.clone(), e.clone(), e]));
     crate::errln!("{name}: hybrid…");
     let mut points = vec![];
     let mut hybrid_image = vec![];
@@ -167,6 +172,9 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
             precision,
             counts: (real, flagged),
             kept_rmse: crate::metrics::masked_rmse(&h.rgb, &truth, &kept).0,
+            exact: exact_error
+                .as_ref()
+                .map(|e| detection(&h.prediction.error, e, tolerance)),
         });
         if i + 1 == TOLERANCES.len() {
             rank = spearman(

@@ -266,6 +266,27 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> crate::Result<String> 
             p.counts.1
         );
     }
+    let exact: Vec<String> = m
+        .hybrid
+        .iter()
+        .filter_map(|p| {
+            let (recall, precision, real, flagged) = p.exact?;
+            Some(format!(
+                "E = {}: recall {:.1} %, precision {:.1} % ({real} / {flagged})",
+                p.tolerance,
+                100.0 * recall,
+                100.0 * precision
+            ))
+        })
+        .collect();
+    if !exact.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nAgainst the closed form instead of the reference (the true error without the reference's own noise, which at a \
+             moving edge reaches 2/N): {}.",
+            exact.join("; ")
+        );
+    }
     let _ = writeln!(
         s,
         "\nError by region (RMSE; pixels):\n\n| region | pixels | instantaneous | paper | hybrid E = {} | velocity-buffer blur | accumulation K = 16 | DRT N = 16 |\n|---|---|---|---|---|---|---|---|",
