@@ -19,11 +19,11 @@
 //! does not grow with the chain's length; what does is the rounding of each `D ⊛ x` term and
 //! the dropped differences, each repeated along the whole chain (a dropped `δ` at `d` is a
 //! `−δ` at every `d + n v`). Outputs whose predecessor lies outside the window are summed
-//! directly (the seeds). Error `≤ N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ +
+//! directly (the seeds), and so are the first rows of each block of rows, so that blocks run in
+//! parallel and each row is read and written once from cache-resident buffers. Error `≤ N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ +
 //! γ_{nnz(K)}‖K‖₁` relative to the source's peak, `N` the steps of the longest chain in the
 //! output window.
 
-use super::direct::accumulate;
 use super::engine::Engine;
 use super::kernel::{stride, Stride};
 use super::model::{gamma, Costs, KernelFacts, Shape, EPS64};
@@ -37,38 +37,33 @@ use rayon::prelude::*;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Lattice;
 
-/// Steps of the longest chain inside an `oh × ow` output window.
-fn chain_steps(step: (i64, i64), out: (usize, usize)) -> f64 {
-    let along = |extent: usize, v: i64| {
-        if v == 0 {
-            f64::INFINITY
-        } else {
-            (extent as f64 / v.unsigned_abs() as f64).ceil()
-        }
-    };
-    along(out.1, step.1).min(along(out.0, step.0))
-}
-
 impl Engine for Lattice {
     fn name(&self) -> &'static str {
         "lattice"
     }
 
-    /// Kernels with a sparse difference along a short step: `c_d·B·(O·nnz(D) + S·nnz(K)) +
-    /// c_p·B·O` seconds (`O` output cells, `S = v_y·O_w + |v_x|·O_h` seed cells summed directly;
-    /// the sparse sum's constant `direct`, and for the running sum, one sequential compensated
-    /// addition a cell, the running engine's prefix-sum constant); error `N (γ_{nnz(D)+1}‖D‖₁ +
-    /// ‖D_dropped‖₁) + 2ε‖K‖₁ + γ_{nnz(K)}‖K‖₁` (module doc; the last term the seeds').
+    /// Kernels with a sparse difference along a short step: `c_d·B·((C − S)·nnz(D) + S·nnz(K)) +
+    /// c_p·B·C` seconds (`C` cells computed: the output window widened by the chains'
+    /// extension; `S = blocks·v_y·C_w` seed cells summed directly; the sparse sum's constant
+    /// `direct`, and for the running sum, one sequential compensated addition a cell, the running
+    /// engine's prefix-sum constant); error `N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ +
+    /// γ_{nnz(K)}‖K‖₁` (module doc; the last term the seeds'), `N` the steps of the longest chain,
+    /// which restarts at each block.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let s = k.stride.as_ref()?;
         let (vx, vy) = s.step;
-        let seeds = (vy.unsigned_abs() as usize * p.out.0 + vx.unsigned_abs() as usize * p.out.1) as f64;
-        let seeds = seeds.min(p.cells());
+        let vy = vy.unsigned_abs().max(1) as usize;
+        let rows = block_rows(vy, k.nonzeros, s.diff.len());
+        let (el, er) = extension(vx, k.size.0);
+        let (w, h) = ((p.out.0 + el + er) as f64, p.out.1 as f64);
+        let blocks = p.out.1.div_ceil(rows).max(1) as f64;
+        let seeds = (blocks * vy as f64 * w).min(w * h);
         let b = p.bands as f64;
         let nnz = s.diff.len() as f64;
         let time =
-            b * (costs.direct * (p.cells() * nnz + seeds * k.nonzeros as f64) + costs.running_prefix * p.cells());
-        let n = chain_steps(s.step, p.out);
+            b * (costs.direct * ((w * h - seeds) * nnz + seeds * k.nonzeros as f64) + costs.running_prefix * w * h);
+        // A chain restarts at each block's seeds, so it takes at most a block's rows over v_y steps.
+        let n = (rows.min(p.out.1) as f64 / vy as f64).ceil();
         let error =
             n * (gamma(nnz + 1.0) * s.diff_l1 + s.dropped) + 2.0 * EPS64 * k.l1 + gamma(k.nonzeros as f64) * k.l1;
         Some((time, error))
@@ -97,10 +92,48 @@ impl Engine for Lattice {
     }
 }
 
-/// One band: seeds (outputs whose predecessor `p − v` is outside the window) summed directly
-/// with the kernel's non-zeros, `D ⊛ x` everywhere else (rows in parallel), then the
-/// compensated running sum along the step, row after row (a cell's predecessor is `v_y ≥ 1`
-/// rows up, so each row's update is one independent, vectorisable pass).
+/// Output rows of one block for a step of `vy` rows, a kernel of `nnz_k` non-zeros and a
+/// difference of `nnz_d`: each block's first `v_y` rows are seeds summed directly, so blocks run in
+/// parallel, and a block is tall enough that its seed rows cost at most a quarter of its running
+/// sums (`v_y·nnz(K)` against `rows·(nnz(D) + 3)` a column, the 3 for the compensated step).
+/// It depends on the problem alone, so the result does not depend on the thread count.
+pub(super) fn block_rows(vy: usize, nnz_k: usize, nnz_d: usize) -> usize {
+    (4 * vy * nnz_k).div_ceil(nnz_d + 3).max(4 * vy).max(1)
+}
+
+/// Columns the chains run through beyond the output window, left and right: a chain entering
+/// the window from the side (`v_x ≠ 0`) starts `kw − 1` columns out, where the kernel's
+/// footprint lies past the padded source and the output is exactly zero (the recurrence holds
+/// for the source extended by zeros, whatever the boundary: only window outputs are kept).
+fn extension(vx: i64, kw: usize) -> (usize, usize) {
+    let e = kw.saturating_sub(1);
+    match vx.signum() {
+        1 => (e, 0),
+        -1 => (0, e),
+        _ => (0, 0),
+    }
+}
+
+/// `out[J] += w·x` for the computed columns `J` whose source column `J − el + kw − 1 − c` lies in
+/// the padded row `src` (the source is zero past it).
+fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
+    // out[J] reads src[J + shift].
+    let lo = (-shift).max(0) as usize;
+    let hi = (src.len() as i64 - shift).clamp(0, out.len() as i64) as usize;
+    if hi > lo {
+        let from = (lo as i64 + shift) as usize;
+        for (o, x) in out[lo..hi].iter_mut().zip(&src[from..from + hi - lo]) {
+            *o += w * x;
+        }
+    }
+}
+
+/// One band, in blocks of [`block_rows`] output rows run in parallel. Within a block, row after
+/// row, over the window's columns and the chains' [`extension`]: the block's first `v_y` rows
+/// are seeds summed directly with the kernel's non-zeros; every other cell is `D ⊛ x` plus its
+/// predecessor `p − v`, `v_y` rows up, in a compensated running sum whose two parts live only
+/// for the last `v_y` rows (a predecessor past the extension is an exact zero). Each row is read
+/// and written once, from cache-resident buffers.
 fn along_step(
     pad: &Array2<f64>,
     s: &Stride,
@@ -108,61 +141,77 @@ fn along_step(
     kernel: (usize, usize),
     out: (usize, usize),
 ) -> Array2<f64> {
-    use ndarray::s;
     let (kw, kh) = kernel;
     let (ow, oh) = out;
     let (vx, vy) = s.step;
-    let vy = (vy as usize).min(oh);
-    // Columns whose predecessor is inside the window: j − v_x ∈ [0, ow).
-    let (j0, j1) = (vx.max(0) as usize, (ow as i64 + vx.min(0)).max(0) as usize);
-    let (j0, j1) = (j0.min(ow), j1.max(j0.min(ow)));
-    let mut hi = Array2::<f64>::zeros((oh, ow));
-    // Seeds: the first v_y rows, and the v_x columns the chains enter by.
-    let top = accumulate(pad.slice(s![..vy + kh - 1, ..]), nonzeros, kernel, (ow, vy));
-    hi.slice_mut(s![..vy, ..]).assign(&top);
-    for (a, b) in [(0, j0), (j1, ow)] {
-        if b > a && oh > vy {
-            let side = accumulate(pad.slice(s![vy.., a..b + kw - 1]), nonzeros, kernel, (b - a, oh - vy));
-            hi.slice_mut(s![vy.., a..b]).assign(&side);
-        }
+    let vy = (vy as usize).max(1);
+    let (el, er) = extension(vx, kw);
+    let w = ow + el + er;
+    let ax = vx.unsigned_abs() as usize;
+    // Ring rows hold `ax` zero cells on the side predecessors come from past the extension.
+    let (stride_w, off) = (w + ax, if vx > 0 { ax } else { 0 });
+    let rows = block_rows(vy, nonzeros.len(), s.diff.len());
+    let mut result = Array2::<f64>::zeros((oh, ow));
+    if ow == 0 || oh == 0 {
+        return result;
     }
-    if j1 == j0 || oh == vy {
-        return hi; // every output is a seed
-    }
-    // D ⊛ x on the recurring cells (every read stays in the padded window: THEORY §7.4).
-    hi.axis_iter_mut(ndarray::Axis(0))
+    // Computed column J reads padded column J + shift for a kernel column c.
+    let shift = |c: i64| kw as i64 - 1 - c - el as i64;
+    result
+        .axis_chunks_iter_mut(ndarray::Axis(0), rows)
         .into_par_iter()
         .enumerate()
-        .skip(vy)
-        .for_each(|(i, mut row)| {
-            let row = &mut row.as_slice_mut().expect("contiguous")[j0..j1];
-            for &(dr, dc, w) in &s.diff {
-                let src = pad.row((i as i64 + kh as i64 - 1 - dr) as usize);
-                let c = j0 as i64 + kw as i64 - 1 - dc;
-                let src = &src.as_slice().expect("contiguous")[c as usize..c as usize + row.len()];
-                for (o, x) in row.iter_mut().zip(src) {
-                    *o += w * x;
+        .for_each(|(b, mut block)| {
+            // Row r's two parts sit in slot r % (v_y + 1), apart from its predecessor's.
+            let (mut hi, mut lo) = (vec![0.0; (vy + 1) * stride_w], vec![0.0; (vy + 1) * stride_w]);
+            let mut d = vec![0.0; w];
+            for r in 0..block.nrows() {
+                let i = b * rows + r;
+                let slot = (r % (vy + 1)) * stride_w + off;
+                let mut row = block.row_mut(r);
+                let row = row.as_slice_mut().expect("contiguous");
+                d.fill(0.0);
+                if r < vy {
+                    // A seed row: the direct sum, in `direct::accumulate`'s order.
+                    for &(j, c, wt) in nonzeros {
+                        let src = pad.row(i + kh - 1 - j);
+                        add_row(&mut d, src.as_slice().expect("contiguous"), wt, shift(c as i64));
+                    }
+                    hi[slot..slot + w].copy_from_slice(&d);
+                    lo[slot..slot + w].fill(0.0);
+                    row.copy_from_slice(&d[el..el + ow]);
+                    continue;
+                }
+                // D ⊛ x (its rows lie within v_y rows above the kernel's: THEORY §7.4).
+                for &(dr, dc, wt) in &s.diff {
+                    let src = pad.row((i as i64 + kh as i64 - 1 - dr) as usize);
+                    add_row(&mut d, src.as_slice().expect("contiguous"), wt, shift(dc));
+                }
+                let from = (((r - vy) % (vy + 1)) * stride_w + off) as i64 - vx;
+                let from = from as usize;
+                let (done, new) = if from < slot {
+                    let (a, b) = hi.split_at_mut(slot);
+                    (&a[from..from + w], &mut b[..w])
+                } else {
+                    let (a, b) = hi.split_at_mut(from);
+                    (&b[..w], &mut a[slot..slot + w])
+                };
+                let (ldone, lnew) = if from < slot {
+                    let (a, b) = lo.split_at_mut(slot);
+                    (&a[from..from + w], &mut b[..w])
+                } else {
+                    let (a, b) = lo.split_at_mut(from);
+                    (&b[..w], &mut a[slot..slot + w])
+                };
+                for ((((h, l), &a), &la), &x) in new.iter_mut().zip(lnew.iter_mut()).zip(done).zip(ldone).zip(&d) {
+                    let (sum, e) = two_sum(a, x);
+                    *h = sum;
+                    *l = la + e;
+                }
+                for ((o, h), l) in row.iter_mut().zip(&new[el..el + ow]).zip(&lnew[el..el + ow]) {
+                    *o = h + l;
                 }
             }
         });
-    let mut lo = Array2::<f64>::zeros((oh, ow));
-    {
-        let hs = hi.as_slice_mut().expect("fresh arrays are contiguous");
-        let ls = lo.as_slice_mut().expect("fresh arrays are contiguous");
-        let shift = (j0 as i64 - vx) as usize;
-        for i in vy..oh {
-            let (h_done, h_rest) = hs.split_at_mut(i * ow);
-            let (l_done, l_rest) = ls.split_at_mut(i * ow);
-            let from = (i - vy) * ow + shift;
-            let len = j1 - j0;
-            let (hp, lp) = (&h_done[from..from + len], &l_done[from..from + len]);
-            for (((h, l), a), la) in h_rest[j0..j1].iter_mut().zip(&mut l_rest[j0..j1]).zip(hp).zip(lp) {
-                let (sum, e) = two_sum(*a, *h);
-                *h = sum;
-                *l = la + e;
-            }
-        }
-    }
-    hi += &lo;
-    hi
+    result
 }
