@@ -3,7 +3,8 @@
 //!
 //! Two estimates, and the larger counts. The probes (`render::Renderer::probe_pixels`) compare
 //! what the camera sees at a few instants with what the paper's own model asserts then (its
-//! layers moved along their paths, a split layer's regions each along its own), so they catch turning faces, changing shading, refractions,
+//! layers moved along their paths, a split layer's regions each along its own), so they catch
+//! turning faces, changing shading, refractions, seams between regions whose paths part,
 //! shadows and reflections that do not follow the object, and background the instant never saw,
 //! without the noise a moving edge would add. The silhouette sweep (`aliasing`) measures what
 //! stage 1's point samples miss at silhouettes, an error too brief for the probes. Where two
@@ -156,13 +157,13 @@ fn probe_and_refine(
 /// blurred in regions (`split`), the part the probes' own sampling error cannot explain counts,
 /// `|Ī_K − I_paper| − V̂/K`: midpoint probes are within `V/K` of the pixel centre's exposure.
 fn estimate(probe: &PixelProbe, causes: Causes, paper: [f64; 3], split: bool) -> f64 {
-    let k = probe.probes.max(1) as f64;
-    let model = rms(probe.model) + probe.model_variation / k;
-    let disagreement = rms([0, 1, 2].map(|k| probe.mean[k] - paper[k]));
+    let probes = probe.probes.max(1) as f64;
+    let model = rms(probe.model) + probe.model_variation / probes;
+    let disagreement = rms([0, 1, 2].map(|c| probe.mean[c] - paper[c]));
     if causes.has(Causes::OVERLAP) {
         model.max(disagreement)
     } else if split {
-        model.max(disagreement - probe.variation / k)
+        model.max(disagreement - probe.variation / probes)
     } else {
         model
     }

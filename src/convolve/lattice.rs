@@ -18,11 +18,11 @@
 //! The running sum is compensated (TwoSum, the error terms summed apart), so its own rounding
 //! does not grow with the chain's length; what does is the rounding of each `D ⊛ x` term and
 //! the dropped differences, each repeated along the whole chain (a dropped `δ` at `d` is a
-//! `−δ` at every `d + n v`). Outputs whose predecessor lies outside the window are summed
-//! directly (the seeds), and so are the first rows of each block of rows, so that blocks run in
-//! parallel and each row is read and written once from cache-resident buffers. Error `≤ N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ +
-//! γ_{nnz(K)}‖K‖₁` relative to the source's peak, `N` the steps of the longest chain in the
-//! output window.
+//! `−δ` at every `d + n v`). The first rows of each block of rows are summed directly (the
+//! seeds), so blocks run in parallel; a chain entering from the side starts from an exact zero
+//! past the padded source, and each row is read and written once from cache-resident buffers.
+//! Error `≤ N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ + γ_{nnz(K)}‖K‖₁` relative to the
+//! source's peak, `N` the steps of the longest chain within a block.
 
 use super::engine::Engine;
 use super::kernel::{stride, Stride};
@@ -128,6 +128,18 @@ fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
     }
 }
 
+/// The `w` cells of a ring buffer from `from` (the predecessors, read) and from `slot` (the row
+/// being written); the two ranges do not overlap.
+fn previous_and_next(buf: &mut [f64], from: usize, slot: usize, w: usize) -> (&[f64], &mut [f64]) {
+    if from < slot {
+        let (a, b) = buf.split_at_mut(slot);
+        (&a[from..from + w], &mut b[..w])
+    } else {
+        let (a, b) = buf.split_at_mut(from);
+        (&b[..w], &mut a[slot..slot + w])
+    }
+}
+
 /// One band, in blocks of [`block_rows`] output rows run in parallel. Within a block, row after
 /// row, over the window's columns and the chains' [`extension`]: the block's first `v_y` rows
 /// are seeds summed directly with the kernel's non-zeros; every other cell is `D ⊛ x` plus its
@@ -189,20 +201,8 @@ fn along_step(
                 }
                 let from = (((r - vy) % (vy + 1)) * stride_w + off) as i64 - vx;
                 let from = from as usize;
-                let (done, new) = if from < slot {
-                    let (a, b) = hi.split_at_mut(slot);
-                    (&a[from..from + w], &mut b[..w])
-                } else {
-                    let (a, b) = hi.split_at_mut(from);
-                    (&b[..w], &mut a[slot..slot + w])
-                };
-                let (ldone, lnew) = if from < slot {
-                    let (a, b) = lo.split_at_mut(slot);
-                    (&a[from..from + w], &mut b[..w])
-                } else {
-                    let (a, b) = lo.split_at_mut(from);
-                    (&b[..w], &mut a[slot..slot + w])
-                };
+                let (done, new) = previous_and_next(&mut hi, from, slot, w);
+                let (ldone, lnew) = previous_and_next(&mut lo, from, slot, w);
                 for ((((h, l), &a), &la), &x) in new.iter_mut().zip(lnew.iter_mut()).zip(done).zip(ldone).zip(&d) {
                     let (sum, e) = two_sum(a, x);
                     *h = sum;

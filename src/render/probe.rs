@@ -5,8 +5,8 @@
 //! over time; so at instant `t` the model shows, at pixel `p`, each moving layer's pixel under
 //! `p − Δ(t)` (the body point the probe sees, projected at the instant, for the object the probe
 //! hits; the object's reference-point displacement for the others; for a layer stage 2 split into
-//! regions, each region's own path, so that seams where the paths part show), composited front to back over
-//! the stationary layer, plus the gains and minus the losses moved the same way. A probe's
+//! regions, each region's own path, so that seams where the paths part show), composited front
+//! to back over the stationary layer, plus the gains and minus the losses moved the same way. A probe's
 //! difference from that model value is the model's own error at that instant: zero where the
 //! method is exact, and nonzero where a surface turns or its shading changes, where stage 1's
 //! point samples miss part of a silhouette, where a shadow or a reflection does not follow the
