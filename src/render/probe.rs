@@ -120,14 +120,25 @@ struct Moved {
     regions: Vec<Vec<[f64; 2]>>,
 }
 
-/// Where a layer's content at a pixel came from at the instant: the cells of the cropped layers
-/// (none: no region of a split layer moved its content here, a seam's crack; several: regions
-/// whose paths converge, which stage 2's sum of regions adds up), or `Outside` the frame then, when
-/// the probe says nothing about the model.
+/// Where a layer's content at a pixel came from at the instant: one cell of the cropped layers,
+/// the cells a split layer's regions bring here (none: a seam's crack; several: regions whose
+/// paths converge, which stage 2's sum of regions adds up), or `Outside` the frame then, when the
+/// probe says nothing about the model.
 #[derive(Clone, PartialEq)]
 enum Source {
-    Cells(Vec<(usize, usize)>),
+    One((usize, usize)),
+    Regions(Vec<(usize, usize)>),
     Outside,
+}
+
+impl Source {
+    fn cells(&self) -> &[(usize, usize)] {
+        match self {
+            Source::One(q) => std::slice::from_ref(q),
+            Source::Regions(c) => c,
+            Source::Outside => &[],
+        }
+    }
 }
 
 impl<'a> Renderer<'a> {
@@ -264,12 +275,9 @@ impl<'a> Renderer<'a> {
         let (h, w) = layers[0].coverage.dim();
         let cell = |p: [f64; 2]| {
             let (cx, cy) = (p[0].floor(), p[1].floor());
-            if cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h {
-                Source::Cells(vec![(cy as usize, cx as usize)])
-            } else {
-                Source::Outside
-            }
+            (cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h).then_some((cy as usize, cx as usize))
         };
+        let one = |p: [f64; 2]| cell(p).map_or(Source::Outside, Source::One);
         // A split layer's content comes from every region whose own path brings it here.
         let split = |n: usize| -> Option<Source> {
             let regions = model.regions.get(n).filter(|r| !r.is_empty())?;
@@ -278,12 +286,9 @@ impl<'a> Renderer<'a> {
                 .zip(&moved.regions[n])
                 .map(|(r, d)| (r, [x - d[0], y - d[1]]))
                 .filter(|(r, q)| r.holds(*q))
-                .filter_map(|(_, q)| match cell(q) {
-                    Source::Cells(c) => c.first().copied(),
-                    Source::Outside => None,
-                })
+                .filter_map(|(_, q)| cell(q))
                 .collect();
-            Some(Source::Cells(cells))
+            Some(Source::Regions(cells))
         };
         // Where each layer's content at this pixel sat at the instant.
         let source = |n: usize| -> Source {
@@ -292,31 +297,25 @@ impl<'a> Renderer<'a> {
                 (o, Some((seen, Some(then))))
                     if l.mirror.is_none() && (o == Some(seen) || (o.is_none() && !self.moving[seen])) =>
                 {
-                    split(n).unwrap_or_else(|| cell(then))
+                    split(n).unwrap_or_else(|| one(then))
                 }
                 (Some(_), _) => match moved.layers[n] {
-                    Some(d) => split(n).unwrap_or_else(|| cell([x - d[0], y - d[1]])),
+                    Some(d) => split(n).unwrap_or_else(|| one([x - d[0], y - d[1]])),
                     None => Source::Outside,
                 },
-                (None, _) => cell([x, y]),
+                (None, _) => one([x, y]),
             }
         };
         let stationary = &layers[0];
         let found: Vec<Source> = (0..layers.len()).map(source).collect();
-        let s = match &found[0] {
-            Source::Cells(c) => *c.first()?,
-            Source::Outside => return None,
-        };
+        let s = *found[0].cells().first()?;
         if let Some((seen, _)) = hit {
             let own = (1..layers.len()).find(|&n| layers[n].object == Some(seen) && layers[n].mirror.is_none());
             if own.is_some_and(|n| found[n] == Source::Outside) {
                 return None;
             }
         }
-        let cells = |n: usize| match &found[n] {
-            Source::Cells(c) => c.as_slice(),
-            Source::Outside => &[],
-        };
+        let cells = |n: usize| found[n].cells();
         let sum = |n: usize, f: &dyn Fn((usize, usize)) -> f64| cells(n).iter().map(|&q| f(q)).sum::<f64>();
         // Moving layers visible in front of the stationary surface, front to back: (depth,
         // coverage, premultiplied colour), summed over the regions that land here.
