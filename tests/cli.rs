@@ -391,7 +391,7 @@ fn a_malformed_calibration_file_is_refused_naming_the_key() {
         0
     );
     let good = "overhead = 1.8e-5\nper-output = 2.2e-10\ndirect = 1.0e-10\nseparable = 1.1e-10\nrunning = 2.7e-10\n\
-                running-prefix = 2.5e-9\nfft = 1.2e-10\nfft-large = 2.2e-10\nfft32 = 7.8e-11\nfft32-large = 1.3e-10\noverlap-save = 1.4e-10\noverlap-save32 = 9.6e-11\n";
+                running-prefix = 2.5e-9\nlattice = 9.1e-11\nfft = 1.2e-10\nfft-large = 2.2e-10\nfft32 = 7.8e-11\nfft32-large = 1.3e-10\noverlap-save = 1.4e-10\noverlap-save32 = 9.6e-11\n";
     let cases = [
         (good.replace("fft = 1.2e-10", "fft = -1.0"), "fft"),
         (good.replace("fft32 = 7.8e-11", "fft32 = nan"), "fft32"),

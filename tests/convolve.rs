@@ -306,6 +306,41 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
+fn lattice_results_do_not_depend_on_how_chains_are_split_into_strips() {
+    // One strip a thread, of at least 256 cells of u = v_y·x − v_x·y: on 700×300 the 45° line's
+    // u spans 1012 cells (3 strips from 3 threads on), the (−1, 2) line's 1715 (6 from 6 on).
+    let img = image(700, 300, 13);
+    for spec in [
+        "uniform:length=40,angle=45",
+        "uniform:length=40,angle=116.56505117707799",
+        "uniform:length=40,angle=26.56505117707799",
+        "uniform:length=40,angle=90",
+    ] {
+        let k = kernel(&[spec]);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    convolve(
+                        std::slice::from_ref(&img),
+                        &k,
+                        Boundary::Clamp,
+                        None,
+                        EngineKind::LATTICE,
+                    )
+                    .unwrap()
+                })
+        };
+        let one = run(1);
+        for threads in [2, 3, 6] {
+            assert!(one[0] == run(threads)[0], "{spec}: 1 and {threads} threads differ");
+        }
+    }
+}
+
+#[test]
 fn running_sums_stay_non_negative_and_do_not_drift() {
     // A 4000 px row of non-negative values with a 3000 px line: no negatives, and within the
     // running engine's model of the direct sum.

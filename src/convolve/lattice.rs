@@ -15,23 +15,35 @@
 //! what that drops enters the error model. A slope with no short period (30°: `tan 30°` is
 //! irrational) has no sparse difference and the engine declines.
 //!
-//! The running sum is compensated (TwoSum, the error terms summed apart), so its own rounding
-//! does not grow with the chain's length; what does is the rounding of each `D ⊛ x` term and
-//! the dropped differences, each repeated along the whole chain (a dropped `δ` at `d` is a
-//! `−δ` at every `d + n v`). The first rows of each block of rows are summed directly (the
-//! seeds), so blocks run in parallel; a chain entering from the side starts from an exact zero
-//! past the padded source, and each row is read and written once from cache-resident buffers.
-//! Error `≤ N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ + γ_{nnz(K)}‖K‖₁` relative to the
-//! source's peak, `N` the steps of the longest chain within a block.
+//! Each output's chain starts from a seed, summed directly, in the first `v_y` rows, or from an
+//! exact zero past the chains' extension (a chain entering from the side starts `kw − 1`
+//! columns out, where the kernel's footprint lies past the padded source); every later cell
+//! adds `D ⊛ x` to its predecessor in place. Chains run in strips of whole chains, one a
+//! thread, so nothing waits and the result does not depend on the thread count. The error, a
+//! seed's rounding plus each step's rounding and dropped differences carried along the chain
+//! (a dropped `δ` at `d` is a `−δ` at every `d + n v`), is [`error_bound`]'s, relative to the
+//! source's peak; chains are as long as the image is tall over `v_y`, and at 4096 rows with 4
+//! differences that is about `2·10⁻¹²` (the 512 px 45° line), far below any tolerance the planner is asked for, so the
+//! sum is not compensated (a compensated pass cost more than the differences' sums).
 
 use super::engine::Engine;
-use super::kernel::{stride, Stride};
-use super::model::{gamma, Costs, KernelFacts, Shape, EPS64};
+use super::kernel::Stride;
+use super::model::{gamma, Costs, KernelFacts, Shape};
 use super::problem::Problem;
 use crate::error::{Error, Result};
-use crate::numeric::two_sum;
 use ndarray::Array2;
 use rayon::prelude::*;
+
+/// The error bound relative to the source's peak for chains of `n` steps (module doc, THEORY
+/// §7.4): a seed is a sum of `nnz(K)` products (`γ_{nnz(K)}‖K‖₁`); each step adds `nnz(D)`
+/// products to a predecessor no larger than an output (`γ_{nnz(D)+1}(‖K‖₁ + ‖D‖₁)`) and
+/// leaves out the dropped differences; errors carried along the chain grow by at most
+/// `1 + γ_{nnz(D)+1}` a step, `1 + γ_{n(nnz(D)+1)}` in all.
+fn error_bound(s: &Stride, k: &KernelFacts, n: f64) -> f64 {
+    let m = s.diff.len() as f64 + 1.0;
+    let step = gamma(m) * (k.l1 + s.diff_l1) + s.dropped;
+    (1.0 + gamma(n * m)) * (gamma(k.nonzeros as f64) * k.l1 + n * step)
+}
 
 /// Lattice running-sum engine.
 #[derive(Debug, Clone, Copy, Default)]
@@ -42,31 +54,21 @@ impl Engine for Lattice {
         "lattice"
     }
 
-    /// Kernels with a sparse difference along a short step: `c_d·B·((C − S)·nnz(D) + S·nnz(K)) +
-    /// c_p·B·C` seconds (`C` cells computed: the output window widened by the chains'
-    /// extension; `S = blocks·v_y·C_w` seed cells summed directly; the sparse sum's constant
-    /// `direct`, and for the running sum, one sequential compensated addition a cell, the running
-    /// engine's prefix-sum constant); error `N (γ_{nnz(D)+1}‖D‖₁ + ‖D_dropped‖₁) + 2ε‖K‖₁ +
-    /// γ_{nnz(K)}‖K‖₁` (module doc; the last term the seeds'), `N` the steps of the longest chain,
-    /// which restarts at each block.
+    /// Kernels with a sparse difference along a short step: `c_l·B·((C − S)·(nnz(D) + 1) +
+    /// S·nnz(K))` seconds (`C` cells computed: the output window widened by the chains'
+    /// extension; `S = v_y·C_w` seed cells summed directly; a multiply-add of `D ⊛ x` or of a
+    /// seed, or a cell's copy out, costs the lattice constant `c_l`); error [`error_bound`].
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let s = k.stride.as_ref()?;
         let (vx, vy) = s.step;
-        let vy = vy.unsigned_abs().max(1) as usize;
-        let rows = block_rows(vy, k.nonzeros, s.diff.len());
+        let vy = vy.max(1) as f64;
         let (el, er) = extension(vx, k.size.0);
         let (w, h) = ((p.out.0 + el + er) as f64, p.out.1 as f64);
-        let blocks = p.out.1.div_ceil(rows).max(1) as f64;
-        let seeds = (blocks * vy as f64 * w).min(w * h);
-        let b = p.bands as f64;
+        let seeds = (vy * w).min(w * h);
         let nnz = s.diff.len() as f64;
-        let time =
-            b * (costs.direct * ((w * h - seeds) * nnz + seeds * k.nonzeros as f64) + costs.running_prefix * w * h);
-        // A chain restarts at each block's seeds, so it takes at most a block's rows over v_y steps.
-        let n = (rows.min(p.out.1) as f64 / vy as f64).ceil();
-        let error =
-            n * (gamma(nnz + 1.0) * s.diff_l1 + s.dropped) + 2.0 * EPS64 * k.l1 + gamma(k.nonzeros as f64) * k.l1;
-        Some((time, error))
+        let ops = (w * h - seeds) * (nnz + 1.0) + seeds * k.nonzeros as f64;
+        let time = costs.lattice * p.bands as f64 * ops;
+        Some((time, error_bound(s, k, (h / vy).ceil())))
     }
 
     fn requirement(&self) -> &'static str {
@@ -74,7 +76,8 @@ impl Engine for Lattice {
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
-        let s = stride(&p.kernel)
+        let s = p
+            .stride()
             .ok_or_else(|| Error::Unsupported("lattice: kernel does not repeat along a short step".into()))?;
         let (ow, oh) = (p.out.w, p.out.h);
         // Per band: the output and the running sum's error terms, f64 each.
@@ -84,21 +87,11 @@ impl Engine for Lattice {
             format!("lattice ({} bands of {ow}×{oh})", p.padded.len()),
             cells * 8.0 * (p.padded.len() as f64 + 2.0),
         )?;
-        let nonzeros = p.kernel.nonzero_cells();
         Ok(p.padded
             .iter()
-            .map(|pad| along_step(pad, &s, &nonzeros, p.kernel.size(), (ow, oh)))
+            .map(|pad| along_step(pad, s, p.nonzero_cells(), p.kernel.size(), (ow, oh)))
             .collect())
     }
-}
-
-/// Output rows of one block for a step of `vy` rows, a kernel of `nnz_k` non-zeros and a
-/// difference of `nnz_d`: each block's first `v_y` rows are seeds summed directly, so blocks run in
-/// parallel, and a block is tall enough that its seed rows cost at most a quarter of its running
-/// sums (`v_y·nnz(K)` against `rows·(nnz(D) + 3)` a column, the 3 for the compensated step).
-/// It depends on the problem alone, so the result does not depend on the thread count.
-pub(super) fn block_rows(vy: usize, nnz_k: usize, nnz_d: usize) -> usize {
-    (4 * vy * nnz_k).div_ceil(nnz_d + 3).max(4 * vy).max(1)
 }
 
 /// Columns the chains run through beyond the output window, left and right: a chain entering
@@ -128,24 +121,34 @@ fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
     }
 }
 
-/// The `w` cells of a ring buffer from `from` (the predecessors, read) and from `slot` (the row
-/// being written); the two ranges do not overlap.
-fn previous_and_next(buf: &mut [f64], from: usize, slot: usize, w: usize) -> (&[f64], &mut [f64]) {
-    if from < slot {
-        let (a, b) = buf.split_at_mut(slot);
-        (&a[from..from + w], &mut b[..w])
-    } else {
-        let (a, b) = buf.split_at_mut(from);
-        (&b[..w], &mut a[slot..slot + w])
-    }
+/// Strips of chains run in parallel: `u = v_y·J − v_x·y` is the same at every cell of a
+/// chain (`(J, y)` and its predecessor `(J − v_x, y − v_y)`), so a range of `u` holds whole
+/// chains and strips never wait on each other. One strip a thread (and rows of at least 256
+/// cells): wide strips keep each row's sums long and contiguous, which the 512 px 45° line on
+/// 1024² ran fastest with (medians of 15 interleaved runs on one thread: 3.8–4.4 ms with one
+/// strip, 4.3–5.8 ms with four, 5.7–6.3 ms with nineteen). How many only spreads
+/// the work: each chain's arithmetic is the same whatever the partition, so results do not
+/// depend on it, nor on the thread count.
+fn strips(u_range: i64, vy: i64) -> i64 {
+    (u_range / (256 * vy)).clamp(1, rayon::current_num_threads() as i64)
 }
 
-/// One band, in blocks of [`block_rows`] output rows run in parallel. Within a block, row after
-/// row, over the window's columns and the chains' [`extension`]: the block's first `v_y` rows
-/// are seeds summed directly with the kernel's non-zeros; every other cell is `D ⊛ x` plus its
-/// predecessor `p − v`, `v_y` rows up, in a compensated running sum whose two parts live only
-/// for the last `v_y` rows (a predecessor past the extension is an exact zero). Each row is read
-/// and written once, from cache-resident buffers.
+/// `⌈a / b⌉` for `b > 0`.
+fn ceil_div(a: i64, b: i64) -> i64 {
+    a.div_euclid(b) + i64::from(a.rem_euclid(b) != 0)
+}
+
+/// The output, written by the strips in disjoint pieces.
+struct Output(*mut f64);
+// SAFETY: the strips write disjoint cells (each cell's `u` lies in one strip).
+unsafe impl Sync for Output {}
+
+/// One band. Over the window's columns and the chains' [`extension`], every cell of the first
+/// `v_y` rows is a seed summed directly with the kernel's non-zeros, and every other cell is
+/// its predecessor `p − v` (`v_y` rows up; past the extension an exact zero) plus `D ⊛ x`,
+/// added in place. Strips of whole chains ([`strips`]) run in parallel, each keeping its last
+/// `v_y` rows in a small ring: row `y` reuses row `y − v_y`'s slot, cell for cell, since a
+/// strip's columns shift by exactly `v_x` every `v_y` rows.
 fn along_step(
     pad: &Array2<f64>,
     s: &Stride,
@@ -155,63 +158,73 @@ fn along_step(
 ) -> Array2<f64> {
     let (kw, kh) = kernel;
     let (ow, oh) = out;
-    let (vx, vy) = s.step;
-    let vy = (vy as usize).max(1);
-    let (el, er) = extension(vx, kw);
-    let w = ow + el + er;
-    let ax = vx.unsigned_abs() as usize;
-    // Ring rows hold `ax` zero cells on the side predecessors come from past the extension.
-    let (stride_w, off) = (w + ax, if vx > 0 { ax } else { 0 });
-    let rows = block_rows(vy, nonzeros.len(), s.diff.len());
-    let mut result = Array2::<f64>::zeros((oh, ow));
     if ow == 0 || oh == 0 {
-        return result;
+        return Array2::zeros((oh, ow));
     }
+    let (vx, vy) = (s.step.0, s.step.1.max(1));
+    let (el, er) = extension(vx, kw);
+    let w = (ow + el + er) as i64;
+    // The range of u over the computed cells, its corners' extremes, cut into equal strips.
+    let corners = [
+        0,
+        vy * (w - 1),
+        -vx * (oh as i64 - 1),
+        vy * (w - 1) - vx * (oh as i64 - 1),
+    ];
+    let (u0, u1) = (*corners.iter().min().expect("4"), *corners.iter().max().expect("4") + 1);
+    let n = strips(u1 - u0, vy);
+    let bounds: Vec<i64> = (0..=n).map(|k| u0 + (u1 - u0) * k / n).collect();
     // Computed column J reads padded column J + shift for a kernel column c.
     let shift = |c: i64| kw as i64 - 1 - c - el as i64;
-    result
-        .axis_chunks_iter_mut(ndarray::Axis(0), rows)
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(b, mut block)| {
-            // Row r's two parts sit in slot r % (v_y + 1), apart from its predecessor's.
-            let (mut hi, mut lo) = (vec![0.0; (vy + 1) * stride_w], vec![0.0; (vy + 1) * stride_w]);
-            let mut d = vec![0.0; w];
-            for r in 0..block.nrows() {
-                let i = b * rows + r;
-                let slot = (r % (vy + 1)) * stride_w + off;
-                let mut row = block.row_mut(r);
-                let row = row.as_slice_mut().expect("contiguous");
-                d.fill(0.0);
-                if r < vy {
-                    // A seed row: the direct sum, in `direct::accumulate`'s order.
-                    for &(j, c, wt) in nonzeros {
-                        let src = pad.row(i + kh - 1 - j);
-                        add_row(&mut d, src.as_slice().expect("contiguous"), wt, shift(c as i64));
-                    }
-                    hi[slot..slot + w].copy_from_slice(&d);
-                    lo[slot..slot + w].fill(0.0);
-                    row.copy_from_slice(&d[el..el + ow]);
-                    continue;
+    let mut cells = Vec::<f64>::with_capacity(ow * oh);
+    let target = Output(cells.as_mut_ptr());
+    bounds.par_windows(2).for_each(|b| {
+        let target = &target;
+        let (ua, ub) = (b[0], b[1]);
+        let len = ceil_div(ub - ua, vy) as usize;
+        let mut ring = vec![0.0; vy as usize * len];
+        for y in 0..oh {
+            let yi = y as i64;
+            let a = ceil_div(ua + vx * yi, vy);
+            let cols = (ceil_div(ub + vx * yi, vy) - a) as usize;
+            let slot = &mut ring[(y % vy as usize) * len..][..cols];
+            // The strip's cells in this row that are computed: [lo, hi) of J.
+            let (lo, hi) = (a.max(0), (a + cols as i64).min(w));
+            if hi <= lo {
+                slot.fill(0.0);
+                continue;
+            }
+            let (klo, khi) = ((lo - a) as usize, (hi - a) as usize);
+            // Past the extension the chains are exact zeros.
+            slot[..klo].fill(0.0);
+            slot[khi..].fill(0.0);
+            let live = &mut slot[klo..khi];
+            if yi < vy {
+                // A seed: the direct sum, in `direct::accumulate`'s order (the slot is fresh).
+                for &(j, c, wt) in nonzeros {
+                    let src = pad.row(y + kh - 1 - j);
+                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + shift(c as i64));
                 }
-                // D ⊛ x (its rows lie within v_y rows above the kernel's: THEORY §7.4).
+            } else {
+                // D ⊛ x, onto the predecessor (D's rows lie within v_y rows above the kernel's).
                 for &(dr, dc, wt) in &s.diff {
-                    let src = pad.row((i as i64 + kh as i64 - 1 - dr) as usize);
-                    add_row(&mut d, src.as_slice().expect("contiguous"), wt, shift(dc));
-                }
-                let from = (((r - vy) % (vy + 1)) * stride_w + off) as i64 - vx;
-                let from = from as usize;
-                let (done, new) = previous_and_next(&mut hi, from, slot, w);
-                let (ldone, lnew) = previous_and_next(&mut lo, from, slot, w);
-                for ((((h, l), &a), &la), &x) in new.iter_mut().zip(lnew.iter_mut()).zip(done).zip(ldone).zip(&d) {
-                    let (sum, e) = two_sum(a, x);
-                    *h = sum;
-                    *l = la + e;
-                }
-                for ((o, h), l) in row.iter_mut().zip(&new[el..el + ow]).zip(&lnew[el..el + ow]) {
-                    *o = h + l;
+                    let src = pad.row((yi + kh as i64 - 1 - dr) as usize);
+                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + shift(dc));
                 }
             }
-        });
-    result
+            let (xlo, xhi) = (lo.max(el as i64), hi.min(el as i64 + ow as i64));
+            if xhi > xlo {
+                let from = &slot[(xlo - a) as usize..(xhi - a) as usize];
+                // SAFETY: row y's columns [xlo, xhi) − el are this strip's alone (their u lies
+                // in [ua, ub)), within the ow·oh cells reserved; each is written once.
+                let to = unsafe {
+                    std::slice::from_raw_parts_mut(target.0.add(y * ow + (xlo - el as i64) as usize), from.len())
+                };
+                to.copy_from_slice(from);
+            }
+        }
+    });
+    // SAFETY: the strips' u ranges cover every computed cell, so every window cell was written.
+    unsafe { cells.set_len(ow * oh) };
+    Array2::from_shape_vec((oh, ow), cells).expect("the shape matches the cells")
 }

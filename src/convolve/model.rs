@@ -44,6 +44,8 @@ pub struct Costs {
     pub running: f64,
     /// Per padded source cell (the running engine's prefix sums).
     pub running_prefix: f64,
+    /// Per multiply-add of the lattice engine's `D ⊛ x` or seeds, and per cell it copies out.
+    pub lattice: f64,
     /// Per `nm log₂(nm)` of an f64 transform of at most [`SMALL_TRANSFORM`] cells.
     pub fft: f64,
     /// Per `nm log₂(nm)` of an f64 transform of at least [`LARGE_TRANSFORM`] cells: a full-frame
@@ -67,7 +69,10 @@ impl Default for Costs {
     /// the medians of nine runs. Their spread over the nine, as the largest over the smallest:
     /// `overhead` 1.8, `overlap-save32` 1.5, the rest 1.11–1.34. On this machine an f32
     /// transform of 2304² cost less per `N log₂ N` than one of 576² (`fft32-large` below
-    /// `fft32`, in all nine runs).
+    /// `fft32`, in all nine runs). `lattice` came later (2026-12-21, its own constant once the
+    /// engine no longer ran a compensated pass), when the machine ran 1.7–3.6× slower: it is
+    /// `direct`'s constant times the median of nine calibrations' `lattice / direct`, 1.17
+    /// (range 1.00–1.92).
     fn default() -> Self {
         Costs {
             overhead: 4.2e-5,
@@ -76,6 +81,7 @@ impl Default for Costs {
             separable: 1.12e-10,
             running: 3.2e-10,
             running_prefix: 1.7e-9,
+            lattice: 1.05e-10,
             fft: 1.52e-10,
             fft_large: 1.78e-10,
             fft32: 1.11e-10,
@@ -91,7 +97,7 @@ const OLDER: &str = "a file from an older blurlab has other keys: run `blurlab c
 
 impl Costs {
     /// The constants with their calibration-file keys, in file order.
-    pub fn entries(&self) -> [(&'static str, f64); 12] {
+    pub fn entries(&self) -> [(&'static str, f64); 13] {
         [
             ("overhead", self.overhead),
             ("per-output", self.per_output),
@@ -99,6 +105,7 @@ impl Costs {
             ("separable", self.separable),
             ("running", self.running),
             ("running-prefix", self.running_prefix),
+            ("lattice", self.lattice),
             ("fft", self.fft),
             ("fft-large", self.fft_large),
             ("fft32", self.fft32),
@@ -108,7 +115,7 @@ impl Costs {
         ]
     }
 
-    /// Parses a calibration file's text (`source` names it in errors): every one of the twelve
+    /// Parses a calibration file's text (`source` names it in errors): every one of the thirteen
     /// keys must be present, known, and a finite positive number of seconds. The library never
     /// looks for this file itself; the CLI reads it and hands the result on.
     pub fn parse(text: &str, source: &str) -> Result<Costs> {
@@ -124,7 +131,7 @@ impl Costs {
                 format!("one of the keys {} ({OLDER})", keys.join(", ")),
             ));
         }
-        let mut values = [0.0; 12];
+        let mut values = [0.0; 13];
         for (slot, key) in values.iter_mut().zip(&keys) {
             let v = match table.get(*key) {
                 Some(toml::Value::Float(x)) => *x,
@@ -147,7 +154,7 @@ impl Costs {
             }
             *slot = v;
         }
-        let [overhead, per_output, direct, separable, running, running_prefix, fft, fft_large, fft32, fft32_large, overlap_save, overlap_save32] =
+        let [overhead, per_output, direct, separable, running, running_prefix, lattice, fft, fft_large, fft32, fft32_large, overlap_save, overlap_save32] =
             values;
         Ok(Costs {
             overhead,
@@ -156,6 +163,7 @@ impl Costs {
             separable,
             running,
             running_prefix,
+            lattice,
             fft,
             fft_large,
             fft32,

@@ -172,8 +172,9 @@ pub fn interleaved_medians(jobs: &[(EngineKind, &super::problem::Problem)], roun
 /// The engines whose constant is one timing divided by its model's units, in calibration-file
 /// order, with whether each is timed on the large (2048²) band; `sparse` shares `direct`'s
 /// constant (one inner loop), so it is not timed.
-const PER_ENGINE: [(EngineKind, bool); 7] = [
+const PER_ENGINE: [(EngineKind, bool); 8] = [
     (EngineKind::SEPARABLE, false),
+    (EngineKind::LATTICE, false),
     (EngineKind::FFT, false),
     (EngineKind::FFT, true),
     (EngineKind::FFT32, false),
@@ -267,6 +268,7 @@ fn constants(jobs: &[Job], t: &[f64]) -> Costs {
         separable: 1.0,
         running: 1.0,
         running_prefix: 1.0,
+        lattice: 1.0,
         fft: 1.0,
         fft_large: 1.0,
         fft32: 1.0,
@@ -294,6 +296,7 @@ fn constants(jobs: &[Job], t: &[f64]) -> Costs {
             .unwrap_or(1.0);
         *match (engine.name(), big) {
             ("separable", _) => &mut c.separable,
+            ("lattice", _) => &mut c.lattice,
             ("fft", false) => &mut c.fft,
             ("fft", true) => &mut c.fft_large,
             ("fft32", false) => &mut c.fft32,

@@ -2,7 +2,7 @@
 //! rule, the region of interest, and the padded source window built once, so boundary handling
 //! and regions of interest cannot differ between engines.
 
-use super::kernel::Kernel;
+use super::kernel::{stride, Kernel, Stride};
 use crate::error::{Error, Result};
 use crate::spectrum::Norms;
 use ndarray::{s, Array2};
@@ -72,6 +72,17 @@ pub struct Problem {
     /// The padded source's norms (largest over the bands): its peak `max |x|` scales every
     /// engine's relative error, its L1 and L2 norms enter the FFT error bound.
     pub norms: Norms,
+    /// The kernel's non-zero cells and its step, found once on first use: an engine run again
+    /// on the same problem (a benchmark, the planner's timing) does not search the kernel
+    /// again.
+    structure: Structure,
+}
+
+/// What [`Problem`] finds in its kernel on first use.
+#[derive(Debug, Clone, Default)]
+struct Structure {
+    nonzeros: std::sync::OnceLock<Vec<(usize, usize, f64)>>,
+    stride: std::sync::OnceLock<Option<Stride>>,
 }
 
 impl Problem {
@@ -189,7 +200,18 @@ impl Problem {
             image: (w, h),
             padded,
             norms,
+            structure: Structure::default(),
         })
+    }
+
+    /// The kernel's non-zero cells ([`Kernel::nonzero_cells`]), found once.
+    pub fn nonzero_cells(&self) -> &[(usize, usize, f64)] {
+        self.structure.nonzeros.get_or_init(|| self.kernel.nonzero_cells())
+    }
+
+    /// The kernel's step ([`stride`]), found once.
+    pub fn stride(&self) -> Option<&Stride> {
+        self.structure.stride.get_or_init(|| stride(&self.kernel)).as_ref()
     }
 
     /// Output cells per band.

@@ -24,10 +24,9 @@ impl Engine for Sparse {
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
-        let cells = p.kernel.nonzero_cells();
         Ok(p.padded
             .iter()
-            .map(|pad| accumulate(pad.view(), &cells, p.kernel.size(), (p.out.w, p.out.h)))
+            .map(|pad| accumulate(pad.view(), p.nonzero_cells(), p.kernel.size(), (p.out.w, p.out.h)))
             .collect())
     }
 }

@@ -1,6 +1,6 @@
 //! The planner's calibration file, the one file outside the command's arguments the CLI reads:
 //! `$BLURLAB_CALIBRATION`, else `$XDG_CONFIG_HOME/blurlab/calibration.toml`, else
-//! `~/.config/blurlab/calibration.toml`. A file that exists must be valid (all twelve constants,
+//! `~/.config/blurlab/calibration.toml`. A file that exists must be valid (all thirteen constants,
 //! no unknown key); without one the shipped constants are used. The library never reads it.
 
 use blurlab::convolve::planner::Costs;
