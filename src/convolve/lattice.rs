@@ -124,13 +124,36 @@ fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
 /// Strips of chains run in parallel: `u = v_y·J − v_x·y` is the same at every cell of a
 /// chain (`(J, y)` and its predecessor `(J − v_x, y − v_y)`), so a range of `u` holds whole
 /// chains and strips never wait on each other. One strip a thread (and rows of at least 256
-/// cells): wide strips keep each row's sums long and contiguous, which the 512 px 45° line on
+/// cells), cut to equal work ([`balanced`]: cells in the chains' extension cost less than window
+/// cells, and they all lie at one side): wide strips keep each row's sums long and contiguous, which the 512 px 45° line on
 /// 1024² ran fastest with (medians of 15 interleaved runs on one thread: 3.8–4.4 ms with one
 /// strip, 4.3–5.8 ms with four, 5.7–6.3 ms with nineteen). How many only spreads
 /// the work: each chain's arithmetic is the same whatever the partition, so results do not
 /// depend on it, nor on the thread count.
 fn strips(u_range: i64, vy: i64) -> i64 {
     (u_range / (256 * vy)).clamp(1, rayon::current_num_threads() as i64)
+}
+
+/// Cuts `[u0, u1)` into `n` ranges of about equal work: `before(u)`, rising with `u`, is the work
+/// of the cells below `u`; each cut is the first `u` past its share (a binary search).
+fn balanced(u0: i64, u1: i64, n: i64, before: impl Fn(i64) -> f64) -> Vec<i64> {
+    let total = before(u1);
+    let mut bounds = vec![u0];
+    for k in 1..n {
+        let share = total * k as f64 / n as f64;
+        let (mut lo, mut hi) = (*bounds.last().expect("u0"), u1);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if before(mid) < share {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        bounds.push(lo);
+    }
+    bounds.push(u1);
+    bounds
 }
 
 /// `⌈a / b⌉` for `b > 0`.
@@ -172,10 +195,32 @@ fn along_step(
         vy * (w - 1) - vx * (oh as i64 - 1),
     ];
     let (u0, u1) = (*corners.iter().min().expect("4"), *corners.iter().max().expect("4") + 1);
-    let n = strips(u1 - u0, vy);
-    let bounds: Vec<i64> = (0..=n).map(|k| u0 + (u1 - u0) * k / n).collect();
     // Computed column J reads padded column J + shift for a kernel column c.
     let shift = |c: i64| kw as i64 - 1 - c - el as i64;
+    // The operations of row y's cells left of column x (J < x): each difference's reads that
+    // fall in the padded row, and a copy out of each window cell.
+    let pw = pad.ncols() as i64;
+    let row_ops = |y: i64, x: i64| -> f64 {
+        let x = x.clamp(0, w);
+        let overlap = |a: i64, b: i64| (x.min(b) - a.max(0)).max(0) as f64;
+        let copies = overlap(el as i64, (el + ow) as i64);
+        if y < vy {
+            return copies + nonzeros.len() as f64 * x as f64;
+        }
+        copies
+            + s.diff
+                .iter()
+                .map(|&(_, dc, _)| overlap(-shift(dc), pw - shift(dc)))
+                .sum::<f64>()
+    };
+    let bounds = balanced(u0, u1, strips(u1 - u0, vy), |u| {
+        // Rows sampled evenly (at most 64): the split need only be about even.
+        let every = oh.div_ceil(64).max(1);
+        (0..oh as i64)
+            .step_by(every)
+            .map(|y| row_ops(y, ceil_div(u + vx * y, vy)))
+            .sum()
+    });
     let mut cells = Vec::<f64>::with_capacity(ow * oh);
     let target = Output(cells.as_mut_ptr());
     bounds.par_windows(2).for_each(|b| {
