@@ -22,9 +22,11 @@
 //! thread, so nothing waits and the result does not depend on the thread count. The error, a
 //! seed's rounding plus each step's rounding and dropped differences carried along the chain
 //! (a dropped `δ` at `d` is a `−δ` at every `d + n v`), is [`error_bound`]'s, relative to the
-//! source's peak; chains are as long as the image is tall over `v_y`, and at 4096 rows with 4
-//! differences that is about `2·10⁻¹²` (the 512 px 45° line), far below any tolerance the planner is asked for, so the
-//! sum is not compensated (a compensated pass cost more than the differences' sums).
+//! source's peak. Chains are as long as the image is tall over `v_y`; for the 512 px 45° line
+//! on 4096 rows the bound is `5.5·10⁻¹¹`, and its largest part is not the chain's own rounding
+//! (`5.6·10⁻¹⁶` a step) but the dropped differences (`1.3·10⁻¹⁴` a step: rasterised weights that
+//! should be equal and differ by rounding). A compensated chain would remove only the first, at
+//! the cost of a pass as dear as the differences' sums, so the sum is not compensated.
 
 use super::engine::Engine;
 use super::kernel::Stride;

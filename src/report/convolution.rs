@@ -6,7 +6,7 @@
 //! Run: `cargo run --release --bin convolution [-- report [OUT_DIR]]` (about 9 minutes on 2 cores),
 //! or as part of `blurlab report`.
 
-use crate::convolve::planner::{self, Costs};
+use crate::convolve::planner::{self, interleaved_medians, Costs};
 use crate::convolve::{Boundary, EngineKind, Kernel, Problem, ENGINES};
 use crate::metrics::max_abs_diff;
 use crate::plot::Series;
@@ -131,11 +131,12 @@ fn crossovers(out: &Path, costs: &Costs, md: &mut String) -> R<Option<(f64, f64)
 }
 
 /// The oblique-line target: on 1024², the planner's choice (default tolerance, shipped
-/// constants) at lengths 8 and 512, at 30° and 45°, one thread and all, medians of 5.
+/// constants) at lengths 8 and 512, at 30° and 45°, one thread and all, medians of 9 rounds
+/// that run both lengths in turn.
 fn oblique_target(md: &mut String) -> R<()> {
     let img = image(1024, 1024, 3);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
-    let _ = writeln!(md, "**Oblique-line target** (time at 512 px within 1.5× of 8 px): on 1024², the engine `blurlab blur` picks (default tolerance, shipped constants), medians of 5 runs after a warm-up.\n\n| angle | 8 px: engine, 1 thread / all | 512 px: engine, 1 thread / all | ratio 512/8, 1 thread / all |\n|---|---|---|---|");
+    let _ = writeln!(md, "**Oblique-line target** (time at 512 px within 1.5× of 8 px): on 1024², the engine `blurlab blur` picks (default tolerance, shipped constants), medians of 9 rounds that run the two lengths in turn, after a warm-up.\n\n| angle | 8 px: engine, 1 thread / all | 512 px: engine, 1 thread / all | ratio 512/8, 1 thread / all |\n|---|---|---|---|");
     for angle in [30.0, 45.0] {
         let problems: Vec<(Problem, EngineKind)> = [8.0, 512.0]
             .iter()
@@ -150,11 +151,10 @@ fn oblique_target(md: &mut String) -> R<()> {
                 Ok((p, choice))
             })
             .collect::<R<_>>()?;
-        let (mut t1, mut tn) = (vec![], vec![]);
-        for (p, e) in &problems {
-            t1.push(one.install(|| time(p, *e, 5)));
-            tn.push(time(p, *e, 5));
-        }
+        // The two lengths in turn, round after round, so a slow spell hits both alike.
+        let jobs: Vec<(EngineKind, &Problem)> = problems.iter().map(|(p, e)| (*e, p)).collect();
+        let t1 = one.install(|| interleaved_medians(&jobs, 9))?;
+        let tn = interleaved_medians(&jobs, 9)?;
         let _ = writeln!(
             md,
             "| {angle}° | {} {:.2} / {:.2} ms | {} {:.2} / {:.2} ms | **{:.2} / {:.2}** |",
