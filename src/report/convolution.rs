@@ -137,6 +137,7 @@ fn oblique_target(md: &mut String) -> R<()> {
     let img = image(1024, 1024, 3);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     let _ = writeln!(md, "**Oblique-line target** (time at 512 px within 1.5× of 8 px): on 1024², the engine `blurlab blur` picks (default tolerance, shipped constants), medians of 9 rounds that run the two lengths in turn, after a warm-up.\n\n| angle | 8 px: engine, 1 thread / all | 512 px: engine, 1 thread / all | ratio 512/8, 1 thread / all |\n|---|---|---|---|");
+    let mut speedups = vec![];
     for angle in [30.0, 45.0] {
         let problems: Vec<(Problem, EngineKind)> = [8.0, 512.0]
             .iter()
@@ -167,8 +168,22 @@ fn oblique_target(md: &mut String) -> R<()> {
             t1[1] / t1[0],
             tn[1] / tn[0]
         );
+        speedups.push((angle, t1[0] / tn[0], t1[1] / tn[1]));
     }
-    let _ = writeln!(md, "\nAt 45° the 512 px line is the lattice engine's (a 4-cell difference along (1, 1), THEORY §7.4). At 30° no exact recursion exists (`tan 30°` is irrational, every pixel's line differs), so the time grows with the kernel: the running engine's cost with its rows, the FFT's with the padded size.\n");
+    let threads = rayon::current_num_threads();
+    let gains: Vec<String> = speedups
+        .iter()
+        .map(|(a, s8, s512)| format!("{a}°: 8 px {s8:.2}×, 512 px {s512:.2}×"))
+        .collect();
+    let _ = writeln!(md, "\nAll {threads} threads against one: {}.\n", gains.join("; "));
+    // The 45° line's reading of its source, said only where this run's timings show its effect.
+    let lags = speedups.last().is_some_and(|(_, s8, s512)| s512 < s8);
+    let reads = if lags {
+        " It reads each source row twice, as the line's start and again 362 rows later as its end, where the 8 px sum's seven rows stay in cache; here it gained less from more threads."
+    } else {
+        ""
+    };
+    let _ = writeln!(md, "At 45° the 512 px line is the lattice engine's (a 4-cell difference along (1, 1), THEORY §7.4).{reads} At 30° no exact recursion exists (`tan 30°` is irrational; THEORY §7.4 shows no scheme of running sums along lattice steps can be exact there), so the time grows with the kernel: the running engine's cost with its rows, the FFT's with the padded size.\n");
     Ok(())
 }
 
