@@ -175,7 +175,7 @@ fn oblique_target(md: &mut String) -> R<()> {
         .iter()
         .map(|(a, s8, s512)| format!("{a}°: 8 px {s8:.2}×, 512 px {s512:.2}×"))
         .collect();
-    let _ = writeln!(md, "\nAll {threads} threads against one: {}.\n", gains.join("; "));
+    let _ = writeln!(md, "\n{threads} threads against one: {}.\n", gains.join("; "));
     // The 45° line's reading of its source, said only where this run's timings show its effect.
     let lags = speedups.last().is_some_and(|(_, s8, s512)| s512 < s8);
     let reads = if lags {
