@@ -2,8 +2,9 @@
 //! step `v` (`K(c) = K(c − v)` except near its ends) is the running sum along `v` of its sparse
 //! difference `D = K − K(· − v)`: `K = Σ_{n≥0} D(· − n v)` (the sum telescopes, exactly, since
 //! `K` has finite support). So `K ⊛ x` is the running sum along `v` of the sparse convolution
-//! `D ⊛ x`: `out(p) = (D ⊛ x)(p) + out(p − v)`, `nnz(D) + 1` operations per output whatever the
-//! kernel's length (THEORY §7.4).
+//! `D ⊛ x`: `out(p) = (D ⊛ x)(p) + out(p − v)`, `nnz(D) + 1` operations per cell whatever the
+//! kernel's length (THEORY §7.4); the length still costs through the cells computed, the window
+//! widened by the chains' [`extension`] (`k_w − 1` columns where `v_x ≠ 0`).
 //!
 //! Which kernels: the pixel-integrated segment of a uniform straight motion repeats along `v`
 //! exactly when its slope is `v_y / v_x` (cell integrals depend only on where the segment
