@@ -60,7 +60,8 @@ impl Engine for Lattice {
     /// Kernels with a sparse difference along a short step: `c_l·B·((C − S)·(nnz(D) + 1) +
     /// S·nnz(K))` seconds (`C` cells computed: the output window widened by the chains'
     /// extension; `S = v_y·C_w` seed cells summed directly; a multiply-add of `D ⊛ x` or of a
-    /// seed, or a cell's copy out, costs the lattice constant `c_l`); error [`error_bound`].
+    /// seed, or a cell's copy out, costs the lattice constant `c_l`); error: the chain bound of
+    /// THEORY §7.4 (the module doc).
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let s = k.stride.as_ref()?;
         let (vx, vy) = s.step;
