@@ -307,8 +307,9 @@ fn results_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn lattice_results_do_not_depend_on_how_chains_are_split_into_strips() {
-    // One strip a thread, of at least 256 cells of u = v_y·x − v_x·y: on 700×300 the 45° line's
-    // u spans 1012 cells (3 strips from 3 threads on), the (−1, 2) line's 1715 (6 from 6 on).
+    // One strip a thread, at most one per 256·v_y values of u = v_y·x − v_x·y: on 700×300 the
+    // four lines' u span 1027, 1734, 1334 and 700 values, so up to 4, 3, 5 and 2 strips; 2, 3
+    // and 6 threads cut them in 2, 3 and (4, 3, 5, 2) strips against one thread's single strip.
     let img = image(700, 300, 13);
     for spec in [
         "uniform:length=40,angle=45",
