@@ -84,12 +84,12 @@ impl Engine for Lattice {
             .stride()
             .ok_or_else(|| Error::Unsupported("lattice: kernel does not repeat along a short step".into()))?;
         let (ow, oh) = (p.out.w, p.out.h);
-        // Per band: the output and the running sum's error terms, f64 each.
+        // Per band the output, f64 (a strip's ring holds only its last v_y rows).
         let cells = (ow * oh) as f64;
         crate::budget::check(
             "engine",
             format!("lattice ({} bands of {ow}×{oh})", p.padded.len()),
-            cells * 8.0 * (p.padded.len() as f64 + 2.0),
+            cells * 8.0 * p.padded.len() as f64,
         )?;
         Ok(p.padded
             .iter()
@@ -125,15 +125,14 @@ fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
     }
 }
 
-/// Strips of chains run in parallel: `u = v_y·J − v_x·y` is the same at every cell of a
-/// chain (`(J, y)` and its predecessor `(J − v_x, y − v_y)`), so a range of `u` holds whole
-/// chains and strips never wait on each other. One strip a thread (and rows of at least 256
-/// cells), cut to equal work ([`balanced`]: cells in the chains' extension cost less than window
-/// cells, and they all lie at one side): wide strips keep each row's sums long and contiguous, which the 512 px 45° line on
-/// 1024² ran fastest with (medians of 15 interleaved runs on one thread: 3.8–4.4 ms with one
-/// strip, 4.3–5.8 ms with four, 5.7–6.3 ms with nineteen). How many only spreads
-/// the work: each chain's arithmetic is the same whatever the partition, so results do not
-/// depend on it, nor on the thread count.
+/// Strips of chains run in parallel: `u = v_y·J − v_x·y` is the same at every cell of a chain
+/// (`(J, y)` and its predecessor `(J − v_x, y − v_y)`), so a range of `u` holds whole chains and
+/// strips never wait on each other. One strip a thread, at most one per `256·v_y` values of `u`,
+/// cut to equal work ([`Sweep::cuts`]): wide strips keep each row's sums long and contiguous,
+/// which the 512 px 45° line on 1024² ran fastest with (medians of 15 interleaved runs on one
+/// thread: 3.8–4.4 ms with one strip, 4.3–5.8 ms with four, 5.7–6.3 ms with nineteen). How many
+/// only spreads the work: each chain's arithmetic is the same whatever the partition, so results
+/// do not depend on it, nor on the thread count.
 fn strips(u_range: i64, vy: i64) -> i64 {
     (u_range / (256 * vy)).clamp(1, rayon::current_num_threads() as i64)
 }
@@ -170,75 +169,75 @@ struct Output(*mut f64);
 // SAFETY: the strips write disjoint cells (each cell's `u` lies in one strip).
 unsafe impl Sync for Output {}
 
-/// One band. Over the window's columns and the chains' [`extension`], every cell of the first
-/// `v_y` rows is a seed summed directly with the kernel's non-zeros, and every other cell is
-/// its predecessor `p − v` (`v_y` rows up; past the extension an exact zero) plus `D ⊛ x`,
-/// added in place. Strips of whole chains ([`strips`]) run in parallel, each keeping its last
-/// `v_y` rows in a small ring: row `y` reuses row `y − v_y`'s slot, cell for cell, since a
-/// strip's columns shift by exactly `v_x` every `v_y` rows.
-fn along_step(
-    pad: &Array2<f64>,
-    s: &Stride,
-    nonzeros: &[(usize, usize, f64)],
+/// One band's sweep: the padded source, the kernel's non-zeros (for the seeds) and difference,
+/// and where the computed cells lie. Computed column `J` is window column `J − el`; it runs
+/// over the window and the chains' [`extension`], `w` columns in all.
+struct Sweep<'a> {
+    pad: &'a Array2<f64>,
+    s: &'a Stride,
+    nonzeros: &'a [(usize, usize, f64)],
     kernel: (usize, usize),
     out: (usize, usize),
-) -> Array2<f64> {
-    let (kw, kh) = kernel;
-    let (ow, oh) = out;
-    if ow == 0 || oh == 0 {
-        return Array2::zeros((oh, ow));
+    step: (i64, i64),
+    el: i64,
+    w: i64,
+}
+
+impl Sweep<'_> {
+    /// Computed column `J` reads padded column `J + shift(c)` for a kernel column `c`.
+    fn shift(&self, c: i64) -> i64 {
+        self.kernel.0 as i64 - 1 - c - self.el
     }
-    let (vx, vy) = (s.step.0, s.step.1.max(1));
-    let (el, er) = extension(vx, kw);
-    let w = (ow + el + er) as i64;
-    // The range of u over the computed cells, its corners' extremes, cut into equal strips.
-    let corners = [
-        0,
-        vy * (w - 1),
-        -vx * (oh as i64 - 1),
-        vy * (w - 1) - vx * (oh as i64 - 1),
-    ];
-    let (u0, u1) = (*corners.iter().min().expect("4"), *corners.iter().max().expect("4") + 1);
-    // Computed column J reads padded column J + shift for a kernel column c.
-    let shift = |c: i64| kw as i64 - 1 - c - el as i64;
-    // The operations of row y's cells left of column x (J < x): each difference's reads that
-    // fall in the padded row, and a copy out of each window cell.
-    let pw = pad.ncols() as i64;
-    let row_ops = |y: i64, x: i64| -> f64 {
-        let x = x.clamp(0, w);
+
+    /// The operations of row `y`'s computed cells left of column `x`: each seed's or
+    /// difference's reads that fall in the padded row, and a copy out of each window cell.
+    fn row_ops(&self, y: i64, x: i64) -> f64 {
+        let x = x.clamp(0, self.w);
         let overlap = |a: i64, b: i64| (x.min(b) - a.max(0)).max(0) as f64;
-        let copies = overlap(el as i64, (el + ow) as i64);
-        if y < vy {
-            return copies + nonzeros.len() as f64 * x as f64;
+        let copies = overlap(self.el, self.el + self.out.0 as i64);
+        if y < self.step.1 {
+            return copies + self.nonzeros.len() as f64 * x as f64;
         }
+        let pw = self.pad.ncols() as i64;
         copies
-            + s.diff
+            + self
+                .s
+                .diff
                 .iter()
-                .map(|&(_, dc, _)| overlap(-shift(dc), pw - shift(dc)))
+                .map(|&(_, dc, _)| overlap(-self.shift(dc), pw - self.shift(dc)))
                 .sum::<f64>()
-    };
-    let bounds = balanced(u0, u1, strips(u1 - u0, vy), |u| {
-        // Rows sampled evenly (at most 64): the split need only be about even.
-        let every = oh.div_ceil(64).max(1);
-        (0..oh as i64)
-            .step_by(every)
-            .map(|y| row_ops(y, ceil_div(u + vx * y, vy)))
-            .sum()
-    });
-    let mut cells = Vec::<f64>::with_capacity(ow * oh);
-    let target = Output(cells.as_mut_ptr());
-    bounds.par_windows(2).for_each(|b| {
-        let target = &target;
-        let (ua, ub) = (b[0], b[1]);
+    }
+
+    /// The strips' bounds in `u`: the range over the computed cells (its extremes are at the
+    /// corners) cut into [`strips`] of about equal operations ([`balanced`], on at most 64 rows
+    /// sampled evenly: the split need only be about even).
+    fn cuts(&self) -> Vec<i64> {
+        let ((vx, vy), h) = (self.step, self.out.1 as i64);
+        let corners = [0, vy * (self.w - 1), -vx * (h - 1), vy * (self.w - 1) - vx * (h - 1)];
+        let (u0, u1) = (*corners.iter().min().expect("4"), *corners.iter().max().expect("4") + 1);
+        let every = self.out.1.div_ceil(64).max(1);
+        balanced(u0, u1, strips(u1 - u0, vy), |u| {
+            (0..h)
+                .step_by(every)
+                .map(|y| self.row_ops(y, ceil_div(u + vx * y, vy)))
+                .sum()
+        })
+    }
+
+    /// The chains with `u` in `[ua, ub)`, row after row, each row's window cells written to
+    /// `target`. Row `y`'s cells are `J ∈ [a, a + cols)`, `a = ⌈(ua + v_x·y)/v_y⌉`; a ring of
+    /// `v_y` slots holds them, and row `y` finds its predecessors, cell for cell, in row
+    /// `y − v_y`'s slot (the same slot), whose columns are exactly `v_x` to the side.
+    fn strip(&self, ua: i64, ub: i64, target: &Output) {
+        let (kh, (ow, oh), (vx, vy)) = (self.kernel.1 as i64, self.out, self.step);
         let len = ceil_div(ub - ua, vy) as usize;
         let mut ring = vec![0.0; vy as usize * len];
-        for y in 0..oh {
-            let yi = y as i64;
-            let a = ceil_div(ua + vx * yi, vy);
-            let cols = (ceil_div(ub + vx * yi, vy) - a) as usize;
-            let slot = &mut ring[(y % vy as usize) * len..][..cols];
+        for y in 0..oh as i64 {
+            let a = ceil_div(ua + vx * y, vy);
+            let cols = (ceil_div(ub + vx * y, vy) - a) as usize;
+            let slot = &mut ring[(y % vy) as usize * len..][..cols];
             // The strip's cells in this row that are computed: [lo, hi) of J.
-            let (lo, hi) = (a.max(0), (a + cols as i64).min(w));
+            let (lo, hi) = (a.max(0), (a + cols as i64).min(self.w));
             if hi <= lo {
                 slot.fill(0.0);
                 continue;
@@ -248,31 +247,67 @@ fn along_step(
             slot[..klo].fill(0.0);
             slot[khi..].fill(0.0);
             let live = &mut slot[klo..khi];
-            if yi < vy {
+            let row = |r: i64| self.pad.row(r as usize);
+            if y < vy {
                 // A seed: the direct sum, in `direct::accumulate`'s order (the slot is fresh).
-                for &(j, c, wt) in nonzeros {
-                    let src = pad.row(y + kh - 1 - j);
-                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + shift(c as i64));
+                for &(j, c, wt) in self.nonzeros {
+                    let src = row(y + kh - 1 - j as i64);
+                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + self.shift(c as i64));
                 }
             } else {
                 // D ⊛ x, onto the predecessor (D's rows lie within v_y rows above the kernel's).
-                for &(dr, dc, wt) in &s.diff {
-                    let src = pad.row((yi + kh as i64 - 1 - dr) as usize);
-                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + shift(dc));
+                for &(dr, dc, wt) in &self.s.diff {
+                    let src = row(y + kh - 1 - dr);
+                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + self.shift(dc));
                 }
             }
-            let (xlo, xhi) = (lo.max(el as i64), hi.min(el as i64 + ow as i64));
+            let (xlo, xhi) = (lo.max(self.el), hi.min(self.el + ow as i64));
             if xhi > xlo {
                 let from = &slot[(xlo - a) as usize..(xhi - a) as usize];
                 // SAFETY: row y's columns [xlo, xhi) − el are this strip's alone (their u lies
                 // in [ua, ub)), within the ow·oh cells reserved; each is written once.
                 let to = unsafe {
-                    std::slice::from_raw_parts_mut(target.0.add(y * ow + (xlo - el as i64) as usize), from.len())
+                    std::slice::from_raw_parts_mut(target.0.add(y as usize * ow + (xlo - self.el) as usize), from.len())
                 };
                 to.copy_from_slice(from);
             }
         }
-    });
+    }
+}
+
+/// One band. Over the window's columns and the chains' [`extension`], every cell of the first
+/// `v_y` rows is a seed summed directly with the kernel's non-zeros, and every other cell is
+/// its predecessor `p − v` (`v_y` rows up; past the extension an exact zero) plus `D ⊛ x`,
+/// added in place, in strips of whole chains ([`strips`]) run in parallel.
+fn along_step(
+    pad: &Array2<f64>,
+    s: &Stride,
+    nonzeros: &[(usize, usize, f64)],
+    kernel: (usize, usize),
+    out: (usize, usize),
+) -> Array2<f64> {
+    let (ow, oh) = out;
+    if ow == 0 || oh == 0 {
+        return Array2::zeros((oh, ow));
+    }
+    let step = (s.step.0, s.step.1.max(1));
+    let (el, er) = extension(step.0, kernel.0);
+    let sweep = Sweep {
+        pad,
+        s,
+        nonzeros,
+        kernel,
+        out,
+        step,
+        el: el as i64,
+        w: (ow + el + er) as i64,
+    };
+    let mut cells = Vec::<f64>::with_capacity(ow * oh);
+    let target = Output(cells.as_mut_ptr());
+    sweep
+        .cuts()
+        .par_windows(2)
+        .for_each(|b| sweep.strip(b[0], b[1], &target));
     // SAFETY: the strips' u ranges cover every computed cell, so every window cell was written.
     unsafe { cells.set_len(ow * oh) };
     Array2::from_shape_vec((oh, ow), cells).expect("the shape matches the cells")
