@@ -73,7 +73,8 @@ pub fn plan_for(problem: &Problem, tolerance: f64, costs: &planner::Costs) -> pl
         bands: problem.padded.len(),
         source: problem.norms,
     };
-    planner::plan(shape, &planner::KernelFacts::of(&problem.kernel), tolerance, costs)
+    let facts = planner::KernelFacts::with_stride(&problem.kernel, problem.stride().cloned());
+    planner::plan(shape, &facts, tolerance, costs)
 }
 
 /// Convolves with the engine the planner picks for `tolerance` (max error relative to the

@@ -268,6 +268,12 @@ pub struct KernelFacts {
 impl KernelFacts {
     /// Analyses a kernel.
     pub fn of(k: &Kernel) -> KernelFacts {
+        KernelFacts::with_stride(k, stride(k))
+    }
+
+    /// Analyses a kernel whose step is already known (a [`Problem`](super::Problem) finds it
+    /// once, for the planner and the lattice engine alike).
+    pub fn with_stride(k: &Kernel, stride: Option<Stride>) -> KernelFacts {
         let l1 = k.l1();
         let (c, r, res) = rank1(k);
         let rank = (res <= 1e-12 * l1.max(f64::MIN_POSITIVE)).then(|| {
@@ -283,7 +289,7 @@ impl KernelFacts {
             nonzeros: k.nonzeros(),
             rank1: rank,
             runs,
-            stride: stride(k),
+            stride,
             l1,
             l2: k.weights.iter().map(|w| w * w).sum::<f64>().sqrt(),
         }

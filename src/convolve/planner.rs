@@ -284,7 +284,7 @@ fn constants(jobs: &[Job], t: &[f64]) -> Costs {
                 bands: 1,
                 source: p.norms,
             },
-            &KernelFacts::of(&p.kernel),
+            &KernelFacts::with_stride(&p.kernel, p.stride().cloned()),
             f64::INFINITY,
             &unit,
         );
