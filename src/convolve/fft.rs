@@ -81,13 +81,18 @@ unsafe impl<T> Send for Cells<T> {}
 unsafe impl<T> Sync for Cells<T> {}
 
 impl<T> Cells<T> {
-    /// Writes cell `i` (a method, so that closures capture the whole `Cells`, which is `Sync`).
+    /// Cells `start .. start + len` as a slice to fill (a method, so that closures capture the
+    /// whole `Cells`, which is `Sync`): one address computation a row, so the copy is a tight
+    /// loop (writing cell by cell through a pointer reloaded the target and its index for every
+    /// cell, 14 % of an overlap-save run's profile).
     ///
     /// # Safety
-    /// `i` is inside the allocation and no other task writes or reads cell `i`.
-    pub(super) unsafe fn write(&self, i: usize, v: T) {
-        // SAFETY: the caller's contract.
-        unsafe { self.0.add(i).write(v) }
+    /// The cells are inside the allocation and no other task writes or reads them while the
+    /// slice lives.
+    #[allow(clippy::mut_from_ref)]
+    pub(super) unsafe fn row(&self, start: usize, len: usize) -> &mut [std::mem::MaybeUninit<T>] {
+        // SAFETY: the caller's contract; `MaybeUninit<T>` has `T`'s layout.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(start).cast(), len) }
     }
 }
 
@@ -167,10 +172,11 @@ impl<T: Real> Convolver<T> {
                 let count = ROWS.min(n - j0);
                 self.forward_group(x, j0, count, input, scratch, local);
                 for k in 0..half {
-                    for i in 0..count {
-                        // SAFETY: `k·n + j0 + i < half·n`, the capacity; the groups partition
-                        // the rows `0..n`, so no other task writes this cell.
-                        unsafe { cells.write(k * n + j0 + i, local[i * half + k]) };
+                    // SAFETY: `k·n + j0 + count ≤ half·n`, the capacity; the groups partition
+                    // the rows `0..n`, so no other task writes these cells.
+                    let dst = unsafe { cells.row(k * n + j0, count) };
+                    for (d, v) in dst.iter_mut().zip(local.iter().skip(k).step_by(half)) {
+                        d.write(*v);
                     }
                 }
             },
@@ -334,10 +340,11 @@ impl<T: Real> Convolver<T> {
                 self.columns_product(block, b * COLS, scratch);
                 let (k0, count) = (b * COLS, block.len() / n);
                 for (i, j) in rows.clone().enumerate() {
-                    for c in 0..count {
-                        // SAFETY: `i·half + k0 + c < kept·half`, the capacity; the blocks
-                        // partition the columns `0..half`, so no other task writes this cell.
-                        unsafe { cells.write(i * half + k0 + c, block[c * n + j]) };
+                    // SAFETY: `i·half + k0 + count ≤ kept·half`, the capacity; the blocks
+                    // partition the columns `0..half`, so no other task writes these cells.
+                    let dst = unsafe { cells.row(i * half + k0, count) };
+                    for (d, v) in dst.iter_mut().zip(block.iter().skip(j).step_by(n)) {
+                        d.write(*v);
                     }
                 }
             },

@@ -185,19 +185,21 @@ impl OverlapSave {
             let block = pad.slice(s![y..(y + n).min(pad.nrows()), x..(x + m).min(pad.ncols())]);
             (block, kh - 1..kh - 1 + th, kw - 1..kw - 1 + tw)
         };
-        // Output cell (row `y + i`, column `x + c`) of `band`.
-        let put = |(band, y, x): (usize, usize, usize), i: usize, c: usize, v: f64| {
-            // SAFETY: callers pass `i < th ≤ oh − y` and `c < tw ≤ ow − x` (a kept row and column
-            // of the tile), so the cell is below `oh·ow`, the capacity; the tiles of a band
-            // partition its output window, so no other task writes this cell.
-            unsafe { targets[band].write((y + i) * ow + x + c, v) }
+        // The output cells of a tile's kept row `i` (output row `y + i`, columns `x .. x + len`).
+        let dst = |(band, y, x): (usize, usize, usize), i: usize, len: usize| {
+            // SAFETY: callers pass `i < th ≤ oh − y` and `len = tw ≤ ow − x` (a kept row of the
+            // tile), so the cells are below `oh·ow`, the capacity; the tiles of a band partition
+            // its output window, so no other task writes these cells.
+            unsafe { targets[band].row((y + i) * ow + x, len) }
         };
         if few {
             for tile in &tiles {
                 let (block, rows, cols) = window(tile);
                 let r = conv.apply_window(block, rows, cols);
                 for (i, row) in r.rows().into_iter().enumerate() {
-                    row.iter().enumerate().for_each(|(c, v)| put(*tile, i, c, *v));
+                    for (o, v) in dst(*tile, i, row.len()).iter_mut().zip(row) {
+                        o.write(*v);
+                    }
                 }
             }
         } else {
@@ -206,8 +208,8 @@ impl OverlapSave {
                 |ws, tile| {
                     let (block, rows, cols) = window(tile);
                     conv.tile(block, rows, cols, ws, |i, row| {
-                        for (c, v) in row.iter().enumerate() {
-                            put(*tile, i, c, v.as_f64() * scale);
+                        for (o, v) in dst(*tile, i, row.len()).iter_mut().zip(row) {
+                            o.write(v.as_f64() * scale);
                         }
                     });
                 },
