@@ -19,8 +19,9 @@
 //! Each output's chain starts from a seed, summed directly, in the first `v_y` rows, or from an
 //! exact zero past the chains' extension (a chain entering from the side starts `kw − 1`
 //! columns out, where the kernel's footprint lies past the padded source); every later cell
-//! adds `D ⊛ x` to its predecessor in place. Chains run in strips of whole chains, one a
-//! thread, so nothing waits and the result does not depend on the thread count. The error, a
+//! adds `D ⊛ x` to its predecessor in place. The seeds are summed first, in parallel over blocks
+//! of columns; then chains run in strips of whole chains, one a thread, so nothing waits and the
+//! result does not depend on the thread count. The error, a
 //! seed's rounding plus each step's rounding and dropped differences carried along the chain
 //! (a dropped `δ` at `d` is a `−δ` at every `d + n v`), is [`error_bound`]'s, relative to the
 //! source's peak. Chains are as long as the image is tall over `v_y`; for the 512 px 45° line
@@ -84,12 +85,15 @@ impl Engine for Lattice {
             .stride()
             .ok_or_else(|| Error::Unsupported("lattice: kernel does not repeat along a short step".into()))?;
         let (ow, oh) = (p.out.w, p.out.h);
-        // Per band the output, f64 (a strip's ring holds only its last v_y rows).
+        // Per band the output, f64, and while a band runs its seed rows (a strip's ring holds
+        // only its last v_y rows).
         let cells = (ow * oh) as f64;
+        let (el, er) = extension(s.step.0, p.kernel.size().0);
+        let seeds = (s.step.1.max(1) as usize).min(oh) as f64 * (ow + el + er) as f64;
         crate::budget::check(
             "engine",
             format!("lattice ({} bands of {ow}×{oh})", p.padded.len()),
-            cells * 8.0 * p.padded.len() as f64,
+            (cells * p.padded.len() as f64 + seeds) * 8.0,
         )?;
         Ok(p.padded
             .iter()
@@ -181,6 +185,8 @@ struct Sweep<'a> {
     step: (i64, i64),
     el: i64,
     w: i64,
+    /// The seeds: the first `min(v_y, oh)` rows' computed cells, `w` a row ([`Sweep::seeds`]).
+    seeds: Vec<f64>,
 }
 
 impl Sweep<'_> {
@@ -189,14 +195,16 @@ impl Sweep<'_> {
         self.kernel.0 as i64 - 1 - c - self.el
     }
 
-    /// The operations of row `y`'s computed cells left of column `x`: each seed's or
-    /// difference's reads that fall in the padded row, and a copy out of each window cell.
+    /// The operations of row `y`'s computed cells left of column `x` in a strip: a seed's copy,
+    /// or each difference's reads that fall in the padded row, and a copy out of each window
+    /// cell.
     fn row_ops(&self, y: i64, x: i64) -> f64 {
         let x = x.clamp(0, self.w);
         let overlap = |a: i64, b: i64| (x.min(b) - a.max(0)).max(0) as f64;
         let copies = overlap(self.el, self.el + self.out.0 as i64);
         if y < self.step.1 {
-            return copies + self.nonzeros.len() as f64 * x as f64;
+            // The seeds were summed before the strips ([`Sweep::seeds`]); a strip copies them.
+            return copies + x as f64;
         }
         let pw = self.pad.ncols() as i64;
         copies
@@ -224,6 +232,34 @@ impl Sweep<'_> {
         })
     }
 
+    /// The first `v_y` rows' computed cells, each a direct sum of the kernel's non-zeros in
+    /// `direct::accumulate`'s order, in parallel over blocks of columns. Summed here and not in
+    /// the strips: a long kernel's seeds are a thousand products a cell, all in one or two rows,
+    /// and in the strips they were the work of whichever strip held those rows (a 512 px 45°
+    /// line on 1024²: one of two strips had twice the other's operations and time). Each cell's
+    /// sum is the same however the columns are blocked.
+    fn seeds(&self) -> Vec<f64> {
+        let (kh, w) = (self.kernel.1 as i64, self.w as usize);
+        let rows = self.step.1.min(self.out.1 as i64) as usize;
+        let mut seeds = vec![0.0; rows * w];
+        const BLOCK: usize = 256;
+        seeds.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            row.par_chunks_mut(BLOCK).enumerate().for_each(|(b, cells)| {
+                let lo = (b * BLOCK) as i64;
+                for &(j, c, wt) in self.nonzeros {
+                    let src = self.pad.row((y as i64 + kh - 1 - j as i64) as usize);
+                    add_row(
+                        cells,
+                        src.as_slice().expect("contiguous"),
+                        wt,
+                        lo + self.shift(c as i64),
+                    );
+                }
+            });
+        });
+        seeds
+    }
+
     /// The chains with `u` in `[ua, ub)`, row after row, each row's window cells written to
     /// `target`. Row `y`'s cells are `J ∈ [a, a + cols)`, `a = ⌈(ua + v_x·y)/v_y⌉`; a ring of
     /// `v_y` slots holds them, and row `y` finds its predecessors, cell for cell, in row
@@ -249,11 +285,8 @@ impl Sweep<'_> {
             let live = &mut slot[klo..khi];
             let row = |r: i64| self.pad.row(r as usize);
             if y < vy {
-                // A seed: the direct sum, in `direct::accumulate`'s order (the slot is fresh).
-                for &(j, c, wt) in self.nonzeros {
-                    let src = row(y + kh - 1 - j as i64);
-                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + self.shift(c as i64));
-                }
+                let w = self.w as usize;
+                live.copy_from_slice(&self.seeds[y as usize * w..][lo as usize..hi as usize]);
             } else {
                 // D ⊛ x, onto the predecessor (D's rows lie within v_y rows above the kernel's).
                 for &(dr, dc, wt) in &self.s.diff {
@@ -276,9 +309,9 @@ impl Sweep<'_> {
 }
 
 /// One band. Over the window's columns and the chains' [`extension`], every cell of the first
-/// `v_y` rows is a seed summed directly with the kernel's non-zeros, and every other cell is
-/// its predecessor `p − v` (`v_y` rows up; past the extension an exact zero) plus `D ⊛ x`,
-/// added in place, in strips of whole chains ([`strips`]) run in parallel.
+/// `v_y` rows is a seed summed directly with the kernel's non-zeros ([`Sweep::seeds`], first),
+/// and every other cell is its predecessor `p − v` (`v_y` rows up; past the extension an exact
+/// zero) plus `D ⊛ x`, added in place, in strips of whole chains ([`strips`]) run in parallel.
 fn along_step(
     pad: &Array2<f64>,
     s: &Stride,
@@ -301,6 +334,11 @@ fn along_step(
         step,
         el: el as i64,
         w: (ow + el + er) as i64,
+        seeds: vec![],
+    };
+    let sweep = Sweep {
+        seeds: sweep.seeds(),
+        ..sweep
     };
     let mut cells = Vec::<f64>::with_capacity(ow * oh);
     let target = Output(cells.as_mut_ptr());
