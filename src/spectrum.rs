@@ -177,19 +177,39 @@ pub struct Norms {
 }
 
 /// A bound on `max |ŷ − y|` of a circular convolution `y = F⁻¹(F x ⊙ F k)` of `N` cells computed
-/// by FFT in arithmetic of unit roundoff `u` (THEORY §7.2): with `c = c_N` of [`fft_constant`]
-/// and `e = (1 + c√N)`, the product's error `E ≤ √N (c ‖k‖₁‖x‖₂ + c e ‖x‖₁‖k‖₂ + √2 γ₂ (1 + c) e
-/// ‖x‖₂‖k‖₁)`, and `‖ŷ − y‖_∞ ≤ ‖ŷ − y‖₂ ≤ c ‖k‖₁‖x‖₂ + (1 + c) E / √N`, plus `u ‖k‖₁ max|x|` for
-/// the final scaling by `1/N`. `rounded_input`: the source and kernel were rounded to this
-/// arithmetic first (f32 transforms of f64 data), adding `2u ‖k‖₁ max|x|`.
+/// by FFT in arithmetic of unit roundoff `u` (THEORY §7.2). With `c = c_N` of [`fft_constant`]
+/// and `p = ‖x‖₂‖k‖₂`: the transforms' and the product's errors reach each output through a sum
+/// over the frequencies bounded by Cauchy–Schwarz, `((1 + c)²(1 + √2 γ₂) − 1) p`; the inverse
+/// transform's own rounding, read through its 2-norm, `c (1 + √2 γ₂)(1 + c) min(‖k‖₁ + c√N ‖k‖₂,
+/// (‖x‖₁ + c√N ‖x‖₂) ‖k‖₂ / ‖x‖₂) ‖x‖₂`; the final scaling by a rounded `1/N`, `γ₂` of the
+/// output's size.
+/// `rounded_input`: the source and kernel were rounded to this arithmetic first (f32 transforms
+/// of f64 data): `2u + u²` of `‖k‖₁ max|x|`, and norms of the rounded data up to `1 + u` larger.
 pub fn fft_convolution_bound(cells: usize, u: f64, x: Norms, k_l1: f64, k_l2: f64, rounded_input: bool) -> f64 {
+    let grow = if rounded_input { 1.0 + u } else { 1.0 };
+    let (x, k_l1, k_l2) = (
+        Norms {
+            peak: x.peak * grow,
+            l1: x.l1 * grow,
+            l2: x.l2 * grow,
+        },
+        k_l1 * grow,
+        k_l2 * grow,
+    );
     let c = fft_constant(cells, u);
     let root = (cells as f64).sqrt();
-    let e = 1.0 + c * root;
-    let gamma2 = 2.0 * u / (1.0 - 2.0 * u);
-    let product = root * (c * k_l1 * x.l2 + c * e * x.l1 * k_l2 + 2f64.sqrt() * gamma2 * (1.0 + c) * e * x.l2 * k_l1);
-    let transforms = c * k_l1 * x.l2 + (1.0 + c) * product / root;
-    let scaling = u * k_l1 * x.peak;
-    let input = if rounded_input { 2.0 * u * k_l1 * x.peak } else { 0.0 };
-    transforms + scaling + input
+    let product = 2f64.sqrt() * 2.0 * u / (1.0 - 2.0 * u);
+    let through_sums = ((1.0 + c).powi(2) * (1.0 + product) - 1.0) * x.l2 * k_l2;
+    let spectrum_peak = (k_l1 + c * root * k_l2) * x.l2;
+    let source_peak = (x.l1 + c * root * x.l2) * k_l2;
+    let inverse = c * (1.0 + product) * (1.0 + c) * spectrum_peak.min(source_peak);
+    // The scaling multiplies by a rounded `1/N` (in f64, whatever the transforms' arithmetic).
+    let output = k_l1 * x.peak + through_sums + inverse;
+    let scaling = 2.0 * u / (1.0 - 2.0 * u) * output;
+    let input = if rounded_input {
+        (2.0 * u + u * u) * k_l1 * x.peak / grow.powi(2)
+    } else {
+        0.0
+    };
+    through_sums + inverse + scaling + input
 }

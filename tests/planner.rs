@@ -112,11 +112,11 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     //   where the sums cost 500 cells per output and the transforms N log N;
     // - a 1.5 px line on 256²: its grid has a zero cell, so the sparse sum does less work than
     //   direct's, and both beat a transform's set-up;
-    // - a radius-20 disc on 2048² at 5e-10: the f64 transforms' derived bounds (1.2e-9 × peak
-    //   for the full frame's 2²² cells, 9.3e-10 for overlap-save's tiles, whose bound takes the
-    //   whole source's norms) miss the tolerance, so only the exact sums remain; a disc's
-    //   columns are constant inside, so its difference down a column has 240 non-zeros (the
-    //   rim) where the disc has 1376, and the lattice running sum beats the sparse sum;
+    // - a radius-20 disc on 2048² at 5e-12: the f64 transforms' derived bounds (2.4e-11 × peak
+    //   for the full frame's 2²² cells, 6.2e-12 for overlap-save's 324² tiles) and the lattice
+    //   chain's (8.2e-11: 2048 steps down a column) miss the tolerance, so only the plain sums
+    //   remain, and the sparse sum skips the disc's zero corners;
+    // - the same at 1e-10: the tiles' bound meets it, and overlap-save is the fastest;
     // - the radius-20 disc on 1100² at 1e-4: overlap-save's 16 tiles of 324² (284² outputs
     //   each) hold 1.3× the full frame's 1152² cells, but the kernel's spectrum is one small
     //   tile instead of a third full-frame transform, and the tiles stay in cache where the
@@ -125,7 +125,8 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     let cases = [
         ("uniform:length=500", 2048, 4, 1e-6, EngineKind::RUNNING),
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
-        ("disc:radius=20", 2048, 1, 5e-10, EngineKind::LATTICE),
+        ("disc:radius=20", 2048, 1, 5e-12, EngineKind::SPARSE),
+        ("disc:radius=20", 2048, 1, 1e-10, EngineKind::OVERLAP_SAVE),
         ("disc:radius=20", 1100, 1, 1e-4, EngineKind::OVERLAP_SAVE),
     ];
     for (spec, out, bands, tolerance, expected) in cases {
@@ -147,12 +148,12 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
         &Costs::default(),
     );
     assert_eq!(p.choice, EngineKind::FFT, "{}", p.explain());
-    // At 5e-10 the transforms are excluded by their error, not by their time.
-    let p = checked_choice("disc:radius=20", 2048, 1, 5e-10);
+    // At 5e-12 the transforms and the lattice are excluded by their error, not by their time.
+    let p = checked_choice("disc:radius=20", 2048, 1, 5e-12);
     let chosen = p.estimates.iter().find(|e| e.engine == p.choice).unwrap().time;
-    for engine in [EngineKind::FFT, EngineKind::OVERLAP_SAVE] {
+    for engine in [EngineKind::FFT, EngineKind::OVERLAP_SAVE, EngineKind::LATTICE] {
         let e = p.estimates.iter().find(|e| e.engine == engine).unwrap();
-        assert!(e.error > 5e-10 && e.time < chosen, "{}", p.explain());
+        assert!(e.error > 5e-12 && e.time < chosen, "{}", p.explain());
     }
     // The rule holds over a spread of kernels, sizes and tolerances.
     for spec in ["uniform:length=9,angle=30", "accel:length=40", "disc:radius=3", "still"] {

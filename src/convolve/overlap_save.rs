@@ -16,7 +16,7 @@ use super::fft::{fft_size, relative, Cells, Convolver, Real};
 use super::model::{convolution_units, nlogn, spectrum_units, Costs, KernelFacts, Precision, Shape, EPS32, EPS64};
 use super::problem::Problem;
 use crate::error::Result;
-use crate::spectrum::fft_convolution_bound;
+use crate::spectrum::{fft_convolution_bound, Norms};
 use ndarray::{s, Array2};
 use rayon::prelude::*;
 
@@ -115,8 +115,9 @@ impl Engine for OverlapSave {
 
     /// `c·U·nm log₂ nm` seconds on `n × m` tile grids, `U` the transforms' worth of work of
     /// every band's tiles and the kernel's spectrum; error the derived FFT bound of one tile's
-    /// transform (THEORY §7.2; a tile's source block has norms at most the source's, and each
-    /// output cell comes from exactly one tile), in the transforms' precision.
+    /// transform (THEORY §7.2; a tile's source block has norms at most the source's and at most
+    /// those of `n·m` cells at the source's peak, and each output cell comes from exactly one
+    /// tile), in the transforms' precision.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (kw, kh) = k.size;
         let ((n, m), _) = self.tiling(kw, kh, p.out, p.bands);
@@ -125,7 +126,14 @@ impl Engine for OverlapSave {
             Precision::F32 => (costs.overlap_save32, EPS32, true),
         };
         let time = c * units((n, m), (kw, kh), p.out, p.bands) * nlogn(n, m);
-        let tile = fft_convolution_bound(n * m, u, p.source, k.l1, k.l2, rounded);
+        // A tile's source block holds at most n·m of the source's cells, none above its peak.
+        let cells = (n * m) as f64;
+        let block = Norms {
+            peak: p.source.peak,
+            l1: p.source.l1.min(p.source.peak * cells),
+            l2: p.source.l2.min(p.source.peak * cells.sqrt()),
+        };
+        let tile = fft_convolution_bound(n * m, u, block, k.l1, k.l2, rounded);
         Some((time, relative(tile, p)))
     }
 
