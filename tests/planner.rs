@@ -117,6 +117,8 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
     //   chain's (8.2e-11: 2048 steps down a column) miss the tolerance, so only the plain sums
     //   remain, and the sparse sum skips the disc's zero corners;
     // - the same at 1e-10: the tiles' bound meets it, and overlap-save is the fastest;
+    // - the same at 1e-2: the f32 tiles' bound (3.3e-3) meets it too, and overlap-save32 is
+    //   faster still (half the bytes a transform);
     // - the radius-20 disc on 1100² at 1e-4: overlap-save's 16 tiles of 324² (284² outputs
     //   each) hold 1.3× the full frame's 1152² cells, but the kernel's spectrum is one small
     //   tile instead of a third full-frame transform, and the tiles stay in cache where the
@@ -127,6 +129,7 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
         ("uniform:length=1.5", 256, 1, 1e-6, EngineKind::SPARSE),
         ("disc:radius=20", 2048, 1, 5e-12, EngineKind::SPARSE),
         ("disc:radius=20", 2048, 1, 1e-10, EngineKind::OVERLAP_SAVE),
+        ("disc:radius=20", 2048, 1, 1e-2, EngineKind::OVERLAP_SAVE32),
         ("disc:radius=20", 1100, 1, 1e-4, EngineKind::OVERLAP_SAVE),
     ];
     for (spec, out, bands, tolerance, expected) in cases {
