@@ -1,4 +1,5 @@
-//! Every engine against a reference that is exact to well below the engines' own bounds: the
+//! Every engine against a reference that is exact to well below the engines' own bounds (written
+//! here apart from the library's `compensated_reference`, which must equal it): the
 //! compensated dot product (Ogita, Rump & Oishi's Dot2: TwoProduct by fused multiply-add and
 //! TwoSum), so each engine's *own* stated error model is tested, not its model plus the direct
 //! sum's (as `convolve.rs`'s agreement test must, its reference being an f64 sum itself).
@@ -43,6 +44,12 @@ fn offender(src: &Array2<f64>, k: &Kernel, boundary: Boundary) -> Option<String>
     let p = Problem::new(std::slice::from_ref(src), k.clone(), boundary, None).unwrap();
     let plan = plan_for(&p, 1.0, &Costs::default());
     let reference = compensated(&p.padded[0], k, (p.out.w, p.out.h));
+    // The library's own Dot2 (the convolution report's reference) is the same sum.
+    assert_eq!(
+        compensated_reference(&p)[0],
+        reference,
+        "the library's compensated reference"
+    );
     let peak = p.norms.peak.max(f64::MIN_POSITIVE);
     let n = k.nonzeros() as f64;
     let slack = (f64::EPSILON / 2.0 + gamma(n).powi(2)) * k.l1() * peak;

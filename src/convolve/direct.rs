@@ -60,3 +60,38 @@ pub(super) fn accumulate(
         });
     out
 }
+
+/// Every band's convolution summed as a compensated dot product (Ogita, Rump & Oishi's Dot2:
+/// TwoProduct by fused multiply-add, TwoSum), each output within `ε|y| + γ_n² Σ|w x|` of the
+/// exact sum (`n` the kernel's non-zeros): a reference whose own error is far below every
+/// engine's, for *measuring* their errors (the convolution report). About ten times a sparse
+/// sum's work; nothing in the pipeline runs it.
+pub fn compensated(p: &Problem) -> Vec<Array2<f64>> {
+    use rayon::prelude::*;
+    let (kw, kh) = p.kernel.size();
+    let (ow, oh) = (p.out.w, p.out.h);
+    let cells = p.nonzero_cells();
+    p.padded
+        .iter()
+        .map(|pad| {
+            let mut out = Array2::<f64>::zeros((oh, ow));
+            out.axis_iter_mut(ndarray::Axis(0))
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(oy, mut row)| {
+                    for (ox, o) in row.iter_mut().enumerate() {
+                        let (mut s, mut c) = (0.0, 0.0);
+                        for &(j, i, w) in cells {
+                            let x = pad[[oy + kh - 1 - j, ox + kw - 1 - i]];
+                            let prod = w * x;
+                            let (t, e) = crate::numeric::two_sum(s, prod);
+                            s = t;
+                            c += w.mul_add(x, -prod) + e;
+                        }
+                        *o = s + c;
+                    }
+                });
+            out
+        })
+        .collect()
+}

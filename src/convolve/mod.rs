@@ -27,7 +27,7 @@ mod running;
 mod separable;
 mod sparse;
 
-pub use direct::Direct;
+pub use direct::{compensated as compensated_reference, Direct};
 pub use engine::Engine;
 pub use fft::{fft_size, time_forward_transform, Fft, Precision};
 pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};

@@ -270,14 +270,12 @@ fn size_growth(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
 /// Section 4: speed against error, measured and predicted.
 fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     let img = image(1024, 1024, 1);
-    let _ = writeln!(md, "\n## Speed against error (1024², 1 band)\n\nError: max |engine − direct f64| relative to the peak; the planner's predicted error bound beside it.\n\n| PSF | engine | time | measured error | predicted bound |\n|---|---|---|---|---|");
+    let _ = writeln!(md, "\n## Speed against error (1024², 1 band)\n\nError: max |engine − exact| relative to the peak, the exact sum taken as a compensated dot product (Dot2, itself within about 1e-16 of the peak); the planner's predicted error bound beside it, which the measured error must not pass.\n\n| PSF | engine | time | measured error | predicted bound |\n|---|---|---|---|---|");
     let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; ENGINES.len()];
     for spec in ["disc:radius=8", "uniform:length=64,angle=30", "uniform:length=256"] {
         let k = kernel(spec)?;
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
-        // The direct f64 sum over the non-zero weights (bit for bit the dense sum: the zero
-        // cells add exact zeros), affordable for the 363² kernel of the 512 px line.
-        let reference = EngineKind::SPARSE.engine().run(&p)?;
+        let reference = crate::convolve::compensated_reference(&p);
         let plan = predictions(&p, f64::INFINITY, costs);
         for (i, est) in plan.estimates.iter().enumerate() {
             if !est.supported {
@@ -287,9 +285,10 @@ fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
             let outp = est.engine.engine().run(&p)?;
             let err = max_abs_diff(outp[0].iter(), reference[0].iter()) / p.norms.peak;
             pts[i].push((t * 1e3, err.max(1e-18)));
+            let over = if err > est.error { " (over its bound)" } else { "" };
             let _ = writeln!(
                 md,
-                "| `{spec}` | {} | {:.2} ms | {:.2e} | {:.2e} |",
+                "| `{spec}` | {} | {:.2} ms | {:.2e}{over} | {:.2e} |",
                 est.engine.name(),
                 t * 1e3,
                 err,
