@@ -129,6 +129,67 @@ fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
     }
 }
 
+/// Where `add_row(out, src, w, shift)` reads: the cells `[lo, hi)` of `out` (empty when `hi ≤ lo`).
+fn reach(out_len: usize, src_len: usize, shift: i64) -> (usize, usize) {
+    let lo = (-shift).max(0) as usize;
+    let hi = (src_len as i64 - shift).clamp(0, out_len as i64) as usize;
+    (lo.min(hi), hi)
+}
+
+/// `add_row` of every term `(src, w, shift)` in turn, in one pass where all of them read: each
+/// cell's additions are the same, in the same order, as one pass a term (so the results are
+/// bit for bit those), but the cell is loaded and stored once instead of once a term (on the
+/// 512 px 45° line's four-term difference, one pass instead of four over each row).
+fn add_rows(out: &mut [f64], terms: &[(&[f64], f64, i64)]) {
+    let (mut lo, mut hi) = (0, out.len());
+    for &(src, _, shift) in terms {
+        let (a, b) = reach(out.len(), src.len(), shift);
+        lo = lo.max(a);
+        hi = hi.min(b);
+    }
+    let fused = match terms.len() {
+        1 => fuse::<1>(out, terms, lo, hi),
+        2 => fuse::<2>(out, terms, lo, hi),
+        3 => fuse::<3>(out, terms, lo, hi),
+        4 => fuse::<4>(out, terms, lo, hi),
+        5 => fuse::<5>(out, terms, lo, hi),
+        6 => fuse::<6>(out, terms, lo, hi),
+        7 => fuse::<7>(out, terms, lo, hi),
+        8 => fuse::<8>(out, terms, lo, hi),
+        _ => false,
+    };
+    let (lo, hi) = if fused { (lo, hi) } else { (0, 0) };
+    // The cells outside the common reach, a term at a time.
+    for &(src, w, shift) in terms {
+        add_row(&mut out[..lo], src, w, shift);
+        let tail = hi as i64;
+        add_row(&mut out[hi..], src, w, shift + tail);
+    }
+}
+
+/// Cells `[lo, hi)` of `out`, which every one of the `N` terms reads, in one pass; `false` (and
+/// nothing done) when the range is empty or `N` is not the terms' count.
+fn fuse<const N: usize>(out: &mut [f64], terms: &[(&[f64], f64, i64)], lo: usize, hi: usize) -> bool {
+    if hi <= lo || terms.len() != N {
+        return false;
+    }
+    let len = hi - lo;
+    let srcs: [&[f64]; N] = std::array::from_fn(|t| {
+        let (src, _, shift) = terms[t];
+        let from = (lo as i64 + shift) as usize;
+        &src[from..from + len]
+    });
+    let ws: [f64; N] = std::array::from_fn(|t| terms[t].1);
+    for (k, o) in out[lo..hi].iter_mut().enumerate() {
+        let mut v = *o;
+        for t in 0..N {
+            v += ws[t] * srcs[t][k];
+        }
+        *o = v;
+    }
+    true
+}
+
 /// Strips of chains run in parallel: `u = v_y·J − v_x·y` is the same at every cell of a chain
 /// (`(J, y)` and its predecessor `(J − v_x, y − v_y)`), so a range of `u` holds whole chains and
 /// strips never wait on each other. One strip a thread, at most one per `256·v_y` values of `u`,
@@ -268,6 +329,7 @@ impl Sweep<'_> {
         let (kh, (ow, oh), (vx, vy)) = (self.kernel.1 as i64, self.out, self.step);
         let len = ceil_div(ub - ua, vy) as usize;
         let mut ring = vec![0.0; vy as usize * len];
+        let mut terms: Vec<(&[f64], f64, i64)> = Vec::with_capacity(self.s.diff.len());
         for y in 0..oh as i64 {
             let a = ceil_div(ua + vx * y, vy);
             let cols = (ceil_div(ub + vx * y, vy) - a) as usize;
@@ -289,10 +351,12 @@ impl Sweep<'_> {
                 live.copy_from_slice(&self.seeds[y as usize * w..][lo as usize..hi as usize]);
             } else {
                 // D ⊛ x, onto the predecessor (D's rows lie within v_y rows above the kernel's).
-                for &(dr, dc, wt) in &self.s.diff {
-                    let src = row(y + kh - 1 - dr);
-                    add_row(live, src.as_slice().expect("contiguous"), wt, lo + self.shift(dc));
-                }
+                terms.clear();
+                terms.extend(self.s.diff.iter().map(|&(dr, dc, wt)| {
+                    let src = row(y + kh - 1 - dr).to_slice().expect("contiguous");
+                    (src, wt, lo + self.shift(dc))
+                }));
+                add_rows(live, &terms);
             }
             let (xlo, xhi) = (lo.max(self.el), hi.min(self.el + ow as i64));
             if xhi > xlo {
