@@ -242,9 +242,10 @@ fn non_finite_exr(path: &Path) -> Option<String> {
 }
 
 /// JSON keys whose value may be `null` because the field is optional in its type: the model's
-/// absent components (`psf` sidecars) and the reference's figures when no reference was asked
-/// for (`summary.json`, checked against `reference_samples`), and the PSNR of identical images
-/// (`rmse_blurred` = 0). serde_json writes a non-finite f64 as `null`, so any other `null` is a
+/// absent components (`psf` sidecars); besides these, [`non_finite_json`] allows the reference's
+/// figures when no reference was asked for (`summary.json`, checked against
+/// `reference_samples`), the PSNR of identical images (`rmse_blurred` = 0) and the hybrid entry
+/// of a run without one. serde_json writes a non-finite f64 as `null`, so any other `null` is a
 /// non-finite number.
 const OPTIONAL: &[&str] = &[
     "disc",
@@ -278,23 +279,31 @@ fn non_finite_json(path: &Path) -> Option<String> {
         Err(e) => return Some(format!("unreadable: {e}")),
     };
     let has_reference = value.get("reference_samples").is_some_and(|v| !v.is_null());
-    let mut found = None;
-    walk_json(&value, "", has_reference, &mut found);
     let identical = value.get("rmse_blurred").and_then(|v| v.as_f64()) == Some(0.0);
-    found.filter(|f| !(identical && f == "`.psnr_blurred` is null"))
+    // The hybrid entry is `null` when no hybrid render was asked for, which is exactly when the
+    // run wrote no `hybrid.png` beside the summary.
+    let no_hybrid = path.parent().is_some_and(|d| !d.join("hybrid.png").exists());
+    // Which keys may hold `null` here (skipped, so that a later `null` is still found).
+    let may_be_null = |at: &str, key: &str| {
+        OPTIONAL.contains(&key)
+            || (!has_reference && REFERENCE_ONLY.contains(&key))
+            || (at.is_empty() && identical && key == "psnr_blurred")
+            || (at.is_empty() && no_hybrid && key == "hybrid")
+    };
+    let mut found = None;
+    walk_json(&value, "", &may_be_null, &mut found);
+    found
 }
 
-fn walk_json(v: &serde_json::Value, at: &str, has_reference: bool, found: &mut Option<String>) {
+fn walk_json(v: &serde_json::Value, at: &str, may_be_null: &dyn Fn(&str, &str) -> bool, found: &mut Option<String>) {
     use serde_json::Value;
     match v {
         Value::Object(map) => {
             for (k, x) in map {
-                let optional =
-                    OPTIONAL.contains(&k.as_str()) || (!has_reference && REFERENCE_ONLY.contains(&k.as_str()));
-                if x.is_null() && !optional && found.is_none() {
+                if x.is_null() && !may_be_null(at, k) && found.is_none() {
                     *found = Some(format!("`{at}.{k}` is null"));
                 }
-                walk_json(x, &format!("{at}.{k}"), has_reference, found);
+                walk_json(x, &format!("{at}.{k}"), may_be_null, found);
             }
         }
         Value::Array(items) => {
@@ -302,7 +311,7 @@ fn walk_json(v: &serde_json::Value, at: &str, has_reference: bool, found: &mut O
                 if x.is_null() && found.is_none() {
                     *found = Some(format!("`{at}[{i}]` is null"));
                 }
-                walk_json(x, &format!("{at}[{i}]"), has_reference, found);
+                walk_json(x, &format!("{at}[{i}]"), may_be_null, found);
             }
         }
         _ => {}
