@@ -68,6 +68,58 @@ def interleaved(mine, theirs):
     return med(a), med(b), med(r), min(r), max(r)
 
 
+def threads_label(t):
+    return "one thread" if t == "1" else "all threads"
+
+
+def targets(ratios, transforms):
+    """The issue's targets for this report, each met or short by how much, and why where short."""
+    out = ["## The targets", ""]
+    choice = [x for x in ratios if x["choice"]]
+    short = [x for x in choice if x["r"] < 1.2]
+    out.append(f"**The planner's choice at least 1.2× faster than filter2D on every case, one thread and all**: "
+               f"met in {len(choice) - len(short)} of {len(choice)}."
+               + ("" if not short else " Short: " + "; ".join(
+                   f"{x['case']} ({x['engine']}, {threads_label(x['threads'])}) {x['r']:.2f}×, "
+                   f"{(1 - x['r'] / 1.2) * 100:.0f} % short (rounds {x['lo']:.2f}–{x['hi']:.2f})" for x in short) + "."))
+    dense = [x for x in short if x["engine"] in ("fft", "overlap-save")]
+    if dense:
+        f64 = [t["ratio"] for t in transforms if t["precision"] == "f64"]
+        out.append("")
+        out.append("Why, on the dense cases: filter2D takes its DFT path there too (OpenCV uses it for kernels "
+                   "of about 11 × 11 and larger), so both sides run tiled f64 transforms, and blurlab's raw "
+                   f"transform already takes {min(f64):.2f}–{max(f64):.2f} of FFTW's time (table above): "
+                   "what is left is the tiles' overlap and the passes around the transforms (copies, "
+                   "transposes, the products), not the transform itself. The f32 engines' ratios are in "
+                   "the rows under each case; their derived bound (about 3e-3 of the peak, THEORY §7.2) is "
+                   "above the default tolerance, so the planner does not take them there.")
+    if any(x["engine"] not in ("fft", "overlap-save") for x in short):
+        out.append("")
+        out.append("A short case run by a summing engine (running, lattice, sparse): its rounds are above; "
+                   "no cause is claimed here.")
+    disc = [x for x in ratios if x["engine"] in ("fft32", "overlap-save32") and x["case"].startswith("`disc")]
+    if disc:
+        out.append("")
+        cells = "; ".join(f"{x['engine']} {threads_label(x['threads'])} {x['r']:.2f}× ({x['lo']:.2f}–{x['hi']:.2f})"
+                          for x in disc)
+        fft32 = [x for x in disc if x["engine"] == "fft32"]
+        met = all(x["r"] >= 1.2 for x in fft32)
+        out.append(f"**fft32 at least 1.2× faster than filter2D on 1024² ⊛ 64² dense**: {'met' if met else 'not met'} "
+                   f"({cells}).")
+        if not met:
+            out.append("Why fft32 is short: it is the full-frame transform, whose 1152² spectra (5.3 MB in f32) "
+                       "leave a core's L2, and the kernel's spectrum is a third full-frame transform; "
+                       "overlap-save32 computes the same f32 convolution on 324² tiles that stay in cache.")
+    if transforms:
+        worst = max(transforms, key=lambda t: t["ratio"])
+        out.append("")
+        out.append(f"**The 2-D real transform within 1.3× of FFTW at the engines' sizes**: "
+                   f"{'met' if worst['ratio'] <= 1.3 else 'not met'}, the worst ratio {worst['ratio']:.2f} "
+                   f"({worst['size']}, {worst['precision']}).")
+    out.append("")
+    return out
+
+
 def main(data, out_md, binary):
     meta = json.load(open(os.path.join(data, "cases.json")))
     cases = meta["cases"]
@@ -89,6 +141,7 @@ def main(data, out_md, binary):
         "",
     ]
     summary = []
+    ratios = []
     for c in cases:
         name = c["name"]
         img = np.load(os.path.join(data, f"{name}-image.npy"))
@@ -140,6 +193,8 @@ def main(data, out_md, binary):
             for threads, cv_threads in (("1", 1), ("all", -1)):
                 tb, tc, r, lo, hi = interleaved(lambda: blurlab_time(binary, "case", name, engine, threads), cv(cv_threads))
                 cells.append(f"{tb * 1e3:.2f} ms | {tc * 1e3:.2f} ms | **{r:.2f}×** ({lo:.2f}–{hi:.2f})")
+                ratios.append({"case": f"`{c['spec']}` on {c['size']}²", "engine": engine,
+                               "choice": engine == choice, "threads": threads, "r": r, "lo": lo, "hi": hi})
             label = f"`{c['spec']}` on {c['size']}²" if engine == choice else f"↳ same case, {engine}"
             summary.append(f"| {label} | {engine} | " + " | ".join(cells) + " |")
     lines += ["## Summary: cv2.filter2D's time ÷ blurlab's", "",
@@ -162,6 +217,7 @@ def main(data, out_md, binary):
               "(below 1.3 meets the issue's target).", "",
               "| size (rows × columns) | blurlab f64 | FFTW f64 | ratio f64 | blurlab f32 | FFTW f32 | ratio f32 |",
               "|---|---|---|---|---|---|---|"]
+    transforms = []
     for t in meta["transforms"]:
         n, m = t["rows"], t["columns"]
         cells = []
@@ -170,8 +226,10 @@ def main(data, out_md, binary):
             tb, tw, r, lo, hi = interleaved(lambda: blurlab_time(binary, "transform", str(n), str(m), precision), plan)
             # interleaved gives peer ÷ blurlab; this table states blurlab ÷ FFTW.
             cells.append(f"{tb * 1e3:.3f} ms | {tw * 1e3:.3f} ms | **{1 / r:.2f}** ({1 / hi:.2f}–{1 / lo:.2f})")
+            transforms.append({"size": f"{n} × {m}", "precision": precision, "ratio": 1 / r})
         lines.append(f"| {n} × {m} | " + " | ".join(cells) + " |")
     lines.append("")
+    lines += targets(ratios, transforms)
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out_md)) or ".")
     with os.fdopen(fd, "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -137,7 +137,7 @@ fn oblique_target(md: &mut String) -> R<()> {
     let img = image(1024, 1024, 3);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     let _ = writeln!(md, "**Oblique-line target** (time at 512 px within 1.5× of 8 px): on 1024², the engine `blurlab blur` picks (default tolerance, shipped constants), medians of 9 rounds that run the two lengths in turn, after a warm-up.\n\n| angle | 8 px: engine, 1 thread / all | 512 px: engine, 1 thread / all | ratio 512/8, 1 thread / all |\n|---|---|---|---|");
-    let mut speedups = vec![];
+    let (mut speedups, mut ratios) = (vec![], vec![]);
     for angle in [30.0, 45.0] {
         let problems: Vec<(Problem, EngineKind)> = [8.0, 512.0]
             .iter()
@@ -169,7 +169,20 @@ fn oblique_target(md: &mut String) -> R<()> {
             tn[1] / tn[0]
         );
         speedups.push((angle, t1[0] / tn[0], t1[1] / tn[1]));
+        ratios.push((angle, t1[1] / t1[0], tn[1] / tn[0]));
     }
+    let verdicts: Vec<String> = ratios
+        .iter()
+        .map(|&(a, r1, rn)| match (r1 <= 1.5, rn <= 1.5) {
+            (true, true) => format!("{a}°: met on one thread and all"),
+            _ => format!(
+                "{a}°: not met ({:.1}× and {:.1}× the allowed 1.5 on one thread and all)",
+                r1 / 1.5,
+                rn / 1.5
+            ),
+        })
+        .collect();
+    let _ = writeln!(md, "\nTarget: {}.", verdicts.join("; "));
     let threads = rayon::current_num_threads();
     let gains: Vec<String> = speedups
         .iter()

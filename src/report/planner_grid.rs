@@ -170,6 +170,7 @@ A grid neither calibration nor the grid above uses: sizes {}, 2 and 3 bands, {} 
         100.0 * sw as f64 / n as f64,
         100.0 * cw as f64 / n as f64
     );
+    let _ = writeln!(md, "{}\n", target_line(&rows, sw));
     let _ = writeln!(
         md,
         "Cases where the shipped defaults' choice is over 10% slower than the fastest:
@@ -264,4 +265,37 @@ fn held_out_case(
         calibrated: (b.choice, t(b.choice)),
         fastest: (fastest, tbest),
     }
+}
+
+/// The issue's target for this grid (the shipped defaults within 10 % of the fastest in at least
+/// 95 % of the cases), met or short by how many cases, and the misses grouped by which engine was
+/// chosen and which was fastest, with the worst ratio of each group.
+fn target_line(rows: &[HeldOut], within: usize) -> String {
+    let needed = (0.95 * rows.len() as f64).ceil() as usize;
+    let head = format!(
+        "**Target** (shipped defaults within 10 % of the fastest in at least 95 % of the cases, {needed} of {}): ",
+        rows.len()
+    );
+    if within >= needed {
+        return head + "met.";
+    }
+    let mut groups: Vec<((&str, &str), usize, f64)> = vec![];
+    for r in rows.iter().filter(|r| r.shipped.1 > 1.1 * r.fastest.1) {
+        let key = (r.shipped.0.name(), r.fastest.0.name());
+        let ratio = r.shipped.1 / r.fastest.1;
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => {
+                g.1 += 1;
+                g.2 = g.2.max(ratio);
+            }
+            None => groups.push((key, 1, ratio)),
+        }
+    }
+    let misses: Vec<String> = groups
+        .iter()
+        .map(|((chosen, fastest), count, worst)| {
+            format!("{count} where {chosen} was chosen and {fastest} was fastest (at most {worst:.2}×)")
+        })
+        .collect();
+    head + &format!("short by {} case(s): {}.", needed - within, misses.join("; "))
 }
