@@ -173,13 +173,15 @@ fn oblique_target(md: &mut String) -> R<()> {
     }
     let verdicts: Vec<String> = ratios
         .iter()
-        .map(|&(a, r1, rn)| match (r1 <= 1.5, rn <= 1.5) {
-            (true, true) => format!("{a}°: met on one thread and all"),
-            _ => format!(
-                "{a}°: not met ({:.1}× and {:.1}× the allowed 1.5 on one thread and all)",
-                r1 / 1.5,
-                rn / 1.5
-            ),
+        .map(|&(a, r1, rn)| {
+            let say = |r: f64, on: &str| {
+                if r <= 1.5 {
+                    format!("met on {on}")
+                } else {
+                    format!("{:.0} % over on {on}", (r / 1.5 - 1.0) * 100.0)
+                }
+            };
+            format!("{a}°: {}, {}", say(r1, "one thread"), say(rn, "all threads"))
         })
         .collect();
     let _ = writeln!(md, "\nTarget: {}.", verdicts.join("; "));
