@@ -64,8 +64,8 @@ pub(super) fn accumulate(
 /// Every band's convolution summed as a compensated dot product (Ogita, Rump & Oishi's Dot2:
 /// TwoProduct by fused multiply-add, TwoSum), each output within `ε|y| + γ_n² Σ|w x|` of the
 /// exact sum (`n` the kernel's non-zeros): a reference whose own error is far below every
-/// engine's, for *measuring* their errors (the convolution report). About ten times a sparse
-/// sum's work; nothing in the pipeline runs it.
+/// engine's, for *measuring* their errors (the convolution report). A TwoProduct and a TwoSum a
+/// term where the sparse sum has one multiply-add, so nothing in the pipeline runs it.
 pub fn compensated(p: &Problem) -> Vec<Array2<f64>> {
     use rayon::prelude::*;
     let (kw, kh) = p.kernel.size();
