@@ -119,8 +119,7 @@ fn extension(vx: i64, kw: usize) -> (usize, usize) {
 /// the padded row `src` (the source is zero past it).
 fn add_row(out: &mut [f64], src: &[f64], w: f64, shift: i64) {
     // out[J] reads src[J + shift].
-    let lo = (-shift).max(0) as usize;
-    let hi = (src.len() as i64 - shift).clamp(0, out.len() as i64) as usize;
+    let (lo, hi) = reach(out.len(), src.len(), shift);
     if hi > lo {
         let from = (lo as i64 + shift) as usize;
         for (o, x) in out[lo..hi].iter_mut().zip(&src[from..from + hi - lo]) {
