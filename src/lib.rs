@@ -6,18 +6,17 @@
 //! | floor | modules | what they own |
 //! |---|---|---|
 //! | 0 | [`error`] | the one error type |
-//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`stats`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, confidence intervals, the memory budget, progress bars |
+//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, the memory budget, progress bars |
 //! | 2 | [`io`] | files (atomic writes, PNG, EXR, NPY, CSV), on plain arrays |
-//! | 3 | [`plot`] | charts and colour maps, with the embedded font |
-//! | 4 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
-//! | 5 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
-//! | 6 | [`spectrum`], [`sfr`] | FFTs of PSFs and the one derived FFT error model; the slanted-edge SFR measured from pictures (THEORY §9) |
+//! | 3 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
+//! | 4 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
+//! | 5 | [`spectrum`], [`sfr`] | FFTs of PSFs and the one derived FFT error model; the slanted-edge SFR measured from pictures (THEORY §9) |
+//! | 6 | [`check`] | a kernel from anywhere held against a model, and which model it is (THEORY §3.3) |
 //! | 7 | [`convolve`] | convolution engines and the planner |
 //! | 8 | [`scene`] | scene files: schema, validation, built-ins, 3-D motion, assets |
 //! | 9 | [`render`] | stage 1: camera, tracer, typed samples, layers, the reference |
 //! | 10 | [`blur`] | stage 2: regions and kernels per layer, the merge rules |
-//! | 11 | [`pipeline`] | one scene end to end: both stages, the reference, errors, files |
-//! | 12 | [`report`] | validation, the paper's figures, speed against error, convolution, peers |
+//! | 11 | [`pipeline`] | one scene end to end: both stages, the reference, the errors |
 //!
 //! ```
 //! use blurlab::psf::{self, Model};
@@ -36,10 +35,8 @@ pub mod geometry;
 pub mod metrics;
 pub mod numeric;
 pub mod progress;
-pub mod stats;
 
 pub mod io;
-pub mod plot;
 
 pub mod psf;
 
@@ -47,6 +44,8 @@ pub mod transfer;
 
 pub mod sfr;
 pub mod spectrum;
+
+pub mod check;
 
 pub mod convolve;
 
@@ -57,7 +56,5 @@ pub mod render;
 pub mod blur;
 
 pub mod pipeline;
-
-pub mod report;
 
 pub use error::{Error, Result};

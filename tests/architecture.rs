@@ -1,36 +1,75 @@
-//! The layout is the pipeline: every top-level module sits on a floor and uses only modules on
-//! floors above it; inside a folder the files import each other without a circle; no file passes
-//! 600 lines and no function 120 lines without a reason written at its top; and the README's
-//! module map lists exactly the files under `src/`. Reads the checkout's own sources, nothing else.
+//! The layout is the pipeline, in every crate of the workspace (the library `src/`, the command
+//! line `cli/src/`, the lab `analysis/src/`): each crate's top-level modules sit on floors and a
+//! module uses only modules on floors below its own; inside a folder the files import each other
+//! without a circle; the library spawns no process and reads nothing of the checkout; no file
+//! passes 600 lines and no function 120 lines without a reason written at its top; and the
+//! README's module map lists exactly the files. Reads the checkout's own sources, nothing else.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The floors of `src/lib.rs`'s table: a module may use modules on lower numbers only.
-const FLOORS: &[(&str, u32)] = &[
+/// The library's floors (`src/lib.rs`'s table): a module may use modules on lower numbers only.
+const LIBRARY: &[(&str, u32)] = &[
     ("error", 0),
     ("numeric", 1),
     ("geometry", 1),
     ("metrics", 1),
     ("progress", 1),
-    ("stats", 1),
     ("budget", 1),
     ("io", 2),
-    ("plot", 3),
-    ("psf", 4),
-    ("transfer", 5),
-    ("spectrum", 6),
-    ("sfr", 6),
+    ("psf", 3),
+    ("transfer", 4),
+    ("spectrum", 5),
+    ("sfr", 5),
+    ("check", 6),
     ("convolve", 7),
     ("scene", 8),
     ("render", 9),
     ("blur", 10),
     ("pipeline", 11),
-    ("report", 12),
 ];
 
+/// The command line's library (`cli/src/lib.rs`): charts first, pages on them, the demo last.
+const CLI: &[(&str, u32)] = &[
+    ("calibration", 0),
+    ("plot", 0),
+    ("run_folder", 1),
+    ("validate", 1),
+    ("rendered_target", 1),
+    ("rendered_expected", 2),
+    ("rendered", 3),
+    ("rendered_curtain", 4),
+    ("rendered_page", 5),
+    ("demo", 6),
+];
+
+/// The lab (`analysis/src/lib.rs`): baselines and oracles, then the measurements, then the
+/// pages, then the index that runs them.
+const LAB: &[(&str, u32)] = &[
+    ("stats", 0),
+    ("accumulate", 0),
+    ("closed_form", 0),
+    ("vector_blur", 0),
+    ("bench", 0),
+    ("peers_data", 1),
+    ("planner_grid", 1),
+    ("speed_measure", 1),
+    ("convolution", 2),
+    ("speed_vs_error", 2),
+    ("report", 3),
+];
+
+/// Each crate: its source folder, relative to the checkout, and its floors.
+const CRATES: &[(&str, &[(&str, u32)])] = &[("src", LIBRARY), ("cli/src", CLI), ("analysis/src", LAB)];
+
+fn checkout() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
 struct Source {
-    /// Top-level module.
+    /// The crate's source folder (`src`, `cli/src`, `analysis/src`).
+    krate: &'static str,
+    /// Top-level module (`bin/NAME` for a program of the crate).
     top: String,
     /// File stem inside its folder (`mod` for a folder's root or a top-level file).
     stem: String,
@@ -38,38 +77,45 @@ struct Source {
     text: String,
 }
 
+/// Every `.rs` file of every crate, the crates' roots (`lib.rs`) left out.
 fn sources() -> Vec<Source> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut out = vec![];
-    let mut stack = vec![root.clone()];
-    while let Some(dir) = stack.pop() {
-        for e in std::fs::read_dir(&dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                if p.file_name().unwrap() != "bin" {
+    for (krate, _) in CRATES {
+        let root = checkout().join(krate);
+        let mut stack = vec![root.clone()];
+        while let Some(dir) = stack.pop() {
+            for e in std::fs::read_dir(&dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
                     stack.push(p);
+                    continue;
                 }
-                continue;
+                if p.extension().is_none_or(|x| x != "rs") || p == root.join("lib.rs") {
+                    continue;
+                }
+                let rel = p.strip_prefix(&root).unwrap();
+                let parts: Vec<String> = rel
+                    .iter()
+                    .map(|s| s.to_string_lossy().trim_end_matches(".rs").to_string())
+                    .collect();
+                let (top, stem) = match parts.as_slice() {
+                    [file] => (file.clone(), "mod".to_string()),
+                    [bin, file] if bin == "bin" => (format!("bin/{file}"), "mod".to_string()),
+                    [bin, program, file] if bin == "bin" => (
+                        format!("bin/{program}"),
+                        if file == "main" { "mod".into() } else { file.clone() },
+                    ),
+                    [folder, file] => (folder.clone(), file.clone()),
+                    _ => panic!("{} is nested deeper than one folder", p.display()),
+                };
+                out.push(Source {
+                    krate,
+                    top,
+                    stem,
+                    text: std::fs::read_to_string(&p).unwrap(),
+                    path: p,
+                });
             }
-            if p.extension().is_none_or(|x| x != "rs") || p == root.join("lib.rs") {
-                continue;
-            }
-            let rel = p.strip_prefix(&root).unwrap();
-            let parts: Vec<String> = rel
-                .iter()
-                .map(|s| s.to_string_lossy().trim_end_matches(".rs").to_string())
-                .collect();
-            let (top, stem) = match parts.as_slice() {
-                [file] => (file.clone(), "mod".to_string()),
-                [folder, file] => (folder.clone(), file.clone()),
-                _ => panic!("{} is nested deeper than one folder", p.display()),
-            };
-            out.push(Source {
-                top,
-                stem,
-                text: std::fs::read_to_string(&p).unwrap(),
-                path: p,
-            });
         }
     }
     out.sort_by(|a, b| a.path.cmp(&b.path));
@@ -105,16 +151,20 @@ fn after(line: &str, prefix: &str) -> Vec<String> {
     out
 }
 
-fn floor(module: &str) -> u32 {
-    FLOORS
+/// The floor of `module` in `floors`; a crate's programs (`bin/…`) stand above every floor.
+fn floor(floors: &[(&str, u32)], module: &str) -> u32 {
+    if module.starts_with("bin/") {
+        return u32::MAX;
+    }
+    floors
         .iter()
         .find(|f| f.0 == module)
-        .unwrap_or_else(|| panic!("module `{module}` has no floor in tests/architecture.rs (and lib.rs)"))
+        .unwrap_or_else(|| panic!("module `{module}` has no floor in tests/architecture.rs (and its lib.rs)"))
         .1
 }
 
 #[test]
-fn every_module_uses_only_the_floors_above_it() {
+fn every_module_uses_only_the_floors_below_it() {
     let mut wrong = vec![];
     let all = sources();
     // `#[macro_export]` macros live at the crate root (`crate::outln!`): each counts as a use
@@ -128,19 +178,25 @@ fn every_module_uses_only_the_floors_above_it() {
                 .collect::<Vec<_>>()
         })
         .collect();
-    for s in &all {
+    for s in all.iter().filter(|s| !s.top.starts_with("bin/")) {
+        let floors = CRATES.iter().find(|c| c.0 == s.krate).unwrap().1;
         for line in code(&s.text) {
-            for used in after(line, "crate::") {
+            // A top-level file's `super::` is the crate root.
+            let mut used = after(line, "crate::");
+            if s.stem == "mod" && !s.path.ends_with("mod.rs") {
+                used.extend(after(line, "super::"));
+            }
+            for used in used {
                 let used = macros.get(&used).cloned().unwrap_or(used);
                 if used == s.top || used == "Error" || used == "Result" {
                     continue;
                 }
-                if floor(&used) >= floor(&s.top) {
+                if floor(floors, &used) >= floor(floors, &s.top) {
                     wrong.push(format!(
                         "{} uses `{used}` (floor {} ≥ {})",
                         s.path.display(),
-                        floor(&used),
-                        floor(&s.top)
+                        floor(floors, &used),
+                        floor(floors, &s.top)
                     ));
                 }
             }
@@ -149,13 +205,41 @@ fn every_module_uses_only_the_floors_above_it() {
     assert!(wrong.is_empty(), "imports against the pipeline:\n{}", wrong.join("\n"));
 }
 
+#[test]
+fn the_library_spawns_nothing_and_reads_nothing_of_the_checkout() {
+    let mut wrong = vec![];
+    for s in sources().iter().filter(|s| s.krate == "src") {
+        for (i, line) in code(&s.text).enumerate() {
+            for word in [
+                "std::process::Command",
+                "process::Command",
+                "CARGO_MANIFEST_DIR",
+                "env!(\"CARGO",
+            ] {
+                if line.contains(word) {
+                    wrong.push(format!("{}:{}: `{word}`", s.path.display(), i + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "the library must not spawn processes or read the checkout:\n{}",
+        wrong.join("\n")
+    );
+}
+
 /// Within each folder: the files each file uses (`super::x`, `crate::folder::x`, and for the
 /// folder's root its own `x::` paths); an item of the root (`super::Item`) counts as the root.
 fn folder_edges() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
     let all = sources();
     let mut folders: BTreeMap<String, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
     for s in &all {
-        let siblings: BTreeSet<String> = all.iter().filter(|o| o.top == s.top).map(|o| o.stem.clone()).collect();
+        let siblings: BTreeSet<String> = all
+            .iter()
+            .filter(|o| o.top == s.top && o.krate == s.krate)
+            .map(|o| o.stem.clone())
+            .collect();
         if siblings.len() == 1 {
             continue;
         }
@@ -163,7 +247,11 @@ fn folder_edges() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
         for line in code(&s.text) {
             let t = line.trim_start();
             let declaration = t.starts_with("mod ") || t.starts_with("pub mod ") || t.starts_with("pub use ");
-            let mut names = after(line, &format!("crate::{}::", s.top));
+            let mut names = if s.top.starts_with("bin/") {
+                after(line, "crate::")
+            } else {
+                after(line, &format!("crate::{}::", s.top))
+            };
             if s.stem != "mod" {
                 names.extend(after(line, "super::"));
             } else if !declaration {
@@ -180,7 +268,10 @@ fn folder_edges() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
                 }
             }
         }
-        folders.entry(s.top.clone()).or_default().insert(s.stem.clone(), uses);
+        folders
+            .entry(format!("{}/{}", s.krate, s.top))
+            .or_default()
+            .insert(s.stem.clone(), uses);
     }
     folders
 }
@@ -234,9 +325,9 @@ fn excused(text: &str) -> bool {
 #[test]
 fn files_and_functions_stay_small() {
     let mut big = vec![];
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = checkout();
     let mut files: Vec<PathBuf> = sources().into_iter().map(|s| s.path).collect();
-    for dir in ["src/bin/blurlab", "tests", "analysis", "benches"] {
+    for dir in ["tests", "cli/tests", "analysis/tests", "benches"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "rs") {
@@ -277,7 +368,7 @@ fn files_and_functions_stay_small() {
 
 #[test]
 fn the_readme_module_map_matches_the_tree() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = checkout();
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let map = readme
         .split("## Layout")
@@ -287,16 +378,15 @@ fn the_readme_module_map_matches_the_tree() {
     let listed: BTreeSet<String> = map
         .lines()
         .filter_map(|l| l.split_whitespace().next())
-        .filter(|w| w.starts_with("src/") && w.ends_with(".rs"))
+        .filter(|w| w.ends_with(".rs"))
         .map(str::to_string)
         .collect();
     let mut actual: BTreeSet<String> = sources()
         .iter()
         .map(|s| s.path.strip_prefix(root).unwrap().display().to_string())
         .collect();
-    actual.insert("src/lib.rs".into());
-    for e in std::fs::read_dir(root.join("src/bin/blurlab")).unwrap() {
-        actual.insert(e.unwrap().path().strip_prefix(root).unwrap().display().to_string());
+    for (krate, _) in CRATES {
+        actual.insert(format!("{krate}/lib.rs"));
     }
     let missing: Vec<&String> = actual.difference(&listed).collect();
     let stale: Vec<&String> = listed.difference(&actual).collect();
@@ -308,7 +398,7 @@ fn the_readme_module_map_matches_the_tree() {
 
 #[test]
 fn every_theory_citation_points_into_docs_theory() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = checkout();
     let theory = std::fs::read_to_string(root.join("docs/THEORY.md")).unwrap();
     let headings: BTreeSet<String> = theory
         .lines()
@@ -318,7 +408,7 @@ fn every_theory_citation_points_into_docs_theory() {
         .collect();
     let mut files: Vec<PathBuf> = sources().into_iter().map(|s| s.path).collect();
     files.push(root.join("README.md"));
-    for dir in ["src/bin/blurlab", "tests", "analysis"] {
+    for dir in ["tests", "cli/tests", "analysis/tests", "analysis", "benches"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = e.unwrap().path();
             if p.is_file() {

@@ -6,7 +6,7 @@ use blurlab::scene::{Scene, BUILTIN};
 use proptest::prelude::*;
 use std::path::Path;
 
-#[path = "../analysis/fuzz/leaves.rs"]
+#[path = "../analysis/src/bin/fuzz/leaves.rs"]
 mod leaves;
 
 use leaves::{leaf_mut, numeric_leaves};

@@ -14,8 +14,7 @@
 //! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
 //! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer. After it:
 //! [`predict`](mod@predict) and [`aliasing`] (where its result errs, predicted without a
-//! reference), [`hybrid`](mod@hybrid) (re-rendering only there), and [`vector`] (the
-//! velocity-buffer baseline users pick instead); these drive the tracer.
+//! reference) and [`hybrid`](mod@hybrid) (re-rendering only there); these drive the tracer.
 
 pub mod aliasing;
 pub mod bands;
@@ -26,7 +25,6 @@ pub mod overscan;
 pub mod predict;
 pub mod regions;
 pub mod settings;
-pub mod vector;
 
 pub use hybrid::{hybrid, Hybrid, HybridOptions};
 pub use merge::{merge, Blurred, Merged};

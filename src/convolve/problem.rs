@@ -8,8 +8,20 @@ use crate::spectrum::Norms;
 use ndarray::{s, Array2};
 use serde::{Deserialize, Serialize};
 
+impl std::str::FromStr for Boundary {
+    type Err = Error;
+
+    /// A rule by its [`Boundary::name`].
+    fn from_str(s: &str) -> Result<Boundary> {
+        Boundary::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Boundary::ALL.iter().map(|b| b.name()).collect();
+            Error::invalid("boundary", s, names.join(", "))
+        })
+    }
+}
+
 /// What lies past the image's edges.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Boundary {
     /// Zeros (the default): energy that leaves the image is lost, nothing comes in. Right for
@@ -26,6 +38,19 @@ pub enum Boundary {
 }
 
 impl Boundary {
+    /// Every rule, in the order the command line lists them.
+    pub const ALL: [Boundary; 4] = [Boundary::Zero, Boundary::Clamp, Boundary::Reflect, Boundary::Wrap];
+
+    /// The rule's name on the command line and in files (`zero`, `clamp`, `reflect`, `wrap`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Boundary::Zero => "zero",
+            Boundary::Clamp => "clamp",
+            Boundary::Reflect => "reflect",
+            Boundary::Wrap => "wrap",
+        }
+    }
+
     /// Maps index `i` (any integer) into `0..n`, or `None` for zero padding.
     pub fn map(self, i: i64, n: usize) -> Option<usize> {
         let n = n as i64;

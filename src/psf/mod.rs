@@ -27,7 +27,7 @@ pub mod spec;
 pub use build::build;
 pub use cascade::cascade;
 pub use disc::{disc_cell_area, DiscSpec};
-pub use files::{csv_header, heatmap_png, sidecar_json};
+pub use files::{csv_header, sidecar_json};
 pub use focal_plane::{focal_plane_cdf, FocalPlaneSpec};
 pub use motion::rasterise_motion;
 pub use path::{Path, PathSpec};

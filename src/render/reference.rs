@@ -17,30 +17,6 @@ impl<'a> Renderer<'a> {
         })
     }
 
-    /// The compositor's frame-averaging baseline: the mean of `k` instantaneous images (each box
-    /// filtered over the sub-pixel grid, as [`Renderer::render_at`]) at the midpoints of `k`
-    /// equal shares of the shutter's weight. Deterministic and unjittered, so its error is
-    /// structured (`k` sharp copies of a moving edge) where the reference's is noise. Refused,
-    /// like a reference, past [`MAX_REFERENCE_RAYS`].
-    pub fn accumulate(&self, k: u32) -> crate::error::Result<Vec<Array2<f64>>> {
-        self.check_reference(k)?;
-        let shutter = self.scene.exposure()?;
-        let mut acc: Option<Vec<Array2<f64>>> = None;
-        for t in shutter.stratum_midpoints(k as usize) {
-            let image = self.render_at(t);
-            acc = Some(match acc {
-                None => image,
-                Some(a) => a.into_iter().zip(image).map(|(a, b)| a + b).collect(),
-            });
-        }
-        let scale = 1.0 / k.max(1) as f64;
-        Ok(acc
-            .expect("at least one instant")
-            .into_iter()
-            .map(|a| a * scale)
-            .collect())
-    }
-
     /// Refuses a reference of `time_samples` that would trace more than [`MAX_REFERENCE_RAYS`]
     /// primary rays, before any is traced.
     pub fn check_reference(&self, time_samples: u32) -> crate::error::Result<()> {

@@ -1,0 +1,30 @@
+//! The lab: everything that produces `reports/` besides the command line's own `validate` and
+//! `demo` pages, and the baselines that exist only for those reports.
+//!
+//! - [`report`]: regenerates `reports/` with its index (the `report` program), running the parts
+//!   below, the demo's figures (from the command line's crate), the peers script and the fuzzer.
+//! - [`convolution`] with [`bench`] and [`planner_grid`]: the convolution engines' crossovers,
+//!   growth, the planner against the measured fastest; [`peers_data`]: what `analysis/peers`
+//!   compares with SciPy, OpenCV and FFTW.
+//! - [`speed_vs_error`] with [`speed_measure`]: the paper's method, the hybrid, accumulation
+//!   ([`accumulate`]), a velocity-buffer blur ([`vector_blur`]) and distribution ray tracing
+//!   against a high-sample reference and, for the `disc` scene, its [`closed_form`].
+//! - [`stats`]: confidence intervals for figures that come from random samples.
+
+#![warn(missing_docs)]
+
+pub mod stats;
+
+pub mod accumulate;
+pub mod closed_form;
+pub mod vector_blur;
+
+pub mod bench;
+pub mod convolution;
+pub mod peers_data;
+pub mod planner_grid;
+
+pub mod speed_measure;
+pub mod speed_vs_error;
+
+pub mod report;

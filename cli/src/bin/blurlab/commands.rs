@@ -1,0 +1,336 @@
+//! One function per subcommand (except the scene commands, in `render.rs`): parse what the
+//! arguments say, call the library, write the files, print one line per file.
+
+use crate::args::{extension, motion_angle, parse_boundary, parse_engine, EngineChoice, RasterArgs};
+use blurlab::convolve::{blur_picture, Boundary, Kernel};
+use blurlab::error::{finite, positive, Error, Result};
+use blurlab::io;
+use blurlab::psf::{self, Model};
+use blurlab_cli::calibration;
+use blurlab_cli::{demo as demo_report, validate as validation};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit status 0, or 1 when something the command checked failed.
+fn status(passed: bool) -> ExitCode {
+    if passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+/// `blurlab demo`.
+pub fn demo(out: &Path, small: bool) -> Result<ExitCode> {
+    let size = if small {
+        demo_report::Size::SMALL
+    } else {
+        demo_report::Size::FULL
+    };
+    let costs = calibration::costs()?;
+    let start = std::time::Instant::now();
+    let (_, passed) = demo_report::run(out, size, &costs, demo_report::Validation::Write)?;
+    blurlab::outln!(
+        "wrote {} ({:.1} s on {} threads)",
+        out.join("README.md").display(),
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    Ok(status(passed))
+}
+
+/// `blurlab validate`.
+pub fn validate(out: &Path) -> Result<ExitCode> {
+    Ok(status(validation::regenerate(out)?))
+}
+
+/// `blurlab validate --rendered`: the built-in targets (or `targets`), `time_samples` reference
+/// samples per point sample.
+pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_samples: u32) -> Result<ExitCode> {
+    use blurlab_cli::{rendered, rendered_page};
+    if targets.is_empty() {
+        return Ok(status(rendered_page::regenerate_with(out, time_samples)?));
+    }
+    if time_samples == 0 {
+        return Err(Error::invalid("time-samples", 0, "at least 1"));
+    }
+    let mut rows = vec![];
+    for t in targets {
+        let scene = blurlab::scene::Scene::load_or_builtin(t)?;
+        let name = t
+            .file_stem()
+            .map_or("target".into(), |s| s.to_string_lossy().to_string());
+        rows.push(rendered::run_scene(
+            &scene,
+            (&name, &format!("`{}`", t.display())),
+            time_samples,
+            1,
+        )?);
+    }
+    blurlab::out!("{}", rendered_page::report(&rows));
+    rendered_page::write_reports(out, &rows)?;
+    blurlab::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
+    Ok(status(rows.iter().all(|r| r.reference_passes() && r.paper_passes())))
+}
+
+/// `blurlab psf`: `.npy` with a JSON sidecar, a `.png` heat map, or `.csv`.
+pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>) -> Result<ExitCode> {
+    let model = raster.model(specs)?;
+    let opts = raster.options()?;
+    let ext = extension("out", out, &["npy", "png", "csv"])?;
+    if let (false, Some(z)) = (ext == "png", zoom) {
+        return Err(Error::invalid("zoom", z, "no value unless --out is a .png heat map"));
+    }
+    let p = psf::build(&model, &opts)?;
+    // What the encoding adds to the weights already held.
+    let cells = p.weights().len() as f64;
+    match ext.as_str() {
+        "npy" => blurlab::budget::check("out", out.display(), cells * 16.0)?,
+        "csv" => blurlab::budget::check("out", out.display(), cells * (8.0 + io::CSV_BYTES_PER_VALUE as f64))?,
+        _ => {}
+    }
+    // The heat map's default zoom: 8 screen pixels a cell, less for a PSF so wide that the map
+    // would pass 2048 pixels (an explicit --zoom is honoured, within the budget).
+    let zoom = zoom.unwrap_or_else(|| (2048 / p.size().0.max(p.size().1).max(1)).clamp(1, 8) as u32);
+    match ext.as_str() {
+        "npy" => {
+            let bytes = io::npy_bytes(p.weights())?;
+            let json = psf::sidecar_json(&p, &model, specs)?;
+            io::write_set(&[
+                (out.to_path_buf(), bytes),
+                (out.with_extension("json"), json.into_bytes()),
+            ])?;
+        }
+        "png" => io::write_atomic(out, &blurlab_cli::plot::heatmap_png(&p, specs, zoom)?)?,
+        _ => io::write_atomic(out, &io::csv_bytes(p.weights(), &psf::csv_header(&p, specs)))?,
+    }
+    blurlab::outln!(
+        "{}: {}×{} cells, origin ({}, {}), sum {:.15}, L1 error bound {:.2e}",
+        out.display(),
+        p.size().0,
+        p.size().1,
+        p.origin()[0],
+        p.origin()[1],
+        p.sum(),
+        p.error_bound()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab mtf`: the chart (PNG or SVG) and optionally its samples as CSV.
+pub fn mtf(
+    specs: &[String],
+    out: &Path,
+    svg: bool,
+    csv: Option<&Path>,
+    angle: Option<f64>,
+    points: usize,
+    raster: &RasterArgs,
+) -> Result<ExitCode> {
+    let model = raster.model(specs)?;
+    let opts = raster.options()?;
+    let angle = match angle {
+        Some(a) => finite("angle", a)?,
+        None => motion_angle(&model),
+    };
+    if !(2..=100_000).contains(&points) {
+        return Err(Error::invalid("points", points, "between 2 and 100000"));
+    }
+    extension("out", out, if svg { &["svg"] } else { &["png"] })?;
+    let (_, rows) = blurlab::spectrum::mtf_section(&model, &opts, angle, points)?;
+    let chart = validation::mtf_chart(&model.describe(), &rows, angle);
+    let mut set = vec![(
+        out.to_path_buf(),
+        if svg {
+            chart.svg(900, 640)?.into_bytes()
+        } else {
+            chart.png(900, 640)?
+        },
+    )];
+    if let Some(path) = csv {
+        // An analytic column is empty where the model has no closed form.
+        let cell = |x: Option<f64>| x.map(|x| format!("{x:e}")).unwrap_or_default();
+        let mut s = String::from("u,v,analytic,grid,numeric,bound\n");
+        for r in &rows {
+            s.push_str(&format!(
+                "{:e},{:e},{},{},{:e},{}\n",
+                r.u,
+                r.v,
+                cell(r.analytic),
+                cell(r.grid),
+                r.numeric,
+                cell(r.bound)
+            ));
+        }
+        set.push((path.to_path_buf(), s.into_bytes()));
+    }
+    io::write_set(&set)?;
+    blurlab::outln!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The arguments of `blurlab blur`.
+#[derive(Args)]
+pub struct BlurArgs {
+    /// Input image.
+    pub input: PathBuf,
+    /// Layer of an OpenEXR input to blur: a part's name, or `part.prefix` for channels named
+    /// `prefix.R` … (default: the first layer with R, G, B or Y channels; the one read is named).
+    #[arg(long)]
+    pub layer: Option<String>,
+    /// Motion path spec (see `blurlab specs`).
+    #[arg(long)]
+    pub motion: String,
+    /// Shutter spec (default box over [0, 1]).
+    #[arg(long)]
+    pub shutter: Option<String>,
+    /// Convolution engine: auto, direct, sparse, separable, running, lattice, fft, fft32,
+    /// overlap-save or overlap-save32.
+    #[arg(long, default_value = "auto", value_parser = parse_engine)]
+    pub engine: EngineChoice,
+    /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
+    /// predicted to meet it; default: below half a 16-bit step).
+    #[arg(long, default_value_t = blurlab::convolve::planner::DEFAULT_TOLERANCE)]
+    pub tolerance: f64,
+    /// What lies past the image's edges.
+    #[arg(long, default_value = "zero", value_parser = parse_boundary)]
+    pub boundary: Boundary,
+    /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
+    #[arg(long)]
+    pub spectra: Option<PathBuf>,
+    /// Print every engine's predicted time and error and why the winner won.
+    #[arg(long)]
+    pub explain: bool,
+    /// Print the time of each stage (decode, convert, PSF, pad, plan, convolve, encode, write)
+    /// on stderr.
+    #[arg(long)]
+    pub timings: bool,
+    #[command(flatten)]
+    pub raster: RasterArgs,
+}
+
+/// `blurlab blur`: a picture blurred in linear light with a motion PSF.
+pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
+    let mut model = Model::from_motion(&a.motion, a.shutter.as_deref())?;
+    model.reference = a.raster.reference;
+    let opts = a.raster.options()?;
+    if opts.supersample != 1 {
+        return Err(Error::invalid(
+            "supersample",
+            opts.supersample,
+            "1 (blurring uses the pixel grid)",
+        ));
+    }
+    extension("out", &a.out, &["png", "exr"])?;
+    positive("tolerance", a.tolerance)?;
+    if same_file(&a.input, &a.out) {
+        return Err(Error::invalid(
+            "out",
+            a.out.display(),
+            "a file other than the input (blurring in place would destroy it)",
+        ));
+    }
+    let costs = calibration::costs()?;
+    let mut stages = blurlab::progress::Stages::new();
+    let (picture, layer) = io::read_picture_layer_staged(&a.input, a.layer.as_deref(), &mut stages)?;
+    if let Some(name) = layer {
+        let shown = if name.is_empty() {
+            "the unnamed layer".to_string()
+        } else {
+            format!("layer `{name}`")
+        };
+        blurlab::outln!("read {shown} of {}", a.input.display());
+    }
+    let psf = psf::build(&model, &opts)?;
+    // The padded bands, the output and a transform's buffers: about four f64 copies of each
+    // band grown by the kernel.
+    let (h, w) = picture.bands[0].dim();
+    let (kw, kh) = psf.size();
+    let padded = ((w + kw) * (h + kh)) as f64 * picture.bands.len() as f64;
+    blurlab::budget::check("input", format!("{} ({w}×{h})", a.input.display()), padded * 8.0 * 4.0)?;
+    let kernel = Kernel::from_psf(&psf)?;
+    stages.lap("PSF and kernel");
+    let (blurred, plan) = blur_picture(
+        &picture,
+        &kernel,
+        a.boundary,
+        a.engine.0,
+        a.tolerance,
+        &costs,
+        &mut stages,
+    )?;
+    if a.explain {
+        blurlab::err!("{}", plan.explain());
+        if let Some(e) = a.engine.0 {
+            blurlab::errln!("engine forced: `{}`", e.name());
+        }
+    }
+    let mut set = vec![(a.out.clone(), io::picture_bytes(&blurred, &a.out)?)];
+    stages.lap("encode");
+    if let Some(dir) = &a.spectra {
+        set.extend(
+            demo_report::spectra_files(&picture, &psf, &blurred)?
+                .into_iter()
+                .map(|(n, b)| (dir.join(n), b)),
+        );
+    }
+    io::write_set(&set)?;
+    stages.lap("write (atomic)");
+    if a.timings {
+        blurlab::err!("{}", stages.table());
+    }
+    blurlab::outln!("wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `a` and `b` name one file (both exist and resolve to the same path).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// `blurlab calibrate`: measure the planner's constants and store them.
+pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
+    let path = match out.or_else(calibration::path) {
+        Some(p) => p,
+        None => return Err(Error::invalid("out", "unset", "a path (no HOME to default to)")),
+    };
+    let costs = blurlab::convolve::planner::calibrate()?;
+    let text = toml::to_string(&costs).map_err(|e| Error::Unsupported(e.to_string()))?;
+    io::write_atomic(
+        &path,
+        format!("# blurlab cost model constants (seconds per model unit), measured by `blurlab calibrate`\n{text}")
+            .as_bytes(),
+    )?;
+    blurlab::out!("{text}");
+    blurlab::outln!("wrote {}", path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `blurlab chart`: the built-in test chart.
+pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
+    if !(16..=io::MAX_IMAGE_SIDE as usize).contains(&size) {
+        return Err(Error::invalid(
+            "size",
+            size,
+            format!("a side in 16..={}", io::MAX_IMAGE_SIDE),
+        ));
+    }
+    let encoding = match bits {
+        8 => io::Encoding::Srgb8,
+        16 => io::Encoding::Srgb16,
+        b => return Err(Error::invalid("bits", b, "8 or 16")),
+    };
+    // Three f64 bands, the encoder's buffer and the encoded file: about 48 bytes a pixel.
+    blurlab::budget::check("size", size, (size * size) as f64 * 48.0)?;
+    let bytes = io::picture_bytes(&io::test_chart(size, encoding), out)?;
+    io::write_atomic(out, &bytes)?;
+    blurlab::outln!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,493 @@
+//! Measuring what a user brings: `blurlab sfr` (the slanted-edge SFR of any picture, with a
+//! model's analytic prediction along the edge normal when one is given) and `blurlab check` (any
+//! kernel held against a model's pixel-grid transfer function).
+
+use crate::args::extension;
+use blurlab::check::{self, fit};
+use blurlab::error::{Error, Result};
+use blurlab::io;
+use blurlab::psf::Model;
+use blurlab::sfr::{measure, Roi, Sfr, SfrOptions};
+use blurlab::transfer::Transfer;
+use blurlab_cli::plot::{palette, LineChart, Series};
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Which channel of a colour picture to measure.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Channel {
+    /// Red.
+    R,
+    /// Green.
+    G,
+    /// Blue.
+    B,
+    /// Luminance (Rec. 709 weights of linear R, G, B).
+    Y,
+}
+
+/// The arguments of `blurlab sfr`.
+#[derive(Args)]
+pub struct SfrArgs {
+    /// Picture (PNG, decoded from sRGB to linear light, or OpenEXR, linear as stored).
+    pub input: PathBuf,
+    /// Region holding one slanted edge: `X,Y,W,H` in pixels (default: the whole picture).
+    #[arg(long)]
+    pub roi: Option<String>,
+    /// Channel to measure.
+    #[arg(long, value_enum, default_value = "y")]
+    pub channel: Channel,
+    /// Layer of an OpenEXR picture (as for `blur --layer`).
+    #[arg(long)]
+    pub layer: Option<String>,
+    /// Edge fit: 1 (a straight edge) or 2 (a curved one).
+    #[arg(long, default_value_t = 1)]
+    pub fit: usize,
+    /// Also write the curve as CSV (frequency along the normal, SFR, noise sd, and the model's
+    /// columns).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Chart (.png or .svg).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// A model (PSF specs, as for `psf`) whose prediction is drawn beside the measurement: its
+    /// continuous |H| along the normal, and |H| times the pixel square's aperture, which is what
+    /// an area-sampled edge measures.
+    #[arg(long, num_args = 1..)]
+    pub model: Vec<String>,
+}
+
+/// `X,Y,W,H`.
+fn parse_roi(text: &str) -> Result<Roi> {
+    let parts: Vec<Option<usize>> = text.split(',').map(|p| p.trim().parse().ok()).collect();
+    match parts.as_slice() {
+        [Some(x), Some(y), Some(w), Some(h)] => Ok(Roi {
+            x: *x,
+            y: *y,
+            w: *w,
+            h: *h,
+        }),
+        _ => Err(Error::invalid("roi", text, "four whole numbers X,Y,W,H (pixels)")),
+    }
+}
+
+/// The one band to measure.
+fn band(picture: &io::Picture, channel: Channel) -> ndarray::Array2<f64> {
+    let b = &picture.bands;
+    if b.len() < 3 {
+        return b[0].clone();
+    }
+    match channel {
+        Channel::R => b[0].clone(),
+        Channel::G => b[1].clone(),
+        Channel::B => b[2].clone(),
+        Channel::Y => picture.luminance(),
+    }
+}
+
+/// The edge normal's direction in the picture (unit vector, x right, y down).
+fn normal(sfr: &Sfr) -> (f64, f64) {
+    let t = sfr.angle_deg.to_radians();
+    if sfr.horizontal {
+        (-t.sin(), t.cos())
+    } else {
+        (t.cos(), -t.sin())
+    }
+}
+
+/// A chart point `(x, y)`.
+type Point = (f64, f64);
+
+/// A model's prediction at frequency `f` along `n`: `(|H|, |H|·|sinc(f nₓ) sinc(f n_y)|)`.
+fn predicted(transfer: &Transfer, n: (f64, f64), f: f64) -> (f64, f64) {
+    let h = transfer.eval(f * n.0, f * n.1).norm();
+    let aperture = (blurlab::numeric::sinc(f * n.0) * blurlab::numeric::sinc(f * n.1)).abs();
+    (h, h * aperture)
+}
+
+/// `blurlab sfr`.
+pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
+    if let Some(out) = &a.out {
+        extension("out", out, &["png", "svg"])?;
+    }
+    if let Some(csv) = &a.csv {
+        extension("csv", csv, &["csv"])?;
+    }
+    let transfer = match a.model.is_empty() {
+        true => None,
+        false => {
+            let model = Model::from_specs(&a.model)?;
+            Some(Transfer::for_model(&model).ok_or_else(|| {
+                Error::invalid(
+                    "model",
+                    a.model.join(" "),
+                    "a model with a closed-form transfer function (see `blurlab validate`)",
+                )
+            })?)
+        }
+    };
+    let (picture, _) = io::read_picture_layer(&a.input, a.layer.as_deref())?;
+    let image = band(&picture, a.channel);
+    let (h, w) = image.dim();
+    let roi = match &a.roi {
+        Some(text) => parse_roi(text)?,
+        None => Roi::whole(w, h),
+    };
+    let sfr = measure(&image, roi, SfrOptions { degree: a.fit })?;
+    let n = normal(&sfr);
+    let mut set = vec![];
+    if let Some(path) = &a.csv {
+        set.push((path.clone(), csv(&sfr, transfer.as_ref(), n).into_bytes()));
+    }
+    if let Some(path) = &a.out {
+        let chart = chart(&sfr, transfer.as_ref(), n, &a.input);
+        let bytes = if path.extension().is_some_and(|e| e == "svg") {
+            chart.svg(900, 600)?.into_bytes()
+        } else {
+            chart.png(900, 600)?
+        };
+        set.push((path.clone(), bytes));
+    }
+    io::write_set(&set)?;
+    summary(&sfr, transfer.as_ref(), n);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn summary(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64)) {
+    let show = |x: Option<f64>| x.map_or("not reached".to_string(), |f| format!("{f:.4} cycles/pixel"));
+    blurlab::outln!(
+        "{} edge {:.3}° from the {}, {} rows used; noise σ {:.2e}",
+        if sfr.horizontal { "horizontal" } else { "vertical" },
+        sfr.angle_deg,
+        if sfr.horizontal { "horizontal" } else { "vertical" },
+        sfr.rows,
+        sfr.noise
+    );
+    blurlab::outln!("MTF50 {}, MTF10 {}", show(sfr.mtf50()), show(sfr.mtf10()));
+    blurlab::outln!(
+        "error terms: window {:.1e} (relative), interpolation gap {:.3} px (error ≤ gap²/8·|E''|)",
+        sfr.window_bound,
+        sfr.max_gap
+    );
+    if let Some(t) = transfer {
+        let worst = sfr
+            .points
+            .iter()
+            .filter(|p| p.frequency <= 0.5)
+            .map(|p| (p.frequency, (p.sfr - predicted(t, n, p.frequency).1).abs()))
+            .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        blurlab::outln!(
+            "largest gap to the model's |H|·aperture below 0.5 cycles/pixel: {:.2e} at {:.3}",
+            worst.1,
+            worst.0
+        );
+    }
+}
+
+fn csv(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64)) -> String {
+    let mut s = String::from("frequency,sfr,noise_sd");
+    if transfer.is_some() {
+        s.push_str(",model_h,model_h_aperture");
+    }
+    s.push('\n');
+    for p in &sfr.points {
+        s.push_str(&format!("{:e},{:e},{:e}", p.frequency, p.sfr, p.noise_sd));
+        if let Some(t) = transfer {
+            let (h, ha) = predicted(t, n, p.frequency);
+            s.push_str(&format!(",{h:e},{ha:e}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input: &Path) -> LineChart {
+    let band = sfr.noise_interval(0.95);
+    let measured: Vec<(f64, f64)> = sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect();
+    let mut series = vec![Series {
+        label: "measured SFR".into(),
+        points: measured,
+        colour: (0, 0, 0),
+        dashed: false,
+    }];
+    if band.iter().any(|b| *b > 0.0) {
+        for (sign, label) in [(1.0, "95 % noise interval"), (-1.0, "")] {
+            series.push(Series {
+                label: label.into(),
+                points: sfr
+                    .points
+                    .iter()
+                    .zip(&band)
+                    .map(|(p, b)| (p.frequency, p.sfr + sign * b))
+                    .collect(),
+                colour: (150, 150, 150),
+                dashed: true,
+            });
+        }
+    }
+    if let Some(t) = transfer {
+        let (h, ha): (Vec<Point>, Vec<Point>) = sfr
+            .points
+            .iter()
+            .map(|p| {
+                let (h, ha) = predicted(t, n, p.frequency);
+                ((p.frequency, h), (p.frequency, ha))
+            })
+            .unzip();
+        series.push(Series {
+            label: "model |H| (continuous)".into(),
+            points: h,
+            colour: palette(0),
+            dashed: false,
+        });
+        series.push(Series {
+            label: "model |H| × pixel aperture".into(),
+            points: ha,
+            colour: palette(1),
+            dashed: false,
+        });
+    }
+    LineChart {
+        title: format!("slanted-edge SFR of {} ({:.2}° edge)", input.display(), sfr.angle_deg),
+        x_label: "frequency along the edge normal (cycles per pixel)".into(),
+        y_label: "SFR".into(),
+        series,
+        log_x: false,
+        log_y: false,
+    }
+}
+
+/// The arguments of `blurlab check`.
+#[derive(Args)]
+pub struct CheckArgs {
+    /// The kernel: `.npy` (float64 or float32, 2-D, rows are y), `.csv` (rows of numbers, `#`
+    /// comments) or `.exr` (its first layer's R or Y channel).
+    pub psf: PathBuf,
+    /// The model it should be (PSF specs, as for `psf`). Without it, the motion family (uniform,
+    /// accel, harmonic) and parameters that fit the kernel best, each with its 95 % interval,
+    /// and the check against that fit.
+    #[arg(long, num_args = 1..)]
+    pub model: Vec<String>,
+    /// Sub-pixel position of the model's displacement zero in the kernel's grid, "x,y" in
+    /// [0, 1) (what `psf --origin` was; default its default).
+    #[arg(long, default_value = "0.5,0.5", allow_hyphen_values = true)]
+    pub origin: String,
+    /// Only this region of the file, `X,Y,W,H` (a point spread in a rendered picture: a small
+    /// light or disc on black).
+    #[arg(long)]
+    pub roi: Option<String>,
+    /// Layer of an OpenEXR file (as for `blur --layer`).
+    #[arg(long)]
+    pub layer: Option<String>,
+    /// Also draw the gap `| |FFT| − |P| |` over the frequency plane (log scale) as a PNG.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+}
+
+/// `blurlab check`: exit status 0 when the kernel is the model's (or, without `--model`, the
+/// best fit's) within the bound, 1 when not.
+pub fn check(a: &CheckArgs) -> Result<ExitCode> {
+    let given = (!a.model.is_empty()).then(|| Model::from_specs(&a.model)).transpose()?;
+    let phase = crate::args::parse_origin(&a.origin)?;
+    if let Some(m) = &a.map {
+        extension("map", m, &["png"])?;
+    }
+    let (mut kernel, storage) = io::read_kernel(&a.psf, a.layer.as_deref())?;
+    if let Some(text) = &a.roi {
+        let r = parse_roi(text)?;
+        let (h, w) = kernel.dim();
+        if r.w == 0 || r.h == 0 || r.x + r.w > w || r.y + r.h > h {
+            return Err(Error::invalid(
+                "roi",
+                text,
+                format!("a region inside the {w}×{h} kernel"),
+            ));
+        }
+        kernel = kernel.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]).to_owned();
+    }
+    // Without a model, or to say what a failing kernel is instead: the best fit of each family.
+    let fits = match &given {
+        None => Some(fit::fit(&kernel)?),
+        Some(_) => None,
+    };
+    let (model, phase) = match (&given, &fits) {
+        (Some(m), _) => (m.clone(), phase),
+        (None, Some(f)) => {
+            print_fits(f);
+            (f[0].model.clone(), [f[0].phase[0].value, f[0].phase[1].value])
+        }
+        (None, None) => unreachable!("fits are computed without a model"),
+    };
+    let c = check::check(&kernel, storage, &model, phase)?;
+    if let Some(path) = &a.map {
+        io::write_atomic(path, &gap_map(&c, &model)?)?;
+    }
+    print_check(a, &kernel, &c);
+    let at = |g: &check::Gap| format!("({:.4}, {:.4}) cycles/pixel", g.u, g.v);
+    if c.passed() {
+        blurlab::outln!(
+            "verdict: the kernel is `{}` within the bound at every frequency (closest {:.2e} against {:.2e} at {})",
+            model.describe(),
+            c.worst.gap,
+            c.worst.bound,
+            at(&c.worst)
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    blurlab::outln!(
+        "verdict: the kernel is not `{}`: at {} the gap {:.2e} is {:.1e} times the bound {:.2e} a kernel of that model stored this way must meet",
+        model.describe(),
+        at(&c.worst),
+        c.worst.gap,
+        c.worst.gap / c.worst.bound,
+        c.worst.bound
+    );
+    let fits = match fits {
+        Some(f) => f,
+        None => fit::fit(&kernel)?,
+    };
+    // Without a model the check above was already against the best fit: not repeated.
+    let best_passes = given.is_some()
+        && check::check(
+            &kernel,
+            storage,
+            &fits[0].model,
+            [fits[0].phase[0].value, fits[0].phase[1].value],
+        )?
+        .passed();
+    blurlab::outln!("{}", diagnosis(given.as_ref(), &fits, best_passes));
+    Ok(ExitCode::from(1))
+}
+
+/// The kernel's size, sum and the check's largest gap.
+fn print_check(a: &CheckArgs, kernel: &ndarray::Array2<f64>, c: &check::Check) {
+    blurlab::outln!(
+        "{}: {}×{} cells, sum {:.9}{}; FFT {}×{}, model by {}, {} frequencies",
+        a.psf.display(),
+        kernel.ncols(),
+        kernel.nrows(),
+        c.sum,
+        if c.negative < 0.0 {
+            format!(", most negative weight {:.2e} of the sum", c.negative)
+        } else {
+            String::new()
+        },
+        c.fft.0,
+        c.fft.1,
+        c.method,
+        c.points
+    );
+    blurlab::outln!(
+        "largest gap | |FFT| − |P| | = {:.2e} at ({:.4}, {:.4}) cycles/pixel",
+        c.largest.gap,
+        c.largest.u,
+        c.largest.v
+    );
+}
+
+/// Each family's best fit, best first, with its 95 % intervals.
+fn print_fits(fits: &[fit::Fit]) {
+    blurlab::outln!(
+        "best fit of each motion family (box shutter), 95 % intervals (\"± unresolved\": the magnitudes do not pin that parameter); best first:"
+    );
+    // A parameter the DFT magnitudes cannot see has no finite interval: said in words.
+    let pm = |e: fit::Estimate, digits: usize| {
+        if e.half_width.is_finite() {
+            format!("{:.*} ± {:.1e}", digits, e.value, e.half_width)
+        } else {
+            format!("{:.*} ± unresolved", digits, e.value)
+        }
+    };
+    for f in fits {
+        blurlab::outln!(
+            "  {:9} extent {} px, angle {}°, origin ({}, {}); RMS |FFT| − |P| {:.2e} over {} frequencies",
+            f.family.kind(),
+            pm(f.extent, 4),
+            pm(f.angle, 3),
+            pm(f.phase[0], 3),
+            pm(f.phase[1], 3),
+            f.rms,
+            f.points
+        );
+    }
+}
+
+/// What a kernel that is not `model` is instead, from the families' fits (`best_passes`: the
+/// kernel is the best fit within the bound; `model` is `None` when none was given and the check
+/// was against the best fit).
+fn diagnosis(model: Option<&Model>, fits: &[fit::Fit], best_passes: bool) -> String {
+    let best = &fits[0];
+    let Some(model) = model else {
+        return format!(
+            "diagnosis: the kernel is none of the motion families (uniform, accel, harmonic under a box shutter); the closest, `{}`, leaves an RMS gap of {:.2e}",
+            best.describe(),
+            best.rms
+        );
+    };
+    let family = fit::Family::of(model);
+    if best_passes {
+        return match family {
+            Some(f) if f != best.family => format!(
+                "diagnosis: the kernel has {} where the model assumes {}: it is `{}` within the bound",
+                best.family.density(),
+                f.density(),
+                best.describe()
+            ),
+            _ => format!(
+                "diagnosis: the kernel is `{}` within the bound: the model's family with other parameters",
+                best.describe()
+            ),
+        };
+    }
+    match family {
+        Some(family) if family != best.family => {
+            let own = fits.iter().find(|f| f.family == family).map_or(f64::NAN, |f| f.rms);
+            format!(
+                "diagnosis: the kernel is closer to {} than to the model's family, {}: fitted freely, `{}` leaves an RMS gap of {:.2e}, the best {} fit {:.2e}",
+                best.family.density(),
+                family.density(),
+                best.describe(),
+                best.rms,
+                family.kind(),
+                own
+            )
+        }
+        Some(_) => format!(
+            "diagnosis: the kernel has the model's density along its path, but not its pixel-cell integrals: fitted freely, `{}` still leaves an RMS gap of {:.2e} (a line drawn with distance-weighted anti-aliasing, or a trajectory splatted onto the grid, is not integrated over the cells)",
+            best.describe(),
+            best.rms
+        ),
+        None => format!(
+            "diagnosis: of the motion families, `{}` fits best (RMS gap {:.2e})",
+            best.describe(),
+            best.rms
+        ),
+    }
+}
+
+/// The gap over the frequency plane, six decades below its largest value.
+fn gap_map(c: &check::Check, model: &Model) -> Result<Vec<u8>> {
+    use blurlab_cli::plot::{Axis, ColourMap, MapScale, Ramp};
+    let max = c.map.iter().cloned().fold(f64::MIN_POSITIVE, f64::max);
+    let (rows, cols) = c.map.dim();
+    ColourMap {
+        values: &c.map,
+        zoom: (512 / rows.max(cols).max(1)).clamp(1, 8) as u32,
+        title: format!("| |FFT| − |P| | against {}", model.describe()),
+        x: Axis {
+            first: -0.5,
+            last: 0.5,
+            label: "u (cycles per pixel)".into(),
+        },
+        y: Axis {
+            first: -0.5,
+            last: 0.5,
+            label: "v (cycles per pixel)".into(),
+        },
+        scale: MapScale::Log { max, decades: 6.0 },
+        ramp: Ramp::Inferno,
+        bar_label: format!("gap, six decades below its largest {max:.2e}"),
+    }
+    .png()
+}

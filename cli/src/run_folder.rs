@@ -1,0 +1,127 @@
+//! A render's folder (`blurlab render SCENE --out DIR`, the demo's figures): the images as sRGB
+//! PNGs, the error maps as figures, every layer in one linear multi-layer OpenEXR file and the
+//! summary as JSON, written as one set.
+
+use blurlab::error::Result;
+use blurlab::io;
+use blurlab::metrics::error_map;
+use blurlab::pipeline::{Images, Summary};
+use ndarray::Array2;
+use std::path::Path;
+
+fn png(bands: &[Array2<f64>], path: &Path) -> Result<Vec<u8>> {
+    io::picture_bytes(
+        &io::Picture {
+            bands: bands.to_vec(),
+            alpha: None,
+            encoding: io::Encoding::Srgb8,
+        },
+        path,
+    )
+}
+
+/// The largest error-map value shown as the brightest colour.
+pub const ERROR_MAP_MAX: f64 = 0.25;
+
+/// The error map as a figure: each pixel's RMS error over R, G, B (linear light), black 0 to pale
+/// yellow [`ERROR_MAP_MAX`], with pixel axes and a colour bar. The exact values are the `error`
+/// layer of `render.exr`.
+fn error_png(error: &Array2<f64>, title: &str) -> Result<Vec<u8>> {
+    use crate::plot::{Axis, ColourMap, MapScale, Ramp};
+    let (h, w) = error.dim();
+    ColourMap {
+        values: error,
+        zoom: 1,
+        title: title.into(),
+        x: Axis::pixels(w, "x (pixels)"),
+        y: Axis::pixels(h, "y (pixels, down)"),
+        scale: MapScale::Linear { max: ERROR_MAP_MAX },
+        ramp: Ramp::Inferno,
+        bar_label: "RMS error over R, G, B (linear light; brighter clips)".into(),
+    }
+    .png()
+}
+
+/// Writes a run's files into `dir`: `instantaneous.png`, `blurred.png`, and with a reference
+/// `reference.png` and `error.png` (per-pixel RMS error of the blurred image as a figure with a
+/// colour bar: black 0 → yellow [`ERROR_MAP_MAX`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
+/// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
+/// with a hybrid render `hybrid.png`, `predicted-error.png` (the same scale as `error.png`) and
+/// their layers `hybrid` and `predicted-error`; `summary.json`. The files are written as a set (all or none), and any of [`RUN_FILES`] an
+/// earlier run left that this one does not write is removed.
+pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        (
+            "instantaneous.png".into(),
+            png(&images.instantaneous, Path::new("i.png"))?,
+        ),
+        ("blurred.png".into(), png(&images.blurred, Path::new("b.png"))?),
+    ];
+    let err = images.reference.as_ref().map(|r| error_map(&images.blurred, r));
+    // The main result first: tools that read one part of a multi-part file (OpenCV) see it.
+    let mut layers: Vec<io::NamedLayer> = vec![
+        (
+            "blurred".into(),
+            vec![
+                ("R", &images.blurred[0]),
+                ("G", &images.blurred[1]),
+                ("B", &images.blurred[2]),
+                ("time", &images.time),
+                ("Z", &images.depth),
+            ],
+        ),
+        (
+            "instantaneous".into(),
+            vec![
+                ("R", &images.instantaneous[0]),
+                ("G", &images.instantaneous[1]),
+                ("B", &images.instantaneous[2]),
+            ],
+        ),
+    ];
+    if let (Some(r), Some(e)) = (&images.reference, &err) {
+        files.push(("reference.png".into(), png(r, Path::new("r.png"))?));
+        files.push(("error.png".into(), error_png(e, "|blurred − reference| per pixel")?));
+        layers.push(("reference".into(), vec![("R", &r[0]), ("G", &r[1]), ("B", &r[2])]));
+        layers.push(("error".into(), vec![("Y", e)]));
+    }
+    if let Some((h, predicted)) = &images.hybrid {
+        files.push(("hybrid.png".into(), png(h, Path::new("h.png"))?));
+        files.push((
+            "predicted-error.png".into(),
+            error_png(predicted, "predicted |blurred − truth| per pixel (no reference)")?,
+        ));
+        layers.push(("hybrid".into(), vec![("R", &h[0]), ("G", &h[1]), ("B", &h[2])]));
+        layers.push(("predicted-error".into(), vec![("Y", predicted)]));
+    }
+    if exr {
+        files.push(("render.exr".into(), io::multilayer_exr(&layers)?));
+    }
+    let json = serde_json::to_string_pretty(summary).map_err(|e| blurlab::Error::Unsupported(e.to_string()))?;
+    files.push(("summary.json".into(), json.into_bytes()));
+    let set: Vec<(std::path::PathBuf, Vec<u8>)> = files.into_iter().map(|(n, b)| (dir.join(n), b)).collect();
+    io::write_set(&set)?;
+    // A folder reused from an earlier run keeps nothing this run did not write.
+    for stale in RUN_FILES {
+        let path = dir.join(stale);
+        if !set.iter().any(|(p, _)| *p == path) && path.is_file() {
+            std::fs::remove_file(&path).map_err(|e| blurlab::Error::Io {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Every file [`write()`] may put in a run's folder.
+pub const RUN_FILES: [&str; 8] = [
+    "instantaneous.png",
+    "blurred.png",
+    "hybrid.png",
+    "predicted-error.png",
+    "reference.png",
+    "error.png",
+    "render.exr",
+    "summary.json",
+];
