@@ -1,7 +1,7 @@
 //! The built-in scenes, each also a file under `scenes/`, and loading a scene by file or name.
 
 use super::{Limits, Scene};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use std::path::Path;
 
 /// Built-in scenes: `(name, description, TOML)`; each is also a file under `scenes/`.
@@ -109,14 +109,29 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
 ];
 
 impl Scene {
-    /// A scene file, or a built-in scene's name when no such file exists.
+    /// The built-in scene `name` (one of [`BUILTIN`]: `fig7`, `fig8`, `disc`, `edge-uniform`, …).
+    pub fn builtin(name: &str) -> Result<Scene> {
+        let Some((name, _, src)) = BUILTIN.iter().find(|b| b.0 == name) else {
+            let names: Vec<&str> = BUILTIN.iter().map(|b| b.0).collect();
+            return Err(Error::invalid(
+                "scene",
+                name,
+                format!("a built-in scene: {}", names.join(", ")),
+            ));
+        };
+        Scene::parse(src, Path::new(&format!("<built-in {name}>")))
+    }
+
+    /// A scene file, or a built-in scene's name when no such file is there.
     pub fn load_or_builtin(spec: &Path) -> Result<Scene> {
         Scene::load_or_builtin_with(spec, &Limits::default())
     }
 
     /// [`Scene::load_or_builtin`] under `limits`.
     pub fn load_or_builtin_with(spec: &Path, limits: &Limits) -> Result<Scene> {
-        if !spec.exists() {
+        // A folder of that name (`blurlab render fig8 --out fig8` makes one) does not hide the
+        // built-in scene: only a file does.
+        if !spec.is_file() {
             if let Some((name, _, src)) = BUILTIN.iter().find(|b| Path::new(b.0) == spec) {
                 return Scene::parse_with(src, Path::new(&format!("<built-in {name}>")), limits);
             }
