@@ -41,7 +41,7 @@ fn bench(c: &mut Criterion) {
                     };
                     let k = kernel(&pattern.replace("{}", &param.to_string()));
                     let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None).unwrap();
-                    let est = blurlab::convolve::plan_for(&p, f64::INFINITY, &costs);
+                    let est = blurlab::convolve::planner::Planner::new(costs).plan(&p, f64::INFINITY);
                     let mut g = c.benchmark_group(format!("{family}/{size}²/{bands}b"));
                     g.sample_size(10)
                         .warm_up_time(Duration::from_millis(200))

@@ -87,7 +87,7 @@ pub fn parse_size(text: &str) -> Result<u64> {
 }
 
 /// Bytes in MiB or GiB, for messages.
-pub fn size_text(bytes: f64) -> String {
+pub(crate) fn size_text(bytes: f64) -> String {
     if !bytes.is_finite() {
         "more than can be counted".into()
     } else if bytes >= (1u64 << 30) as f64 {

@@ -94,18 +94,18 @@ impl Rigid {
     }
 
     /// The inverse, `Rᵀ (x − d)`: a world point in the transform's own (body) frame.
-    pub fn to_local(&self, x: V3) -> V3 {
+    pub(crate) fn to_local(&self, x: V3) -> V3 {
         self.unrotate(sub(x, self.d))
     }
 
     /// `R x`.
-    pub fn rotate(&self, x: V3) -> V3 {
+    pub(crate) fn rotate(&self, x: V3) -> V3 {
         let m = &self.r;
         [0, 1, 2].map(|i| m[i][0] * x[0] + m[i][1] * x[1] + m[i][2] * x[2])
     }
 
     /// `Rᵀ x` (the inverse rotation).
-    pub fn unrotate(&self, x: V3) -> V3 {
+    pub(crate) fn unrotate(&self, x: V3) -> V3 {
         let m = &self.r;
         [0, 1, 2].map(|i| m[0][i] * x[0] + m[1][i] * x[1] + m[2][i] * x[2])
     }

@@ -98,7 +98,7 @@ pub fn jinc(x: f64) -> f64 {
 }
 
 /// Sine integral `Si(x) = ∫₀ˣ sin t / t dt` (Cephes `sici`).
-pub fn sine_integral(x: f64) -> f64 {
+pub(crate) fn sine_integral(x: f64) -> f64 {
     spec_math::cephes64::sici(x).0
 }
 
@@ -181,7 +181,7 @@ pub fn uniform_noise(width: usize, height: usize, seed: u64) -> ndarray::Array2<
 /// time(n − 1)`: `Some(i)` with `time(i) ≤ t < time(i + 1)`, or `None` when `t` is at or outside
 /// the first or last key (where keyframed paths hold still). Shared by the image-plane and the
 /// 3-D keyframed motions, so both hold and interpolate alike.
-pub fn keyframe_segment(n: usize, time: impl Fn(usize) -> f64, t: f64) -> Option<usize> {
+pub(crate) fn keyframe_segment(n: usize, time: impl Fn(usize) -> f64, t: f64) -> Option<usize> {
     if n < 2 || t <= time(0) || t >= time(n - 1) {
         return None;
     }
@@ -199,7 +199,7 @@ pub fn keyframe_segment(n: usize, time: impl Fn(usize) -> f64, t: f64) -> Option
 }
 
 /// `a + s (b − a)`, component-wise.
-pub fn lerp<const N: usize>(a: [f64; N], b: [f64; N], s: f64) -> [f64; N] {
+pub(crate) fn lerp<const N: usize>(a: [f64; N], b: [f64; N], s: f64) -> [f64; N] {
     std::array::from_fn(|k| a[k] + s * (b[k] - a[k]))
 }
 

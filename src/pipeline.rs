@@ -69,8 +69,10 @@ pub struct Summary {
 /// The hybrid render's line in the summary (THEORY §6.7).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct HybridSummary {
-    /// Largest accepted predicted error per pixel (RMS over R, G, B, linear light).
-    pub tolerance: f64,
+    /// Largest accepted predicted error per pixel (RMS over R, G, B, linear light); `tolerance`
+    /// in `summary.json`, where it is the only one.
+    #[serde(rename = "tolerance")]
+    pub pixel_error: f64,
     /// Probes per probed pixel (four times as many where a shadow, a mirror image or a second
     /// object shows).
     pub probes: usize,
@@ -95,9 +97,9 @@ pub struct HybridSummary {
 }
 
 impl HybridSummary {
-    fn of(h: &Hybrid, tolerance: f64, seconds_paper: f64) -> HybridSummary {
+    fn of(h: &Hybrid, pixel_error: f64, seconds_paper: f64) -> HybridSummary {
         HybridSummary {
-            tolerance,
+            pixel_error,
             probes: h.prediction.probes,
             pixels_probed: h.prediction.probed,
             pixels_rerendered: h.rerendered(),
@@ -136,7 +138,7 @@ impl From<&LayerReport> for LayerSummary {
             variance: r.variance,
             regions: r.regions,
             psf: r.psf_size,
-            engines: r.engines.clone(),
+            engines: r.engines.iter().map(|e| e.name().to_string()).collect(),
             travel: r.travel,
         }
     }
@@ -202,7 +204,7 @@ pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Sum
         layers: p.reports.iter().map(LayerSummary::from).collect(),
         hybrid: hybrid.as_ref().zip(opts.hybrid).map(|(h, o)| HybridSummary {
             rmse: reference.as_ref().map(|r| rmse(&h.rgb, &r.0)),
-            ..HybridSummary::of(h, o.tolerance, seconds_paper)
+            ..HybridSummary::of(h, o.pixel_error, seconds_paper)
         }),
     };
     Ok((

@@ -8,7 +8,7 @@
 //! Rump & Oishi 2005, Prop. 5.5), so an engine within its bound `b` of the exact sum is within
 //! `b + ε‖k‖₁ max|x| + γ_n² ‖k‖₁ max|x|` of `r`.
 
-use blurlab::convolve::planner::{gamma, Costs};
+use blurlab::convolve::planner::gamma;
 use blurlab::convolve::*;
 use blurlab::numeric::two_sum;
 use blurlab::psf::spec::Model;
@@ -42,7 +42,7 @@ fn compensated(pad: &Array2<f64>, k: &Kernel, (ow, oh): (usize, usize)) -> Array
 /// bound (as the planner states it) plus the reference's, with its figures; `None` when none is.
 fn offender(src: &Array2<f64>, k: &Kernel, boundary: Boundary) -> Option<String> {
     let p = Problem::new(std::slice::from_ref(src), k.clone(), boundary, None).unwrap();
-    let plan = plan_for(&p, 1.0, &Costs::default());
+    let plan = planner::Planner::default().plan(&p, 1.0);
     let reference = compensated(&p.padded[0], k, (p.out.w, p.out.h));
     // The library's own Dot2 (the convolution report's reference) is the same sum.
     assert_eq!(

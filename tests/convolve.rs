@@ -27,7 +27,7 @@ fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
 /// `the_planner_reports_the_derived_error_models`, which checks the planner uses exactly these).
 fn engine_bound(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, roi: Option<Rect>, engine: EngineKind) -> f64 {
     let p = Problem::new(bands, k.clone(), boundary, roi).unwrap();
-    let est = plan_for(&p, 1.0, &Costs::default());
+    let est = planner::Planner::default().plan(&p, 1.0);
     let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
     e.error * p.norms.peak.max(f64::MIN_POSITIVE)
 }

@@ -1,7 +1,7 @@
 //! The planner: its error models against their derivations, its choice against the fastest
 //! eligible engine, and its calibration constants.
 
-use blurlab::convolve::planner::{self, plan, Costs, KernelFacts, Shape};
+use blurlab::convolve::planner::{self, Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
 use blurlab::psf::spec::Model;
 use blurlab::psf::{self, Options};
@@ -54,7 +54,7 @@ fn checked_choice(spec: &str, out: usize, bands: usize, tolerance: f64) -> plann
         bands,
         source: noise_norms(out * out),
     };
-    let p = plan(shape, &facts, tolerance, &Costs::default());
+    let p = planner::Planner::default().plan_shape(shape, &facts, tolerance);
     let best = p
         .estimates
         .iter()
@@ -85,7 +85,7 @@ fn the_planner_reports_the_derived_error_models() {
     for spec in ["disc:radius=4", "uniform:length=30,angle=15", "accel:length=12"] {
         let k = kernel(&[spec]);
         let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
-        let est = plan_for(&p, 1.0, &Costs::default());
+        let est = planner::Planner::default().plan(&p, 1.0);
         let error = |e: EngineKind| est.estimates.iter().find(|x| x.engine == e).unwrap().error;
         let (l1, nnz, cells) = (k.l1(), k.nonzeros() as f64, k.weights.len() as f64);
         let gamma = |n: f64| n * planner::EPS64 / (1.0 - n * planner::EPS64);
@@ -144,12 +144,7 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
         bands: 1,
         source: noise_norms(2000 * 100),
     };
-    let p = plan(
-        shape,
-        &KernelFacts::of(&kernel(&["disc:radius=20"])),
-        1e-4,
-        &Costs::default(),
-    );
+    let p = planner::Planner::default().plan_shape(shape, &KernelFacts::of(&kernel(&["disc:radius=20"])), 1e-4);
     assert_eq!(p.choice, EngineKind::FFT, "{}", p.explain());
     // At 5e-12 the transforms and the lattice are excluded by their error, not by their time.
     let p = checked_choice("disc:radius=20", 2048, 1, 5e-12);
@@ -168,7 +163,7 @@ fn planner_picks_the_fastest_engine_that_meets_the_tolerance() {
 
 #[test]
 fn calibration_files_round_trip() {
-    let text = toml::to_string(&Costs::default()).unwrap();
+    let text = Costs::default().to_toml();
     assert_eq!(Costs::parse(&text, "t").unwrap(), Costs::default());
 }
 
@@ -178,21 +173,21 @@ fn the_full_frame_constant_runs_from_the_small_to_the_large_transform() {
     use blurlab::convolve::Precision;
     let c = Costs::default();
     for (p, small, large) in [
-        (Precision::F64, c.fft, c.fft_large),
-        (Precision::F32, c.fft32, c.fft32_large),
+        (Precision::F64, c.get(&FFT), c.get(&FFT_LARGE)),
+        (Precision::F32, c.get(&FFT32), c.get(&FFT32_LARGE)),
     ] {
-        assert_eq!(c.full_frame(p, 16), small, "{p:?}: below the small size");
-        assert_eq!(c.full_frame(p, SMALL_TRANSFORM), small, "{p:?}");
-        assert_eq!(c.full_frame(p, LARGE_TRANSFORM), large, "{p:?}");
+        assert_eq!(full_frame(&c, p, 16), small, "{p:?}: below the small size");
+        assert_eq!(full_frame(&c, p, SMALL_TRANSFORM), small, "{p:?}");
+        assert_eq!(full_frame(&c, p, LARGE_TRANSFORM), large, "{p:?}");
         assert_eq!(
-            c.full_frame(p, 4 * LARGE_TRANSFORM),
+            full_frame(&c, p, 4 * LARGE_TRANSFORM),
             large,
             "{p:?}: past the large size"
         );
         // Halfway in log₂ N (the geometric mean of the two sizes) is halfway between the constants.
         let mid = ((SMALL_TRANSFORM as f64) * (LARGE_TRANSFORM as f64)).sqrt() as usize;
         assert!(
-            (c.full_frame(p, mid) - (small + large) / 2.0).abs() <= 1e-9 * large,
+            (full_frame(&c, p, mid) - (small + large) / 2.0).abs() <= 1e-9 * large,
             "{p:?}"
         );
         // Monotone from the one to the other (on the development machine the f32 constant
@@ -200,9 +195,36 @@ fn the_full_frame_constant_runs_from_the_small_to_the_large_transform() {
         let mut last = small;
         for k in 0..=16 {
             let cells = (SMALL_TRANSFORM as f64 * 16f64.powf(k as f64 / 16.0)) as usize;
-            let v = c.full_frame(p, cells);
+            let v = full_frame(&c, p, cells);
             assert!((v - last) * (large - small) >= 0.0, "{p:?}: not monotone at {cells}");
             last = v;
         }
     }
+}
+
+#[test]
+fn every_engine_declares_its_constants_and_as_many_calibration_problems() {
+    let costs = Costs::default();
+    let keys: Vec<&str> = costs.entries().iter().map(|e| e.0).collect();
+    for e in ENGINES {
+        assert_eq!(
+            e.constants().len(),
+            e.calibration().len(),
+            "{}: one calibration problem per constant",
+            e.name()
+        );
+        for c in e.constants() {
+            assert!(
+                keys.contains(&c.key),
+                "{}: `{}` missing from the costs",
+                e.name(),
+                c.key
+            );
+            assert_eq!(costs.get(c), c.shipped, "{}", c.key);
+        }
+    }
+    // The calibration file holds exactly these keys, in this order, and nothing else.
+    let declared: Vec<&str> = planner::constants().iter().map(|c| c.key).collect();
+    assert_eq!(keys, declared);
+    assert!(Costs::parse(&format!("{}unknown = 1.0\n", costs.to_toml()), "t").is_err());
 }

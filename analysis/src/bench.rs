@@ -14,7 +14,7 @@ use std::path::Path;
 type R<T> = blurlab::Result<T>;
 
 /// The planner grids' tolerance: the CLI's default.
-pub(super) const TOLERANCE: f64 = planner::DEFAULT_TOLERANCE;
+pub(super) const TOLERANCE: f64 = planner::DEFAULT_RELATIVE_ERROR;
 
 /// The kernel of a spec, or of a cascade of specs separated by spaces.
 pub(super) fn kernel(spec: &str) -> R<Kernel> {
@@ -78,7 +78,7 @@ pub(super) fn measure_all(p: &Problem, costs: &Costs) -> (Vec<Option<f64>>, Stri
 }
 
 pub(super) fn predictions(p: &Problem, tolerance: f64, costs: &Costs) -> planner::Plan {
-    blurlab::convolve::plan_for(p, tolerance, costs)
+    planner::Planner::new(*costs).plan(p, tolerance)
 }
 
 pub(super) fn chart(

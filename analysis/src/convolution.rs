@@ -48,7 +48,7 @@ pub fn report(out: &Path) -> R<()> {
     let _ = writeln!(
         md,
         "Cost-model constants measured by `calibrate` for this run (seconds per model unit):\n\n```toml\n{}```\n",
-        toml::to_string(&costs).unwrap_or_default()
+        costs.to_toml()
     );
 
     let running_ratio = crossovers(out, &costs, &mut md)?;

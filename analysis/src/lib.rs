@@ -3,7 +3,7 @@
 //!
 //! - [`report`]: regenerates `reports/` with its index (the `report` program), running the parts
 //!   below, the demo's figures (from the command line's crate), the peers script and the fuzzer.
-//! - [`convolution`] with [`bench`] and [`planner_grid`]: the convolution engines' crossovers,
+//! - [`convolution`] with [`bench`](mod@bench) and [`planner_grid`]: the convolution engines' crossovers,
 //!   growth, the planner against the measured fastest; [`peers_data`]: what `analysis/peers`
 //!   compares with SciPy, OpenCV and FFTW.
 //! - [`speed_vs_error`] with [`speed_measure`]: the paper's method, the hybrid, accumulation

@@ -4,7 +4,7 @@
 //! `analysis/peers` interleaves with its peers'.
 
 use super::bench::{image, kernel, time};
-use blurlab::convolve::planner::{self, Costs};
+use blurlab::convolve::planner;
 use blurlab::convolve::{Boundary, EngineKind, Kernel, Problem};
 use ndarray::Array2;
 use std::path::Path;
@@ -125,8 +125,8 @@ pub fn peers_data(dir: &Path) -> R<()> {
         }
         // What `blurlab blur` would run: the planner at the CLI's default tolerance with the
         // shipped constants.
-        let plan = blurlab::convolve::plan_for(&p, planner::DEFAULT_TOLERANCE, &Costs::default());
-        json.push(serde_json::json!({"name": name, "spec": spec, "size": size, "anchor": [k.anchor.0, k.anchor.1], "threads": rayon::current_num_threads(), "timings": timings, "planner": {"tolerance": planner::DEFAULT_TOLERANCE, "choice": plan.choice.name()}}));
+        let plan = planner::Planner::default().plan(&p, planner::DEFAULT_RELATIVE_ERROR);
+        json.push(serde_json::json!({"name": name, "spec": spec, "size": size, "anchor": [k.anchor.0, k.anchor.1], "threads": rayon::current_num_threads(), "timings": timings, "planner": {"tolerance": planner::DEFAULT_RELATIVE_ERROR, "choice": plan.choice.name()}}));
     }
     let transforms = forward_transform_sizes();
     blurlab::io::write_atomic(

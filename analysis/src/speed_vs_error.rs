@@ -101,7 +101,7 @@ fn definitions() -> String {
      *Accumulation*: the compositor's frame average of K instantaneous images at the midpoints of K equal shares of \
      the shutter. *Velocity-buffer blur*: a game engine's post-process (McGuire et al. 2012, `blur::vector`): one image \
      at mid-exposure, each pixel's screen velocity, tile and neighbour maxima, and 15 depth-weighted samples along the \
-     neighbourhood's velocity. *Hybrid* (THEORY §6.7, `render --tolerance E`): the paper's method, its error predicted per pixel \
+     neighbourhood's velocity. *Hybrid* (THEORY §6.7, `render --pixel-error E`): the paper's method, its error predicted per pixel \
      without the reference (probes of the exposure against the method's own model, and stage 1's silhouette samples \
      swept along the path), and DRT only at the pixels predicted above E, each with N = ⌈jumps / 2E⌉ (16 … 256) \
      samples. *Recall*: the share of the pixels whose true error (against the reference) exceeds E that the \

@@ -135,7 +135,7 @@ fn seams_where_regions_part_are_predicted() {
     assert!(p.reports.iter().any(|r| r.paths.len() > 1), "the red ball is split");
     let truth = Renderer::new(&s).render_reference(64, 21).unwrap();
     let true_error = error_map(&p.merged.rgb, &truth);
-    let predicted = predict(&s, &p, blurlab::blur::predict::DEFAULT_PROBES, Some(0.01)).unwrap();
+    let predicted = predict(&s, &p, blurlab::blur::DEFAULT_PROBES, Some(0.01)).unwrap();
     let large: Vec<((usize, usize), f64)> = true_error
         .indexed_iter()
         .filter(|(_, &e)| e > 0.15)
@@ -162,7 +162,7 @@ fn the_prediction_finds_nine_in_ten_of_fig7s_errors() {
     let p = stages(&s, &Settings::default()).unwrap();
     let truth = Renderer::new(&s).render_reference(1024, 1_000_003).unwrap();
     let true_error = error_map(&p.merged.rgb, &truth);
-    let predicted = predict(&s, &p, blurlab::blur::predict::DEFAULT_PROBES, Some(0.01)).unwrap();
+    let predicted = predict(&s, &p, blurlab::blur::DEFAULT_PROBES, Some(0.01)).unwrap();
     let (recall, precision, real, flagged) = detection(&predicted.error, &true_error, 0.01);
     assert!(
         recall >= 0.9,
@@ -174,12 +174,12 @@ fn the_prediction_finds_nine_in_ten_of_fig7s_errors() {
 fn prediction_refuses_bad_probe_counts() {
     let s = sized("crossing", 16);
     let p = stages(&s, &Settings::default()).unwrap();
-    for k in [0, blurlab::blur::predict::MAX_PROBES + 1] {
+    for k in [0, blurlab::blur::MAX_PROBES + 1] {
         let e = predict(&s, &p, k, None).unwrap_err().to_string();
         assert!(e.contains("probes"), "{e}");
     }
     let e = hybrid(&s, &p, &HybridOptions::at(-1.0)).unwrap_err().to_string();
-    assert!(e.contains("tolerance"), "{e}");
+    assert!(e.contains("pixel-error"), "{e}");
 }
 
 /// A ball left of the frame moving towards a mirror, seen by a camera at the origin looking down
@@ -246,7 +246,7 @@ fn a_planar_mirrors_image_path_is_the_reflected_points_projection() {
 fn mirror_images_follow_the_reflected_path_in_the_image() {
     // Only the ball's mirror image is in the frame. Blurred along the reflected path it matches
     // the reference far better than blurred along the ball's own path, which runs the other way.
-    use blurlab::blur::{layer::blur_layer, merge};
+    use blurlab::blur::{blur_layer, merge};
     let s = Scene::parse(MIRROR, Path::new("mirror.toml")).unwrap();
     let settings = Settings::default();
     let p = stages(&s, &settings).unwrap();

@@ -218,7 +218,7 @@ fn hybrid_section(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
         );
     }
     Ok(format!(
-        "## Exactness only where the method errs: the hybrid\n\n`blurlab render SCENE --tolerance {HYBRID_TOLERANCE}`: \
+        "## Exactness only where the method errs: the hybrid\n\n`blurlab render SCENE --pixel-error {HYBRID_TOLERANCE}`: \
          the paper's error predicted per pixel without the reference (THEORY §6.7), and only the pixels predicted \
          above the tolerance re-rendered by stratified time sampling. RMSEs against the reference of {} time \
          samples (whose own error they include); times: paper + prediction + re-render.\n\n| scene | paper's method | \

@@ -236,7 +236,7 @@ pub fn render(scene: &Scene, name: &str, time_samples: u32, seed: u64) -> Result
         reference: reference.into_iter().next().expect("three bands"),
         paper: images.blurred.into_iter().next().expect("three bands"),
         seconds: (summary.seconds_paper, summary.seconds_reference),
-        tolerance: options.settings.tolerance,
+        tolerance: options.settings.relative_error,
     })
 }
 

@@ -10,7 +10,7 @@
 //! picture convolved with the model's pixel-cell integrals.
 
 use super::rendered_target::EdgeTarget;
-use blurlab::blur::bands::band_lines;
+use blurlab::blur::band_lines;
 use blurlab::blur::Settings;
 use blurlab::error::Result;
 use blurlab::psf::{Model, Options, PathSpec, Shutter};

@@ -92,7 +92,7 @@ fn blurred_png_pixels_are_the_input_convolved_with_the_psf() {
         chart.to_str().unwrap(),
         "--motion",
         spec,
-        "--tolerance",
+        "--relative-error",
         &tolerance.to_string(),
         "--out",
         out.to_str().unwrap(),

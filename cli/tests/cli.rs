@@ -318,12 +318,12 @@ fn blur_refuses_bad_input() {
                 chart.to_str().unwrap(),
                 "--motion",
                 "uniform:length=3",
-                "--tolerance",
+                "--relative-error",
                 "0",
                 "--out",
                 bad_out_s,
             ],
-            "tolerance",
+            "relative-error",
         ),
         (
             vec![

@@ -230,7 +230,8 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
             "o.png",
         ],
         2,
-        &["tolerance", "NaN"],
+        // `--tolerance` is the older name of `--relative-error`; the message names the new one.
+        &["relative-error", "NaN"],
     ),
     (
         &[
@@ -333,20 +334,21 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         &["focal-plane", "-1"],
     ),
     (
-        &["render", "crossing", "--tolerance", "-0.01", "--out", "r"],
+        &["render", "crossing", "--pixel-error", "-0.01", "--out", "r"],
         2,
-        &["tolerance", "-0.01"],
+        &["pixel-error", "-0.01"],
     ),
     (
         &["render", "crossing", "--tolerance", "NaN", "--out", "r"],
         2,
-        &["tolerance", "NaN"],
+        // `--tolerance` is the older name of `--pixel-error`; the message names the new one.
+        &["pixel-error", "NaN"],
     ),
     (
         &[
             "render",
             "crossing",
-            "--tolerance",
+            "--pixel-error",
             "0.01",
             "--probes",
             "0",
@@ -360,7 +362,7 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         &[
             "render",
             "crossing",
-            "--tolerance",
+            "--pixel-error",
             "0.01",
             "--probes",
             "257",
@@ -373,12 +375,12 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
     (
         &["render", "crossing", "--probes", "8", "--out", "r"],
         2,
-        &["probes", "8", "--tolerance"],
+        &["probes", "8", "--pixel-error"],
     ),
     (
-        &["render", "crossing", "--tolerance", "0.01", "--out", "r.png"],
+        &["render", "crossing", "--pixel-error", "0.01", "--out", "r.png"],
         2,
-        &["tolerance", "0.01", "folder"],
+        &["pixel-error", "0.01", "folder"],
     ),
     (&["paths", "disc", "--steps", "0"], 2, &["steps", "0"]),
     (&["paths", "nosuch"], 2, &["scene", "nosuch"]),
@@ -397,13 +399,13 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
             "c.png",
             "--motion",
             "uniform:length=3",
-            "--tolerance",
+            "--relative-error",
             "-1",
             "--out",
             "o.png",
         ],
         2,
-        &["tolerance", "-1"],
+        &["relative-error", "-1"],
     ),
     (&["render", "fig8", "--seed", "-1"], 2, &["--seed", "-1"]),
     (&["paths", "fig7", "--steps", "-1"], 2, &["--steps", "-1"]),

@@ -133,7 +133,7 @@ fn a_uniformly_moving_point_is_skewed_as_the_rolling_shutter_says() {
     let predicted = |r: usize| x0 + v * ((r as f64 + 0.5) / h * 1.0 + t / 2.0);
     let skew = v / h;
     assert!(skew > 0.25, "the test needs a visible skew: {skew} px per row");
-    let late = 0.5 + blurlab::blur::Settings::default().band_tolerance;
+    let late = 0.5 + blurlab::blur::Settings::default().band_displacement;
     for (name, img, extra) in [("reference", reference, 0.0), ("paper", paper, late)] {
         let rows = row_centroids(img, 1.0);
         assert!(rows.len() > 20, "{name}: {} rows", rows.len());

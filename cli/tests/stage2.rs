@@ -4,7 +4,7 @@
 
 mod common;
 
-use blurlab::blur::merge::{merge, Blurred};
+use blurlab::blur::{merge, Blurred};
 use blurlab::metrics::max_abs_diff;
 use blurlab::scene::Scene;
 use ndarray::Array2;
@@ -146,7 +146,7 @@ fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
     let peak = p.instantaneous[0].iter().cloned().fold(0.0, f64::max);
     let settings = blurlab::blur::Settings::default();
     let gamma = cells * f64::EPSILON / 2.0 / (1.0 - cells * f64::EPSILON / 2.0);
-    let slack = cells * settings.tolerance * peak + 1e-12 * e0 + gamma * (e0 + e1);
+    let slack = cells * settings.relative_error * peak + 1e-12 * e0 + gamma * (e0 + e1);
     assert!(
         (e0 - e1).abs() <= slack,
         "{e0} vs {e1}: {:e} > {slack:e}",

@@ -2,7 +2,7 @@
 //! content lands where its path is at that line's time: a space-variant PSF. Each job's output
 //! is cut into bands of lines across the travel, each blurred with the path under its own
 //! delayed window; a band is as wide as keeps the displacement error of timing it at its centre within
-//! [`Settings::band_tolerance`] pixels, so a rolling shutter's lines under slow enough motion share
+//! [`Settings::band_displacement`] pixels, so a rolling shutter's lines under slow enough motion share
 //! one band and fast motion gets a band per line (exact for `lines`).
 
 use super::regions::{Job, Lines};
@@ -62,7 +62,7 @@ pub fn band_lines(speed: f64, timing: &Timing, settings: &Settings) -> usize {
     if per_line <= 0.0 {
         return usize::MAX;
     }
-    let lines = (2.0 * settings.band_tolerance / per_line).floor();
+    let lines = (2.0 * settings.band_displacement / per_line).floor();
     let lines = if timing.curtain.lines { lines + 1.0 } else { lines };
     lines.clamp(1.0, 1e9) as usize
 }

@@ -28,7 +28,7 @@ pub const SEED_SALT: u64 = 0x6A09_E667_F3BC_C909;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridOptions {
     /// Largest acceptable predicted error per pixel (RMS over R, G, B, linear light).
-    pub tolerance: f64,
+    pub pixel_error: f64,
     /// Probes per pixel for the prediction.
     pub probes: usize,
     /// Fewest time samples a re-rendered pixel gets.
@@ -40,10 +40,11 @@ pub struct HybridOptions {
 }
 
 impl HybridOptions {
-    /// The defaults at `tolerance`: [`super::predict::DEFAULT_PROBES`] probes, 16 … 256 samples.
-    pub fn at(tolerance: f64) -> HybridOptions {
+    /// The defaults at `pixel_error`: [`super::predict::DEFAULT_PROBES`] probes, 16 … 256
+    /// samples.
+    pub fn at(pixel_error: f64) -> HybridOptions {
         HybridOptions {
-            tolerance,
+            pixel_error,
             probes: super::predict::DEFAULT_PROBES,
             min_samples: 16,
             max_samples: 256,
@@ -52,10 +53,10 @@ impl HybridOptions {
     }
 
     /// Time samples for a pixel whose probes' jumps have root-sum-square `jumps`: the fewest
-    /// whose stratified RMS error bound `jumps / 2N` is within the tolerance (see the module docs),
+    /// whose stratified RMS error bound `jumps / 2N` is within the pixel error allowed (see the module docs),
     /// kept within the floor and the cap.
     pub fn samples_for(&self, jumps: f64) -> u32 {
-        let n = (jumps / (2.0 * self.tolerance)).ceil();
+        let n = (jumps / (2.0 * self.pixel_error)).ceil();
         (n.max(self.min_samples as f64).min(self.max_samples as f64)) as u32
     }
 }
@@ -98,7 +99,7 @@ impl Hybrid {
 
 /// The hybrid render of `scene` from the paper's result `processed` under `opts`.
 pub fn hybrid(scene: &Scene, processed: &Processed, opts: &HybridOptions) -> Result<Hybrid> {
-    positive("tolerance", opts.tolerance)?;
+    positive("pixel-error", opts.pixel_error)?;
     if opts.min_samples == 0 || opts.min_samples > opts.max_samples {
         return Err(Error::invalid(
             "min-samples",
@@ -107,10 +108,10 @@ pub fn hybrid(scene: &Scene, processed: &Processed, opts: &HybridOptions) -> Res
         ));
     }
     let start = Instant::now();
-    let prediction = predict(scene, processed, opts.probes, Some(opts.tolerance))?;
+    let prediction = predict(scene, processed, opts.probes, Some(opts.pixel_error))?;
     let seconds_predict = start.elapsed().as_secs_f64();
     let chosen: Vec<(usize, usize, u32)> = prediction
-        .above(opts.tolerance)
+        .above(opts.pixel_error)
         .into_iter()
         .map(|(x, y)| (x, y, opts.samples_for(prediction.jumps[[y, x]])))
         .collect();

@@ -190,16 +190,15 @@ fn convolve_jobs(
             kernel,
             Boundary::Zero,
             Some(roi),
-            settings.tolerance,
+            settings.relative_error,
             &settings.costs,
         )?;
         let mut out = out;
         if let Some(l) = job.lines {
             keep_lines(&mut out, l, [win.x0 + crop.x0, win.y0 + crop.y0]);
         }
-        let engine = plan.choice.name().to_string();
-        if !report.engines.contains(&engine) {
-            report.engines.push(engine);
+        if !report.engines.contains(&plan.choice) {
+            report.engines.push(plan.choice);
         }
         let target = match job.slice {
             None => &mut acc,

@@ -7,29 +7,32 @@
 //! shutter, cascaded with the thin lens's defocus disc at the object's depth and the optional
 //! focal-plane shutter. R, G, B, the time band, the depth band and the gain and loss bands are
 //! convolved together through the planner on the layer's region of interest only. A moving
-//! camera or a thin lens blurs the stationary layer too, by regions ([`regions`]).
+//! camera or a thin lens blurs the stationary layer too, by regions.
 //!
-//! Inside the folder: [`overscan`](mod@overscan) (how much border stage 1 renders) → [`regions`] (which
-//! rectangles of a layer get which path and circle of confusion) → [`layer`] (kernels, the
-//! window, the convolutions) → [`merge`](mod@merge) (the time-and-depth buffer and the depth-of-field
-//! slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the tracer. After it:
-//! [`predict`](mod@predict) and [`aliasing`] (where its result errs, predicted without a
-//! reference) and [`hybrid`](mod@hybrid) (re-rendering only there); these drive the tracer.
+//! Inside the folder (its files are private; what a user calls is re-exported here):
+//! `overscan` (how much border stage 1 renders) → `regions` (which rectangles of a layer get
+//! which path and circle of confusion) → `bands` (a travelling curtain's output bands) → `layer`
+//! (kernels, the window, the convolutions) → `merge` (the time-and-depth buffer and the
+//! depth-of-field slices). Stage 2 uses the camera ([`crate::render::Projector`]), never the
+//! tracer. After it: `predict` and `aliasing` (where its result errs, predicted without a
+//! reference) and `hybrid` (re-rendering only there); these drive the tracer.
 
-pub mod aliasing;
-pub mod bands;
-pub mod hybrid;
-pub mod layer;
-pub mod merge;
-pub mod overscan;
-pub mod predict;
-pub mod regions;
-pub mod settings;
+mod aliasing;
+mod bands;
+mod hybrid;
+mod layer;
+mod merge;
+mod overscan;
+mod predict;
+mod regions;
+mod settings;
 
-pub use hybrid::{hybrid, Hybrid, HybridOptions};
+pub use bands::band_lines;
+pub use hybrid::{hybrid, Hybrid, HybridOptions, SEED_SALT};
+pub use layer::blur_layer;
 pub use merge::{merge, Blurred, Merged};
 pub use overscan::overscan;
-pub use predict::{predict, Prediction};
+pub use predict::{predict, Prediction, DEFAULT_PROBES, MAX_PROBES};
 pub use settings::{LayerReport, Settings};
 
 use crate::error::{positive, Result};
@@ -57,7 +60,7 @@ pub struct Processed {
 /// Stage 2 on stage 1's output: `first` must come from a renderer of `scene` with the margin
 /// [`overscan()`] asks for (`Renderer::with_margin(scene, overscan(scene, settings)?)`).
 pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<Processed> {
-    positive("tolerance", settings.tolerance)?;
+    positive("relative-error", settings.relative_error)?;
     positive("max-variance", settings.max_variance)?;
     let margin = first.margin;
     let camera = Projector::with_margin(scene, margin);

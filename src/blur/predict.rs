@@ -45,7 +45,7 @@ pub struct Prediction {
     pub causes: Array2<u8>,
     /// Pixels probed.
     pub probed: usize,
-    /// Probes per probed pixel ([`REFINE`] times as many where a moving shadow, a moving object
+    /// Probes per probed pixel (`REFINE` times as many where a moving shadow, a moving object
     /// seen indirectly or two moving objects show).
     pub probes: usize,
 }
@@ -63,7 +63,7 @@ impl Prediction {
 
 /// Predicts the error of the paper's result `processed` on `scene` with `probes` probes per
 /// pixel (1 … [`MAX_PROBES`]) on every pixel something moving touches. Pixels whose probes see a
-/// moving shadow, a moving object indirectly or two moving objects get [`REFINE`] times as many,
+/// moving shadow, a moving object indirectly or two moving objects get `REFINE` times as many,
 /// unless their first estimate already exceeds `decided` (the hybrid's tolerance: more probes
 /// would not change its choice).
 pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Option<f64>) -> Result<Prediction> {
@@ -125,7 +125,7 @@ pub fn predict(scene: &Scene, processed: &Processed, probes: usize, decided: Opt
     Ok(out)
 }
 
-/// `probes` probes of every listed pixel, then [`REFINE`] times as many at those whose first
+/// `probes` probes of every listed pixel, then `REFINE` times as many at those whose first
 /// probes saw a moving shadow, a moving object indirectly or two moving objects (the model's
 /// error there comes and goes within the exposure) and for which `undecided(index, probe)` holds.
 fn probe_and_refine(

@@ -6,14 +6,15 @@ use crate::convolve::planner::Costs;
 /// Processor settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
-    /// Convolution error tolerance relative to each band's peak (the planner's budget).
-    pub tolerance: f64,
+    /// The convolutions' largest error relative to each band's peak (what the planner plans
+    /// for).
+    pub relative_error: f64,
     /// Largest space-variance figure (pixels) for which one PSF serves the whole object.
     pub max_variance: f64,
     /// Largest displacement (pixels) timing a travelling curtain's band of lines at its centre
     /// may cost (`blur::bands`): the bands' staircase is periodic, so it gets a tighter budget
     /// than the space-variance figure.
-    pub band_tolerance: f64,
+    pub band_displacement: f64,
     /// Side of a region (pixels) when an object is split.
     pub region: usize,
     /// Time steps of the image paths.
@@ -30,9 +31,9 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            tolerance: 5e-6,
+            relative_error: 5e-6,
             max_variance: 0.5,
-            band_tolerance: 0.1,
+            band_displacement: 0.1,
             region: 24,
             path_steps: 256,
             focal_plane: None,
@@ -56,7 +57,7 @@ pub struct LayerReport {
     /// Largest PSF `(width, height)` used.
     pub psf_size: (usize, usize),
     /// Engines the planner chose (distinct, in order of first use).
-    pub engines: Vec<String>,
+    pub engines: Vec<crate::convolve::EngineKind>,
     /// Path length of the reference point, pixels.
     pub travel: f64,
     /// A split moving layer's regions, each with the path stage 2 moved it along (frame pixels),

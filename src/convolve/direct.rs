@@ -2,7 +2,7 @@
 //! engines are tested against; error per output ≤ γ_K Σ|w| max|x| (K cells).
 
 use super::engine::Engine;
-use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
 use crate::error::Result;
 use ndarray::{Array2, ArrayView2};
@@ -11,15 +11,37 @@ use ndarray::{Array2, ArrayView2};
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Direct;
 
+/// Seconds per output cell and kernel cell summed: `direct` sums every cell, `sparse` the
+/// non-zero ones, in one inner loop, hence one constant.
+pub const DIRECT: Constant = Constant {
+    key: "direct",
+    shipped: 9.0e-11,
+    unit: "output cell and kernel cell summed (direct and sparse)",
+};
+
 impl Engine for Direct {
     fn name(&self) -> &'static str {
         "direct"
     }
 
     /// `c·B·O·K` seconds (`K` kernel cells); error `γ_K Σ|w|`.
+    fn constants(&self) -> &'static [Constant] {
+        &[DIRECT]
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[Calibration {
+            kernel: "disc:radius=8",
+            side: 512,
+        }]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let cells = (k.size.0 * k.size.1) as f64;
-        Some((costs.direct * p.bands as f64 * p.cells() * cells, gamma(cells) * k.l1))
+        Some((
+            costs.get(&DIRECT) * p.bands as f64 * p.cells() * cells,
+            gamma(cells) * k.l1,
+        ))
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {

@@ -2,15 +2,17 @@
 //! and error so the planner needs nothing engine-specific.
 
 use super::kernel::Kernel;
-use super::model::{Costs, KernelFacts, Shape};
+use super::model::{Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
 use crate::error::Result;
 use ndarray::Array2;
 
 /// A convolution engine: computes, for every band, the valid convolution of `padded` with the
 /// kernel (an `out.h × out.w` window), and predicts its own time and error, so the planner needs
-/// nothing engine-specific. Adding an engine is its file (with its
-/// `mod` line) and one line in [`super::ENGINES`]; the planner does not change.
+/// nothing engine-specific. Its time constants and their calibration problems live with it
+/// ([`Engine::constants`], [`Engine::calibration`]), so adding an engine is its file (with its
+/// `mod` line) and one line in [`super::ENGINES`]; neither the planner, nor [`Costs`], nor the
+/// calibration changes.
 pub trait Engine: Send + Sync {
     /// Short name, as used on the command line.
     fn name(&self) -> &'static str;
@@ -18,6 +20,17 @@ pub trait Engine: Send + Sync {
     /// time constants `costs`, before the base cost every engine pays; `None` if the engine
     /// cannot run this kernel.
     fn estimate(&self, problem: &Shape, kernel: &KernelFacts, costs: &Costs) -> Option<(f64, f64)>;
+    /// The time constants this engine's model reads from [`Costs`] (besides the overhead and
+    /// the per-output cost every engine pays); an engine sharing another's constant declares
+    /// none of its own.
+    fn constants(&self) -> &'static [Constant] {
+        &[]
+    }
+    /// The problems `blurlab calibrate` times to measure [`Engine::constants`], one per
+    /// constant.
+    fn calibration(&self) -> &'static [Calibration] {
+        &[]
+    }
     /// The window results, one per band.
     fn run(&self, problem: &Problem) -> Result<Vec<Array2<f64>>>;
     /// What the engine needs of a kernel, for `--explain` when it cannot run one.

@@ -9,8 +9,11 @@
 //! errors against it, on a 4096² image in f32.
 
 use super::engine::Engine;
+pub use super::fft_costs::{full_frame, FFT, FFT32, FFT32_LARGE, FFT_LARGE};
 pub use super::model::Precision;
-use super::model::{convolution_units, nlogn, spectrum_units, Costs, KernelFacts, Shape, EPS32, EPS64};
+use super::model::{
+    convolution_units, nlogn, spectrum_units, Calibration, Constant, Costs, KernelFacts, Shape, EPS32, EPS64,
+};
 use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
@@ -314,7 +317,7 @@ impl<T: Real> Convolver<T> {
 
     /// Rows `rows` and columns `cols` of the circular convolution of `x` (zero-padded) with the
     /// kernel on the `n × m` grid.
-    pub fn apply_window(
+    pub(crate) fn apply_window(
         &self,
         x: ndarray::ArrayView2<f64>,
         rows: std::ops::Range<usize>,
@@ -408,8 +411,7 @@ pub fn time_forward_transform<T: Real>(x: &Array2<f64>, reps: usize) -> f64 {
 }
 
 /// `dst` ← `row` converted, zero past its end. The contiguous case is a plain slice loop (it
-/// vectorises); ndarray's general iterator costs about a nanosecond an element, which was a
-/// third of the forward row pass.
+/// vectorises, where ndarray's general iterator does not).
 fn fill_row<T: Real>(dst: &mut [T], row: ndarray::ArrayView1<f64>) {
     let len = row.len().min(dst.len());
     match row.as_slice() {
@@ -428,11 +430,8 @@ fn fill_row<T: Real>(dst: &mut [T], row: ndarray::ArrayView1<f64>) {
 }
 
 /// Smallest `2^a 3^b ≥ min` with `a ≥ 1` (above 2): rustfft's radix-2/3 kernels are markedly
-/// faster than its radix-5/7 ones (measured on 1024² + 64: 1152 = 2⁷3² took 24 ms where
-/// 1125 = 3²5³ took 36 ms), and pure powers of 3 are slower again: per `N log₂ N` of a
-/// one-thread forward 2-D real transform (`convolution peers-time transform`), 243² took
-/// 0.22 ns, 729² 0.29 ns and 2187² 0.38 ns, where 256², 768² and 2304² took 0.13, 0.19 and
-/// 0.29–0.31 ns. Consecutive such sizes are at most 4/3 apart.
+/// faster than its radix-5/7 ones, and pure powers of 3 are slower again (`convolution
+/// peers-time transform` measures them). Consecutive such sizes are at most 4/3 apart.
 pub fn fft_size(min: usize) -> usize {
     let min = min.max(1);
     if min <= 2 {
@@ -492,15 +491,35 @@ impl Engine for Fft {
     }
 
     /// `c(N)·U·N log₂ N` seconds on the fast `n × m` size covering the padded source, `c(N)`
-    /// the size-dependent constant of [`Costs::full_frame`] and `U` the transforms' worth of
+    /// the size-dependent constant of [`full_frame`] and `U` the transforms' worth of
     /// work: per band a forward transform of the padded rows and an inverse one of the kept
     /// rows (`model::convolution_units`), and the kernel's spectrum (`model::spectrum_units`);
     /// error the derived FFT bound ([`fft_convolution_bound`], THEORY §7.2) in the transforms'
     /// precision, relative to the source's peak.
+    fn constants(&self) -> &'static [Constant] {
+        match self.precision {
+            Precision::F64 => &[FFT, FFT_LARGE],
+            Precision::F32 => &[FFT32, FFT32_LARGE],
+        }
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[
+            Calibration {
+                kernel: "disc:radius=8",
+                side: 512,
+            },
+            Calibration {
+                kernel: "disc:radius=8",
+                side: 2048,
+            },
+        ]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (pw, ph) = p.padded(k.size);
         let (n, m) = (fft_size(ph), fft_size(pw));
-        let c = costs.full_frame(self.precision, n * m);
+        let c = full_frame(costs, self.precision, n * m);
         let (u, rounded) = match self.precision {
             Precision::F64 => (EPS64, false),
             Precision::F32 => (EPS32, true),

@@ -32,7 +32,7 @@
 
 use super::engine::Engine;
 use super::kernel::Stride;
-use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -53,6 +53,14 @@ fn error_bound(s: &Stride, k: &KernelFacts, n: f64) -> f64 {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Lattice;
 
+/// Seconds per multiply-add of the lattice engine's `D ⊛ x` or seeds, and per cell it copies
+/// out.
+pub const LATTICE: Constant = Constant {
+    key: "lattice",
+    shipped: 1.05e-10,
+    unit: "multiply-add of the difference or the seeds, and cell copied out",
+};
+
 impl Engine for Lattice {
     fn name(&self) -> &'static str {
         "lattice"
@@ -63,6 +71,17 @@ impl Engine for Lattice {
     /// extension; `S = v_y·C_w` seed cells summed directly; a multiply-add of `D ⊛ x` or of a
     /// seed, or a cell's copy out, costs the lattice constant `c_l`); error: the chain bound of
     /// THEORY §7.4 (the module doc).
+    fn constants(&self) -> &'static [Constant] {
+        &[LATTICE]
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[Calibration {
+            kernel: "disc:radius=8",
+            side: 512,
+        }]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let s = k.stride.as_ref()?;
         let (vx, vy) = s.step;
@@ -72,7 +91,7 @@ impl Engine for Lattice {
         let seeds = (vy * w).min(w * h);
         let nnz = s.diff.len() as f64;
         let ops = (w * h - seeds) * (nnz + 1.0) + seeds * k.nonzeros as f64;
-        let time = costs.lattice * p.bands as f64 * ops;
+        let time = costs.get(&LATTICE) * p.bands as f64 * ops;
         Some((time, error_bound(s, k, (h / vy).ceil())))
     }
 

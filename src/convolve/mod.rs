@@ -14,6 +14,7 @@
 mod direct;
 mod engine;
 mod fft;
+mod fft_costs;
 mod kernel;
 mod lattice;
 mod model;
@@ -29,7 +30,7 @@ mod sparse;
 
 pub use direct::{compensated as compensated_reference, Direct};
 pub use engine::Engine;
-pub use fft::{fft_size, time_forward_transform, Fft, Precision};
+pub use fft::{fft_size, full_frame, time_forward_transform, Fft, Precision, FFT, FFT32, FFT32_LARGE, FFT_LARGE};
 pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};
 pub use lattice::Lattice;
 pub use overlap_save::{OverlapSave, TILE_CACHE};
@@ -66,30 +67,19 @@ pub fn convolve(
     Ok(problem.assemble(windows))
 }
 
-/// The planner's predictions and choice for a prepared problem.
-pub fn plan_for(problem: &Problem, tolerance: f64, costs: &planner::Costs) -> planner::Plan {
-    let shape = planner::Shape {
-        out: (problem.out.w, problem.out.h),
-        bands: problem.padded.len(),
-        source: problem.norms,
-    };
-    let facts = planner::KernelFacts::with_stride(&problem.kernel, problem.stride().cloned());
-    planner::plan(shape, &facts, tolerance, costs)
-}
-
-/// Convolves with the engine the planner picks for `tolerance` (max error relative to the
-/// source's peak); returns the bands and the plan.
+/// Convolves with the engine the planner picks for `relative_error` (the largest error
+/// allowed, relative to the source's peak); returns the bands and the plan.
 pub fn convolve_auto(
     bands: &[Array2<f64>],
     kernel: &Kernel,
     boundary: Boundary,
     roi: Option<Rect>,
-    tolerance: f64,
+    relative_error: f64,
     costs: &planner::Costs,
 ) -> Result<(Vec<Array2<f64>>, planner::Plan)> {
-    let tolerance = crate::error::positive("tolerance", tolerance)?;
+    let relative_error = crate::error::positive("relative-error", relative_error)?;
     let problem = Problem::new(bands, kernel.clone(), boundary, roi)?;
-    let plan = plan_for(&problem, tolerance, costs);
-    let windows = plan.choice.engine().run(&problem)?;
+    let plan = planner::Planner::new(*costs).plan(&problem, relative_error);
+    let windows = plan.run(&problem)?;
     Ok((problem.assemble(windows), plan))
 }

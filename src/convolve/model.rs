@@ -5,7 +5,6 @@
 use super::kernel::{decompose, rank1, stride, Kernel, Stride};
 use crate::error::{Error, Result};
 use crate::spectrum::Norms;
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Arithmetic of the FFT engines' transforms.
@@ -27,113 +26,146 @@ impl Precision {
     }
 }
 
-/// Per-engine time constants (seconds per unit of the time model).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "kebab-case")]
-pub struct Costs {
-    /// Fixed cost of any engine.
-    pub overhead: f64,
-    /// Per output cell and band, any engine (allocating and writing the output).
-    pub per_output: f64,
-    /// Per output cell and kernel cell summed (`direct` sums every cell, `sparse` the non-zero
-    /// ones: they share one inner loop, hence one constant).
-    pub direct: f64,
-    /// Per cell of each 1D pass.
-    pub separable: f64,
-    /// Per output cell and run.
-    pub running: f64,
-    /// Per padded source cell (the running engine's prefix sums).
-    pub running_prefix: f64,
-    /// Per multiply-add of the lattice engine's `D ⊛ x` or seeds, and per cell it copies out.
-    pub lattice: f64,
-    /// Per `nm log₂(nm)` of an f64 transform of at most [`SMALL_TRANSFORM`] cells.
-    pub fft: f64,
-    /// Per `nm log₂(nm)` of an f64 transform of at least [`LARGE_TRANSFORM`] cells: a full-frame
-    /// spectrum that no longer fits in the cache costs more per operation (see
-    /// [`Costs::full_frame`]).
-    pub fft_large: f64,
-    /// Per `nm log₂(nm)` of an f32 transform of at most [`SMALL_TRANSFORM`] cells.
-    pub fft32: f64,
-    /// Per `nm log₂(nm)` of an f32 transform of at least [`LARGE_TRANSFORM`] cells.
-    pub fft32_large: f64,
-    /// Per `nm log₂(nm)` of an overlap-save tile transform.
-    pub overlap_save: f64,
-    /// Per `nm log₂(nm)` of an f32 overlap-save tile transform.
-    pub overlap_save32: f64,
+/// One time constant of an engine's cost model: its key in the calibration file, the value
+/// shipped with blurlab (seconds per unit of the model), and what one unit is. Each engine
+/// declares its own ([`crate::convolve::Engine::constants`]); [`Costs`] holds a value for each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Constant {
+    /// Key in the calibration file (kebab-case).
+    pub key: &'static str,
+    /// The shipped value, seconds per unit (the median of repeated calibrations on the
+    /// development machine; `reports/convolution.md` holds the measurements).
+    pub shipped: f64,
+    /// What one unit of the model is.
+    pub unit: &'static str,
 }
 
-impl Default for Costs {
-    /// Constants measured by `blurlab calibrate` on the 2-core development machine
-    /// (2026-12-14, after overlap-save, the running engine's blocked prefix sums, the
-    /// interleaved calibration and the transform models that count only the rows transformed):
-    /// the medians of nine runs. Their spread over the nine, as the largest over the smallest:
-    /// `overhead` 1.8, `overlap-save32` 1.5, the rest 1.11–1.34. On this machine an f32
-    /// transform of 2304² cost less per `N log₂ N` than one of 576² (`fft32-large` below
-    /// `fft32`, in all nine runs). `lattice` came later (2026-12-21, its own constant once the
-    /// engine no longer ran a compensated pass), when the machine ran 1.7–3.6× slower: it is
-    /// `direct`'s constant times the median of nine calibrations' `lattice / direct`, 1.17
-    /// (range 1.00–1.92).
-    fn default() -> Self {
-        Costs {
-            overhead: 4.2e-5,
-            per_output: 8.2e-10,
-            direct: 9.0e-11,
-            separable: 1.12e-10,
-            running: 3.2e-10,
-            running_prefix: 1.7e-9,
-            lattice: 1.05e-10,
-            fft: 1.52e-10,
-            fft_large: 1.78e-10,
-            fft32: 1.11e-10,
-            fft32_large: 9.5e-11,
-            overlap_save: 1.41e-10,
-            overlap_save32: 9.5e-11,
-        }
-    }
+/// One problem `blurlab calibrate` times for an engine: the engine run on a `side × side` band
+/// of uniform noise with the PSF of `kernel` (a spec). An engine lists as many as it has
+/// constants, chosen so that together they tell its constants apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Calibration {
+    /// The kernel's spec (`disc:radius=8`).
+    pub kernel: &'static str,
+    /// The band's side in pixels.
+    pub side: usize,
+}
+
+/// The fixed cost of running any engine once.
+pub const OVERHEAD: Constant = Constant {
+    key: "overhead",
+    shipped: 4.2e-5,
+    unit: "run (fixed cost of any engine)",
+};
+
+/// What every engine pays per output cell and band (allocating and writing the output).
+pub const PER_OUTPUT: Constant = Constant {
+    key: "per-output",
+    shipped: 8.2e-10,
+    unit: "output cell and band, any engine",
+};
+
+/// Most constants a cost model may have (the base two and every engine's).
+const CAPACITY: usize = 32;
+
+/// The planner's time constants, one per [`Constant`] that an engine of the registry declares
+/// (plus [`OVERHEAD`] and [`PER_OUTPUT`], which every engine pays): keyed by the constant, so
+/// that an engine's constants live in its own file and a new engine adds its own without
+/// touching this type. [`Costs::default`] holds the shipped values; `blurlab calibrate` measures
+/// them on the machine at hand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Costs {
+    keys: [&'static str; CAPACITY],
+    values: [f64; CAPACITY],
+    len: usize,
 }
 
 /// What a calibration file's key errors add: the keys changed with the engines.
 const OLDER: &str = "a file from an older blurlab has other keys: run `blurlab calibrate` again";
 
 impl Costs {
-    /// The constants with their calibration-file keys, in file order.
-    pub fn entries(&self) -> [(&'static str, f64); 13] {
-        [
-            ("overhead", self.overhead),
-            ("per-output", self.per_output),
-            ("direct", self.direct),
-            ("separable", self.separable),
-            ("running", self.running),
-            ("running-prefix", self.running_prefix),
-            ("lattice", self.lattice),
-            ("fft", self.fft),
-            ("fft-large", self.fft_large),
-            ("fft32", self.fft32),
-            ("fft32-large", self.fft32_large),
-            ("overlap-save", self.overlap_save),
-            ("overlap-save32", self.overlap_save32),
-        ]
+    /// The costs of `constants`, each at its shipped value (a key given twice counts once).
+    pub fn shipped(constants: &[Constant]) -> Costs {
+        let mut c = Costs {
+            keys: [""; CAPACITY],
+            values: [0.0; CAPACITY],
+            len: 0,
+        };
+        for k in constants {
+            if !c.keys[..c.len].contains(&k.key) {
+                assert!(c.len < CAPACITY, "more than {CAPACITY} cost constants");
+                (c.keys[c.len], c.values[c.len]) = (k.key, k.shipped);
+                c.len += 1;
+            }
+        }
+        c
     }
 
-    /// Parses a calibration file's text (`source` names it in errors): every one of the thirteen
-    /// keys must be present, known, and a finite positive number of seconds. The library never
-    /// looks for this file itself; the CLI reads it and hands the result on.
+    /// The value of `constant`. Every constant an engine of the registry declares has one; a
+    /// constant none declares is a bug in that engine, not an input error.
+    pub fn get(&self, constant: &Constant) -> f64 {
+        self.position(constant.key)
+            .map(|i| self.values[i])
+            .unwrap_or_else(|| panic!("cost constant `{}` is declared by no engine", constant.key))
+    }
+
+    /// These costs with `key` set to `value` (a key these costs do not hold is refused).
+    pub fn with(mut self, key: &str, value: f64) -> Result<Costs> {
+        let i = self
+            .position(key)
+            .ok_or_else(|| Error::invalid("cost constant", key, self.key_list()))?;
+        self.values[i] = value;
+        Ok(self)
+    }
+
+    /// The constants with their calibration-file keys, in file order.
+    pub fn entries(&self) -> Vec<(&'static str, f64)> {
+        (0..self.len).map(|i| (self.keys[i], self.values[i])).collect()
+    }
+
+    /// The fixed cost of any engine.
+    pub fn overhead(&self) -> f64 {
+        self.get(&OVERHEAD)
+    }
+
+    /// What any engine pays per output cell and band.
+    pub fn per_output(&self) -> f64 {
+        self.get(&PER_OUTPUT)
+    }
+
+    fn position(&self, key: &str) -> Option<usize> {
+        self.keys[..self.len].iter().position(|k| *k == key)
+    }
+
+    fn key_list(&self) -> String {
+        self.keys[..self.len].join(", ")
+    }
+
+    /// The calibration file's text: one `key = seconds` line per constant, in file order.
+    pub fn to_toml(&self) -> String {
+        self.entries().iter().map(|(k, v)| format!("{k} = {v:e}\n")).collect()
+    }
+
+    /// Parses a calibration file's text (`source` names it in errors): every key of
+    /// [`Costs::default`] must be present, no other key, each a finite positive number of
+    /// seconds. The library never looks for this file itself; the CLI reads it and hands the
+    /// result on.
     pub fn parse(text: &str, source: &str) -> Result<Costs> {
         let table: toml::Table = toml::from_str(text).map_err(|e| Error::Parse {
             spec: source.to_string(),
             message: e.message().to_string(),
         })?;
-        let keys: Vec<&str> = Costs::default().entries().iter().map(|e| e.0).collect();
-        if let Some(unknown) = table.keys().find(|k| !keys.contains(&k.as_str())) {
+        let mut costs = Costs::default();
+        if let Some(unknown) = table.keys().find(|k| costs.position(k).is_none()) {
             return Err(Error::invalid(
                 format!("{source}: {unknown}"),
                 &table[unknown],
-                format!("one of the keys {} ({OLDER})", keys.join(", ")),
+                format!("one of the keys {} ({OLDER})", costs.key_list()),
             ));
         }
-        let mut values = [0.0; 13];
-        for (slot, key) in values.iter_mut().zip(&keys) {
-            let v = match table.get(*key) {
+        for i in 0..costs.len {
+            let key = costs.keys[i];
+            let v = match table.get(key) {
                 Some(toml::Value::Float(x)) => *x,
                 Some(toml::Value::Integer(i)) => *i as f64,
                 Some(other) => return Err(Error::invalid(format!("{source}: {key}"), other, "a number of seconds")),
@@ -152,44 +184,9 @@ impl Costs {
                     "a finite positive number of seconds",
                 ));
             }
-            *slot = v;
+            costs.values[i] = v;
         }
-        let [overhead, per_output, direct, separable, running, running_prefix, lattice, fft, fft_large, fft32, fft32_large, overlap_save, overlap_save32] =
-            values;
-        Ok(Costs {
-            overhead,
-            per_output,
-            direct,
-            separable,
-            running,
-            running_prefix,
-            lattice,
-            fft,
-            fft_large,
-            fft32,
-            fft32_large,
-            overlap_save,
-            overlap_save32,
-        })
-    }
-
-    /// Seconds per `N log₂ N` of a full-frame transform of `cells` cells in `precision`: the
-    /// small-transform constant up to [`SMALL_TRANSFORM`] cells, the large one from
-    /// [`LARGE_TRANSFORM`] on, and in between interpolated linearly in `log₂ N`. One constant
-    /// cannot serve both: on this machine a 576² f64 transform's half spectrum (2.7 MB) is near
-    /// a core's 2 MB L2 and a 1152² one (10.6 MB) is five times it; the time per `N log₂ N` rose
-    /// 1.3–1.7× from 512² to 1024² images and about 1.6× to 2048² (two runs of
-    /// `reports/convolution.md`, time against image size), which made the planner take one
-    /// full-frame FFT where cache-sized overlap-add tiles (since replaced by overlap-save) were
-    /// 10–20 % faster.
-    pub fn full_frame(&self, precision: Precision, cells: usize) -> f64 {
-        let (small, large) = match precision {
-            Precision::F64 => (self.fft, self.fft_large),
-            Precision::F32 => (self.fft32, self.fft32_large),
-        };
-        let lg = |n: usize| (n.max(2) as f64).log2();
-        let t = ((lg(cells) - lg(SMALL_TRANSFORM)) / (lg(LARGE_TRANSFORM) - lg(SMALL_TRANSFORM))).clamp(0.0, 1.0);
-        small + t * (large - small)
+        Ok(costs)
     }
 
     /// Reads and parses a calibration file (see [`Costs::parse`]).
@@ -314,19 +311,19 @@ pub fn nlogn(n: usize, m: usize) -> f64 {
 /// Share of a 2-D real transform's time in its row pass (the rest is the column pass): in a
 /// one-thread profile of the FFT engine on 1152², the forward row pass took 6.3–7.1 ms and each
 /// column pass about 5 ms, and the inverse row pass over 1024 of the 1152 rows 4.6–5.9 ms.
-pub const ROW_SHARE: f64 = 0.55;
+pub(crate) const ROW_SHARE: f64 = 0.55;
 
 /// Transforms' worth of work (one = a whole `n`-row 2-D transform) in one circular convolution
 /// on an `n`-row grid whose source has `data` non-zero rows and whose result keeps `kept` rows:
 /// the engines transform forward only the rows that hold data and back only the rows kept, and
 /// every column both ways.
-pub fn convolution_units(n: usize, data: usize, kept: usize) -> f64 {
+pub(crate) fn convolution_units(n: usize, data: usize, kept: usize) -> f64 {
     let rows = |r: usize| ROW_SHARE * r.min(n) as f64 / n.max(1) as f64;
     2.0 * (1.0 - ROW_SHARE) + rows(data) + rows(kept)
 }
 
 /// Transforms' worth of work in a kernel's spectrum on an `n`-row grid: its `kh` rows forward,
 /// every column forward.
-pub fn spectrum_units(n: usize, kh: usize) -> f64 {
+pub(crate) fn spectrum_units(n: usize, kh: usize) -> f64 {
     (1.0 - ROW_SHARE) + ROW_SHARE * kh.min(n) as f64 / n.max(1) as f64
 }

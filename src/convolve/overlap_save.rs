@@ -13,7 +13,9 @@
 
 use super::engine::Engine;
 use super::fft::{fft_size, relative, Cells, Convolver, Real};
-use super::model::{convolution_units, nlogn, spectrum_units, Costs, KernelFacts, Precision, Shape, EPS32, EPS64};
+use super::model::{
+    convolution_units, nlogn, spectrum_units, Calibration, Constant, Costs, KernelFacts, Precision, Shape, EPS32, EPS64,
+};
 use super::problem::Problem;
 use crate::error::Result;
 use crate::spectrum::{fft_convolution_bound, Norms};
@@ -51,10 +53,9 @@ impl OverlapSave {
     /// × `s² log₂ s²`, as in the estimate) is taken: tiles that just miss the window's edge
     /// cost a whole extra row of tiles (a 161 px kernel on 1024²: sixteen 486² tiles against
     /// nine 512² ones; a 223 px kernel: four 768² tiles against one 1296²). Larger tiles are
-    /// not taken past the cache budget on the count alone: on 1024² ⊛ 65², four 576² f64 tiles
-    /// (2.7 MB spectra) took as long as sixteen 324² ones on one thread and 18 % longer on two
-    /// (medians of 7 interleaved rounds). The side does not depend on the thread count, so
-    /// neither do the results.
+    /// not taken past the cache budget on the count alone: tiles whose spectra leave the cache
+    /// cost more per operation than the count says (`reports/convolution.md`). The side does not
+    /// depend on the thread count, so neither do the results.
     pub fn side_for(&self, kw: usize, kh: usize, out: (usize, usize), bands: usize) -> usize {
         let k = kw.max(kh);
         if self.side > 0 {
@@ -105,6 +106,20 @@ fn units(grid: (usize, usize), kernel: (usize, usize), out: (usize, usize), band
     bands as f64 * ow.div_ceil(bw) as f64 * row_of_tiles + spectrum_units(n, kh)
 }
 
+/// Seconds per `nm log₂(nm)` of an f64 overlap-save tile transform.
+pub const OVERLAP_SAVE: Constant = Constant {
+    key: "overlap-save",
+    shipped: 1.41e-10,
+    unit: "nm log2(nm) of an f64 tile transform",
+};
+
+/// Seconds per `nm log₂(nm)` of an f32 overlap-save tile transform.
+pub const OVERLAP_SAVE32: Constant = Constant {
+    key: "overlap-save32",
+    shipped: 9.5e-11,
+    unit: "nm log2(nm) of an f32 tile transform",
+};
+
 impl Engine for OverlapSave {
     fn name(&self) -> &'static str {
         match self.precision {
@@ -118,12 +133,26 @@ impl Engine for OverlapSave {
     /// transform (THEORY §7.2; a tile's source block has norms at most the source's and at most
     /// those of `n·m` cells at the source's peak, and each output cell comes from exactly one
     /// tile), in the transforms' precision.
+    fn constants(&self) -> &'static [Constant] {
+        match self.precision {
+            Precision::F64 => &[OVERLAP_SAVE],
+            Precision::F32 => &[OVERLAP_SAVE32],
+        }
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[Calibration {
+            kernel: "disc:radius=8",
+            side: 512,
+        }]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (kw, kh) = k.size;
         let ((n, m), _) = self.tiling(kw, kh, p.out, p.bands);
         let (c, u, rounded) = match self.precision {
-            Precision::F64 => (costs.overlap_save, EPS64, false),
-            Precision::F32 => (costs.overlap_save32, EPS32, true),
+            Precision::F64 => (costs.get(&OVERLAP_SAVE), EPS64, false),
+            Precision::F32 => (costs.get(&OVERLAP_SAVE32), EPS32, true),
         };
         let time = c * units((n, m), (kw, kh), p.out, p.bands) * nlogn(n, m);
         // A tile's source block holds at most n·m of the source's cells, none above its peak.

@@ -3,8 +3,7 @@
 //! un-premultiplied afterwards.
 
 use super::kernel::Kernel;
-use super::plan_for;
-use super::planner::{Costs, Plan};
+use super::planner::{Costs, Plan, Planner};
 use super::problem::{Boundary, Problem};
 use super::registry::EngineKind;
 use crate::error::{Error, Result};
@@ -13,7 +12,7 @@ use crate::progress::Stages;
 use ndarray::Array2;
 
 /// Blurs `picture` with `kernel`: with `engine`, by that engine, else by the one the planner
-/// picks for `tolerance` (max error relative to the peak). Returns the blurred picture (same
+/// picks for `relative_error` (the largest error allowed, relative to the peak). Returns the blurred picture (same
 /// encoding) and the planner's plan for the problem (what it predicted for every engine).
 /// `stages` gets the time of each step: premultiply, pad, plan, convolve, unpremultiply.
 pub fn blur_picture(
@@ -21,7 +20,7 @@ pub fn blur_picture(
     kernel: &Kernel,
     boundary: Boundary,
     engine: Option<EngineKind>,
-    tolerance: f64,
+    relative_error: f64,
     costs: &Costs,
     stages: &mut Stages,
 ) -> Result<(Picture, Plan)> {
@@ -38,7 +37,7 @@ pub fn blur_picture(
     stages.lap("premultiply");
     let problem = Problem::new(bands, kernel.clone(), boundary, None)?;
     stages.lap("pad (boundary rule)");
-    let plan = plan_for(&problem, tolerance, costs);
+    let plan = Planner::new(*costs).plan(&problem, relative_error);
     stages.lap("plan");
     // A forced engine runs on the same padded problem (it had been padded a second time).
     // The plan already says which engines can run this kernel: no second analysis of it.

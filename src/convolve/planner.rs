@@ -1,10 +1,11 @@
-//! Predicts each engine's time and error for a problem and picks the cheapest engine whose
-//! predicted error meets the tolerance.
+//! The [`Planner`](crate::convolve::planner::Planner): it holds the machine's time constants, asks each engine for its predicted
+//! time and error on a problem, and picks the cheapest whose predicted error, relative to the
+//! source's peak, meets the limit; and [`calibrate`](crate::convolve::planner::calibrate), which measures those constants.
 //!
 //! **Time model** (seconds, constants in [`Costs`](crate::convolve::planner::Costs), measured by `blurlab calibrate`):
 //! `direct: c·B·O·K`, `sparse: c·B·O·nnz` (the same `c`: one inner loop), `separable: c·B·(P_h·O_w·nnz_r + O·nnz_c)`,
 //! `running: c·B·O·runs + c'·B·P` (`P` padded cells, the prefix sums), `lattice: c_d·B·(O·nnz(D) + S·nnz) + c'·B·O`
-//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, [`Costs::full_frame`](crate::convolve::planner::Costs::full_frame)), `overlap-save: c·(2B·T + 1)·nm·log₂(nm)`
+//! (`D` the kernel's difference along its step, `S` seed cells), `fft/fft32: c(nm)·(2B + 1)·nm·log₂(nm)` (`c` rising from the small to the large transform's constant, `full_frame` in the FFT engine's file), `overlap-save: c·(2B·T + 1)·nm·log₂(nm)`
 //! with `B` bands, `O` output cells, `K` kernel cells, `P_h` padded rows, `n × m` transform size,
 //! `T` tiles; every engine also pays `overhead + per_output·B·O`.
 //!
@@ -16,17 +17,22 @@
 //! §7.2), from the source's and the kernel's norms. Each engine states its own model in
 //! [`crate::convolve::Engine::estimate`].
 
-pub use super::model::{gamma, nlogn, Costs, KernelFacts, Shape, EPS32, EPS64, LARGE_TRANSFORM, SMALL_TRANSFORM};
+pub use super::model::{
+    gamma, nlogn, Calibration, Constant, Costs, KernelFacts, Shape, EPS32, EPS64, LARGE_TRANSFORM, OVERHEAD,
+    PER_OUTPUT, SMALL_TRANSFORM,
+};
+pub use super::registry::constants;
 
 use super::kernel::Kernel;
-use super::registry::EngineKind;
+use super::problem::{Boundary, Problem};
+use super::registry::{EngineKind, ENGINES};
 use crate::error::Result;
 use std::fmt::Write as _;
 
-/// The tolerance `blurlab blur` plans for unless told otherwise: below half a 16-bit step
-/// (`0.5/65535 ≈ 7.6e-6`) relative to the peak, so the engine's error cannot change a 16-bit
-/// output by a code value.
-pub const DEFAULT_TOLERANCE: f64 = 5e-6;
+/// The largest error relative to the image's peak that `blurlab blur` plans for unless told
+/// otherwise: below half a 16-bit step (`0.5/65535 ≈ 7.6e-6`), so the engine's error cannot
+/// change a 16-bit output by a code value.
+pub const DEFAULT_RELATIVE_ERROR: f64 = 5e-6;
 
 /// One engine's prediction.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,7 +47,26 @@ pub struct Estimate {
     pub error: f64,
 }
 
-/// The planner's decision.
+/// Why the planner chose its engine; [`Plan::explain`] says it in words.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reason {
+    /// The fastest engine whose predicted error meets the limit; the runner-up is the next
+    /// fastest that meets it, with its predicted seconds.
+    Fastest {
+        /// The largest error allowed, relative to the peak.
+        relative_error: f64,
+        /// The next fastest engine within the limit and its predicted seconds.
+        runner_up: Option<(EngineKind, f64)>,
+    },
+    /// No engine's predicted error meets the limit: the one with the smallest error model.
+    NoneMeets {
+        /// The largest error allowed, relative to the peak.
+        relative_error: f64,
+    },
+}
+
+/// The planner's decision for one problem: every engine's prediction, the choice and why.
+/// [`Plan::run`] runs it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     /// Every engine's prediction.
@@ -49,67 +74,152 @@ pub struct Plan {
     /// The engine chosen.
     pub choice: EngineKind,
     /// Why.
-    pub reason: String,
+    pub reason: Reason,
 }
 
-/// Asks every engine of the registry for its prediction on `shape` and `kernel` and picks the
-/// cheapest within `tolerance`.
-pub fn plan(shape: Shape, facts: &KernelFacts, tolerance: f64, costs: &Costs) -> Plan {
-    let base = costs.overhead + costs.per_output * shape.bands as f64 * shape.cells();
-    let estimates: Vec<Estimate> = EngineKind::all()
-        .into_iter()
-        .map(|engine| match engine.engine().estimate(&shape, facts, costs) {
-            Some((time, error)) => Estimate {
-                engine,
-                supported: true,
-                time: time + base,
-                error,
-            },
-            None => Estimate {
-                engine,
-                supported: false,
-                time: f64::INFINITY,
-                error: f64::INFINITY,
-            },
-        })
-        .collect();
-    let ok: Vec<&Estimate> = estimates
-        .iter()
-        .filter(|e| e.supported && e.error <= tolerance)
-        .collect();
-    // Ties (a kernel with no zero weight costs `direct` and `sparse` the same) go to `sparse`:
-    // the same arithmetic, measured slightly faster here (`reports/convolution.md`).
-    let rank = |e: &&Estimate| (e.time, e.engine == EngineKind::DIRECT);
-    let (choice, reason) = match ok
-        .iter()
-        .min_by(|a, b| rank(a).partial_cmp(&rank(b)).unwrap_or(std::cmp::Ordering::Equal))
-    {
-        Some(best) => {
-            let runner = ok
-                .iter()
-                .filter(|e| e.engine != best.engine)
-                .min_by(|a, b| a.time.total_cmp(&b.time));
-            let why = match runner {
-                Some(r) => format!("`{}` is the fastest engine within tolerance {tolerance:.1e} ({:.3} ms predicted; next `{}` at {:.3} ms)", best.engine.name(), best.time * 1e3, r.engine.name(), r.time * 1e3),
-                None => format!("`{}` is the only engine within tolerance {tolerance:.1e}", best.engine.name()),
-            };
-            (best.engine, why)
+/// The planner: the machine's time constants, held, and asked to plan problems. Each engine
+/// predicts its own time and error (`Engine::estimate`); the planner picks the fastest whose
+/// predicted error, relative to the source's peak, meets the limit asked for.
+///
+/// ```
+/// use blurlab::convolve::{planner::Planner, Boundary, Kernel, Problem};
+/// let kernel = Kernel::from_psf(&blurlab::psf::build(
+///     &blurlab::psf::Model::from_specs(&["uniform:length=33"])?,
+///     &blurlab::psf::Options::default(),
+/// )?)?;
+/// let image = ndarray::Array2::<f64>::ones((64, 64));
+/// let problem = Problem::new(&[image], kernel, Boundary::Zero, None)?;
+/// let plan = Planner::default().plan(&problem, 1e-6);
+/// assert_eq!(plan.choice.name(), "running");
+/// let out = plan.run(&problem)?;
+/// assert_eq!(out[0].dim(), (64, 64));
+/// # Ok::<(), blurlab::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Planner {
+    costs: Costs,
+}
+
+impl Planner {
+    /// A planner with these constants (`Costs::default()` for the shipped ones).
+    pub fn new(costs: Costs) -> Planner {
+        Planner { costs }
+    }
+
+    /// The constants it plans with.
+    pub fn costs(&self) -> &Costs {
+        &self.costs
+    }
+
+    /// The plan for `problem` within `relative_error` of its peak.
+    pub fn plan(&self, problem: &Problem, relative_error: f64) -> Plan {
+        let shape = Shape {
+            out: (problem.out.w, problem.out.h),
+            bands: problem.padded.len(),
+            source: problem.norms,
+        };
+        let facts = KernelFacts::with_stride(&problem.kernel, problem.stride().cloned());
+        self.plan_shape(shape, &facts, relative_error)
+    }
+
+    /// The plan for a problem known only by its shape and its kernel's facts (what the reports
+    /// predict without building the problem).
+    pub fn plan_shape(&self, shape: Shape, facts: &KernelFacts, relative_error: f64) -> Plan {
+        let base = self.costs.overhead() + self.costs.per_output() * shape.bands as f64 * shape.cells();
+        let estimates: Vec<Estimate> = EngineKind::all()
+            .into_iter()
+            .map(|engine| match engine.engine().estimate(&shape, facts, &self.costs) {
+                Some((time, error)) => Estimate {
+                    engine,
+                    supported: true,
+                    time: time + base,
+                    error,
+                },
+                None => Estimate {
+                    engine,
+                    supported: false,
+                    time: f64::INFINITY,
+                    error: f64::INFINITY,
+                },
+            })
+            .collect();
+        let ok: Vec<&Estimate> = estimates
+            .iter()
+            .filter(|e| e.supported && e.error <= relative_error)
+            .collect();
+        // Ties (a kernel with no zero weight costs `direct` and `sparse` the same) go to `sparse`:
+        // the same arithmetic, measured slightly faster (`reports/convolution.md`).
+        let rank = |e: &&Estimate| (e.time, e.engine == EngineKind::DIRECT);
+        let (choice, reason) = match ok
+            .iter()
+            .min_by(|a, b| rank(a).partial_cmp(&rank(b)).unwrap_or(std::cmp::Ordering::Equal))
+        {
+            Some(best) => {
+                let runner_up = ok
+                    .iter()
+                    .filter(|e| e.engine != best.engine)
+                    .min_by(|a, b| a.time.total_cmp(&b.time))
+                    .map(|r| (r.engine, r.time));
+                (
+                    best.engine,
+                    Reason::Fastest {
+                        relative_error,
+                        runner_up,
+                    },
+                )
+            }
+            None => (EngineKind::DIRECT, Reason::NoneMeets { relative_error }),
+        };
+        Plan {
+            estimates,
+            choice,
+            reason,
         }
-        None => (
-            EngineKind::DIRECT,
-            format!(
-                "no engine's predicted error meets tolerance {tolerance:.1e}; `direct` has the smallest error model"
-            ),
-        ),
-    };
-    Plan {
-        estimates,
-        choice,
-        reason,
     }
 }
 
 impl Plan {
+    /// Runs the chosen engine on `problem` (the one planned): the window results, one per band.
+    pub fn run(&self, problem: &Problem) -> Result<Vec<ndarray::Array2<f64>>> {
+        self.choice.engine().run(problem)
+    }
+
+    /// The chosen engine's prediction.
+    pub fn chosen(&self) -> &Estimate {
+        self.estimates
+            .iter()
+            .find(|e| e.engine == self.choice)
+            .expect("the chosen engine is among the estimates")
+    }
+
+    /// Why the choice was made, in words.
+    pub fn why(&self) -> String {
+        let chosen = self.chosen();
+        match self.reason {
+            Reason::Fastest {
+                relative_error,
+                runner_up: Some((next, time)),
+            } => format!(
+                "`{}` is the fastest engine within tolerance {relative_error:.1e} ({:.3} ms predicted; next `{}` at {:.3} ms)",
+                self.choice.name(),
+                chosen.time * 1e3,
+                next.name(),
+                time * 1e3
+            ),
+            Reason::Fastest {
+                relative_error,
+                runner_up: None,
+            } => format!(
+                "`{}` is the only engine within tolerance {relative_error:.1e}",
+                self.choice.name()
+            ),
+            Reason::NoneMeets { relative_error } => format!(
+                "no engine's predicted error meets tolerance {relative_error:.1e}; `{}` has the smallest error model",
+                self.choice.name()
+            ),
+        }
+    }
+
     /// A table of every engine's prediction and the reason for the choice.
     pub fn explain(&self) -> String {
         let mut s = String::from("engine        supported   predicted time   predicted error (× peak)\n");
@@ -132,15 +242,137 @@ impl Plan {
                 );
             }
         }
-        let _ = writeln!(s, "{}", self.reason);
+        let _ = writeln!(s, "{}", self.why());
         s
     }
 }
 
-/// One timed problem of the calibration: an engine and the prepared problem it runs.
-struct Job {
-    engine: EngineKind,
-    problem: super::problem::Problem,
+/// The problems every calibration times first, for the costs every engine pays: the direct sum
+/// of a one-cell kernel on a tiny band (the fixed overhead) and on a 512² band (the per-output
+/// cost).
+const BASE_CALIBRATION: [Calibration; 2] = [
+    Calibration {
+        kernel: "still",
+        side: 16,
+    },
+    Calibration {
+        kernel: "still",
+        side: 512,
+    },
+];
+
+/// Measures every constant of the cost model on this machine. Each engine's calibration problems
+/// ([`crate::convolve::Engine::calibration`]), and the two of `BASE_CALIBRATION` run by `direct`,
+/// are timed in interleaved rounds (medians of 7, [`interleaved_medians`]). Every time model is
+/// linear in its constants, so each timing is one equation: `t = overhead + per_output·B·O +
+/// Σ_c c·u_c`, with `u_c` the engine's own estimate under a unit value of constant `c` and zero
+/// for every other; as many problems as constants make a square system, solved at once (a
+/// constant measured below 1e-13 s is kept at 1e-13).
+pub fn calibrate() -> Result<Costs> {
+    keep_freed_memory();
+    let mut jobs: Vec<(EngineKind, Problem)> = vec![];
+    for c in BASE_CALIBRATION {
+        jobs.push((EngineKind::DIRECT, calibration_problem(&c)?));
+    }
+    for e in ENGINES {
+        let kind = EngineKind::from_name(e.name()).expect("a registered engine");
+        for c in e.calibration() {
+            jobs.push((kind, calibration_problem(c)?));
+        }
+    }
+    let pairs: Vec<_> = jobs.iter().map(|(e, p)| (*e, p)).collect();
+    let times = interleaved_medians(&pairs, 7)?;
+    Ok(solve_constants(&jobs, &times))
+}
+
+/// The problem of one calibration entry: uniform noise of its side, its kernel, zero boundary.
+fn calibration_problem(c: &Calibration) -> Result<Problem> {
+    let psf = crate::psf::build(
+        &crate::psf::spec::Model::from_specs(&[c.kernel])?,
+        &crate::psf::Options::default(),
+    )?;
+    let image = crate::numeric::uniform_noise(c.side, c.side, 1);
+    Problem::new(
+        std::slice::from_ref(&image),
+        Kernel::from_psf(&psf)?,
+        Boundary::Zero,
+        None,
+    )
+}
+
+/// The constants from the timings `times` of `jobs`: row `j` of the system is the model's units
+/// of each constant for job `j` (its estimate under a unit value of that constant alone).
+fn solve_constants(jobs: &[(EngineKind, Problem)], times: &[f64]) -> Costs {
+    let all = constants();
+    let zero = all
+        .iter()
+        .fold(Costs::default(), |c, k| c.with(k.key, 0.0).expect("a declared key"));
+    let rows: Vec<Vec<f64>> = jobs
+        .iter()
+        .map(|(engine, p)| {
+            let shape = Shape {
+                out: (p.out.w, p.out.h),
+                bands: p.padded.len(),
+                source: p.norms,
+            };
+            let facts = KernelFacts::with_stride(&p.kernel, p.stride().cloned());
+            all.iter()
+                .map(|k| {
+                    let unit = zero.with(k.key, 1.0).expect("a declared key");
+                    if *k == OVERHEAD {
+                        1.0
+                    } else if *k == PER_OUTPUT {
+                        shape.bands as f64 * shape.cells()
+                    } else {
+                        engine.engine().estimate(&shape, &facts, &unit).map_or(0.0, |(t, _)| t)
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let x = solve_linear(rows, times.to_vec());
+    all.iter().zip(x).fold(Costs::default(), |c, (k, v)| {
+        let v = if v.is_finite() { v.max(1e-13) } else { k.shipped };
+        c.with(k.key, v).expect("a declared key")
+    })
+}
+
+/// Solves the square system `a x = b` by Gaussian elimination with partial pivoting, each
+/// column scaled to a largest entry of 1 first (the units span many decades: one run against
+/// millions of cells). Written here: ten lines, where a linear-algebra crate would be a stack.
+/// A singular system gives NaNs, which [`solve_constants`] replaces with the shipped values.
+fn solve_linear(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    let scale: Vec<f64> = (0..n)
+        .map(|c| a.iter().map(|r| r[c].abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE))
+        .collect();
+    for r in a.iter_mut() {
+        for (v, s) in r.iter_mut().zip(&scale) {
+            *v /= s;
+        }
+    }
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let (top, rest) = a.split_at_mut(col + 1);
+        let pivot_row = &top[col];
+        for (k, row) in rest.iter_mut().enumerate() {
+            let f = row[col] / pivot_row[col];
+            for (x, p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                *x -= f * p;
+            }
+            b[col + 1 + k] -= f * b[col];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|c| a[r][c] * x[c]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x.iter().zip(&scale).map(|(x, s)| x / s).collect()
 }
 
 /// Medians of `rounds` rounds in which every `(engine, problem)` runs once, in turn, after one
@@ -167,145 +399,6 @@ pub fn interleaved_medians(jobs: &[(EngineKind, &super::problem::Problem)], roun
             v[v.len() / 2]
         })
         .collect())
-}
-
-/// The engines whose constant is one timing divided by its model's units, in calibration-file
-/// order, with whether each is timed on the large (2048²) band; `sparse` shares `direct`'s
-/// constant (one inner loop), so it is not timed.
-const PER_ENGINE: [(EngineKind, bool); 8] = [
-    (EngineKind::SEPARABLE, false),
-    (EngineKind::LATTICE, false),
-    (EngineKind::FFT, false),
-    (EngineKind::FFT, true),
-    (EngineKind::FFT32, false),
-    (EngineKind::FFT32, true),
-    (EngineKind::OVERLAP_SAVE, false),
-    (EngineKind::OVERLAP_SAVE32, false),
-];
-
-/// Measures the time constants on this machine, on a 512² band (medians of 7 interleaved
-/// rounds, `interleaved_medians`): the fixed overhead from a 16² problem; `per_output` and
-/// `direct` from a 1-cell and a 289-cell kernel; the running engine's two constants from a
-/// 1-run and a 33-run kernel; every other engine's constant from one kernel it supports, after
-/// subtracting the common base cost; and the full-frame transforms' large-transform constants
-/// from the same disc on a 2048² band.
-pub fn calibrate() -> Result<Costs> {
-    use super::problem::{Boundary, Problem};
-    use ndarray::Array2;
-    keep_freed_memory();
-    let psf = |specs: &[&str]| -> Result<Kernel> {
-        let p = crate::psf::build(
-            &crate::psf::spec::Model::from_specs(specs)?,
-            &crate::psf::Options::default(),
-        )?;
-        Kernel::from_psf(&p)
-    };
-    let image = crate::numeric::uniform_noise(512, 512, 1);
-    let large = crate::numeric::uniform_noise(2048, 2048, 1);
-    let tiny = Array2::from_shape_fn((16, 16), |(j, i)| (i + j) as f64);
-    let (delta, line, oblique, disc) = (
-        psf(&["still"])?,
-        psf(&["uniform:length=64"])?,
-        psf(&["uniform:length=64,angle=30"])?,
-        psf(&["disc:radius=8"])?,
-    );
-    let job = |img: &Array2<f64>, k: &Kernel, engine: EngineKind| -> Result<Job> {
-        let problem = Problem::new(std::slice::from_ref(img), k.clone(), Boundary::Zero, None)?;
-        Ok(Job { engine, problem })
-    };
-    // The jobs, in the order their medians are read below.
-    let mut jobs = vec![
-        job(&tiny, &delta, EngineKind::DIRECT)?,
-        job(&image, &delta, EngineKind::DIRECT)?,
-        job(&image, &disc, EngineKind::DIRECT)?,
-        job(&image, &line, EngineKind::RUNNING)?,
-        job(&image, &oblique, EngineKind::RUNNING)?,
-    ];
-    for (engine, big) in PER_ENGINE {
-        let kernel = if engine == EngineKind::SEPARABLE { &line } else { &disc };
-        jobs.push(job(if big { &large } else { &image }, kernel, engine)?);
-    }
-    let pairs: Vec<_> = jobs.iter().map(|j| (j.engine, &j.problem)).collect();
-    let t = interleaved_medians(&pairs, 7)?;
-    Ok(constants(&jobs, &t))
-}
-
-/// The constants from the calibration jobs' medians `t` (in [`calibrate`]'s order).
-fn constants(jobs: &[Job], t: &[f64]) -> Costs {
-    // Solves [a1 b1; a2 b2] [x; y] = [t1; t2] for two positive constants.
-    let solve = |(t1, a1, b1): (f64, f64, f64), (t2, a2, b2): (f64, f64, f64)| -> (f64, f64) {
-        let det = a1 * b2 - a2 * b1;
-        let (x, y) = if det.abs() > 0.0 {
-            ((t1 * b2 - t2 * b1) / det, (a1 * t2 - a2 * t1) / det)
-        } else {
-            (t2 / a2, 0.0)
-        };
-        (x.max(1e-13), y.max(1e-13))
-    };
-    let overhead = t[0];
-    let o = jobs[1].problem.output_cells() as f64;
-    let cells = jobs[2].problem.kernel.weights.len() as f64;
-    // t − overhead = per_output·O + direct·O·K for K = 1 and K = cells.
-    let (per_output, direct) = solve((t[1] - overhead, o, o), (t[2] - overhead, o, o * cells));
-    let mut c = Costs {
-        overhead,
-        per_output,
-        direct,
-        ..Costs::default()
-    };
-    let base = |j: &Job| overhead + per_output * j.problem.output_cells() as f64;
-    let running = |i: usize| {
-        let j = &jobs[i];
-        let runs = KernelFacts::of(&j.problem.kernel).runs.map_or(1, |r| r.0) as f64;
-        let out = j.problem.output_cells() as f64;
-        ((t[i] - base(j)).max(1e-9), out * runs, j.problem.padded[0].len() as f64)
-    };
-    (c.running, c.running_prefix) = solve(running(3), running(4));
-    let unit = Costs {
-        overhead: 0.0,
-        per_output: 0.0,
-        direct: 1.0,
-        separable: 1.0,
-        running: 1.0,
-        running_prefix: 1.0,
-        lattice: 1.0,
-        fft: 1.0,
-        fft_large: 1.0,
-        fft32: 1.0,
-        fft32_large: 1.0,
-        overlap_save: 1.0,
-        overlap_save32: 1.0,
-    };
-    for ((engine, big), (j, t)) in PER_ENGINE.iter().zip(jobs[5..].iter().zip(&t[5..])) {
-        let p = &j.problem;
-        let est = plan(
-            Shape {
-                out: (p.out.w, p.out.h),
-                bands: 1,
-                source: p.norms,
-            },
-            &KernelFacts::with_stride(&p.kernel, p.stride().cloned()),
-            f64::INFINITY,
-            &unit,
-        );
-        let units = est
-            .estimates
-            .iter()
-            .find(|e| e.engine == *engine)
-            .map(|e| e.time)
-            .unwrap_or(1.0);
-        *match (engine.name(), big) {
-            ("separable", _) => &mut c.separable,
-            ("lattice", _) => &mut c.lattice,
-            ("fft", false) => &mut c.fft,
-            ("fft", true) => &mut c.fft_large,
-            ("fft32", false) => &mut c.fft32,
-            ("fft32", true) => &mut c.fft32_large,
-            ("overlap-save", _) => &mut c.overlap_save,
-            _ => &mut c.overlap_save32,
-        } = (t - base(j)).max(1e-9) / units;
-    }
-    c
 }
 
 /// Asks glibc's allocator to keep freed memory in the process (no `mmap` for large blocks, no

@@ -5,6 +5,7 @@ use super::direct::Direct;
 use super::engine::Engine;
 use super::fft::Fft;
 use super::lattice::Lattice;
+use super::model::{Constant, Costs, OVERHEAD, PER_OUTPUT};
 use super::overlap_save::OverlapSave;
 use super::running::Running;
 use super::separable::Separable;
@@ -85,5 +86,20 @@ impl EngineKind {
     /// The command-line name.
     pub fn name(self) -> &'static str {
         self.0.name()
+    }
+}
+
+/// Every constant of the cost model: the overhead and per-output cost every engine pays, then
+/// each engine's own, in [`ENGINES`] order (the calibration file's order).
+pub fn constants() -> Vec<Constant> {
+    let mut all = vec![OVERHEAD, PER_OUTPUT];
+    all.extend(ENGINES.iter().flat_map(|e| e.constants().iter().copied()));
+    all
+}
+
+impl Default for Costs {
+    /// The shipped value of every constant of [`constants`].
+    fn default() -> Self {
+        Costs::shipped(&constants())
     }
 }

@@ -12,7 +12,7 @@
 
 use super::engine::Engine;
 use super::kernel::{decompose, Run};
-use super::model::{Costs, KernelFacts, Shape, EPS64};
+use super::model::{Calibration, Constant, Costs, KernelFacts, Shape, EPS64};
 use super::problem::Problem;
 use crate::error::{Error, Result};
 use crate::numeric::two_sum;
@@ -119,6 +119,20 @@ fn non_negative(pad: &Array2<f64>) -> bool {
     }
 }
 
+/// Seconds per output cell and run of constant weight.
+pub const RUNNING: Constant = Constant {
+    key: "running",
+    shipped: 3.2e-10,
+    unit: "output cell and run",
+};
+
+/// Seconds per padded source cell (the running engine's prefix sums).
+pub const RUNNING_PREFIX: Constant = Constant {
+    key: "running-prefix",
+    shipped: 1.7e-9,
+    unit: "padded source cell (prefix sums)",
+};
+
 impl Engine for Running {
     fn name(&self) -> &'static str {
         "running"
@@ -126,11 +140,29 @@ impl Engine for Running {
 
     /// Kernels made of constant runs only: `c·B·O·runs + c'·B·P` seconds (`P` padded cells,
     /// the prefix sums); error `4ε` per run times `Σ|w|` plus the interior-weight deviation.
+    fn constants(&self) -> &'static [Constant] {
+        &[RUNNING, RUNNING_PREFIX]
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[
+            Calibration {
+                kernel: "uniform:length=64",
+                side: 512,
+            },
+            Calibration {
+                kernel: "uniform:length=64,angle=30",
+                side: 512,
+            },
+        ]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (runs, dev) = k.runs?;
         let (pw, ph) = p.padded(k.size);
         let b = p.bands as f64;
-        let time = costs.running * b * p.cells() * runs as f64 + costs.running_prefix * b * (ph * pw) as f64;
+        let time =
+            costs.get(&RUNNING) * b * p.cells() * runs as f64 + costs.get(&RUNNING_PREFIX) * b * (ph * pw) as f64;
         Some((time, 4.0 * EPS64 * runs as f64 * k.l1 + dev))
     }
 

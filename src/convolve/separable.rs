@@ -5,7 +5,7 @@
 
 use super::engine::Engine;
 use super::kernel::rank1;
-use super::model::{gamma, Costs, KernelFacts, Shape};
+use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
 use crate::error::{Error, Result};
 use ndarray::Array2;
@@ -15,6 +15,13 @@ use rayon::prelude::*;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Separable;
 
+/// Seconds per cell of each 1-D pass.
+pub const SEPARABLE: Constant = Constant {
+    key: "separable",
+    shipped: 1.12e-10,
+    unit: "cell of each 1-D pass",
+};
+
 impl Engine for Separable {
     fn name(&self) -> &'static str {
         "separable"
@@ -22,10 +29,21 @@ impl Engine for Separable {
 
     /// Rank 1 only: `c·B·(P_h·O_w·nnz_r + O·nnz_c)` seconds (`P_h` padded rows); error
     /// `γ_{kw+kh} Σ|w|` plus the rank-1 residual.
+    fn constants(&self) -> &'static [Constant] {
+        &[SEPARABLE]
+    }
+
+    fn calibration(&self) -> &'static [Calibration] {
+        &[Calibration {
+            kernel: "uniform:length=64",
+            side: 512,
+        }]
+    }
+
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let (nr, nc, res) = k.rank1?;
         let (_, ph) = p.padded(k.size);
-        let time = costs.separable * p.bands as f64 * ((ph * p.out.0) as f64 * nr as f64 + p.cells() * nc as f64);
+        let time = costs.get(&SEPARABLE) * p.bands as f64 * ((ph * p.out.0) as f64 * nr as f64 + p.cells() * nc as f64);
         Some((time, gamma((k.size.0 + k.size.1) as f64) * k.l1 + res))
     }
 

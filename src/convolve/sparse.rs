@@ -1,7 +1,7 @@
 //! Direct convolution over the non-zero weights only: motion PSFs are thin curves, so the cost
 //! grows with the path length, not the bounding box's area. Same error as `direct` (fewer terms).
 
-use super::direct::accumulate;
+use super::direct::{accumulate, DIRECT};
 use super::engine::Engine;
 use super::model::{gamma, Costs, KernelFacts, Shape};
 use super::problem::Problem;
@@ -20,7 +20,7 @@ impl Engine for Sparse {
     /// `c·B·O·nnz` seconds (the same inner loop and constant as `direct`); error `γ_nnz Σ|w|`.
     fn estimate(&self, p: &Shape, k: &KernelFacts, costs: &Costs) -> Option<(f64, f64)> {
         let nnz = k.nonzeros as f64;
-        Some((costs.direct * p.bands as f64 * p.cells() * nnz, gamma(nnz) * k.l1))
+        Some((costs.get(&DIRECT) * p.bands as f64 * p.cells() * nnz, gamma(nnz) * k.l1))
     }
 
     fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 impl Path {
     /// Times in `(a, b)` where the path is not twice differentiable (keyframes), appended to `out`.
-    pub fn breakpoints(&self, a: f64, b: f64, out: &mut Vec<f64>) {
+    pub(crate) fn breakpoints(&self, a: f64, b: f64, out: &mut Vec<f64>) {
         match self {
             Path::Keyframed { times, .. } => {
                 let lo = times.partition_point(|&k| k <= a);
@@ -20,7 +20,7 @@ impl Path {
 
     /// An upper bound on the distance (px, both axes added) the path travels in `[a, b]`:
     /// ∫ |vₓ| + |v_y| dt, from the largest speed of each kind of path.
-    pub fn travel_bound(&self, a: f64, b: f64) -> f64 {
+    pub(crate) fn travel_bound(&self, a: f64, b: f64) -> f64 {
         let t = (b - a).abs();
         let l1 = |v: [f64; 2]| v[0].abs() + v[1].abs();
         match self {
@@ -41,7 +41,7 @@ impl Path {
 
     /// An upper bound on how many times in `(a, b)` a velocity component changes sign (what
     /// [`Path::critical_times`] would list), computed without listing them.
-    pub fn turning_count(&self, a: f64, b: f64) -> f64 {
+    pub(crate) fn turning_count(&self, a: f64, b: f64) -> f64 {
         match self {
             Path::Harmonic { omega, .. } => 2.0 * (omega.abs() * (b - a) / PI + 1.0),
             Path::Arc { omega, .. } => 2.0 * (omega.abs() * (b - a) / (PI / 2.0) + 1.0),
@@ -55,7 +55,7 @@ impl Path {
     /// `out`. Returns `false` for sums, whose velocity zeros have no closed form (the rasteriser
     /// then proves monotonicity with [`Path::accel_bound`] instead). Between breakpoints and these
     /// times every axis is monotone.
-    pub fn critical_times(&self, a: f64, b: f64, out: &mut Vec<f64>) -> bool {
+    pub(crate) fn critical_times(&self, a: f64, b: f64, out: &mut Vec<f64>) -> bool {
         let mut push = |t: f64| {
             if t > a && t < b {
                 out.push(t);
@@ -148,7 +148,7 @@ impl Path {
     }
 
     /// Per-axis bound `J` with `|p_axis'''(t)| ≤ J` on `(a, b)` (no breakpoint inside).
-    pub fn jerk_bound(&self, a: f64, b: f64) -> [f64; 2] {
+    pub(crate) fn jerk_bound(&self, a: f64, b: f64) -> [f64; 2] {
         match self {
             Path::Polynomial { .. } => [0.0; 2],
             Path::Harmonic { amp, omega, .. } => [amp[0].abs() * omega.powi(3), amp[1].abs() * omega.powi(3)],
@@ -172,7 +172,7 @@ impl Path {
 
     /// Per-axis bound `M` with `|p_axis''(t)| ≤ M` on `(a, b)`, which must hold no breakpoint.
     /// `0` means the axis is exactly linear in `t` there.
-    pub fn accel_bound(&self, a: f64, b: f64) -> [f64; 2] {
+    pub(crate) fn accel_bound(&self, a: f64, b: f64) -> [f64; 2] {
         match self {
             Path::Polynomial { a: acc, .. } => [acc[0].abs(), acc[1].abs()],
             Path::Harmonic { amp, omega, .. } => [amp[0].abs() * omega * omega, amp[1].abs() * omega * omega],

@@ -127,7 +127,7 @@ impl Piece {
     }
 
     /// Relative aperture radius at `t` (inside the piece).
-    pub fn aperture_at(&self, t: f64) -> f64 {
+    pub(crate) fn aperture_at(&self, t: f64) -> f64 {
         self.aperture[0] + (t - self.t0) * self.aperture[1]
     }
 }
@@ -280,7 +280,7 @@ impl ShutterSpec {
     /// The shutter `s'(t) = s(α t + β)` (`α > 0`): times `t` become `(t − β)/α`, lengths `1/α`
     /// of theirs. Under a slit travelling with uniform motion a point's window is this map of
     /// the shutter (THEORY §4.3).
-    pub fn time_mapped(&self, alpha: f64, beta: f64) -> ShutterSpec {
+    pub(crate) fn time_mapped(&self, alpha: f64, beta: f64) -> ShutterSpec {
         let at = |t: &Option<f64>| Some((t.unwrap_or(0.0) - beta) / alpha);
         let len = |l: &Option<f64>| Some(l.unwrap_or(1.0) / alpha);
         let scaled = |l: &Option<f64>| l.map(|l| l / alpha);

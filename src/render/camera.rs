@@ -100,7 +100,7 @@ impl<'a> Projector<'a> {
     /// The times image paths cover: the exposure's window, and under a travelling curtain that
     /// window widened by every delay a pixel of these images can see (THEORY §4.3); and how
     /// many exposure windows long it is (paths take that many times the steps asked for).
-    pub fn path_window(&self) -> crate::error::Result<((f64, f64), usize)> {
+    pub(crate) fn path_window(&self) -> crate::error::Result<((f64, f64), usize)> {
         let (w0, w1) = self.scene.exposure()?.window();
         Ok(match self.timing() {
             None => ((w0, w1), 1),
@@ -269,7 +269,7 @@ impl<'a> Projector<'a> {
     /// `z` (along the optical axis) at the instant: carried by object `object`'s motion (`None`:
     /// a stationary point) and seen through the moving camera, at `steps + 1` times over the
     /// exposure. `None` if the point leaves the front of the camera.
-    pub fn surface_path(&self, object: Option<usize>, pixel: [f64; 2], z: f64, steps: usize) -> Option<Vec<V3>> {
+    pub(crate) fn surface_path(&self, object: Option<usize>, pixel: [f64; 2], z: f64, steps: usize) -> Option<Vec<V3>> {
         let ((w0, w1), windows) = self.path_window().ok()?;
         let f0 = self.frame(self.instant);
         let ray = self.ray_from(&f0, pixel[0], pixel[1], None);
@@ -296,7 +296,7 @@ impl<'a> Projector<'a> {
 
 /// `p` reflected in the plane through `q` with normal `n` (any length, non-zero):
 /// `p − 2((p − q)·n̂)n̂`.
-pub fn mirror_point(p: V3, q: V3, n: V3) -> V3 {
+pub(crate) fn mirror_point(p: V3, q: V3, n: V3) -> V3 {
     let len = dot(n, n).sqrt();
     let u = [n[0] / len, n[1] / len, n[2] / len];
     let d = 2.0 * dot(sub(p, q), u);

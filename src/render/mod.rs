@@ -81,7 +81,6 @@ impl<'a> Renderer<'a> {
         self.scene.objects.iter().map(|o| o.pose(t)).collect()
     }
 
-    /// Hit of object `i` in pose `pose`: the ray is taken into the object's frame (rigid, so `t`
     /// The image at the scene's instant (`time`, default the exposure's start).
     pub fn render(&self) -> Vec<Array2<f64>> {
         self.render_at(self.camera.instant())
@@ -110,11 +109,6 @@ impl<'a> Renderer<'a> {
         })
     }
 
-    /// The distribution-ray-traced reference over the exposure: for every one of the `samples²`
-    /// sub-pixel positions, `time_samples` stratified times (`(k + ξ)/N` of the cumulative
-    /// exposure, mapped through the shutter's inverse CDF, so times are shutter-weighted), with
-    /// jitter `ξ` from a hash of `(seed, pixel, sub-pixel, k)`: deterministic for a seed, any
-    /// thread count. The camera is placed at each sample's time; with a thin lens each sample
     /// Evaluates `f(column, row)` for every pixel, rows in parallel, into R, G, B bands.
     fn per_pixel(&self, label: &str, f: impl Fn(usize, usize) -> V3 + Sync) -> Vec<Array2<f64>> {
         let (w, h) = self.size();

@@ -10,6 +10,11 @@ use crate::geometry::{add, scale, Rigid, V3};
 use ndarray::Array2;
 
 impl<'a> Renderer<'a> {
+    /// The distribution-ray-traced reference over the exposure: for every one of the `samples²`
+    /// sub-pixel positions, `time_samples` stratified times (`(k + ξ)/N` of the cumulative
+    /// exposure, mapped through the shutter's inverse CDF, so times are shutter-weighted), with
+    /// jitter `ξ` from a hash of `(seed, pixel, sub-pixel, k)`: deterministic for a seed, any
+    /// thread count. The camera is placed at each sample's time; with a thin lens each sample
     /// also takes its own aperture point (two more hashes, concentric disc map).
     pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::error::Result<Vec<Array2<f64>>> {
         self.integrate(time_samples, seed, "reference", |ray, poses| {

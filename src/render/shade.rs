@@ -84,6 +84,7 @@ impl Branch {
 }
 
 impl<'a> Renderer<'a> {
+    /// Hit of object `i` in pose `pose`: the ray is taken into the object's frame (rigid, so `t`
     /// is unchanged) and the normal brought back.
     fn hit_posed(&self, i: usize, pose: &Rigid, ray: &Ray) -> Option<Hit> {
         let local = Ray {

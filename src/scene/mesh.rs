@@ -135,7 +135,7 @@ impl Mesh {
     }
 
     /// Reads an OBJ file (every model in it, triangulated), scaled by `scale`.
-    pub fn load_obj(path: &Path, scale: f64, field: &str) -> Result<Mesh> {
+    pub(crate) fn load_obj(path: &Path, scale: f64, field: &str) -> Result<Mesh> {
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: false,

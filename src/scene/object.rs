@@ -148,7 +148,7 @@ impl Shape {
     /// Points on the surface whose image paths bound the object's space variance: 64 Fibonacci
     /// points on a sphere, 32 on a disc's rim, a box's 8 corners, a triangle's vertices (a superset
     /// of the silhouette for every pose).
-    pub fn outline_points(&self) -> Vec<[f64; 3]> {
+    pub(crate) fn outline_points(&self) -> Vec<[f64; 3]> {
         match self {
             Shape::Sphere { centre, radius } => (0..64)
                 .map(|i| {

@@ -59,7 +59,7 @@ impl Scene {
     }
 
     /// Checks every value's domain under `limits`, naming the field.
-    pub fn validate_with(&self, limits: &Limits) -> Result<()> {
+    pub(crate) fn validate_with(&self, limits: &Limits) -> Result<()> {
         self.validate_magnitudes()?;
         self.validate_camera(limits.max_resolution)?;
         if self.max_depth > 64 {

@@ -9,7 +9,7 @@ use ndarray::Array2;
 use num_complex::Complex64;
 
 /// Signed frequency in cycles per grid cell of index `k` on an `n`-point axis, in `[−½, ½)`.
-pub fn cell_frequency(k: usize, n: usize) -> f64 {
+pub(crate) fn cell_frequency(k: usize, n: usize) -> f64 {
     let k = k as f64;
     let n = n as f64;
     if k >= n / 2.0 {

@@ -190,9 +190,10 @@ pub struct BlurArgs {
     #[arg(long, default_value = "auto", value_parser = parse_engine)]
     pub engine: EngineChoice,
     /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
-    /// predicted to meet it; default: below half a 16-bit step).
-    #[arg(long, default_value_t = blurlab::convolve::planner::DEFAULT_TOLERANCE)]
-    pub tolerance: f64,
+    /// predicted to meet it; default: below half a 16-bit step). `--tolerance` is an older name
+    /// for it.
+    #[arg(long, value_name = "E", alias = "tolerance", default_value_t = blurlab::convolve::planner::DEFAULT_RELATIVE_ERROR)]
+    pub relative_error: f64,
     /// What lies past the image's edges.
     #[arg(long, default_value = "zero", value_parser = parse_boundary)]
     pub boundary: Boundary,
@@ -226,7 +227,7 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
         ));
     }
     extension("out", &a.out, &["png", "exr"])?;
-    positive("tolerance", a.tolerance)?;
+    positive("relative-error", a.relative_error)?;
     if same_file(&a.input, &a.out) {
         return Err(Error::invalid(
             "out",
@@ -259,7 +260,7 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
         &kernel,
         a.boundary,
         a.engine.0,
-        a.tolerance,
+        a.relative_error,
         &costs,
         &mut stages,
     )?;
@@ -302,7 +303,7 @@ pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
         None => return Err(Error::invalid("out", "unset", "a path (no HOME to default to)")),
     };
     let costs = blurlab::convolve::planner::calibrate()?;
-    let text = toml::to_string(&costs).map_err(|e| Error::Unsupported(e.to_string()))?;
+    let text = costs.to_toml();
     io::write_atomic(
         &path,
         format!("# blurlab cost model constants (seconds per model unit), measured by `blurlab calibrate`\n{text}")

@@ -1,7 +1,7 @@
 //! The scene subcommands: `render` (a folder end to end, or one image), `scenes` and `paths`.
 
 use crate::args::extension;
-use blurlab::blur::predict::MAX_PROBES;
+use blurlab::blur::MAX_PROBES;
 use blurlab::blur::{HybridOptions, Settings};
 use blurlab::error::{positive, Error, Result};
 use blurlab::io;
@@ -43,16 +43,17 @@ pub struct RenderArgs {
     pub max_variance: f64,
     /// Largest displacement (pixels) that timing a travelling curtain's band of lines at its
     /// centre may cost; smaller gives more, narrower bands (THEORY §4.3).
-    #[arg(long, default_value_t = 0.1)]
-    pub band_tolerance: f64,
+    #[arg(long, default_value_t = 0.1, alias = "band-tolerance")]
+    pub band_displacement: f64,
     /// Hybrid rendering: predict the paper's method's error per pixel from probes of the
     /// exposure (no reference) and re-render by stratified time sampling the pixels whose
     /// predicted error exceeds E (RMS over R, G, B, linear light), with as many samples as each
     /// pixel's variation needs for E (THEORY §6.7). Writes `hybrid.png`, `predicted-error.png`
     /// and a `hybrid` entry in `summary.json`.
-    #[arg(long, value_name = "E")]
-    pub tolerance: Option<f64>,
-    /// Probes per pixel for `--tolerance` (1..=256).
+    /// (`--tolerance` is an older name for it.)
+    #[arg(long, value_name = "E", alias = "tolerance")]
+    pub pixel_error: Option<f64>,
+    /// Probes per pixel for `--pixel-error` (1..=256).
     #[arg(long, value_name = "K")]
     pub probes: Option<usize>,
     /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
@@ -69,11 +70,11 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
             return Err(Error::invalid("reference", n, "1..=4096 time samples"));
         }
     }
-    if let (Some(seed), None, None) = (a.seed, a.reference, a.tolerance) {
+    if let (Some(seed), None, None) = (a.seed, a.reference, a.pixel_error) {
         return Err(Error::invalid(
             "seed",
             seed,
-            "no value without --reference or --tolerance (it seeds their time jitter)",
+            "no value without --reference or --pixel-error (it seeds their time jitter)",
         ));
     }
     let ext = a
@@ -82,9 +83,13 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
         .and_then(|o| o.extension())
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
-        Some("png" | "exr") if a.tolerance.is_some() || a.probes.is_some() => Err(Error::invalid(
-            if a.tolerance.is_some() { "tolerance" } else { "probes" },
-            a.tolerance
+        Some("png" | "exr") if a.pixel_error.is_some() || a.probes.is_some() => Err(Error::invalid(
+            if a.pixel_error.is_some() {
+                "pixel-error"
+            } else {
+                "probes"
+            },
+            a.pixel_error
                 .map_or_else(|| a.probes.unwrap_or(0).to_string(), |t| t.to_string()),
             "no value with --out FILE: the hybrid render writes a folder",
         )),
@@ -136,17 +141,17 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         }
         d => d,
     };
-    if let (Some(k), None) = (a.probes, a.tolerance) {
+    if let (Some(k), None) = (a.probes, a.pixel_error) {
         return Err(Error::invalid(
             "probes",
             k,
-            "no value without --tolerance (it sets the hybrid's probes)",
+            "no value without --pixel-error (it sets the hybrid's probes)",
         ));
     }
     let hybrid = a
-        .tolerance
+        .pixel_error
         .map(|e| -> Result<HybridOptions> {
-            let mut h = HybridOptions::at(positive("tolerance", e)?);
+            let mut h = HybridOptions::at(positive("pixel-error", e)?);
             if let Some(k) = a.probes {
                 if !(1..=MAX_PROBES).contains(&k) {
                     return Err(Error::invalid(
@@ -167,7 +172,7 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         seed: a.seed.unwrap_or(1),
         settings: Settings {
             max_variance: positive("max-variance", a.max_variance)?,
-            band_tolerance: positive("band-tolerance", a.band_tolerance)?,
+            band_displacement: positive("band-displacement", a.band_displacement)?,
             focal_plane,
             costs: calibration::costs()?,
             ..Default::default()
@@ -187,8 +192,8 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
 fn print_hybrid(summary: &Summary) {
     let Some(h) = &summary.hybrid else { return };
     blurlab::outln!(
-        "  hybrid at tolerance {}: {} of {} probed pixels re-rendered ({:.1} % of the frame, mean {:.1} time samples); predict {:.2} s, re-render {:.2} s, total {:.2} s{}",
-        h.tolerance,
+        "  hybrid at pixel error {}: {} of {} probed pixels re-rendered ({:.1} % of the frame, mean {:.1} time samples); predict {:.2} s, re-render {:.2} s, total {:.2} s{}",
+        h.pixel_error,
         h.pixels_rerendered,
         h.pixels_probed,
         100.0 * h.share_rerendered,
