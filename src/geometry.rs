@@ -94,7 +94,7 @@ impl Rigid {
     }
 
     /// The inverse, `Rᵀ (x − d)`: a world point in the transform's own (body) frame.
-    pub(crate) fn to_local(&self, x: V3) -> V3 {
+    pub fn to_local(&self, x: V3) -> V3 {
         self.unrotate(sub(x, self.d))
     }
 
