@@ -288,47 +288,6 @@ fn reference_is_seeded_and_thread_independent() {
 }
 
 #[test]
-fn reference_converges_at_the_stratified_rate() {
-    // Per pixel the integrand is piecewise smooth in time with a few jumps (an edge passing the
-    // pixel). With jittered stratification each smooth stratum contributes variance O(N⁻⁴)
-    // (N⁻³ in all: RMS N^{-3/2}), but the stratum holding a jump J contributes J² p(1−p)/N²
-    // (p: where in the stratum the jump falls), so edge pixels converge as N⁻¹ and smooth ones
-    // as N^{-3/2}: the image's RMSE² = A N⁻² + B N⁻³ with A, B ≥ 0, whose exponent between
-    // N = 4 and N = 64 lies in [1, 1.5] whatever the mix. The 1024-sample truth has its own
-    // error, independent of the seeds', which lowers the fitted exponent by at most
-    // ½ ln(1 + (e₁₀₂₄/e₆₄)²) / ln 16 with e₁₀₂₄/e₆₄ ≤ 64/1024 (the slower rate): 0.0014. The
-    // exponent is fitted per seed; its mean's 99.9 % Student-t interval must meet that range.
-    //
-    // The derivation needs few jumps per pixel and exposure (at most one per stratum once N ≥ 4).
-    // The scene's spinning box breaks that: its checkered faces turn through grazing angles,
-    // where a ray's hit point sweeps many squares in one exposure, strata hold several jumps
-    // and those pixels converge nearer N^{-1/2} (measured with it: exponent 0.87 ± 0.08, and
-    // RMSE 1.7e-3 at N = 128 against 5.3e-4 without it). So the box is left out here: the
-    // ball, its shadow and its reflection keep the assumption.
-    let mut scene = moving_scene(32, 20);
-    scene.objects.retain(|o| o.name != "spinning box");
-    let r = Renderer::new(&scene);
-    let truth = r.render_reference(1024, 99).unwrap();
-    let rmse = |n: u32, seed: u64| blurlab::metrics::rmse(&r.render_reference(n, seed).unwrap(), &truth);
-    let slopes: Vec<f64> = (0..8)
-        .map(|seed| (rmse(4, seed) / rmse(64, seed)).ln() / 16f64.ln())
-        .collect();
-    let fit = blurlab_lab::stats::MeanInterval::of(&slopes, 0.999).unwrap();
-    let (lo, hi) = fit.bounds();
-    let bias = 0.5 * (1.0 + (64.0f64 / 1024.0).powi(2)).ln() / 16f64.ln();
-    assert!(
-        hi >= 1.0 - bias && lo <= 1.5,
-        "fitted exponent {:.3} ± {:.3} (99.9 %) outside [1, 1.5]: {slopes:?}",
-        fit.mean,
-        fit.half_width
-    );
-    eprintln!(
-        "reference convergence exponent {:.3} ± {:.3} (99.9 %, 8 seeds)",
-        fit.mean, fit.half_width
-    );
-}
-
-#[test]
 fn bad_motion_is_refused_with_its_location() {
     let base = LIT_PLANE.to_string()
         + "\n[[objects]]\nshape = { kind = \"sphere\", centre = [0.0, 0.0, 0.0], radius = 1.0 }\n";

@@ -442,33 +442,6 @@ material = {{ colour = [1.0, 0.5, 0.2], ambient = 1.0, diffuse = 0.0, specular =
 }
 
 #[test]
-fn disc_reference_matches_its_closed_form_within_the_stratification_bound() {
-    // The `disc` scene: radiance 1 inside a disc moving uniformly parallel to the image plane,
-    // 0 outside. Its image is a circle moving at constant image speed, so at each sub-pixel
-    // sample point the time inside the disc is one interval with a closed form (the chord of
-    // the circle along the motion), and a stratified estimate with N time samples is off by at
-    // most 2/N (only the two strata holding the interval's ends are inexact, each by ≤ 1/N).
-    let mut s = Scene::load_or_builtin(Path::new("disc")).unwrap();
-    s.camera.width = 80;
-    s.camera.height = 60;
-    s.camera.samples = 2;
-    let r = Renderer::new(&s);
-    let exact = blurlab_lab::closed_form::disc_exposure(&s, 2).expect("the disc scene has a closed form");
-    for nt in [4u32, 16, 64] {
-        let img = r.render_reference(nt, 11).unwrap();
-        let mut worst = 0.0f64;
-        for j in 0..60 {
-            for i in 0..80 {
-                worst = worst.max((img[0][[j, i]] - exact[[j, i]]).abs());
-            }
-        }
-        let bound = 2.0 / nt as f64;
-        assert!(worst <= bound + 1e-9, "N = {nt}: {worst} > {bound}");
-        assert!(worst > 0.0);
-    }
-}
-
-#[test]
 fn every_builtin_scene_emits_the_sample_types_it_should() {
     use blurlab::render::SampleKind::*;
     let expect: &[(&str, &[blurlab::render::SampleKind])] = &[

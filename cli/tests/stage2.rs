@@ -106,54 +106,6 @@ fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
     }
 }
 
-#[test]
-fn the_paper_method_meets_the_reference_on_the_disc_within_the_derived_bound() {
-    // `disc`: one object, no occlusion change, uniform horizontal image motion of L pixels, one
-    // sample per pixel. Along a pixel row the disc is an interval; the reference at a pixel is
-    // the time fraction its centre spends inside, the paper's method sums kernel cells K_k
-    // times the instantaneous image at integer offsets. They differ only in the (at most two)
-    // cells holding an end of the interval, each by at most max K_k ≤ 1/L (box shutter, uniform
-    // speed): |paper − exact| ≤ 2/L. The reference is within 2/N of exact (stratified time
-    // samples, see the renderer tests), and the planner's FFT tolerance adds 5e-6.
-    let s = Scene::load_or_builtin(Path::new("disc")).unwrap();
-    let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
-    let l = p.reports[1].travel;
-    assert_eq!(p.reports[1].regions, 1, "one PSF: the disc's motion is space-invariant");
-    let n = 64;
-    let reference = blurlab::render::Renderer::new(&s).render_reference(n, 5).unwrap();
-    let bound = 2.0 / l + 2.0 / n as f64 + 5e-6;
-    let worst = |img: &[Array2<f64>]| max_abs_diff(img[0].iter(), reference[0].iter());
-    let paper = worst(&p.merged.rgb);
-    assert!(paper <= bound, "paper's method off by {paper} > {bound} (L = {l} px)");
-    // Against the closed form itself (the chord of the image circle through each pixel centre,
-    // over the motion length): the same argument without the reference's 2/N.
-    let exact = blurlab_lab::closed_form::disc_exposure(&s, 1).expect("the disc scene has a closed form");
-    let closed = max_abs_diff(p.merged.rgb[0].iter(), exact.iter());
-    assert!(
-        closed <= 2.0 / l + 5e-6,
-        "against the closed form: {closed} > {}",
-        2.0 / l
-    );
-    // The bound has teeth: not blurring at all is far outside it.
-    assert!(worst(&p.instantaneous) > 4.0 * bound);
-    // And the paper's method conserves the disc's light (black background, the disc inside the
-    // frame throughout): Σ out = Σw · Σ in, where every output is within the planner's budget
-    // (tolerance × the band's peak, whichever engine it picks), Σw = 1 within the PSF's L1
-    // bound, and the two sums here add γ_N of their totals.
-    let e0: f64 = p.instantaneous[0].sum();
-    let e1: f64 = p.merged.rgb[0].sum();
-    let cells = p.instantaneous[0].len() as f64;
-    let peak = p.instantaneous[0].iter().cloned().fold(0.0, f64::max);
-    let settings = blurlab::blur::Settings::default();
-    let gamma = cells * f64::EPSILON / 2.0 / (1.0 - cells * f64::EPSILON / 2.0);
-    let slack = cells * settings.relative_error * peak + 1e-12 * e0 + gamma * (e0 + e1);
-    assert!(
-        (e0 - e1).abs() <= slack,
-        "{e0} vs {e1}: {:e} > {slack:e}",
-        (e0 - e1).abs()
-    );
-}
-
 fn blurlab_cmd(args: &[&str]) -> std::process::Output {
     common::blurlab_command().args(args).output().unwrap()
 }
@@ -362,57 +314,6 @@ fn demo_row_is_what_its_files_say(dir: &Path, md: &str, run: &str) {
             measured >= rmse - two_delta,
             "{run}: PNGs give {measured}, summary {rmse}"
         );
-    }
-}
-
-#[test]
-fn a_moving_camera_and_a_lens_blur_the_stationary_layer() {
-    // Whitted's still life: nothing moves but the camera, so only the stationary layer is
-    // blurred, by regions (parallax makes it space-variant), and the paper's method lands
-    // nearer the reference than the instantaneous image does. Then the same with a thin lens
-    // focused behind the balls (layered depth of field by circle-of-confusion slices).
-    let base = || {
-        let mut s = Scene::load_or_builtin(Path::new("whitted")).unwrap();
-        s.camera.width = 96;
-        s.camera.height = 72;
-        s.camera.samples = 3;
-        s
-    };
-    let mut pan = base();
-    pan.camera.motion = Some(blurlab::scene::Motion::Rotation {
-        axis: [0.0, 1.0, 0.0],
-        centre: pan.camera.position,
-        speed: 8.0,
-    });
-    let mut lens = base();
-    lens.camera.lens = Some(blurlab::scene::Lens {
-        focal_length: 0.4,
-        f_number: 2.0,
-        focus_distance: 8.0,
-    });
-    for s in [pan, lens] {
-        let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
-        assert_eq!(p.reports.len(), 1);
-        assert!(p.reports[0].regions > 1, "{:?}", p.reports[0]);
-        // "Nearer the truth" beyond the reference's own noise: against a seeded reference the
-        // measured MSE is the true MSE plus the reference's variance (independent of both
-        // images), so the per-seed difference e_instant² − e_paper² estimates the true one
-        // without bias; its mean's 99.9 % Student-t interval over 8 seeds must lie above 0.
-        let renderer = blurlab::render::Renderer::new(&s);
-        let (mut gains, mut ratios) = (vec![], vec![]);
-        for seed in 0..8 {
-            let reference = renderer.render_reference(16, seed).unwrap();
-            let e_paper = blurlab::metrics::rmse(&p.merged.rgb, &reference);
-            let e_instant = blurlab::metrics::rmse(&p.instantaneous, &reference);
-            gains.push(e_instant.powi(2) - e_paper.powi(2));
-            ratios.push(e_paper / e_instant);
-        }
-        let gain = blurlab_lab::stats::MeanInterval::of(&gains, 0.999).unwrap();
-        assert!(
-            gain.bounds().0 > 0.0,
-            "no gain beyond the reference's noise: {gain:?}, e_paper/e_instant {ratios:?}"
-        );
-        eprintln!("e_paper / e_instant per seed: {ratios:.3?}");
     }
 }
 

@@ -15,33 +15,33 @@ use render::RenderArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// `blurlab demo --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab demo --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_DEMO: &str = "Examples:\n  blurlab demo --out /tmp/demo\n  blurlab demo --small";
-/// `blurlab validate --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab validate --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_VALIDATE: &str = "Examples:\n  blurlab validate --out /tmp/validation\n  blurlab validate --rendered --time-samples 16 --out /tmp/validation\n  blurlab validate --rendered --target edge-accel --time-samples 16";
-/// `blurlab psf --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab psf --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_PSF: &str = "Examples:\n  blurlab psf accel:length=40 multi:count=5,period=0.4,open=0.2 --out psf.npy\n  blurlab psf uniform:length=12,angle=30 --out psf.csv";
-/// `blurlab mtf --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab mtf --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_MTF: &str = "Examples:\n  blurlab mtf uniform:length=20,angle=30 --out mtf.png --csv mtf.csv";
-/// `blurlab sfr --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab sfr --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,128 --out sfr.png --csv sfr.csv\n  blurlab sfr blurred.png --roi 344,64,80,128 --model uniform:length=40,angle=30 --out sfr-model.svg";
-/// `blurlab check --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab check --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_CHECK: &str =
     "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30\n  blurlab check psf.csv";
-/// `blurlab blur --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab blur --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
-/// `blurlab calibrate --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab calibrate --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
-/// `blurlab render --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab render --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_RENDER: &str =
     "Examples:\n  blurlab render fig8 --reference 16\n  blurlab render whitted --out whitted.png --samples samples.csv";
-/// `blurlab scenes --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab scenes --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_SCENES: &str = "Examples:\n  blurlab scenes --write my-scenes";
-/// `blurlab paths --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab paths --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_PATHS: &str = "Examples:\n  blurlab paths fig7 --steps 4";
-/// `blurlab chart --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab chart --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_CHART: &str = "Examples:\n  blurlab chart --out chart.png --bits 16";
-/// `blurlab specs --help`: its examples (the README's, checked by `tests/cli.rs`).
+/// `blurlab specs --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_SPECS: &str = "Examples:\n  blurlab specs";
 
 #[derive(Parser)]
@@ -267,7 +267,7 @@ fn run() -> ExitCode {
             return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
         }
     };
-    // The one way to reach the panic hook on purpose, so `tests/reliability.rs` can check it.
+    // The one way to reach the panic hook on purpose, so `cli/tests/reliability.rs` can check it.
     if std::env::var_os("BLURLAB_PANIC_FOR_TEST").is_some() {
         panic!("BLURLAB_PANIC_FOR_TEST is set");
     }
