@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 static BUDGET: AtomicU64 = AtomicU64::new(0);
 
 /// The budget when the machine's memory cannot be read.
-pub const FALLBACK: u64 = 8 << 30;
+pub(crate) const FALLBACK: u64 = 8 << 30;
 
 /// Sets the budget (bytes, at least 1 MiB).
 pub fn set_memory_budget(bytes: u64) {
@@ -18,7 +18,7 @@ pub fn set_memory_budget(bytes: u64) {
 }
 
 /// The budget in bytes.
-pub fn memory_budget() -> u64 {
+pub(crate) fn memory_budget() -> u64 {
     match BUDGET.load(Ordering::Relaxed) {
         0 => {
             let b = machine_memory().map_or(FALLBACK, |m| m / 2);

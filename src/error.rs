@@ -115,7 +115,7 @@ pub fn positive(field: &str, value: f64) -> Result<f64> {
 }
 
 /// Checks that `value` is finite and not negative.
-pub fn non_negative(field: &str, value: f64) -> Result<f64> {
+pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {

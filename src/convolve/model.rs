@@ -270,7 +270,7 @@ impl KernelFacts {
 
     /// Analyses a kernel whose step is already known (a [`Problem`](super::Problem) finds it
     /// once, for the planner and the lattice engine alike).
-    pub fn with_stride(k: &Kernel, stride: Option<Stride>) -> KernelFacts {
+    pub(crate) fn with_stride(k: &Kernel, stride: Option<Stride>) -> KernelFacts {
         let l1 = k.l1();
         let (c, r, res) = rank1(k);
         let rank = (res <= 1e-12 * l1.max(f64::MIN_POSITIVE)).then(|| {

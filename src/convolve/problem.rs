@@ -239,11 +239,6 @@ impl Problem {
         self.structure.stride.get_or_init(|| stride(&self.kernel)).as_ref()
     }
 
-    /// Output cells per band.
-    pub fn output_cells(&self) -> usize {
-        self.out.w * self.out.h
-    }
-
     /// Places per-band window results into full-size images (zero outside the window).
     pub fn assemble(&self, windows: Vec<Array2<f64>>) -> Vec<Array2<f64>> {
         let (w, h) = self.image;

@@ -100,7 +100,7 @@ impl<'a> Projector<'a> {
     /// The times image paths cover: the exposure's window, and under a travelling curtain that
     /// window widened by every delay a pixel of these images can see (THEORY §4.3); and how
     /// many exposure windows long it is (paths take that many times the steps asked for).
-    pub(crate) fn path_window(&self) -> crate::error::Result<((f64, f64), usize)> {
+    pub fn path_window(&self) -> crate::error::Result<((f64, f64), usize)> {
         let (w0, w1) = self.scene.exposure()?.window();
         Ok(match self.timing() {
             None => ((w0, w1), 1),

@@ -27,12 +27,12 @@ pub struct Causes(pub u8);
 
 impl Causes {
     /// A moving object seen indirectly: reflected in, or refracted through, a stationary surface.
-    pub const INDIRECT: u8 = 1;
+    pub(crate) const INDIRECT: u8 = 1;
     /// A shadow cast by a moving object.
-    pub const SHADOW: u8 = 2;
+    pub(crate) const SHADOW: u8 = 2;
     /// Two or more moving objects as the primary surface over the exposure (their depth order
     /// may change, which the time-and-depth merge cannot follow).
-    pub const OVERLAP: u8 = 8;
+    pub(crate) const OVERLAP: u8 = 8;
 
     /// Whether cause `bit` is set.
     pub fn has(self, bit: u8) -> bool {
@@ -378,7 +378,7 @@ impl<'a> Renderer<'a> {
     /// `m × m` grid of pinhole rays through sub-pixel centres (row by row), each `Some(radiance)`
     /// where the ray's primary surface is object `o` and `None` where it is not. What stage 1's
     /// coarser samples of a silhouette miss (`blur::aliasing`).
-    pub fn object_detail(&self, o: usize, pixels: &[(usize, usize)], m: usize) -> Vec<Vec<Option<V3>>> {
+    pub(crate) fn object_detail(&self, o: usize, pixels: &[(usize, usize)], m: usize) -> Vec<Vec<Option<V3>>> {
         let instant = self.camera.instant();
         let (poses, frame) = (self.poses(instant), self.camera.frame(instant));
         pixels

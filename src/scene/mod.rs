@@ -130,7 +130,7 @@ impl Scene {
     /// Loads every mesh and texture (relative paths from `base`, else the working directory),
     /// naming the field of a missing or unreadable file. Scenes built in code call this before
     /// rendering; [`Scene::parse`] does it itself.
-    pub(crate) fn load_assets(&mut self, base: Option<&Path>) -> Result<()> {
+    pub fn load_assets(&mut self, base: Option<&Path>) -> Result<()> {
         let resolve = |f: &str| match base {
             Some(b) if Path::new(f).is_relative() => b.join(f),
             _ => Path::new(f).to_path_buf(),

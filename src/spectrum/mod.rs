@@ -160,7 +160,7 @@ pub fn section(psf: &Psf, angle_deg: f64, rho_max: f64, n: usize) -> Vec<(f64, C
 /// `c_N = L η / (1 − L η)`, `L = ⌈log₂ N⌉`, `η = μ + γ₄(√2 + μ)` and twiddle error `μ ≤ 2u`
 /// (rustfft computes its twiddles directly). Used by [`Spectrum::rounding_bound`] and, through
 /// [`fft_convolution_bound`], by the convolution planner.
-pub(crate) fn fft_constant(cells: usize, u: f64) -> f64 {
+pub fn fft_constant(cells: usize, u: f64) -> f64 {
     let mu = 2.0 * u;
     let gamma4 = 4.0 * u / (1.0 - 4.0 * u);
     let eta = mu + gamma4 * (2f64.sqrt() + mu);
