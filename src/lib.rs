@@ -145,6 +145,8 @@ pub mod progress;
 
 pub mod io;
 
+pub mod chart;
+
 pub mod psf;
 
 pub mod transfer;

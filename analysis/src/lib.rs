@@ -27,4 +27,6 @@ pub mod planner_grid;
 pub mod speed_measure;
 pub mod speed_vs_error;
 
+pub mod sfr_peers;
+
 pub mod report;

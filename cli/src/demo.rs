@@ -103,7 +103,7 @@ fn spectrum_png(magnitude: &ndarray::Array2<f64>, title: &str) -> Result<Vec<u8>
 
 fn figure4(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
     let side = (256 / size.divisor as usize).max(32);
-    let chart = io::test_chart(side, io::Encoding::Srgb8);
+    let chart = blurlab::chart::test_chart(side, io::Encoding::Srgb8)?;
     let spec = "uniform:length=16,angle=30";
     let model = blurlab::psf::spec::Model::from_specs(&[spec])?;
     let psf = blurlab::psf::build(&model, &blurlab::psf::Options::default())?;

@@ -8,10 +8,10 @@ use common::temp_dir;
 
 #[test]
 fn sfr_reads_a_picture_and_writes_the_measurement_and_the_model() {
+    use blurlab::chart::EdgeBlur;
     use blurlab::sfr::{measure, Roi, SfrOptions};
-    use common::EdgeBlur;
     let dir = temp_dir("cli-sfr");
-    let blur = common::Blur { order: 1, width: 3.0 };
+    let blur = EdgeBlur::BSpline { order: 1, width: 3.0 };
     // An exact area-sampled edge 5° from the vertical, stored as f32 (what the CLI reads back).
     let picture = common::edge_picture(64, 128, 5.0, blur).mapv(|v| v as f32 as f64);
     exr::prelude::write_rgb_file(dir.join("edge.exr"), 64, 128, |x, y| {

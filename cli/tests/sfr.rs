@@ -9,12 +9,13 @@
 
 mod common;
 
+use blurlab::chart::EdgeBlur;
 use blurlab::numeric::sinc;
 use blurlab::sfr::{measure, Roi, SfrOptions, OVERSAMPLING};
-use common::{edge_picture, Accel, Blur, Disc, EdgeBlur, Harmonic};
+use common::edge_picture;
 
 /// The true SFR along the normal at `f`.
-fn truth(f: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
+fn truth(f: f64, angle: f64, blur: EdgeBlur) -> f64 {
     let (c, s) = (angle.to_radians().cos(), angle.to_radians().sin());
     blur.transfer(f) * (sinc(f * c) * sinc(f * s)).abs()
 }
@@ -23,7 +24,7 @@ fn truth(f: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
 /// spectrum repeats every 1/Δ, each image weighted by the bin's box and by `fh/(fh + m/Δ)`
 /// (the difference is of the ESF, the truth is of its derivative), summed far enough that the
 /// rest is below 1e-6.
-fn alias(fh: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
+fn alias(fh: f64, angle: f64, blur: EdgeBlur) -> f64 {
     let delta = 1.0 / OVERSAMPLING as f64;
     let c = angle.to_radians().cos();
     let box_at = |f: f64| sinc(f * delta).abs();
@@ -39,7 +40,7 @@ fn alias(fh: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
 
 /// The ESF across the edge with the pixel square, at normal distance `u` from it (the value of
 /// a pixel whose centre is there): the picture's own integral.
-fn pixel_esf(u: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
+fn pixel_esf(u: f64, angle: f64, blur: EdgeBlur) -> f64 {
     let (a, b) = (angle.to_radians().cos(), -angle.to_radians().sin());
     let s0 = u - (a + b) / 2.0;
     let g = |s: f64| blur.esf2(s);
@@ -49,7 +50,7 @@ fn pixel_esf(u: f64, angle: f64, blur: impl EdgeBlur) -> f64 {
 /// `Σⱼ sup|E''|` over quarter-pixel bins of horizontal distance, each widened by a bin on both
 /// sides (so any bin phase and the interpolation's gaps are covered): what the interpolation
 /// error `gap²/8 · sup|E''|` sums to over the bins, per unit `gap²/8`.
-fn curvature_sum(angle: f64, blur: impl EdgeBlur) -> f64 {
+fn curvature_sum(angle: f64, blur: EdgeBlur) -> f64 {
     let c = angle.to_radians().cos();
     let delta = 1.0 / OVERSAMPLING as f64;
     let step = 1e-3;
@@ -74,7 +75,7 @@ fn curvature_sum(angle: f64, blur: impl EdgeBlur) -> f64 {
 /// the window's bound the estimator reports and the interpolation's (each moves the DFT at `f`
 /// and at 0, hence `1 + T`, and is divided by the corrections), and the smear of the slope
 /// error over the rows used.
-fn limit(f: f64, angle: f64, blur: impl EdgeBlur, sfr: &blurlab::sfr::Sfr, slope_error: f64, curvature: f64) -> f64 {
+fn limit(f: f64, angle: f64, blur: EdgeBlur, sfr: &blurlab::sfr::Sfr, slope_error: f64, curvature: f64) -> f64 {
     let fh = f * angle.to_radians().cos();
     let delta = 1.0 / OVERSAMPLING as f64;
     let correction = (sinc(2.0 * fh * delta) * sinc(fh * delta)).abs();
@@ -87,7 +88,7 @@ fn limit(f: f64, angle: f64, blur: impl EdgeBlur, sfr: &blurlab::sfr::Sfr, slope
 /// Measures the edge and checks every frequency up to 1 cycle/pixel, and MTF50, against the
 /// derived limits; returns the largest error, the MTF50 error (relative) and the limit at 0.5
 /// cycles per pixel.
-fn check(w: usize, h: usize, angle: f64, blur: impl EdgeBlur) -> (f64, f64, f64) {
+fn check(w: usize, h: usize, angle: f64, blur: EdgeBlur) -> (f64, f64, f64) {
     let picture = edge_picture(w, h, angle, blur);
     let sfr = measure(&picture, Roi::whole(w, h), SfrOptions::default()).unwrap();
     assert!(
@@ -156,7 +157,7 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 #[test]
 fn the_pixel_box_alone_is_measured_within_its_derived_limit() {
     for angle in [2.5, 5.0, 10.0, 20.0] {
-        let (worst, mtf50, bins) = check(64, 128, angle, Blur { order: 0, width: 1.0 });
+        let (worst, mtf50, bins) = check(64, 128, angle, EdgeBlur::BSpline { order: 0, width: 1.0 });
         eprintln!(
             "pixel box, {angle}°: largest error {worst:.2e}, MTF50 off by {:.3} %, limit at 0.5 c/px {bins:.2e}",
             mtf50 * 100.0
@@ -167,10 +168,10 @@ fn the_pixel_box_alone_is_measured_within_its_derived_limit() {
 #[test]
 fn motion_blurred_edges_are_measured_within_their_derived_limits() {
     for (blur, angle) in [
-        (Blur { order: 1, width: 3.0 }, 5.0),
-        (Blur { order: 1, width: 8.0 }, 10.0),
-        (Blur { order: 2, width: 2.5 }, 3.0),
-        (Blur { order: 2, width: 4.0 }, 20.0),
+        (EdgeBlur::BSpline { order: 1, width: 3.0 }, 5.0),
+        (EdgeBlur::BSpline { order: 1, width: 8.0 }, 10.0),
+        (EdgeBlur::BSpline { order: 2, width: 2.5 }, 3.0),
+        (EdgeBlur::BSpline { order: 2, width: 4.0 }, 20.0),
     ] {
         let (worst, mtf50, bins) = check(96, 160, angle, blur);
         eprintln!(
@@ -189,7 +190,7 @@ fn motion_blurred_edges_are_measured_within_their_derived_limits() {
 fn noise_is_reported_and_stays_within_its_interval() {
     use statrs::distribution::{ChiSquared, ContinuousCDF};
     let (w, h, angle) = (64, 128, 5.0);
-    let blur = Blur { order: 1, width: 3.0 };
+    let blur = EdgeBlur::BSpline { order: 1, width: 3.0 };
     let clean = edge_picture(w, h, angle, blur);
     let amplitude = 0.02 * 12f64.sqrt(); // uniform on ±a/2 has σ = a/√12
     let seeds = 20;
@@ -237,20 +238,32 @@ fn vibration_acceleration_and_defocus_are_measured_within_their_derived_limits()
             mtf50 * 100.0
         );
     };
-    report("harmonic A = 2", 7.0, check(96, 160, 7.0, Harmonic { amplitude: 2.0 }));
+    report(
+        "harmonic A = 2",
+        7.0,
+        check(96, 160, 7.0, EdgeBlur::Harmonic { amplitude: 2.0 }),
+    );
     report(
         "acceleration from rest, L = 6",
         4.0,
-        check(96, 160, 4.0, Accel { length: 6.0 }),
+        check(96, 160, 4.0, EdgeBlur::Accel { length: 6.0 }),
     );
-    report("defocus disc R = 2.5", 12.0, check(96, 160, 12.0, Disc { radius: 2.5 }));
-    report("defocus disc R = 1", 3.0, check(64, 128, 3.0, Disc { radius: 1.0 }));
+    report(
+        "defocus disc R = 2.5",
+        12.0,
+        check(96, 160, 12.0, EdgeBlur::Disc { radius: 2.5 }),
+    );
+    report(
+        "defocus disc R = 1",
+        3.0,
+        check(64, 128, 3.0, EdgeBlur::Disc { radius: 1.0 }),
+    );
 }
 
 /// A horizontal edge is the vertical one transposed: measured transposed, the same numbers.
 #[test]
 fn a_horizontal_edge_is_measured_as_its_transpose() {
-    let blur = Blur { order: 1, width: 3.0 };
+    let blur = EdgeBlur::BSpline { order: 1, width: 3.0 };
     let vertical = edge_picture(64, 128, 5.0, blur);
     let horizontal = vertical.t().to_owned();
     let a = measure(&vertical, Roi::whole(64, 128), SfrOptions::default()).unwrap();
@@ -266,7 +279,7 @@ fn a_horizontal_edge_is_measured_as_its_transpose() {
 #[test]
 fn a_quadratic_fit_of_a_straight_edge_agrees_with_the_line() {
     let (w, h, angle) = (64, 128, 10.0);
-    let blur = Blur { order: 1, width: 3.0 };
+    let blur = EdgeBlur::BSpline { order: 1, width: 3.0 };
     let picture = edge_picture(w, h, angle, blur);
     let line = measure(&picture, Roi::whole(w, h), SfrOptions { degree: 1 }).unwrap();
     let quad = measure(&picture, Roi::whole(w, h), SfrOptions { degree: 2 }).unwrap();

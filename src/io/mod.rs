@@ -19,7 +19,7 @@ pub use console::{stdout_failure, write_stderr, write_stdout};
 pub use kernel::{read_kernel, Storage};
 pub use picture::{
     linear_picture, linear_to_srgb, picture_bytes, read_picture, read_picture_layer, read_picture_layer_staged,
-    srgb_to_linear, test_chart, Encoding, Picture,
+    srgb_to_linear, Encoding, Picture,
 };
 
 /// Largest accepted image side.

@@ -46,26 +46,6 @@ pub fn hamming(n: usize, centre: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Tukey window of `n` points centred at `centre`: 1 over the central half of the span, cosine
-/// tapers over the outer quarters. For the LSF: Hamming's weights (ISO 12233) fall to 0.9 a
-/// fifth of the way out and so bend a broad LSF itself; this one leaves any LSF within the
-/// central half untouched and still tapers the noise at the ends (THEORY §9).
-pub fn tukey(n: usize, centre: f64) -> Vec<f64> {
-    let half = n as f64 / 2.0;
-    (0..n)
-        .map(|i| {
-            let t = ((i as f64 - centre) / half).abs();
-            if t <= 0.5 {
-                1.0
-            } else if t >= 1.0 {
-                0.0
-            } else {
-                0.5 + 0.5 * (std::f64::consts::PI * (t - 0.5) / 0.5).cos()
-            }
-        })
-        .collect()
-}
-
 /// Centroid of `values` (weights) at positions `0, 1, …`; `None` when they sum to 0.
 fn centroid(values: &[f64]) -> Option<f64> {
     let sum: f64 = values.iter().sum();

@@ -1,14 +1,16 @@
 //! The slanted-edge SFR (ISO 12233 e-SFR) measured from a picture: each row's edge location, a
 //! line (or quadratic) through them, every pixel projected onto the distance from the edge,
-//! 4× oversampled bins (the ESF), its central difference (the LSF), a window and a DFT;
+//! 4× oversampled bins (the ESF), its central difference (the LSF), cut to its support (the
+//! ESF's plateaus past it, chosen from the measured noise: THEORY §9.5) and a DFT;
 //! then the two corrections that are exact for the sampling (the bin's box and the difference's
 //! sinc), and the frequency axis turned to the edge normal. Alongside the curve it reports what
 //! the estimate's own error is made of, computed from the data: the window's effect, the
 //! interpolation's largest gap, and the noise. THEORY §9 derives each.
 
 mod edge;
+mod support;
 
-pub use edge::{fit, hamming, row_locations, tukey, EdgeFit};
+pub use edge::{fit, hamming, row_locations, EdgeFit};
 
 use crate::error::{Error, Result};
 use ndarray::{s, Array2, ArrayView2};
@@ -94,12 +96,14 @@ pub struct Sfr {
     pub edge: EdgeFit,
     /// Rows used (a whole number of phase cycles of the slope).
     pub rows: usize,
-    /// Bound on the window's effect, relative: `Σ|ℓₖ|·|1 − wₖ| / |Σ wₖ ℓₖ|`.
+    /// Bound on the support's effect, relative: `Σ|ℓ′ₖ − ℓₖ| / |Σ ℓ′ₖ|`, ℓ′ the LSF with the
+    /// plateaus past the support (THEORY §9.3, §9.5).
     pub window_bound: f64,
     /// Largest gap between the interpolation's points, pixels: a bin's value departs from the
     /// ESF's box average by at most `max_gap²/8 · sup|E''|` over the bin (THEORY §9).
     pub max_gap: f64,
-    /// The noise's standard deviation per pixel, estimated from the spread within bins.
+    /// The noise's standard deviation per pixel, estimated from the spread about a line through
+    /// each cell's samples (THEORY §9.4).
     pub noise: f64,
 }
 
@@ -301,12 +305,10 @@ fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit,
         ));
     }
     let cells = n * CELLS_PER_BIN;
-    let (mut sum_d, mut sum_v, mut sum_v2, mut count) = (
-        vec![0.0; cells],
-        vec![0.0; cells],
-        vec![0.0; cells],
-        vec![0usize; cells],
-    );
+    let (mut sum_d, mut sum_v, mut count) = (vec![0.0; cells], vec![0.0; cells], vec![0usize; cells]);
+    // Second moments about the cell's own start (small numbers, no cancellation), for the
+    // noise: the spread of the values about a line through each cell's samples.
+    let (mut sum_dd, mut sum_dv, mut sum_vv) = (vec![0.0; cells], vec![0.0; cells], vec![0.0; cells]);
     let mut sum_var = vec![0.0; cells];
     for j in 0..h {
         let x_edge = edge.at((top + j) as f64 + 0.5);
@@ -317,8 +319,11 @@ fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit,
                 let (k, v) = (k as usize, rows[[j, i]]);
                 sum_d[k] += d;
                 sum_v[k] += v;
-                sum_v2[k] += v * v;
                 count[k] += 1;
+                let u = d - k as f64 * cell;
+                sum_dd[k] += u * u;
+                sum_dv[k] += u * v;
+                sum_vv[k] += v * v;
                 if let Some(var) = &variance {
                     sum_var[k] += var[[j, i]];
                 }
@@ -330,11 +335,17 @@ fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit,
         .filter(|&k| count[k] > 0)
         .map(|k| (sum_d[k] / count[k] as f64, sum_v[k] / count[k] as f64, count[k]))
         .collect();
-    let squares: f64 = (0..cells)
-        .filter(|&k| count[k] > 0)
-        .map(|k| sum_v2[k] - sum_v[k] * sum_v[k] / count[k] as f64)
-        .sum();
-    let dof: usize = count.iter().filter(|&&c| c > 0).map(|c| c - 1).sum();
+    let noise = noise_about_lines(
+        &Moments {
+            count: &count,
+            sum_d: &sum_d,
+            sum_v: &sum_v,
+            sum_dd: &sum_dd,
+            sum_dv: &sum_dv,
+            sum_vv: &sum_vv,
+        },
+        cell,
+    );
     let max_gap = points.windows(2).map(|p| p[1].0 - p[0].0).fold(0.0, f64::max);
     if points.len() < 2 || max_gap > delta {
         return Err(Error::invalid(
@@ -354,7 +365,7 @@ fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit,
                 .map(|k| sum_var[k] / (count[k] * count[k]) as f64)
                 .collect()
         }),
-        noise: (squares.max(0.0) / dof.max(1) as f64).sqrt(),
+        noise,
         max_gap,
     };
     for b in 0..n {
@@ -366,6 +377,63 @@ fn bin(rows: ArrayView2<f64>, variance: Option<ArrayView2<f64>>, edge: &EdgeFit,
             .push(weights.into_iter().map(|(k, a)| (k, a / delta)).collect());
     }
     Ok(bins)
+}
+
+/// Each cell's sample count and sums (`d`, `v`, and second moments with `d` measured from the
+/// cell's own start).
+struct Moments<'a> {
+    count: &'a [usize],
+    sum_d: &'a [f64],
+    sum_v: &'a [f64],
+    sum_dd: &'a [f64],
+    sum_dv: &'a [f64],
+    sum_vv: &'a [f64],
+}
+
+/// The noise per pixel: the residual spread of the samples about a least-squares line through
+/// each group of cells. Within a cell the ESF still rises by its slope times the cell's width (a
+/// sharp edge's values spread by about slope/32/√12 ≈ 4·10⁻³ of the contrast, as much as real
+/// noise), and a line takes that out, leaving the curvature's `(slope′·width²)²/180`. Groups are
+/// single cells where they hold enough samples (at least 32 degrees of freedom over the ESF),
+/// else 2, 4 or 8 cells (a small ROI).
+fn noise_about_lines(m: &Moments, cell: f64) -> f64 {
+    let mut estimate = 0.0;
+    for group in [1usize, 2, 4, 8] {
+        let (mut squares, mut dof) = (0.0, 0usize);
+        for start in (0..m.count.len()).step_by(group) {
+            let cells = start..(start + group).min(m.count.len());
+            let n: usize = cells.clone().map(|k| m.count[k]).sum();
+            if n < 3 {
+                continue;
+            }
+            // Moments about the group's start: a cell's u = d − k·cell moves by (k − start)·cell.
+            let (mut su, mut sv, mut suu, mut suv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for k in cells {
+                let (c, shift) = (m.count[k] as f64, (k - start) as f64 * cell);
+                let u = m.sum_d[k] - c * k as f64 * cell;
+                su += u + c * shift;
+                sv += m.sum_v[k];
+                suu += m.sum_dd[k] + 2.0 * shift * u + c * shift * shift;
+                suv += m.sum_dv[k] + shift * m.sum_v[k];
+                svv += m.sum_vv[k];
+            }
+            let nf = n as f64;
+            let (u_mean, v_mean) = (su / nf, sv / nf);
+            let (cuu, cuv, cvv) = (
+                suu - nf * u_mean * u_mean,
+                suv - nf * u_mean * v_mean,
+                svv - nf * v_mean * v_mean,
+            );
+            let line = if cuu > 0.0 { cuv * cuv / cuu } else { 0.0 };
+            squares += (cvv - line).max(0.0);
+            dof += n - 2;
+        }
+        estimate = (squares / dof.max(1) as f64).sqrt();
+        if dof >= 32 {
+            break;
+        }
+    }
+    estimate
 }
 
 /// The weights `(point, a)` with `∫_lo^hi I(x) dx = Σ a·v_point` for the piecewise-linear
@@ -399,35 +467,37 @@ fn interpolant_weights(points: &[(f64, f64, usize)], lo: f64, hi: f64) -> Vec<(u
     out
 }
 
-/// The LSF, window, DFT and corrections of `bins`, with the error terms.
+/// The LSF, its support, the DFT and corrections of `bins`, with the error terms.
 fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizontal: bool) -> Sfr {
     let delta = 1.0 / OVERSAMPLING as f64;
-    let e = &bins.mean;
-    let n = e.len();
+    let n = bins.mean.len();
+    let cos = angle_deg.to_radians().cos();
+    // The fitted edge is at distance 0, bin (0 − first)/Δ.
+    let centre = ((-bins.first / delta).round().max(0.0) as usize).min(n - 1);
+    let support = support::choose(bins, centre, bins.noise);
+    let e = support.flatten(&bins.mean);
     // Central difference ℓₖ = (E_{k+1} − E_{k−1})/2 at bin centres k = 1 … n − 2; polarity so
     // the ESF rises.
     let sign = if e[n - 1] >= e[0] { 1.0 } else { -1.0 };
-    let lsf: Vec<f64> = (1..n - 1).map(|k| sign * (e[k + 1] - e[k - 1]) / 2.0).collect();
-    let centre = lsf.iter().enumerate().map(|(k, v)| k as f64 * v).sum::<f64>() / lsf.iter().sum::<f64>();
-    let window = tukey(lsf.len(), centre);
+    let difference = |e: &[f64]| -> Vec<f64> { (1..n - 1).map(|k| sign * (e[k + 1] - e[k - 1]) / 2.0).collect() };
+    let lsf = difference(&e);
     let x = |k: usize| bins.first + (k as f64 + 1.5) * delta;
     let dft = |f: f64| -> Complex64 {
         lsf.iter()
-            .zip(&window)
             .enumerate()
-            .map(|(k, (l, w))| Complex64::from_polar(l * w, -2.0 * std::f64::consts::PI * f * x(k)))
+            .map(|(k, l)| Complex64::from_polar(*l, -2.0 * std::f64::consts::PI * f * x(k)))
             .sum()
     };
     let dc0 = dft(0.0);
     let dc = dc0.norm();
-    let window_bound = lsf
+    // What the plateaus changed: the DFT moves by at most Σ|ℓ′ − ℓ| at every frequency.
+    let window_bound = difference(&bins.mean)
         .iter()
-        .zip(&window)
-        .map(|(l, w)| l.abs() * (1.0 - w).abs())
+        .zip(&lsf)
+        .map(|(raw, kept)| (raw - kept).abs())
         .sum::<f64>()
         / dc;
     let noise = bins.noise;
-    let cos = angle_deg.to_radians().cos();
     // Up to where the corrections divide by at most 10 (as ISO 12233 caps them): at 2 cycles
     // per pixel the difference's transfer is 0 and nothing is measured there.
     let points = (0..=lsf.len() / 2)
@@ -441,7 +511,7 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
         .take_while(|(_, correction)| *correction >= MIN_CORRECTION)
         .map(|(f, correction)| {
             let value = dft(f);
-            let (gain, given) = noise_gain(&window, bins, sign, (f, value), (dc0, dc), x);
+            let (gain, given) = noise_gain(bins, &support, sign, (f, value), (dc0, dc), x);
             SfrPoint {
                 frequency: f / cos,
                 sfr: value.norm() / dc / correction,
@@ -470,8 +540,8 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
 /// `Σⱼ [Re(ū cⱼ(f))/|F(0)| − |F(f)| Re(ū₀ cⱼ(0))/|F(0)|²] δEⱼ`; mapped onto the cells, its
 /// variance is `Σ_k b_k²/n_k`; with a given variance map, `Σ_k b_k² Var(v_k)` (the second value).
 fn noise_gain(
-    window: &[f64],
     bins: &Bins,
+    support: &support::Support,
     sign: f64,
     (f, value): (f64, Complex64),
     (dc0, dc): (Complex64, f64),
@@ -482,11 +552,11 @@ fn noise_gain(
     let coefficient = |j: usize, g: f64| {
         let phase = |k: usize| Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * g * x(k));
         let mut c = Complex64::new(0.0, 0.0);
-        if j >= 2 && j - 2 < window.len() {
-            c += phase(j - 2) * window[j - 2] * 0.5;
+        if j >= 2 && j - 2 < n - 2 {
+            c += phase(j - 2) * 0.5;
         }
-        if j < window.len() {
-            c -= phase(j) * window[j] * 0.5;
+        if j < n - 2 {
+            c -= phase(j) * 0.5;
         }
         c * sign
     };
@@ -497,10 +567,23 @@ fn noise_gain(
     };
     let u0 = dc0.conj() / dc;
     let mut per_cell = vec![0.0; bins.counts.len()];
+    // A plateau's bins all hold its one value: their coefficients add up, then go to the cells
+    // through the plateau's own weights.
+    let mut plateau_total = [0.0; 2];
     for j in 0..n {
         let a = (u * coefficient(j, f)).re / dc - value.norm() * (u0 * coefficient(j, 0.0)).re / (dc * dc);
-        for &(k, w) in &bins.weights[j] {
-            per_cell[k] += a * w;
+        match support.plateau_of(j) {
+            Some(side) => plateau_total[side] += a,
+            None => {
+                for &(k, w) in &bins.weights[j] {
+                    per_cell[k] += a * w;
+                }
+            }
+        }
+    }
+    for (side, p) in support.plateaus.iter().enumerate() {
+        for &(k, w) in p.iter().flat_map(|p| &p.weights) {
+            per_cell[k] += plateau_total[side] * w;
         }
     }
     let gain = per_cell

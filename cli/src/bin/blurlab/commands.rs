@@ -330,7 +330,7 @@ pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
     };
     // Three f64 bands, the encoder's buffer and the encoded file: about 48 bytes a pixel.
     blurlab::budget::check("size", size, (size * size) as f64 * 48.0)?;
-    let bytes = io::picture_bytes(&io::test_chart(size, encoding), out)?;
+    let bytes = io::picture_bytes(&blurlab::chart::test_chart(size, encoding)?, out)?;
     io::write_atomic(out, &bytes)?;
     blurlab::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)

@@ -166,7 +166,7 @@ fn summary(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64)) {
     );
     blurlab::outln!("MTF50 {}, MTF10 {}", show(sfr.mtf50()), show(sfr.mtf10()));
     blurlab::outln!(
-        "error terms: window {:.1e} (relative), interpolation gap {:.3} px (error ≤ gap²/8·|E''|)",
+        "error terms: support {:.1e} (relative), interpolation gap {:.3} px (error ≤ gap²/8·|E''|)",
         sfr.window_bound,
         sfr.max_gap
     );

@@ -1,0 +1,148 @@
+//! The LSF's support, chosen from the data: beyond it on each side the ESF is taken to be its
+//! plateau (the mean of every bin out there), so the LSF is exactly 0 there and only the bins
+//! inside carry noise into the SFR. Each side's extent minimises the estimated squared error,
+//! the residual rise of the ESF past the extent (bias) against the noise each further bin adds
+//! (THEORY §9.5). Noise-free, the rise is what decides: the extent stops only where the ESF is
+//! flat to the data's own precision, so a clean edge is measured as before.
+
+use super::{Bins, OVERSAMPLING};
+
+/// Fewest bins kept on each side of the edge (1 pixel: the pixel's own aperture reaches ½ √2).
+const MIN_EXTENT: usize = OVERSAMPLING;
+
+/// Fewest bins a plateau is averaged over.
+const MIN_PLATEAU: usize = 2 * OVERSAMPLING;
+
+/// Bins in a window whose LSF mass is tested (1 pixel).
+const WINDOW: usize = OVERSAMPLING;
+
+/// Standard deviations of noise a window's mass must exceed to count as the LSF's: 3.5, so that
+/// over the ~40 independent windows of a side noise alone exceeds it about once in 50 sides.
+const DETECTION: f64 = 3.5;
+
+/// Bins kept past the last window that holds LSF (½ pixel): what is left past a detected window
+/// is below the detection level, and its moment grows with the distance it is moved.
+const MARGIN: usize = OVERSAMPLING / 2;
+
+/// One side's plateau: the bins it replaces and the weights (over the cell means) of its value.
+pub(super) struct Plateau {
+    /// The bins whose value is the plateau's.
+    pub bins: std::ops::Range<usize>,
+    /// Its value.
+    pub value: f64,
+    /// Its value as `Σ a·v_k` over the cell means.
+    pub weights: Vec<(usize, f64)>,
+}
+
+/// The extents chosen and the plateaus beyond them.
+pub(super) struct Support {
+    /// Left then right.
+    pub plateaus: [Option<Plateau>; 2],
+}
+
+impl Support {
+    /// The ESF with each plateau's bins holding the plateau's value.
+    pub fn flatten(&self, mean: &[f64]) -> Vec<f64> {
+        let mut e = mean.to_vec();
+        for p in self.plateaus.iter().flatten() {
+            e[p.bins.clone()].fill(p.value);
+        }
+        e
+    }
+
+    /// Which plateau (0 left, 1 right) bin `j` belongs to, if any.
+    pub fn plateau_of(&self, j: usize) -> Option<usize> {
+        self.plateaus
+            .iter()
+            .position(|p| p.as_ref().is_some_and(|p| p.bins.contains(&j)))
+    }
+}
+
+/// Chooses each side's extent from bin `centre` (the fitted edge) and builds its plateau.
+/// `noise` is the per-pixel σ.
+pub(super) fn choose(bins: &Bins, centre: usize, noise: f64) -> Support {
+    let e = &bins.mean;
+    let variance: Vec<f64> = bins
+        .weights
+        .iter()
+        .map(|w| noise * noise * w.iter().map(|&(k, a)| a * a / bins.counts[k] as f64).sum::<f64>())
+        .collect();
+    let left = side(e, &variance, centre, Direction::Left);
+    let right = side(e, &variance, centre, Direction::Right);
+    Support {
+        plateaus: [left, right].map(|range| range.map(|r| plateau(bins, r))),
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Direction {
+    Left,
+    Right,
+}
+
+/// The bins beyond the chosen extent on one side, or `None` to keep them all (too few to
+/// average).
+///
+/// The extent ends [`MARGIN`] bins past the last window of [`WINDOW`] bins whose LSF mass
+/// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds [`DETECTION`]
+/// standard deviations of its noise. Under-reaching costs far more than over-reaching: a
+/// residual left past the extent moves its mass to the junction, an error of `2πf·M₁` (its first
+/// moment), while each bin kept adds only its noise (THEORY §9.5).
+fn side(e: &[f64], variance: &[f64], centre: usize, direction: Direction) -> Option<std::ops::Range<usize>> {
+    let n = e.len();
+    let outward: Vec<usize> = match direction {
+        Direction::Left => (1..centre.min(n)).rev().collect(),
+        Direction::Right => (centre.min(n)..n - 1).collect(),
+    };
+    let m = outward.len();
+    if m < MIN_EXTENT + MIN_PLATEAU + WINDOW {
+        return None;
+    }
+    // The window's mass between bins a (nearer) and b (farther) along this side: half the sum
+    // of the two bins past b less the two before a (or the mirror on the left).
+    let mass = |r: usize| -> (f64, f64) {
+        let (near, far) = (outward[r], outward[r + WINDOW - 1]);
+        let (lo, hi) = (near.min(far), near.max(far));
+        if lo == 0 || hi + 1 >= n {
+            return (0.0, f64::INFINITY);
+        }
+        let value = ((e[hi + 1] + e[hi]) - (e[lo] + e[lo - 1])) / 2.0;
+        let var = (variance[hi + 1] + variance[hi] + variance[lo] + variance[lo - 1]) / 4.0;
+        (value.abs(), var.sqrt())
+    };
+    let last = (0..m - MIN_PLATEAU - WINDOW)
+        .filter(|&r| {
+            let (value, sd) = mass(r);
+            value > DETECTION * sd
+        })
+        .max()
+        .map_or(0, |r| r + WINDOW);
+    let start = (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
+    let bins: Vec<usize> = outward[start..].to_vec();
+    let (lo, hi) = (*bins.iter().min()?, *bins.iter().max()? + 1);
+    // The end bins beyond `outward` (bin 0 or n − 1) belong to the plateau too.
+    Some(match direction {
+        Direction::Left => 0..hi,
+        Direction::Right => lo..n,
+    })
+}
+
+/// The plateau over `range`: the mean of its bins, as weights over the cell means.
+fn plateau(bins: &Bins, range: std::ops::Range<usize>) -> Plateau {
+    let count = range.len() as f64;
+    let mut weights: Vec<(usize, f64)> = vec![];
+    for j in range.clone() {
+        for &(k, a) in &bins.weights[j] {
+            match weights.iter_mut().rev().find(|w| w.0 == k) {
+                Some(w) => w.1 += a / count,
+                None => weights.push((k, a / count)),
+            }
+        }
+    }
+    let value = range.clone().map(|j| bins.mean[j]).sum::<f64>() / count;
+    Plateau {
+        bins: range,
+        value,
+        weights,
+    }
+}
