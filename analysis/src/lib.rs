@@ -9,6 +9,7 @@
 //! - [`speed_vs_error`] with [`speed_measure`]: the paper's method, the hybrid, accumulation
 //!   ([`accumulate`]), a velocity-buffer blur ([`vector_blur`]) and distribution ray tracing
 //!   against a high-sample reference and, for the `disc` scene, its [`closed_form`].
+//! - [`sfr_peers`]: the slanted-edge SFR against sfrmat5 and MTF Mapper on the same pictures.
 //! - [`stats`]: confidence intervals for figures that come from random samples.
 
 #![warn(missing_docs)]

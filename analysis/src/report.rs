@@ -42,6 +42,11 @@ pub const PARTS: &[(&str, &str, &str)] = &[
         "blurlab's engines against SciPy and OpenCV on the same images, and its raw 2-D transform against FFTW, in the same run",
     ),
     (
+        "sfr-peers",
+        "sfr-peers.md",
+        "blurlab's slanted-edge SFR against the ISO 12233 reference (sfrmat5) and MTF Mapper on the same noisy and clean synthetic edges of closed-form SFR",
+    ),
+    (
         "fuzz",
         "fuzz.md",
         "10⁵ generated cases through the binary: panics, aborts, hangs, non-finite outputs, files left, messages, and peak memory against the budget",
@@ -99,6 +104,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
             }
             "convolution" => crate::convolution::report(out).map(|_| "regenerated".into()),
             "fuzz" => Ok(run_fuzz(&out.join("fuzz.md"))),
+            "sfr-peers" => crate::sfr_peers::regenerate(out, crate::sfr_peers::SEEDS),
             _ => {
                 let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("peers");
                 match std::process::Command::new("bash")

@@ -350,6 +350,38 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
         present(peers.mtf_mapper.is_some(), "MTF Mapper"),
     );
     let show = |v: &[f64]| mean(v).map_or("—".into(), |m| format!("{m:.2e}"));
+    // The verdict, from every row: noisy cases where blurlab is at or below the best peer, the
+    // largest ratio among them, and the clean 16-bit edges' largest error.
+    let ratios: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.case.noise > 0.0)
+        .filter_map(|r| {
+            let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)].into_iter().flatten().reduce(f64::min)?;
+            Some(mean(&r.blurlab)? / best)
+        })
+        .collect();
+    let clean = rows
+        .iter()
+        .filter(|r| r.case.noise == 0.0 && r.case.bits == 16)
+        .filter_map(|r| mean(&r.blurlab))
+        .fold(0.0, f64::max);
+    if !ratios.is_empty() {
+        s = s.replacen(
+            "| case |",
+            &format!(
+                "**Verdict:** on the noisy edges blurlab is at or below the best peer in {} of {} cases; its \
+                 largest ratio to the best peer is {:.2} (the issue's bar is ≤ 1 on every case, aim 0.8), \
+                 so the bar is {}. On the clean 16-bit edges its largest RMS error is {clean:.1e} \
+                 (bar 5·10⁻⁴: {}).\n\n| case |",
+                ratios.iter().filter(|&&r| r <= 1.0).count(),
+                ratios.len(),
+                ratios.iter().cloned().fold(0.0, f64::max),
+                if ratios.iter().all(|&r| r <= 1.0) { "met" } else { "**not met**" },
+                if clean <= 5e-4 { "met" } else { "**not met**" },
+            ),
+            1,
+        );
+    }
     for r in rows {
         let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)]
             .into_iter()
@@ -368,4 +400,27 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
         ));
     }
     s
+}
+
+/// Seeds per case in the report.
+pub const SEEDS: u64 = 6;
+
+/// Writes `out/sfr-peers.md` over `seeds` seeds; says what happened. With neither peer on this
+/// machine an earlier file is kept (a page of blurlab alone compares nothing).
+pub fn regenerate(out: &Path, seeds: u64) -> Result<String> {
+    let peers = Peers::from_env();
+    if peers.sfrmat5.is_none() && peers.mtf_mapper.is_none() {
+        return Ok("not regenerated (neither $SFRMAT5_DIR nor $MTF_MAPPER names a peer here); the file is from an earlier run".into());
+    }
+    let scratch = std::env::temp_dir().join(format!("blurlab-sfr-peers-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).map_err(|e| io_error(&scratch, e))?;
+    let rows = measure_all(&peers, seeds, &scratch);
+    let _ = std::fs::remove_dir_all(&scratch);
+    let command = format!(
+        "SFRMAT5_DIR=… MTF_MAPPER=… cargo run --release -p blurlab-lab --bin sfr-peers -- {} --seeds {seeds}",
+        out.display()
+    );
+    let text = page(&rows?, &peers, seeds, &command);
+    blurlab::io::write_atomic(&out.join("sfr-peers.md"), text.as_bytes())?;
+    Ok("regenerated".into())
 }

@@ -1,7 +1,7 @@
-//! The SFR peers report (`blurlab_lab::sfr_peers`): blurlab against sfrmat5 and MTF Mapper on
-//! the same synthetic edges, into OUT/sfr-peers.md.
+//! The SFR peers report (`blurlab_lab::sfr_peers`, also part of the `report` program): blurlab
+//! against sfrmat5 and MTF Mapper on the same synthetic edges, into OUT/sfr-peers.md.
 
-use blurlab_lab::sfr_peers::{measure_all, page, Peers};
+use blurlab_lab::sfr_peers::{regenerate, SEEDS};
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -14,34 +14,17 @@ struct Args {
     #[arg(default_value = "reports")]
     out: PathBuf,
     /// Noise seeds per case.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = SEEDS)]
     seeds: u64,
 }
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    let run = || -> blurlab::Result<()> {
-        let peers = Peers::from_env();
-        let scratch = std::env::temp_dir().join(format!("blurlab-sfr-peers-{}", std::process::id()));
-        std::fs::create_dir_all(&scratch).map_err(|e| blurlab::Error::Io {
-            path: scratch.clone(),
-            message: e.to_string(),
-        })?;
-        let rows = measure_all(&peers, args.seeds, &scratch);
-        let _ = std::fs::remove_dir_all(&scratch);
-        let command = format!(
-            "cargo run --release -p blurlab-lab --bin sfr-peers -- {} --seeds {}",
-            args.out.display(),
-            args.seeds
-        );
-        let text = page(&rows?, &peers, args.seeds, &command);
-        let path = args.out.join("sfr-peers.md");
-        blurlab::io::write_atomic(&path, text.as_bytes())?;
-        eprintln!("wrote {}", path.display());
-        Ok(())
-    };
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+    match regenerate(&args.out, args.seeds) {
+        Ok(what) => {
+            eprintln!("sfr-peers: {what}");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e}");
             std::process::ExitCode::from(if e.is_input_error() { 2 } else { 1 })
