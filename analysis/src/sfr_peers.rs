@@ -356,7 +356,10 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
         .iter()
         .filter(|r| r.case.noise > 0.0)
         .filter_map(|r| {
-            let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)].into_iter().flatten().reduce(f64::min)?;
+            let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)]
+                .into_iter()
+                .flatten()
+                .reduce(f64::min)?;
             Some(mean(&r.blurlab)? / best)
         })
         .collect();
@@ -376,7 +379,11 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
                 ratios.iter().filter(|&&r| r <= 1.0).count(),
                 ratios.len(),
                 ratios.iter().cloned().fold(0.0, f64::max),
-                if ratios.iter().all(|&r| r <= 1.0) { "met" } else { "**not met**" },
+                if ratios.iter().all(|&r| r <= 1.0) {
+                    "met"
+                } else {
+                    "**not met**"
+                },
                 if clean <= 5e-4 { "met" } else { "**not met**" },
             ),
             1,
@@ -410,7 +417,10 @@ pub const SEEDS: u64 = 6;
 pub fn regenerate(out: &Path, seeds: u64) -> Result<String> {
     let peers = Peers::from_env();
     if peers.sfrmat5.is_none() && peers.mtf_mapper.is_none() {
-        return Ok("not regenerated (neither $SFRMAT5_DIR nor $MTF_MAPPER names a peer here); the file is from an earlier run".into());
+        return Ok(
+            "not regenerated (neither $SFRMAT5_DIR nor $MTF_MAPPER names a peer here); the file is from an earlier run"
+                .into(),
+        );
     }
     let scratch = std::env::temp_dir().join(format!("blurlab-sfr-peers-{}", std::process::id()));
     std::fs::create_dir_all(&scratch).map_err(|e| io_error(&scratch, e))?;

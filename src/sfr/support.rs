@@ -5,7 +5,7 @@
 //! (THEORY §9.5). Noise-free, the rise is what decides: the extent stops only where the ESF is
 //! flat to the data's own precision, so a clean edge is measured as before.
 
-use super::{Bins, OVERSAMPLING};
+use super::bins::{Bins, OVERSAMPLING};
 
 /// Fewest bins kept on each side of the edge (1 pixel: the pixel's own aperture reaches ½ √2).
 const MIN_EXTENT: usize = OVERSAMPLING;
