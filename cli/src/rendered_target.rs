@@ -190,6 +190,7 @@ impl EdgeTarget {
                 motion,
                 shutter: Some(scene.shutter.clone()),
                 disc: (defocus > 0.0).then_some(DiscSpec { radius: defocus }),
+                gauss: None,
                 focal_plane: None,
                 reference: Some(scene.instant()?),
             },

@@ -120,6 +120,10 @@ pub fn cases() -> Vec<Case> {
         ),
         c("disc-3", "defocus disc, radius 3 px", &["disc:radius=3"], 0.0),
         c("disc-30", "defocus disc, radius 30 px", &["disc:radius=30"], 0.0),
+        off(
+            c("gauss-1.3", "Gaussian, σ 1.3 px, off-centre", &["gauss:sigma=1.3"], 0.0),
+            [0.3, 0.7],
+        ),
         c(
             "cascade",
             "cascade: motion 12 px * disc 3 px * focal plane d = 0.3",

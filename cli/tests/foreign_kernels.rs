@@ -2,34 +2,14 @@
 //! `fspecial('motion', len, theta)` (a line drawn by distance-weighted anti-aliasing) and
 //! Boracchi & Foi's random-trajectory generator (a sampled trajectory splatted bilinearly onto
 //! the grid). Neither is a pixel-cell integral, so neither is blurlab's model within its bound,
-//! and the verdict says what each is instead; the fit recovers a kernel's parameters, within its
-//! 95 % intervals under noise.
+//! and the verdict says what each is instead; the fit recovers a kernel's parameters (the
+//! coverage of its intervals is measured in `kernel_identification.rs`).
 
 mod common;
 
 use blurlab::check::fit::{fit, Family};
 use common::Rng;
 use ndarray::Array2;
-
-/// A line kernel as `fspecial('motion', len, theta)` describes it: a segment of `len` pixels
-/// through the centre at `theta` degrees counter-clockwise (rows run down, so the direction in
-/// the array is `(cos θ, −sin θ)`), each cell weighted by `max(0, 1 − d)` with `d` the distance
-/// from its centre to the segment, normalised to sum 1.
-fn fspecial_motion(len: f64, theta: f64) -> Array2<f64> {
-    let half = (len - 1.0).max(0.0) / 2.0;
-    let r = half.ceil() as i64 + 1;
-    let (c, s) = (theta.to_radians().cos(), -theta.to_radians().sin());
-    let n = (2 * r + 1) as usize;
-    let mut k = Array2::from_shape_fn((n, n), |(y, x)| {
-        let (px, py) = (x as f64 - r as f64, y as f64 - r as f64);
-        let along = (px * c + py * s).clamp(-half, half);
-        let d = (px - along * c).hypot(py - along * s);
-        (1.0 - d).max(0.0)
-    });
-    let sum: f64 = k.iter().sum();
-    k.mapv_inplace(|v| v / sum);
-    k
-}
 
 /// A kernel as Boracchi & Foi's generator makes one: a trajectory of `steps` positions whose
 /// velocity changes by a random (Gaussian, `shake`) amount each step, scaled to `length`
@@ -101,12 +81,12 @@ fn check(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
 #[test]
 fn fspecial_kernels_are_told_from_the_model_and_from_acceleration() {
     let dir = common::temp_dir("fspecial");
-    write_csv(&dir.join("fspecial.csv"), &fspecial_motion(12.0, 30.0));
+    write_csv(&dir.join("fspecial.csv"), &common::fspecial_motion(12.0, 30.0));
     let (code, out) = check(&dir, &["fspecial.csv", "--model", "uniform:length=12,angle=-30"]);
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("verdict: the kernel is not"), "{out}");
     assert!(
-        out.contains("the model's density along its path, but not its pixel-cell integrals"),
+        out.contains("the model's density, but not its pixel-cell integrals"),
         "{out}"
     );
     let (code, out) = check(&dir, &["fspecial.csv", "--model", "accel:length=12,angle=-30"]);
@@ -116,7 +96,7 @@ fn fspecial_kernels_are_told_from_the_model_and_from_acceleration() {
             && out.contains("than to the model's family, a path that accelerates"),
         "{out}"
     );
-    let fits = fit(&fspecial_motion(12.0, 30.0)).unwrap();
+    let fits = fit(&common::fspecial_motion(12.0, 30.0)).unwrap();
     assert_eq!(fits[0].family, Family::Uniform, "{fits:?}");
 }
 
@@ -164,7 +144,7 @@ fn check_without_a_model_recovers_the_kernels_parameters() {
     assert_eq!(code, 0, "{out}");
     let first = out.lines().nth(1).unwrap();
     assert!(
-        first.trim_start().starts_with("accel") && first.contains("extent 12.7000"),
+        first.trim_start().starts_with("accel") && first.contains("length 12.7000"),
         "{out}"
     );
     assert!(
@@ -174,34 +154,13 @@ fn check_without_a_model_recovers_the_kernels_parameters() {
     assert!(out.contains("verdict: the kernel is `accel:"), "{out}");
 }
 
-/// Under noise the fit's 95 % intervals cover the truth about 95 % of the time: over 20 seeds of
-/// uniform motion (10.4 px at −12°) with white noise of 2·10⁻⁴ per cell, at least 15 of the
-/// length intervals must cover 10.4 (for a correct interval, fewer than 15 of 20 happens with
-/// probability 3·10⁻⁴, binomial).
-#[test]
-fn the_fits_intervals_cover_the_truth_under_noise() {
-    let model = blurlab::psf::Model::from_specs(&["uniform:length=10.4,angle=-12"]).unwrap();
-    let clean = blurlab::psf::build(&model, &blurlab::psf::Options::default()).unwrap();
-    let mut covered = 0;
-    for seed in 0..20 {
-        let mut rng = Rng(seed);
-        let noisy = clean.weights().mapv(|v| v + 2e-4 * rng.normal());
-        let f = fit(&noisy).unwrap();
-        let u = f.iter().find(|f| f.family == Family::Uniform).unwrap();
-        if (u.extent.value - 10.4).abs() <= u.extent.half_width {
-            covered += 1;
-        }
-    }
-    assert!(covered >= 15, "{covered} of 20 intervals cover the truth");
-}
-
 /// A kernel too large to fit in reasonable time is refused before the fit starts, naming its
 /// size and what to do instead (status 2, as bad input); with a model it is checked as before.
 #[test]
 fn a_kernel_too_large_to_fit_is_refused_naming_its_size() {
     let dir = common::temp_dir("fit-large");
     let o = common::blurlab_command()
-        .args(["psf", "uniform:length=200", "--out", "k.npy"])
+        .args(["psf", "disc:radius=70", "--out", "k.npy"])
         .current_dir(&dir)
         .output()
         .unwrap();
@@ -214,9 +173,9 @@ fn a_kernel_too_large_to_fit_is_refused_naming_its_size() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("201×1 cells") && err.contains("at most 128 cells a side"),
+        err.contains("141×141 cells") && err.contains("at most 16384 cells"),
         "{err}"
     );
-    let (code, out) = check(&dir, &["k.npy", "--model", "uniform:length=200"]);
+    let (code, out) = check(&dir, &["k.npy", "--model", "disc:radius=70"]);
     assert_eq!(code, 0, "{out}");
 }

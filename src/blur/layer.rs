@@ -385,6 +385,7 @@ fn path_psf(window: ShutterSpec, path: &[[f64; 3]], t_ref: f64, coc: f64, settin
         motion: Some(PathSpec::Keyframes { points: path.to_vec() }),
         shutter: Some(window),
         disc: (coc > 0.0).then_some(DiscSpec { radius: coc }),
+        gauss: None,
         focal_plane: settings.focal_plane.map(|cutoff| FocalPlaneSpec {
             cutoff,
             half_width: None,

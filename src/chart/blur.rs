@@ -84,7 +84,7 @@ impl EdgeBlur {
             EdgeBlur::Gaussian { sigma } => {
                 // ((s² + σ²)/2)·Φ(s/σ) + (sσ/2)·φ(s/σ): differentiate twice to get Φ(s/σ).
                 let u = s / sigma;
-                let cdf = 0.5 * statrs::function::erf::erfc(-u / std::f64::consts::SQRT_2);
+                let cdf = 0.5 * libm::erfc(-u / std::f64::consts::SQRT_2);
                 let pdf = (-0.5 * u * u).exp() / (2.0 * PI).sqrt();
                 0.5 * (s * s + sigma * sigma) * cdf + 0.5 * s * sigma * pdf
             }

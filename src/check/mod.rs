@@ -3,7 +3,9 @@
 //! every frequency of a zero-padded FFT, and the bound a kernel that *is* the model, stored as
 //! given, must meet there (THEORY §3.2 and §7.1, plus the storage's rounding).
 
+mod family;
 pub mod fit;
+mod minimise;
 
 pub use crate::io::Storage;
 

@@ -50,6 +50,23 @@ pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<
     match ext.as_str() {
         "npy" => {
             use ndarray_npy::ReadNpyExt;
+            let (descr, shape) = npy_header(path)?;
+            let what = |expected: String| Error::invalid("psf", path.display(), expected);
+            if shape.len() != 2 {
+                let n = shape.len();
+                let plural = if n == 1 { "" } else { "s" };
+                return Err(what(format!(
+                    "a 2-D array (rows are y): this one has {n} dimension{plural}, shape {shape:?}"
+                )));
+            }
+            if !["f8", "f4"].contains(&descr.trim_start_matches(['<', '>', '|', '='])) {
+                return Err(what(format!(
+                    "float64 or float32 weights: this one's dtype is `{descr}`"
+                )));
+            }
+            // The header's claim is checked before ndarray-npy allocates for it.
+            let bytes = shape[0] as f64 * shape[1] as f64 * 8.0;
+            crate::budget::check("psf", format!("{}×{} cells", shape[1], shape[0]), 2.0 * bytes)?;
             if let Ok(a) = ndarray::Array2::<f64>::read_npy(open()?) {
                 return Ok((a, Storage::F64));
             }
@@ -63,6 +80,58 @@ pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<
             Ok((picture.bands[0].clone(), Storage::F32))
         }
     }
+}
+
+/// The `descr` and `shape` an `.npy` header claims (NPY format 1.0–3.0), read before anything is
+/// allocated for the array; an error naming the file where it is not an `.npy`.
+fn npy_header(path: &Path) -> Result<(String, Vec<usize>)> {
+    use std::io::Read;
+    let bad = |why: &str| Error::invalid("psf", path.display(), format!("an .npy file ({why})"));
+    let mut f = std::fs::File::open(path)
+        .map_err(|e| Error::invalid("psf", path.display(), format!("a readable file ({e})")))?;
+    let mut head = [0u8; 12];
+    f.read_exact(&mut head)
+        .map_err(|_| bad("shorter than an .npy header"))?;
+    if &head[..6] != b"\x93NUMPY" {
+        return Err(bad("no NUMPY magic at its start"));
+    }
+    let (len, start) = match head[6] {
+        1 => (u16::from_le_bytes([head[8], head[9]]) as usize, 10),
+        2 | 3 => (u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize, 12),
+        v => return Err(bad(&format!("format version {v}, not 1, 2 or 3"))),
+    };
+    if len > 1 << 20 {
+        return Err(bad(&format!("a header of {len} bytes")));
+    }
+    let mut text = head[start..].to_vec();
+    text.resize(len, 0);
+    f.read_exact(&mut text[12 - start..])
+        .map_err(|_| bad("its header is cut short"))?;
+    let text = String::from_utf8_lossy(&text);
+    let field = |key: &str| -> Option<String> {
+        let at = text.find(&format!("'{key}'"))? + key.len() + 2;
+        let rest = text[at..].trim_start().strip_prefix(':')?.trim_start();
+        Some(rest.to_string())
+    };
+    let descr = field("descr")
+        .and_then(|r| {
+            r.strip_prefix('\'')
+                .and_then(|r| r.split('\'').next().map(str::to_string))
+        })
+        .ok_or_else(|| bad("no `descr` in its header"))?;
+    let shape = field("shape")
+        .and_then(|r| {
+            r.strip_prefix('(')
+                .and_then(|r| r.split(')').next().map(str::to_string))
+        })
+        .ok_or_else(|| bad("no `shape` in its header"))?;
+    let dims = shape
+        .split(',')
+        .map(str::trim)
+        .filter(|d| !d.is_empty())
+        .map(|d| d.parse::<usize>().map_err(|_| bad(&format!("a shape entry `{d}`"))))
+        .collect::<Result<Vec<usize>>>()?;
+    Ok((descr, dims))
 }
 
 /// Rows of comma-separated numbers (`#` lines skipped); the storage is float64 if every number
@@ -94,7 +163,10 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
                 .split('e')
                 .next()
                 .is_some_and(|m| m.chars().filter(char::is_ascii_digit).count() as u32 >= significant);
-            if v != 0.0 && !(significant >= 15 || exact && cell.contains('e')) {
+            // An integer written as one (a box of ones, binomial weights) is exact by
+            // construction, not a rounded value.
+            let integer = !cell.contains(['.', 'e', 'E']);
+            if v != 0.0 && !(significant >= 15 || integer || exact && cell.contains(['e', 'E'])) {
                 digits = digits.min(significant.max(1));
             }
             row.push(v);

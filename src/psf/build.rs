@@ -1,5 +1,5 @@
-//! A whole [`Model`] rasterised: motion (or the between-the-lens moving disc) ⊛ disc ⊛ focal
-//! plane, each factor rasterised on its own and cascaded by discrete convolution (THEORY §3).
+//! A whole [`Model`] rasterised: motion (or the between-the-lens moving disc) ⊛ disc ⊛ Gaussian ⊛
+//! focal plane, each factor rasterised on its own and cascaded by discrete convolution (THEORY §3).
 
 use super::cascade::cascade;
 use super::disc;
@@ -9,7 +9,8 @@ use super::raster::{Options, Psf};
 use super::spec::Model;
 use crate::error::Result;
 
-/// Rasterises a whole model: motion (or the between-the-lens moving disc) ⊛ disc ⊛ focal plane.
+/// Rasterises a whole model: motion (or the between-the-lens moving disc) ⊛ disc ⊛ Gaussian ⊛
+/// focal plane.
 pub fn build(model: &Model, opts: &Options) -> Result<Psf> {
     opts.validate()?;
     let shutter = model.shutter.clone().unwrap_or_default().compile("shutter")?;
@@ -31,7 +32,7 @@ pub fn build(model: &Model, opts: &Options) -> Result<Psf> {
     let next = |parts: &Vec<Psf>| if parts.is_empty() { *opts } else { centred };
     let blades = shutter.has_blades();
     if model.motion.is_some()
-        || (model.disc.is_none() && model.focal_plane.is_none())
+        || (model.disc.is_none() && model.gauss.is_none() && model.focal_plane.is_none())
         || (blades && model.disc.is_some())
     {
         let o = next(&parts);
@@ -43,6 +44,10 @@ pub fn build(model: &Model, opts: &Options) -> Result<Psf> {
     if let (Some(d), false) = (&model.disc, blades) {
         let o = next(&parts);
         parts.push(d.rasterise(&o)?);
+    }
+    if let Some(g) = &model.gauss {
+        let o = next(&parts);
+        parts.push(g.rasterise(&o)?);
     }
     if let Some(f) = &model.focal_plane {
         let o = next(&parts);

@@ -9,7 +9,7 @@
 //! convolution (the paper's figure 5: aperture ⊛ motion ⊛ shutter).
 //!
 //! Inside the folder data flows one way: `path`, `shutter` and `raster` (the grid) → the
-//! rasterisers `motion`, `disc`, `focal_plane`, `cascade` → `spec` (the model that names them)
+//! rasterisers `motion`, `disc`, `gauss`, `focal_plane`, `cascade` → `spec` (the model that names them)
 //! → `build`.
 
 mod build;
@@ -17,6 +17,7 @@ mod cascade;
 mod disc;
 mod files;
 mod focal_plane;
+mod gauss;
 mod motion;
 pub mod path;
 mod path_bounds;
@@ -29,6 +30,7 @@ pub use cascade::cascade;
 pub use disc::{disc_cell_area, DiscSpec};
 pub use files::{csv_header, sidecar_json};
 pub use focal_plane::{focal_plane_cdf, FocalPlaneSpec};
+pub use gauss::{gauss_interval, GaussSpec};
 pub use motion::rasterise_motion;
 pub use path::{Path, PathSpec};
 pub use raster::{Options, Psf, MAX_CELLS};

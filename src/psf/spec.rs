@@ -9,6 +9,7 @@
 
 use super::disc::DiscSpec;
 use super::focal_plane::FocalPlaneSpec;
+use super::gauss::GaussSpec;
 use super::path::PathSpec;
 use super::shutter::ShutterSpec;
 use crate::error::{Error, Result};
@@ -38,6 +39,9 @@ pub struct Model {
     pub shutter: Option<ShutterSpec>,
     /// Defocus disc.
     pub disc: Option<DiscSpec>,
+    /// Gaussian blur (a lens's residual blur, a sensor's diffusion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauss: Option<GaussSpec>,
     /// Focal-plane shutter transfer function.
     pub focal_plane: Option<FocalPlaneSpec>,
     /// The instant the stationary image shows; displacement is measured from `p(reference)`
@@ -197,6 +201,13 @@ impl Model {
                 let mut t = table;
                 t.remove("kind");
                 m.disc = Some(from_table(spec, t)?);
+            } else if kind == "gauss" {
+                if m.gauss.is_some() {
+                    return Err(twice("gauss"));
+                }
+                let mut t = table;
+                t.remove("kind");
+                m.gauss = Some(from_table(spec, t)?);
             } else if kind == "focal-plane" {
                 if m.focal_plane.is_some() {
                     return Err(twice("focal-plane shutter"));
@@ -215,7 +226,7 @@ impl Model {
                 return Err(Error::Parse {
                     spec: spec.into(),
                     message: format!(
-                        "unknown kind `{kind}`; expected a path ({}), a shutter ({}), `disc`, `focal-plane` or `curtain`",
+                        "unknown kind `{kind}`; expected a path ({}), a shutter ({}), `disc`, `gauss`, `focal-plane` or `curtain`",
                         PATH_KINDS.join(", "),
                         SHUTTER_KINDS.join(", ")
                     ),
@@ -261,7 +272,8 @@ impl Model {
         Model::from_specs(&specs)
     }
 
-    /// A short human-readable name of the model, for plot titles.
+    /// The model in the spec language, components separated by spaces (what `--model` or `psf`
+    /// takes back, and a plot's title).
     pub fn describe(&self) -> String {
         let mut parts = vec![];
         if let Some(p) = &self.motion {
@@ -271,15 +283,19 @@ impl Model {
             parts.push(toml::Value::try_from(s).map(|v| inline(&v)).unwrap_or_default());
         }
         if let Some(d) = &self.disc {
-            parts.push(format!("disc r={}", d.radius));
+            parts.push(format!("disc:radius={}", d.radius));
+        }
+        if let Some(g) = &self.gauss {
+            parts.push(format!("gauss:sigma={}", g.sigma));
         }
         if let Some(f) = &self.focal_plane {
-            parts.push(format!("focal-plane d={}", f.cutoff));
+            let w = f.half_width.map_or(String::new(), |w| format!(",half-width={w}"));
+            parts.push(format!("focal-plane:cutoff={}{w}", f.cutoff));
         }
         if parts.is_empty() {
-            "delta".into()
+            "still".into()
         } else {
-            parts.join(" * ")
+            parts.join(" ")
         }
     }
 }
@@ -306,7 +322,8 @@ fn inline(v: &toml::Value) -> String {
 
 impl Model {
     /// The model split into the factors that `psf::build` rasterises separately and cascades:
-    /// motion over the shutter (with the disc when the shutter has blades), disc, focal plane.
+    /// motion over the shutter (with the disc when the shutter has blades), disc, Gaussian, focal
+    /// plane.
     pub fn components(&self) -> Vec<Model> {
         let blades = matches!(self.shutter, Some(ShutterSpec::BetweenLens { .. }));
         let mut out = vec![];
@@ -315,6 +332,7 @@ impl Model {
                 motion: self.motion.clone(),
                 shutter: self.shutter.clone(),
                 disc: if blades { self.disc.clone() } else { None },
+                gauss: None,
                 focal_plane: None,
                 reference: self.reference,
             });
@@ -322,6 +340,12 @@ impl Model {
         if let (Some(d), false) = (&self.disc, blades) {
             out.push(Model {
                 disc: Some(d.clone()),
+                ..Model::default()
+            });
+        }
+        if let Some(g) = &self.gauss {
+            out.push(Model {
+                gauss: Some(g.clone()),
                 ..Model::default()
             });
         }
@@ -361,6 +385,7 @@ Shutters (at most one; default box over [0, 1]):
 
 Optics (at most one each):
   disc:radius=R                         defocus disc, exact overlap areas
+  gauss:sigma=S                         isotropic Gaussian of S px, exact cell integrals (erf), H = exp(-2 pi^2 S^2 |f|^2)
   focal-plane:cutoff=D[,half-width=W]   H(u) = max(0, 1-|u|/D), D in cycles per pixel; PSF D sinc^2(D x) truncated at |x| <= W px (default 256)
   curtain:speed=V[,angle=A]             a slit at the film travelling V px per time unit toward A (default 0): with
                                         uniform motion v the window is stretched in time by 1/(1 - v.u/V) (THEORY §4.3)

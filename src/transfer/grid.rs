@@ -8,8 +8,9 @@
 //! - [`exact_weights`]: closed-form cell integrals (Poisson's formula turns the infinite alias sum
 //!   into the finite DTFT of these), for the models whose `H` decays too slowly for a useful
 //!   truncation bound: straight-line motions with a closed-form position distribution (uniform,
-//!   acceleration from rest, whole-period vibration, multiple exposure) and the disc (by
-//!   Gauss–Legendre quadrature in the angle, independent of `psf`'s overlap formula).
+//!   acceleration from rest, whole-period vibration, multiple exposure), the disc (by
+//!   Gauss–Legendre quadrature in the angle, independent of `psf`'s overlap formula) and the
+//!   Gaussian (products of `erf` cell integrals).
 
 use super::dtft::{cell_frequency, dtft, dtft_on_grid};
 use super::{Envelope, Factor, Transfer};
@@ -374,6 +375,24 @@ pub fn exact_weights(t: &Transfer, origin: [f64; 2], pitch: f64, dims: (usize, u
                 }
             }
             w
+        }
+        Transfer::Gauss { sigma } => {
+            let (nx, ny) = dims;
+            let c = [origin[0] + shift[0] / pitch, origin[1] + shift[1] / pitch];
+            let s = sigma / pitch;
+            let axis = |n: usize, c: f64| -> Vec<f64> {
+                (0..n)
+                    .map(|i| {
+                        if s == 0.0 {
+                            f64::from(u8::from(c.floor() as usize == i))
+                        } else {
+                            crate::psf::gauss_interval(i as f64 - c, i as f64 + 1.0 - c, s)
+                        }
+                    })
+                    .collect()
+            };
+            let (wx, wy) = (axis(nx, c[0]), axis(ny, c[1]));
+            Array2::from_shape_fn((ny, nx), |(j, i)| wy[j] * wx[i])
         }
         _ => return None,
     };

@@ -70,6 +70,11 @@ pub enum Transfer {
         /// Radius, px.
         radius: f64,
     },
+    /// Isotropic Gaussian of standard deviation `sigma` px: `exp(−2π²σ²(u² + v²))`.
+    Gauss {
+        /// Standard deviation, px.
+        sigma: f64,
+    },
     /// Focal-plane shutter triangle `max(0, 1 − |u|/d)` (THEORY §4.3, the paper's (3-16)), `d` in cycles per pixel.
     FocalPlane {
         /// Cutoff `d`.
@@ -180,6 +185,27 @@ fn jinc_constant() -> f64 {
     2.0 * (2.0 * (j * j + y * y)).sqrt()
 }
 
+/// The Gaussian's separable envelope: per axis `e^{−a t²} t⁴` peaks at `t² = 2/a`, so
+/// `e^{−a t²} ≤ (2/(a e))² t⁻⁴` for all `t`, with `a = 2π²σ²`.
+fn gauss_envelope(sigma: f64) -> Envelope {
+    let a = 2.0 * PI * PI * sigma * sigma;
+    let f = Factor::Power {
+        c: if a > 0.0 {
+            (2.0 / (a * std::f64::consts::E)).powi(2)
+        } else {
+            1.0
+        },
+        alpha: if a > 0.0 { 4.0 } else { 0.0 },
+        from: 0.0,
+    };
+    Envelope {
+        x: vec![f],
+        y: vec![f],
+        uses_x: a > 0.0,
+        uses_y: a > 0.0,
+    }
+}
+
 impl Transfer {
     /// `H(u, v)`, `u, v` in cycles per pixel.
     pub fn eval(&self, u: f64, v: f64) -> Complex64 {
@@ -220,6 +246,7 @@ impl Transfer {
             }
             Transfer::Harmonic { amp } => Complex64::new(bessel_j0(2.0 * PI * dot(*amp, u, v)), 0.0),
             Transfer::Disc { radius } => Complex64::new(jinc(2.0 * PI * radius * u.hypot(v)), 0.0),
+            Transfer::Gauss { sigma } => Complex64::new((-2.0 * PI * PI * sigma * sigma * (u * u + v * v)).exp(), 0.0),
             Transfer::FocalPlane { cutoff } => Complex64::new((1.0 - u.abs() / cutoff).max(0.0), 0.0),
             Transfer::Shift { d, inner } => inner.eval(u, v) * expj(-2.0 * PI * dot(*d, u, v)),
             Transfer::Product(fs) => fs.iter().fold(Complex64::new(1.0, 0.0), |acc, f| acc * f.eval(u, v)),
@@ -317,6 +344,7 @@ impl Transfer {
                     uses_y: true,
                 })
             }
+            Transfer::Gauss { sigma } => Some(gauss_envelope(*sigma)),
             Transfer::FocalPlane { cutoff } => Some(Envelope {
                 x: vec![Factor::Band { cut: *cutoff }],
                 y: vec![],
@@ -346,7 +374,8 @@ impl Transfer {
     /// The closed form of a model's continuous transfer function, where one is implemented:
     /// box / symmetric-trapezoid / multiple-exposure shutters on uniform motion, box shutters on
     /// acceleration from rest (exposure starting at rest at `t = 0 = reference`) and on harmonic
-    /// motion over whole periods; discs (not with between-the-lens blades); focal-plane shutters.
+    /// motion over whole periods; discs (not with between-the-lens blades); Gaussians; focal-plane
+    /// shutters.
     pub fn for_model(model: &Model) -> Option<Transfer> {
         let shutter_spec = model.shutter.clone().unwrap_or_default();
         let shutter = shutter_spec.compile("shutter").ok()?;
@@ -372,7 +401,7 @@ impl Transfer {
         };
         // The motion's factor (dropped when it is a delta beside optics), the disc, the focal plane.
         let with_optics = |motion: Transfer| -> Transfer {
-            let optics = model.disc.is_some() || model.focal_plane.is_some();
+            let optics = model.disc.is_some() || model.gauss.is_some() || model.focal_plane.is_some();
             let mut factors = if motion == Transfer::Delta && optics {
                 vec![]
             } else {
@@ -380,6 +409,9 @@ impl Transfer {
             };
             if let Some(d) = &model.disc {
                 factors.push(Transfer::Disc { radius: d.radius });
+            }
+            if let Some(g) = &model.gauss {
+                factors.push(Transfer::Gauss { sigma: g.sigma });
             }
             if let Some(f) = &model.focal_plane {
                 factors.push(Transfer::FocalPlane { cutoff: f.cutoff });

@@ -81,3 +81,21 @@ impl Rng {
         (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
     }
 }
+
+/// `fspecial('motion', len, theta)` as MATLAB writes it: a segment of `len − 1` px between cell
+/// centres through the middle, at `theta` counter-clockwise (so `−theta` in blurlab's y-down
+/// angles), each cell weighted `max(0, 1 − d)` by its distance `d` to the segment.
+#[allow(dead_code)]
+pub fn fspecial_motion(len: f64, theta: f64) -> ndarray::Array2<f64> {
+    let half = (len - 1.0).max(0.0) / 2.0;
+    let r = half.ceil() as i64 + 1;
+    let (c, s) = (theta.to_radians().cos(), -theta.to_radians().sin());
+    let n = (2 * r + 1) as usize;
+    let k = ndarray::Array2::from_shape_fn((n, n), |(y, x)| {
+        let (px, py) = (x as f64 - r as f64, y as f64 - r as f64);
+        let along = (px * c + py * s).clamp(-half, half);
+        (1.0 - (px - along * c).hypot(py - along * s)).max(0.0)
+    });
+    let sum: f64 = k.iter().sum();
+    k / sum
+}

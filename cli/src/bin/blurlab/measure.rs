@@ -264,9 +264,9 @@ pub struct CheckArgs {
     /// The kernel: `.npy` (float64 or float32, 2-D, rows are y), `.csv` (rows of numbers, `#`
     /// comments) or `.exr` (its first layer's R or Y channel).
     pub psf: PathBuf,
-    /// The model it should be (PSF specs, as for `psf`). Without it, the motion family (uniform,
-    /// accel, harmonic) and parameters that fit the kernel best, each with its 95 % interval,
-    /// and the check against that fit.
+    /// The model it should be (PSF specs, as for `psf`). Without it, the family (uniform,
+    /// accel or harmonic motion under a box shutter, a defocus disc, a Gaussian) and parameters
+    /// that fit the kernel's cells best, each with its interval, and the check against that fit.
     #[arg(long, num_args = 1..)]
     pub model: Vec<String>,
     /// Sub-pixel position of the model's displacement zero in the kernel's grid, "x,y" in
@@ -286,38 +286,24 @@ pub struct CheckArgs {
 }
 
 /// `blurlab check`: exit status 0 when the kernel is the model's (or, without `--model`, the
-/// best fit's) within the bound, 1 when not.
+/// best fit's) within the bound, 1 when not; 2 only when the kernel or the request cannot be
+/// read. Once a verdict is printed nothing after it fails the run: a fit that cannot be made
+/// for the diagnosis is said in words.
 pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     let given = (!a.model.is_empty()).then(|| Model::from_specs(&a.model)).transpose()?;
     let phase = crate::args::parse_origin(&a.origin)?;
     if let Some(m) = &a.map {
         extension("map", m, &["png"])?;
     }
-    let (mut kernel, storage) = io::read_kernel(&a.psf, a.layer.as_deref())?;
-    if let Some(text) = &a.roi {
-        let r = parse_roi(text)?;
-        let (h, w) = kernel.dim();
-        if r.w == 0 || r.h == 0 || r.x + r.w > w || r.y + r.h > h {
-            return Err(Error::invalid(
-                "roi",
-                text,
-                format!("a region inside the {w}×{h} kernel"),
-            ));
+    let (kernel, storage) = read_check_kernel(a)?;
+    // Without a model: which family it is, and the check against that fit.
+    let (model, phase, fits) = match &given {
+        Some(m) => (m.clone(), phase, None),
+        None => {
+            let fits = fit::fit(&kernel)?;
+            print_fits(&fits);
+            (fits[0].model.clone(), fits[0].origin(), Some(fits))
         }
-        kernel = kernel.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]).to_owned();
-    }
-    // Without a model, or to say what a failing kernel is instead: the best fit of each family.
-    let fits = match &given {
-        None => Some(fit::fit(&kernel)?),
-        Some(_) => None,
-    };
-    let (model, phase) = match (&given, &fits) {
-        (Some(m), _) => (m.clone(), phase),
-        (None, Some(f)) => {
-            print_fits(f);
-            (f[0].model.clone(), [f[0].phase[0].value, f[0].phase[1].value])
-        }
-        (None, None) => unreachable!("fits are computed without a model"),
     };
     let c = check::check(&kernel, storage, &model, phase)?;
     if let Some(path) = &a.map {
@@ -344,20 +330,48 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         c.worst.bound
     );
     let fits = match fits {
-        Some(f) => f,
-        None => fit::fit(&kernel)?,
+        Some(f) => Ok(f),
+        None => fit::fit(&kernel),
     };
-    // Without a model the check above was already against the best fit: not repeated.
-    let best_passes = given.is_some()
-        && check::check(
-            &kernel,
-            storage,
-            &fits[0].model,
-            [fits[0].phase[0].value, fits[0].phase[1].value],
-        )?
-        .passed();
-    blurlab::outln!("{}", diagnosis(given.as_ref(), &fits, best_passes));
+    let line = match fits {
+        Ok(fits) => {
+            // Without a model the check above was already against the best fit: not repeated.
+            let best_passes = given.is_some()
+                && check::check(&kernel, storage, &fits[0].model, fits[0].origin()).is_ok_and(|c| c.passed());
+            diagnosis(given.as_ref(), phase, &fits, peak(&kernel), best_passes)
+        }
+        Err(e) => format!("diagnosis: not attempted: {e}"),
+    };
+    blurlab::outln!("{line}");
     Ok(ExitCode::from(1))
+}
+
+/// The kernel `check` reads, cut to `--roi`, and how it was stored (its rounding enters the
+/// bound).
+fn read_check_kernel(a: &CheckArgs) -> Result<(ndarray::Array2<f64>, check::Storage)> {
+    let (kernel, storage) = io::read_kernel(&a.psf, a.layer.as_deref())?;
+    let Some(text) = &a.roi else {
+        return Ok((kernel, storage));
+    };
+    let r = parse_roi(text)?;
+    let (h, w) = kernel.dim();
+    if r.w == 0 || r.h == 0 || r.x.saturating_add(r.w) > w || r.y.saturating_add(r.h) > h {
+        return Err(Error::invalid(
+            "roi",
+            text,
+            format!("a region inside the {w}×{h} kernel"),
+        ));
+    }
+    Ok((
+        kernel.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]).to_owned(),
+        storage,
+    ))
+}
+
+/// The kernel's largest weight relative to its sum (the scale its fit's RMS is read against).
+fn peak(kernel: &ndarray::Array2<f64>) -> f64 {
+    let sum: f64 = kernel.iter().sum();
+    kernel.iter().fold(0.0f64, |m, v| m.max(*v)) / sum
 }
 
 /// The kernel's size, sum and the check's largest gap.
@@ -389,9 +403,8 @@ fn print_check(a: &CheckArgs, kernel: &ndarray::Array2<f64>, c: &check::Check) {
 /// Each family's best fit, best first, with its 95 % intervals.
 fn print_fits(fits: &[fit::Fit]) {
     blurlab::outln!(
-        "best fit of each motion family (box shutter), 95 % intervals (\"± unresolved\": the magnitudes do not pin that parameter); best first:"
+        "best fit of each family (motions under a box shutter, defocus disc, Gaussian) to the kernel's cells, 95 % intervals (\"± unresolved\": the cells do not pin that parameter); best first:"
     );
-    // A parameter the DFT magnitudes cannot see has no finite interval: said in words.
     let pm = |e: fit::Estimate, digits: usize| {
         if e.half_width.is_finite() {
             format!("{:.*} ± {:.1e}", digits, e.value, e.half_width)
@@ -400,11 +413,13 @@ fn print_fits(fits: &[fit::Fit]) {
         }
     };
     for f in fits {
+        let angle = f.angle.map_or(String::new(), |a| format!(", angle {}°", pm(a, 3)));
         blurlab::outln!(
-            "  {:9} extent {} px, angle {}°, origin ({}, {}); RMS |FFT| − |P| {:.2e} over {} frequencies",
+            "  {:9} {} {} px{}, origin ({}, {}); RMS kernel − model {:.2e} over {} cells",
             f.family.kind(),
+            f.family.extent_name(),
             pm(f.extent, 4),
-            pm(f.angle, 3),
+            angle,
             pm(f.phase[0], 3),
             pm(f.phase[1], 3),
             f.rms,
@@ -413,26 +428,55 @@ fn print_fits(fits: &[fit::Fit]) {
     }
 }
 
-/// What a kernel that is not `model` is instead, from the families' fits (`best_passes`: the
-/// kernel is the best fit within the bound; `model` is `None` when none was given and the check
-/// was against the best fit).
-fn diagnosis(model: Option<&Model>, fits: &[fit::Fit], best_passes: bool) -> String {
+/// What a kernel that is not `model` (at sub-pixel `origin`) is instead, from the families' fits
+/// (`peak`: the kernel's largest weight over its sum; `best_passes`: the kernel is the best fit
+/// within the bound; `model` is `None` when none was given and the check was against the best
+/// fit).
+fn diagnosis(model: Option<&Model>, origin: [f64; 2], fits: &[fit::Fit], peak: f64, best_passes: bool) -> String {
     let best = &fits[0];
-    let Some(model) = model else {
-        return format!(
-            "diagnosis: the kernel is none of the motion families (uniform, accel, harmonic under a box shutter); the closest, `{}`, leaves an RMS gap of {:.2e}",
+    let closest = || {
+        let next = fits.get(1).map_or(String::new(), |n| {
+            format!("; the next family, {}, {:.1e}", n.family.kind(), n.rms / peak)
+        });
+        format!(
+            "`{}` (RMS kernel − model {:.1e} of the peak weight{next})",
             best.describe(),
-            best.rms
+            best.rms / peak
+        )
+    };
+    let Some(model) = model else {
+        let why = match best.family {
+            fit::Family::Gauss => format!(
+                "a Gaussian sampled at cell centres, as fspecial('gaussian'), OpenCV and SciPy write one, is not integrated over the cells: if this one was, its σ is about {:.4} px, √(σ² + 1/12)",
+                (best.extent.value.powi(2) + 1.0 / 12.0).sqrt()
+            ),
+            fit::Family::Disc => "a disc drawn by sampling or by approximate coverage is not integrated over the cells".into(),
+            _ => "a line drawn with distance-weighted anti-aliasing, or a trajectory splatted onto the grid, is not integrated over the cells".into(),
+        };
+        return format!(
+            "diagnosis: the kernel has {}, but not its cell integrals within the bound: closest {} ({why})",
+            best.family.density(),
+            closest()
         );
     };
     let family = fit::Family::of(model);
     if best_passes {
         return match family {
             Some(f) if f != best.family => format!(
-                "diagnosis: the kernel has {} where the model assumes {}: it is `{}` within the bound",
+                "diagnosis: the kernel is {} where the model is {}: it is `{}` within the bound",
                 best.family.density(),
                 f.density(),
                 best.describe()
+            ),
+            // The same model at another phase: what `--origin` says, not what the kernel is.
+            _ if same_at(model, &best.model, best.origin()) => format!(
+                "diagnosis: the kernel is the model itself with displacement zero at ({:.3}, {:.3}) in its cell rather than ({:.3}, {:.3}): rerun with `--origin {:.3},{:.3}`",
+                best.phase[0].value,
+                best.phase[1].value,
+                origin[0],
+                origin[1],
+                best.phase[0].value,
+                best.phase[1].value
             ),
             _ => format!(
                 "diagnosis: the kernel is `{}` within the bound: the model's family with other parameters",
@@ -444,25 +488,38 @@ fn diagnosis(model: Option<&Model>, fits: &[fit::Fit], best_passes: bool) -> Str
         Some(family) if family != best.family => {
             let own = fits.iter().find(|f| f.family == family).map_or(f64::NAN, |f| f.rms);
             format!(
-                "diagnosis: the kernel is closer to {} than to the model's family, {}: fitted freely, `{}` leaves an RMS gap of {:.2e}, the best {} fit {:.2e}",
+                "diagnosis: the kernel is closer to {} than to the model's family, {}: fitted freely, closest {}, the best {} fit {:.1e}",
                 best.family.density(),
                 family.density(),
-                best.describe(),
-                best.rms,
+                closest(),
                 family.kind(),
-                own
+                own / peak
             )
         }
         Some(_) => format!(
-            "diagnosis: the kernel has the model's density along its path, but not its pixel-cell integrals: fitted freely, `{}` still leaves an RMS gap of {:.2e} (a line drawn with distance-weighted anti-aliasing, or a trajectory splatted onto the grid, is not integrated over the cells)",
-            best.describe(),
-            best.rms
+            "diagnosis: the kernel has the model's density, but not its pixel-cell integrals: fitted freely, closest {} (a line drawn with distance-weighted anti-aliasing, or a trajectory splatted onto the grid, is not integrated over the cells)",
+            closest()
         ),
-        None => format!(
-            "diagnosis: of the motion families, `{}` fits best (RMS gap {:.2e})",
-            best.describe(),
-            best.rms
-        ),
+        None => format!("diagnosis: of the families, the closest is {}", closest()),
+    }
+}
+
+/// Whether two models rasterise to the same weights (within 10⁻¹² in L1) at sub-pixel `origin`.
+fn same_at(a: &Model, b: &Model, origin: [f64; 2]) -> bool {
+    let opts = blurlab::psf::Options {
+        phase: origin,
+        ..Default::default()
+    };
+    match (blurlab::psf::build(a, &opts), blurlab::psf::build(b, &opts)) {
+        (Ok(p), Ok(q)) if p.size() == q.size() => {
+            p.weights()
+                .iter()
+                .zip(q.weights())
+                .map(|(x, y)| (x - y).abs())
+                .sum::<f64>()
+                <= 1e-12
+        }
+        _ => false,
     }
 }
 
