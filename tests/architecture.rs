@@ -56,6 +56,7 @@ const LAB: &[(&str, u32)] = &[
     ("planner_grid", 1),
     ("speed_measure", 1),
     ("sfr_peers", 1),
+    ("sfr_real", 2),
     ("convolution", 2),
     ("speed_vs_error", 2),
     ("report", 3),

@@ -10,6 +10,7 @@
 //!   ([`accumulate`]), a velocity-buffer blur ([`vector_blur`]) and distribution ray tracing
 //!   against a high-sample reference and, for the `disc` scene, its [`closed_form`].
 //! - [`sfr_peers`]: the slanted-edge SFR against sfrmat5 and MTF Mapper on the same pictures.
+//! - [`sfr_real`]: sfrmat5's captured edges measured by both, and the page that holds them all.
 //! - [`stats`]: confidence intervals for figures that come from random samples.
 
 #![warn(missing_docs)]
@@ -29,5 +30,6 @@ pub mod speed_measure;
 pub mod speed_vs_error;
 
 pub mod sfr_peers;
+pub mod sfr_real;
 
 pub mod report;

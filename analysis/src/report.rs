@@ -104,7 +104,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
             }
             "convolution" => crate::convolution::report(out).map(|_| "regenerated".into()),
             "fuzz" => Ok(run_fuzz(&out.join("fuzz.md"))),
-            "sfr-peers" => crate::sfr_peers::regenerate(out, crate::sfr_peers::SEEDS),
+            "sfr-peers" => crate::sfr_real::regenerate(out, crate::sfr_peers::SEEDS),
             _ => {
                 let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("peers");
                 match std::process::Command::new("bash")

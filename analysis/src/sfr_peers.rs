@@ -168,7 +168,7 @@ pub fn sfrmat5_curves(dir: &Path, files: &[PathBuf], scratch: &Path) -> Result<V
         let out = scratch.join(format!("sfrmat5-{k}.csv"));
         script.push_str(&format!(
             "try\n a = double(imread('{}')); a = a / double(intmax(class(imread('{}'))));\n \
-             [status, dat] = sfrmat5(1, 1, a, ones(size(a)), 1, 0, [0.213 0.715 0.072]');\n \
+             [status, dat] = sfrmat5(1, 1, a, ones(size(a(:, :, 1))), 1, 0, [0.213 0.715 0.072]');\n \
              dlmwrite('{}', dat(:, 1:2), 'precision', '%.9g');\ncatch err\n disp(err.message);\nend\n",
             f.display(),
             f.display(),
@@ -411,26 +411,3 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
 
 /// Seeds per case in the report.
 pub const SEEDS: u64 = 6;
-
-/// Writes `out/sfr-peers.md` over `seeds` seeds; says what happened. With neither peer on this
-/// machine an earlier file is kept (a page of blurlab alone compares nothing).
-pub fn regenerate(out: &Path, seeds: u64) -> Result<String> {
-    let peers = Peers::from_env();
-    if peers.sfrmat5.is_none() && peers.mtf_mapper.is_none() {
-        return Ok(
-            "not regenerated (neither $SFRMAT5_DIR nor $MTF_MAPPER names a peer here); the file is from an earlier run"
-                .into(),
-        );
-    }
-    let scratch = std::env::temp_dir().join(format!("blurlab-sfr-peers-{}", std::process::id()));
-    std::fs::create_dir_all(&scratch).map_err(|e| io_error(&scratch, e))?;
-    let rows = measure_all(&peers, seeds, &scratch);
-    let _ = std::fs::remove_dir_all(&scratch);
-    let command = format!(
-        "SFRMAT5_DIR=… MTF_MAPPER=… cargo run --release -p blurlab-lab --bin sfr-peers -- {} --seeds {seeds}",
-        out.display()
-    );
-    let text = page(&rows?, &peers, seeds, &command);
-    blurlab::io::write_atomic(&out.join("sfr-peers.md"), text.as_bytes())?;
-    Ok("regenerated".into())
-}

@@ -64,6 +64,30 @@ impl EdgeBlur {
         self.transfer(f) * (sinc(f * c) * sinc(f * s)).abs()
     }
 
+    /// The lowest frequency along the normal where [`EdgeBlur::truth`] falls to `level` (a scan
+    /// in steps of 10⁻³ cycles per pixel, then bisection to rounding); `None` if it stays above
+    /// `level` up to 4 cycles per pixel.
+    pub fn crossing(&self, level: f64, angle_deg: f64) -> Option<f64> {
+        let t = |f: f64| self.truth(f, angle_deg);
+        let mut f = 0.0;
+        while t(f + 1e-3) >= level {
+            f += 1e-3;
+            if f > 4.0 {
+                return None;
+            }
+        }
+        let (mut lo, mut hi) = (f, f + 1e-3);
+        for _ in 0..60 {
+            let m = 0.5 * (lo + hi);
+            if t(m) >= level {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        Some(lo)
+    }
+
     /// How far the LSF reaches from the edge, pixels (the Gaussian's to 8σ, where its tail is
     /// below 10⁻¹⁵).
     pub fn reach(&self) -> f64 {

@@ -6,9 +6,11 @@
 
 mod area;
 mod blur;
+mod squares;
 
 pub use area::{clipped_area, HalfPlane};
 pub use blur::EdgeBlur;
+pub use squares::{four_squares, squares_chart, Square};
 
 use crate::error::{Error, Result};
 use crate::io::{Encoding, Picture};

@@ -58,8 +58,8 @@ pub fn linear_to_srgb(l: f64) -> f64 {
     }
 }
 
-/// Reads a PNG (8 or 16 bit, grey or RGB, with or without alpha) or an OpenEXR file (its first
-/// layer that holds a picture) into linear light.
+/// Reads a PNG, JPEG or TIFF (8 or 16 bit, grey or RGB, with or without alpha; decoded as sRGB)
+/// or an OpenEXR file (its first layer that holds a picture) into linear light.
 pub fn read_picture(path: &Path) -> Result<Picture> {
     Ok(read_picture_layer(path, None)?.0)
 }
@@ -166,9 +166,13 @@ fn read_png(path: &Path, stages: &mut crate::progress::Stages) -> Result<Picture
     };
     // The header's size first, checked against the memory budget: decoding takes up to 8
     // bytes a pixel, the f32 RGBA copy 16, and the f64 bands and alpha 32.
-    let (w, h) = open()?
-        .into_dimensions()
-        .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
+    let (w, h) = open()?.into_dimensions().map_err(|e| {
+        Error::invalid(
+            "input",
+            path.display(),
+            format!("a PNG, JPEG, TIFF or OpenEXR image ({e})"),
+        )
+    })?;
     if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
         return Err(Error::invalid(
             "input",
@@ -181,9 +185,13 @@ fn read_png(path: &Path, stages: &mut crate::progress::Stages) -> Result<Picture
         format!("{} ({w}×{h})", path.display()),
         w as f64 * h as f64 * 56.0,
     )?;
-    let img = open()?
-        .decode()
-        .map_err(|e| Error::invalid("input", path.display(), format!("a PNG or OpenEXR image ({e})")))?;
+    let img = open()?.decode().map_err(|e| {
+        Error::invalid(
+            "input",
+            path.display(),
+            format!("a PNG, JPEG, TIFF or OpenEXR image ({e})"),
+        )
+    })?;
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
         return Err(Error::invalid(

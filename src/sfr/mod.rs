@@ -9,12 +9,16 @@
 
 mod bins;
 mod edge;
+mod find;
+mod roi;
 mod support;
 
 pub use bins::OVERSAMPLING;
 use bins::{bin, Bins};
 
 pub use edge::{fit, hamming, row_locations, EdgeFit};
+pub use find::{find_edges, FoundEdge, MIDDLE, MIN_RUN, REACH, SLANTS};
+pub use roi::{Roi, MIN_ROI};
 
 use crate::error::{Error, Result};
 use ndarray::{s, Array2, ArrayView2};
@@ -24,29 +28,6 @@ use statrs::distribution::{ContinuousCDF, Normal};
 /// Smallest transfer of the bin and difference the curve is divided by (ISO 12233 caps the
 /// correction at 10).
 pub const MIN_CORRECTION: f64 = 0.1;
-
-/// Fewest rows and columns an ROI may have.
-pub const MIN_ROI: usize = 16;
-
-/// A rectangle of a picture, pixels: left, top, width, height.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Roi {
-    /// Left column.
-    pub x: usize,
-    /// Top row.
-    pub y: usize,
-    /// Width.
-    pub w: usize,
-    /// Height.
-    pub h: usize,
-}
-
-impl Roi {
-    /// The whole of a `w × h` picture.
-    pub fn whole(w: usize, h: usize) -> Roi {
-        Roi { x: 0, y: 0, w, h }
-    }
-}
 
 /// How to measure.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,17 +87,19 @@ pub struct Sfr {
     /// The noise's standard deviation per pixel, estimated from the spread about a line through
     /// each cell's samples (THEORY §9.4).
     pub noise: f64,
+    /// The ESF as binned: `[distance from the edge along its normal (px), mean value]`, one per
+    /// bin of `1/OVERSAMPLING` px along the row.
+    pub esf: Vec<[f64; 2]>,
+    /// The LSF the SFR is the transform of: `[distance along the normal (px), weight]` (the
+    /// central difference of the ESF with its plateaus past the support, so zero there).
+    pub lsf: Vec<[f64; 2]>,
 }
 
 impl Sfr {
     /// The lowest frequency at which the SFR falls to `level` (linear interpolation), if it
     /// does within the curve.
     pub fn crossing(&self, level: f64) -> Option<f64> {
-        self.points.windows(2).find_map(|w| {
-            let (a, b) = (w[0], w[1]);
-            (a.sfr >= level && b.sfr < level)
-                .then(|| a.frequency + (a.sfr - level) / (a.sfr - b.sfr) * (b.frequency - a.frequency))
-        })
+        first_below(&self.points, level)
     }
 
     /// MTF50: where the SFR falls to 0.5.
@@ -129,6 +112,23 @@ impl Sfr {
         self.crossing(0.1)
     }
 
+    /// MTF50P: where the SFR falls to half its peak (the same as MTF50 unless the picture was
+    /// sharpened, when the SFR rises above 1 before it falls).
+    pub fn mtf50p(&self) -> Option<f64> {
+        let peak = self.points.iter().map(|p| p.sfr).fold(f64::MIN, f64::max);
+        let from = self.points.iter().position(|p| p.sfr == peak)?;
+        first_below(&self.points[from..], 0.5 * peak)
+    }
+
+    /// The SFR at frequency `f` along the normal (linear interpolation), if the curve reaches it.
+    pub fn at(&self, f: f64) -> Option<f64> {
+        self.points.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            (a.frequency <= f && f <= b.frequency)
+                .then(|| a.sfr + (f - a.frequency) / (b.frequency - a.frequency) * (b.sfr - a.sfr))
+        })
+    }
+
     /// Half-width of the two-sided `level` interval of the noise at each point (normal
     /// quantile, statrs).
     pub fn noise_interval(&self, level: f64) -> Vec<f64> {
@@ -137,6 +137,15 @@ impl Sfr {
             .unwrap_or(f64::NAN);
         self.points.iter().map(|p| z * p.noise_sd).collect()
     }
+}
+
+/// The lowest frequency of `points` at which the SFR falls to `level` (linear interpolation).
+fn first_below(points: &[SfrPoint], level: f64) -> Option<f64> {
+    points.windows(2).find_map(|w| {
+        let (a, b) = (w[0], w[1]);
+        (a.sfr >= level && b.sfr < level)
+            .then(|| a.frequency + (a.sfr - level) / (a.sfr - b.sfr) * (b.frequency - a.frequency))
+    })
 }
 
 /// Measures the SFR of the edge in `roi` of `image` (linear light, one channel).
@@ -310,6 +319,13 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
             }
         })
         .collect();
+    let esf = bins
+        .mean
+        .iter()
+        .enumerate()
+        .map(|(k, v)| [(bins.first + (k as f64 + 0.5) * delta) * cos, *v])
+        .collect();
+    let lsf = lsf.iter().enumerate().map(|(k, l)| [x(k) * cos, *l]).collect();
     Sfr {
         points,
         angle_deg,
@@ -319,6 +335,8 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
         window_bound,
         max_gap: bins.max_gap,
         noise,
+        esf,
+        lsf,
     }
 }
 

@@ -20,6 +20,11 @@ const WINDOW: usize = OVERSAMPLING;
 /// over the ~40 independent windows of a side noise alone exceeds it about once in 50 sides.
 const DETECTION: f64 = 3.5;
 
+/// Standard deviations a plateau's fitted slope must exceed for the plateau to count as a tail:
+/// one test a side, on a standard deviation made conservative (`√OVERSAMPLING` larger, as if
+/// only one bin a pixel were independent), so noise alone passes it far less than once in 10⁴.
+const TREND: f64 = 5.0;
+
 /// Bins kept past the last window that holds LSF (½ pixel): what is left past a detected window
 /// is below the detection level, and its moment grows with the distance it is moved.
 const MARGIN: usize = OVERSAMPLING / 2;
@@ -119,12 +124,43 @@ fn side(e: &[f64], variance: &[f64], centre: usize, direction: Direction) -> Opt
         .map_or(0, |r| r + WINDOW);
     let start = (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
     let bins: Vec<usize> = outward[start..].to_vec();
+    if sloped(e, variance, &bins) {
+        // A tail too faint for any one window but rising across the whole plateau (a lens's
+        // flare): the LSF is kept to the ROI's end on this side.
+        return None;
+    }
     let (lo, hi) = (*bins.iter().min()?, *bins.iter().max()? + 1);
     // The end bins beyond `outward` (bin 0 or n − 1) belong to the plateau too.
     Some(match direction {
         Direction::Left => 0..hi,
         Direction::Right => lo..n,
     })
+}
+
+/// Whether the ESF over `bins` rises or falls: its weighted least-squares slope against the bin
+/// index exceeds [`TREND`] standard deviations (each bin weighted by its noise's inverse
+/// variance; the slope's deviation taken `√OVERSAMPLING` larger, for the correlation of the bins
+/// a pixel's samples share). A flat plateau holds no LSF, a sloped one does.
+fn sloped(e: &[f64], variance: &[f64], bins: &[usize]) -> bool {
+    let w: Vec<f64> = bins.iter().map(|&j| 1.0 / variance[j].max(f64::MIN_POSITIVE)).collect();
+    let total: f64 = w.iter().sum();
+    if !(total.is_finite() && total > 0.0) {
+        return false;
+    }
+    let mean_x = bins.iter().zip(&w).map(|(&j, w)| j as f64 * w).sum::<f64>() / total;
+    let mean_e = bins.iter().zip(&w).map(|(&j, w)| e[j] * w).sum::<f64>() / total;
+    let sxx: f64 = bins.iter().zip(&w).map(|(&j, w)| w * (j as f64 - mean_x).powi(2)).sum();
+    let sxe: f64 = bins
+        .iter()
+        .zip(&w)
+        .map(|(&j, w)| w * (j as f64 - mean_x) * (e[j] - mean_e))
+        .sum();
+    if sxx <= 0.0 {
+        return false;
+    }
+    let slope = sxe / sxx;
+    let sd = (OVERSAMPLING as f64 / sxx).sqrt();
+    slope.abs() > TREND * sd
 }
 
 /// The plateau over `range`: the mean of its bins, as weights over the cell means.

@@ -1,7 +1,8 @@
 //! The SFR peers report (`blurlab_lab::sfr_peers`, also part of the `report` program): blurlab
 //! against sfrmat5 and MTF Mapper on the same synthetic edges, into OUT/sfr-peers.md.
 
-use blurlab_lab::sfr_peers::{regenerate, SEEDS};
+use blurlab_lab::sfr_peers::SEEDS;
+use blurlab_lab::sfr_real::regenerate;
 use clap::Parser;
 use std::path::PathBuf;
 

@@ -7,12 +7,14 @@ use plotters::prelude::*;
 use std::sync::Once;
 
 mod axes;
+mod field_map;
 mod maps;
 mod psf_map;
 mod text;
 
 use axes::Ticks;
 
+pub use field_map::FieldMap;
 pub use maps::{Axis, ColourMap, MapScale, Ramp, MAX_MAP_SIDE};
 pub use psf_map::heatmap_png;
 

@@ -314,8 +314,8 @@ pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `blurlab chart`: the built-in test chart.
-pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
+/// `blurlab chart`: the built-in test chart, or (`squares`) the chart of four blurred squares.
+pub fn chart(out: &Path, size: usize, bits: u8, squares: bool) -> Result<ExitCode> {
     if !(16..=io::MAX_IMAGE_SIDE as usize).contains(&size) {
         return Err(Error::invalid(
             "size",
@@ -330,7 +330,29 @@ pub fn chart(out: &Path, size: usize, bits: u8) -> Result<ExitCode> {
     };
     // Three f64 bands, the encoder's buffer and the encoded file: about 48 bytes a pixel.
     blurlab::budget::check("size", size, (size * size) as f64 * 48.0)?;
-    let bytes = io::picture_bytes(&blurlab::chart::test_chart(size, encoding)?, out)?;
+    let picture = if squares {
+        let layout = blurlab::chart::four_squares(size);
+        let band = blurlab::chart::squares_chart(size, size, &layout, 0.1, 0.6)?;
+        for (k, sq) in layout.iter().enumerate() {
+            let mtf50 = sq.blur.crossing(0.5, sq.angle_deg).unwrap_or(f64::NAN);
+            blurlab::outln!(
+                "square {}: centre ({:.1}, {:.1}), tilt {}°, blur {:?}: MTF50 {mtf50:.4} cycles/pixel along each side's normal",
+                k + 1,
+                sq.centre.0,
+                sq.centre.1,
+                sq.angle_deg,
+                sq.blur
+            );
+        }
+        io::Picture {
+            bands: vec![band.clone(), band.clone(), band],
+            alpha: None,
+            encoding,
+        }
+    } else {
+        blurlab::chart::test_chart(size, encoding)?
+    };
+    let bytes = io::picture_bytes(&picture, out)?;
     io::write_atomic(out, &bytes)?;
     blurlab::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)

@@ -7,6 +7,7 @@ mod args;
 mod commands;
 mod measure;
 mod render;
+mod sfr;
 
 use args::RasterArgs;
 use clap::{Parser, Subcommand};
@@ -139,7 +140,7 @@ enum Command {
     /// normal, MTF50 and MTF10, the edge angle, the noise interval and the estimate's error
     /// terms; with --model, the model's analytic prediction beside it.
     #[command(after_help = EXAMPLES_SFR, allow_negative_numbers = true)]
-    Sfr(measure::SfrArgs),
+    Sfr(sfr::SfrArgs),
     /// Hold a kernel (.npy float64/float32, .csv, .exr) against a model's analytic pixel-grid
     /// transfer function: the largest gap between the magnitudes, the bound a kernel of that
     /// model stored that way must meet, and a verdict. Exit status 1 when it is not the model's.
@@ -187,6 +188,10 @@ enum Command {
         /// PNG bit depth (8 or 16).
         #[arg(long, default_value_t = 8)]
         bits: u8,
+        /// Instead, a chart of four tilted dark squares with four blurs (16 slanted edges whose
+        /// SFRs are known in closed form, for `sfr` without `--roi`); their MTF50s are printed.
+        #[arg(long)]
+        squares: bool,
     },
     /// Print the spec language: component kinds and their keys.
     #[command(after_help = EXAMPLES_SPECS, allow_negative_numbers = true)]
@@ -307,13 +312,18 @@ fn run() -> ExitCode {
             raster,
         } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
         Command::Blur(a) => commands::blur(&a),
-        Command::Sfr(a) => measure::sfr(&a),
+        Command::Sfr(a) => sfr::sfr(&a),
         Command::Check(a) => measure::check(&a),
         Command::Calibrate { out } => commands::calibrate(out),
         Command::Render(a) => render::render(&a),
         Command::Scenes { write } => render::scenes(write.as_deref()),
         Command::Paths { scene, steps } => render::paths(&scene, steps),
-        Command::Chart { out, size, bits } => commands::chart(&out, size, bits),
+        Command::Chart {
+            out,
+            size,
+            bits,
+            squares,
+        } => commands::chart(&out, size, bits, squares),
         Command::Specs => {
             blurlab::out!("{}", blurlab::psf::spec::HELP);
             Ok(ExitCode::SUCCESS)

@@ -1,0 +1,146 @@
+//! `sfr` on a chart without `--roi`: the edge finder finds every slanted edge of a chart of
+//! tilted squares by itself (dark on light or light on dark, clean or noisy), each edge's MTF50
+//! matches its closed form, and pictures with no usable edge get no edges (and, from the
+//! command, exit status 2 naming the picture).
+
+mod common;
+
+use blurlab::chart::{four_squares, squares_chart, Square};
+use blurlab::sfr::{find_edges, measure, Sfr, SfrOptions};
+use common::Rng;
+use ndarray::Array2;
+
+/// The square an edge found at `centre` belongs to.
+fn square_of(squares: &[Square], centre: (f64, f64)) -> Square {
+    *squares
+        .iter()
+        .min_by(|a, b| {
+            let d = |s: &Square| (s.centre.0 - centre.0).hypot(s.centre.1 - centre.1);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap()
+}
+
+/// Every edge found in `picture`, measured, with its square's closed-form MTF50.
+fn measured(picture: &Array2<f64>, squares: &[Square]) -> Vec<(Sfr, f64)> {
+    find_edges(picture)
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let sq = square_of(squares, e.centre);
+            (
+                measure(picture, e.roi, SfrOptions::default()).unwrap(),
+                sq.blur.crossing(0.5, sq.angle_deg).unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// The bar: every edge of the clean chart, at two sizes, within 0.5 % of its closed form
+/// (measured: within 0.37 %, the acceleration's).
+#[test]
+fn every_edge_of_a_clean_chart_is_found_within_half_a_percent() {
+    for size in [512, 640] {
+        let squares = four_squares(size);
+        let picture = squares_chart(size, size, &squares, 0.1, 0.6).unwrap();
+        let edges = measured(&picture, &squares);
+        assert_eq!(edges.len(), 16, "size {size}");
+        for (sfr, truth) in &edges {
+            let got = sfr.mtf50().unwrap();
+            assert!(
+                (got / truth - 1.0).abs() < 5e-3,
+                "size {size}: MTF50 {got} against {truth}"
+            );
+        }
+    }
+}
+
+/// Light squares on a dark ground, and the chart under noise (σ 0.004 on a contrast of 0.5):
+/// all 16 found; under noise each MTF50 is within four of its own standard deviations (the
+/// SFR's noise sd at MTF50 over the curve's slope there) and 0.5 % of the closed form.
+#[test]
+fn light_squares_and_noisy_charts_are_found_too() {
+    let squares = four_squares(640);
+    let dark = squares_chart(640, 640, &squares, 0.1, 0.6).unwrap();
+    let light = dark.mapv(|v| 0.7 - v);
+    assert_eq!(find_edges(&light).unwrap().len(), 16);
+    let mut rng = Rng(17);
+    let noisy = dark.mapv(|v| v + 0.004 * rng.normal());
+    let edges = measured(&noisy, &squares);
+    assert_eq!(edges.len(), 16);
+    for (sfr, truth) in &edges {
+        let got = sfr.mtf50().unwrap();
+        let i = sfr.points.iter().position(|p| p.frequency >= got).unwrap();
+        let (a, b) = (sfr.points[i - 1], sfr.points[i]);
+        let slope = ((b.sfr - a.sfr) / (b.frequency - a.frequency)).abs();
+        let tolerance = 4.0 * b.noise_sd / slope + 5e-3 * truth;
+        assert!(
+            (got - truth).abs() <= tolerance,
+            "MTF50 {got} against {truth} (± {tolerance})"
+        );
+    }
+}
+
+/// No usable edge: a constant picture, squares along the axes (no slant) and at 45° (the
+/// estimator's limit), and a picture too small to hold a region.
+#[test]
+fn pictures_without_a_slanted_edge_have_none() {
+    let constant = Array2::from_elem((200, 200), 0.4);
+    assert!(find_edges(&constant).unwrap().is_empty());
+    for tilt in [0.1, 45.0] {
+        let sq = Square {
+            centre: (100.3, 100.2),
+            side: 90.0,
+            angle_deg: tilt,
+            blur: blurlab::chart::EdgeBlur::NONE,
+        };
+        let picture = squares_chart(200, 200, &[sq], 0.1, 0.6).unwrap();
+        assert!(find_edges(&picture).unwrap().is_empty(), "tilt {tilt}");
+    }
+    assert!(find_edges(&Array2::from_elem((1, 300), 0.5)).unwrap().is_empty());
+}
+
+/// The command: `chart --squares` then `sfr` without `--roi` lists the 16 edges with their
+/// MTF50s, writes the field map, the curves and the ESF/LSF; a picture with no edge is refused
+/// naming the picture (not a `--roi` nobody gave), status 2, nothing written.
+#[test]
+fn the_command_measures_a_chart_and_refuses_a_blank_picture() {
+    let dir = common::temp_dir("sfr-chart");
+    let (code, err) = common::run_in(&dir, &["chart", "--squares", "--bits", "16", "--out", "sq.png"]);
+    assert_eq!(code, 0, "{err}");
+    let o = common::blurlab_command()
+        .args([
+            "sfr",
+            "sq.png",
+            "--out",
+            "field.png",
+            "--csv",
+            "c.csv",
+            "--esf",
+            "e.csv",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("16 slanted edges found in the 512×512 picture"), "{out}");
+    for f in ["field.png", "c.csv", "e.csv"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("c.csv")).unwrap();
+    assert!(
+        csv.starts_with("edge,frequency,sfr,noise_sd\n") && csv.contains("\n16,"),
+        "{}",
+        &csv[..80]
+    );
+    let blank = image::GrayImage::from_pixel(64, 64, image::Luma([128]));
+    blank.save(dir.join("blank.png")).unwrap();
+    let (code, err) = common::run_in(&dir, &["sfr", "blank.png", "--csv", "b.csv"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("invalid `input` = blank.png") && err.contains("none was found"),
+        "{err}"
+    );
+    assert!(!dir.join("b.csv").exists());
+}
