@@ -144,3 +144,37 @@ fn the_command_measures_a_chart_and_refuses_a_blank_picture() {
     );
     assert!(!dir.join("b.csv").exists());
 }
+
+/// A point-sampled edge whose bright side sits at the top code is found (a hard staircase is
+/// still one run) and measured, with a warning that it is clipped; a 1-row picture has no edge
+/// (status 2, naming it).
+#[test]
+fn a_clipped_edge_is_measured_with_a_warning() {
+    let dir = common::temp_dir("sfr-clipped");
+    let t = 5f64.to_radians().tan();
+    let clipped = image::GrayImage::from_fn(100, 128, |x, y| {
+        image::Luma([if (x as f64) < 50.0 + (y as f64 - 64.0) * t {
+            60
+        } else {
+            255
+        }])
+    });
+    clipped.save(dir.join("clipped.png")).unwrap();
+    let o = common::blurlab_command()
+        .args(["sfr", "clipped.png"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}");
+    assert!(
+        out.contains("warning: clipped: 50 % of the region's pixels are at the top code"),
+        "{out}"
+    );
+    image::GrayImage::from_fn(64, 1, |x, _| image::Luma([if x < 32 { 0 } else { 255 }]))
+        .save(dir.join("row.png"))
+        .unwrap();
+    let (code, err) = common::run_in(&dir, &["sfr", "row.png"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("invalid `input` = row.png"), "{err}");
+}

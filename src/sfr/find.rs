@@ -42,8 +42,9 @@ const MIN_REACH: usize = 8;
 /// Slants the estimator can measure, degrees from the nearer axis.
 pub const SLANTS: (f64, f64) = (1.5, 43.0);
 
-/// Largest difference between a run's normal directions, degrees.
-const SPREAD: f64 = 20.0;
+/// Largest difference between a pixel's normal and its run's mean, degrees: at 20° a
+/// point-sampled 5° edge split at its staircase's jogs; a corner is 45° off each side.
+const SPREAD: f64 = 30.0;
 
 /// Largest difference between a run's first pixel's normal and its boundary neighbours', degrees.
 const STEADY: f64 = 8.0;

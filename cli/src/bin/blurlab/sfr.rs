@@ -174,8 +174,14 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
         set.push((path.clone(), figure(&edges, transfer.as_ref(), &image, path, &a.input)?));
     }
     io::write_set(&set)?;
+    let coded = picture.encoding != io::Encoding::LinearF32;
     if edges.len() > 1 {
         table(&edges, units, (w, h));
+        for (k, e) in edges.iter().enumerate() {
+            for warning in warnings(&image, e, coded) {
+                blurlab::outln!("warning: edge {}: {warning}", k + 1);
+            }
+        }
     } else {
         if let Some(f) = edges[0].found {
             let r = edges[0].roi;
@@ -192,6 +198,9 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
             );
         }
         summary(&edges[0].sfr, transfer.as_ref(), units);
+        for warning in warnings(&image, &edges[0], coded) {
+            blurlab::outln!("warning: {warning}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -242,6 +251,43 @@ fn table(edges: &[Measured], units: Units, (w, h): (usize, usize)) {
             s.noise
         );
     }
+}
+
+/// What may bias an edge's measurement: pixels at the code range's ends in its region (`coded`:
+/// the picture came from integer codes, so 0 and 1 are the ends), and a step barely above the
+/// noise.
+fn warnings(image: &ndarray::Array2<f64>, e: &Measured, coded: bool) -> Vec<String> {
+    let r = e.roi;
+    let region = image.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]);
+    let mut out = vec![];
+    if coded {
+        let n = region.len() as f64;
+        let top = region.iter().filter(|&&v| v >= 1.0 - 1e-9).count() as f64 / n;
+        let bottom = region.iter().filter(|&&v| v <= 1e-12).count() as f64 / n;
+        for (share, end) in [(top, "top"), (bottom, "bottom")] {
+            if share >= 0.01 {
+                out.push(format!(
+                    "clipped: {:.0} % of the region's pixels are at the {end} code, so the ESF's plateau there is cut and the SFR is biased (lower the exposure, or pick a region away from it)",
+                    100.0 * share
+                ));
+            }
+        }
+    }
+    // The step between the ESF's two ends against the noise per pixel.
+    let esf = &e.sfr.esf;
+    let ends = esf.len().min(16) / 2;
+    if ends > 0 {
+        let mean = |v: &[[f64; 2]]| v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64;
+        let step = (mean(&esf[esf.len() - ends..]) - mean(&esf[..ends])).abs();
+        if step < 20.0 * e.sfr.noise {
+            out.push(format!(
+                "low contrast: the edge's step {step:.3e} is {:.1} times the noise σ {:.2e} a pixel; the SFR's noise interval is wide",
+                step / e.sfr.noise,
+                e.sfr.noise
+            ));
+        }
+    }
+    out
 }
 
 /// One edge measured, and where.
