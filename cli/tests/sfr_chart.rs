@@ -178,3 +178,47 @@ fn a_clipped_edge_is_measured_with_a_warning() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("invalid `input` = row.png"), "{err}");
 }
+
+/// `--channel all`: a picture whose red edge is sharp (pixel aperture only) and whose green and
+/// blue are blurred by a 3 px box gives one row per channel, the red MTF50 that of the pixel
+/// aperture and the blue that of the box, each within 0.5 % of its closed form; the CSV has a
+/// `channel` column.
+#[test]
+fn every_channel_is_measured_in_one_run() {
+    use blurlab::chart::{EdgeBlur, SlantedEdge};
+    let dir = common::temp_dir("sfr-channels");
+    let (w, h) = (100usize, 128usize);
+    let edge = |blur| SlantedEdge::centred(w, h, 5.0, blur).picture(w, h).unwrap();
+    let (sharp, soft) = (edge(EdgeBlur::NONE), edge(EdgeBlur::BSpline { order: 1, width: 3.0 }));
+    let code = |v: f64| (blurlab::io::linear_to_srgb(0.2 + 0.6 * v) * 65535.0).round() as u16;
+    let img = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::from_fn(w as u32, h as u32, |x, y| {
+        let (i, j) = (x as usize, y as usize);
+        image::Rgb([code(sharp[[j, i]]), code(soft[[j, i]]), code(soft[[j, i]])])
+    });
+    img.save(dir.join("rgb.png")).unwrap();
+    let o = common::blurlab_command()
+        .args(["sfr", "rgb.png", "--channel", "all", "--csv", "c.csv"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let mtf50 = |channel: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.split_whitespace().nth(1) == Some(channel))
+            .unwrap_or_else(|| panic!("no row for {channel}: {out}"));
+        // edge, channel, "(x," "y)", slant, region, MTF50 …
+        line.split_whitespace().nth(6).unwrap().parse().unwrap()
+    };
+    let truth = |blur: EdgeBlur| blur.crossing(0.5, 5.0).unwrap();
+    let (r, b) = (mtf50("r"), mtf50("b"));
+    assert!((r / truth(EdgeBlur::NONE) - 1.0).abs() < 5e-3, "{out}");
+    assert!(
+        (b / truth(EdgeBlur::BSpline { order: 1, width: 3.0 }) - 1.0).abs() < 5e-3,
+        "{out}"
+    );
+    assert!(out.lines().any(|l| l.split_whitespace().nth(1) == Some("y")), "{out}");
+    let csv = std::fs::read_to_string(dir.join("c.csv")).unwrap();
+    assert!(csv.starts_with("channel,frequency,sfr,noise_sd\nr,"), "{}", &csv[..60]);
+}

@@ -8,6 +8,7 @@ mod commands;
 mod measure;
 mod render;
 mod sfr;
+mod sfr_edges;
 
 use args::RasterArgs;
 use clap::{Parser, Subcommand};
