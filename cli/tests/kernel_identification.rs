@@ -163,12 +163,8 @@ fn kernels_of_a_few_cells_are_fitted() {
 #[test]
 fn a_verdict_is_never_followed_by_an_error() {
     let dir = common::temp_dir("verdict-then-fit");
-    let o = common::blurlab_command()
-        .args(["psf", "disc:radius=70", "--out", "k.npy"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let (code, err) = common::run_in(&dir, &["psf", "disc:radius=70", "--out", "k.npy"]);
+    assert_eq!(code, 0, "{err}");
     let (code, out) = check(&dir, &["k.npy", "--model", "disc:radius=69"]);
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("verdict: the kernel is not"), "{out}");

@@ -163,7 +163,7 @@ pub fn fit(kernel: &Array2<f64>) -> Result<Vec<Fit>> {
 
 /// The best fit of one family to `kernel`.
 pub fn fit_family(kernel: &Array2<f64>, family: Family) -> Result<Fit> {
-    let (target, sum) = prepare(kernel)?;
+    let target = prepare(kernel)?;
     let r = |p: &[f64]| target.residuals(family, p);
     let near = search(&r, &target, family);
     let deltas = steps(family, &near, 1e-6);
@@ -172,11 +172,11 @@ pub fn fit_family(kernel: &Array2<f64>, family: Family) -> Result<Fit> {
         family,
         family.canonical(levenberg_marquardt(&r, near, &deltas)),
     ));
-    Ok(estimates(&r, &target, family, best, sum))
+    Ok(estimates(&r, &target, family, best))
 }
 
 /// Checks a kernel can be fitted and trims it.
-fn prepare(kernel: &Array2<f64>) -> Result<(Target, f64)> {
+fn prepare(kernel: &Array2<f64>) -> Result<Target> {
     let sum: f64 = kernel.iter().sum();
     if let Some(v) = kernel.iter().find(|v| !v.is_finite()) {
         return Err(Error::invalid("psf", v, "finite weights"));
@@ -202,7 +202,7 @@ fn prepare(kernel: &Array2<f64>) -> Result<(Target, f64)> {
         ));
     }
     crate::budget::check("psf", format!("{w}×{h} cells"), ((w + 8) * (h + 8)) as f64 * 8.0 * 16.0)?;
-    Ok((target, sum))
+    Ok(target)
 }
 
 /// Finite-difference (and Nelder–Mead) steps for each parameter, `scale` of its natural size.
@@ -310,7 +310,7 @@ fn polish(r: &Residuals, family: Family, p: Vec<f64>, fixed: &[usize]) -> Vec<f6
 
 /// The fit at `p` with its intervals: `s² (JᵀJ)⁻¹` on the parameters the cells pin, Student's t
 /// on the kernel's cells less the parameters and the gain.
-fn estimates(r: &Residuals, target: &Target, family: Family, p: Vec<f64>, _sum: f64) -> Fit {
+fn estimates(r: &Residuals, target: &Target, family: Family, p: Vec<f64>) -> Fit {
     let res = r(&p).unwrap_or_default();
     let cells = target.cells.len();
     let rss: f64 = res.iter().map(|x| x * x).sum();
