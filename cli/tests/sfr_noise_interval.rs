@@ -8,12 +8,13 @@ use blurlab::chart::EdgeBlur;
 use blurlab::sfr::{measure, Roi, Sfr, SfrOptions};
 use common::{edge_picture, Rng};
 
-/// The SFR's noise deviation at `f` (linear interpolation).
-fn noise_at(sfr: &Sfr, f: f64) -> Option<f64> {
-    sfr.points.windows(2).find_map(|w| {
+/// The half-width of the SFR's 95 % interval at `f` (linear interpolation).
+fn interval_at(sfr: &Sfr, f: f64) -> Option<f64> {
+    let half = sfr.noise_interval(0.95);
+    sfr.points.windows(2).zip(half.windows(2)).find_map(|(w, h)| {
         let (a, b) = (w[0], w[1]);
         (a.frequency <= f && f <= b.frequency)
-            .then(|| a.noise_sd + (f - a.frequency) / (b.frequency - a.frequency) * (b.noise_sd - a.noise_sd))
+            .then(|| h[0] + (f - a.frequency) / (b.frequency - a.frequency) * (h[1] - h[0]))
     })
 }
 
@@ -39,8 +40,8 @@ fn the_noise_interval_covers_the_truth_as_often_as_it_claims() {
                 let noisy = clean.mapv(|v| v + sigma * rng.normal());
                 let sfr = measure(&noisy, Roi::whole(100, 128), SfrOptions::default()).unwrap();
                 for (k, &f) in frequencies.iter().enumerate() {
-                    let (v, sd) = (sfr.at(f).unwrap(), noise_at(&sfr, f).unwrap());
-                    if (v - blur.truth(f, angle)).abs() <= 1.96 * sd {
+                    let (v, half) = (sfr.at(f).unwrap(), interval_at(&sfr, f).unwrap());
+                    if (v - blur.truth(f, angle)).abs() <= half {
                         covered[k] += 1;
                     }
                 }

@@ -10,6 +10,7 @@
 mod bins;
 mod edge;
 mod find;
+mod risk;
 mod roi;
 mod support;
 
@@ -58,6 +59,10 @@ pub struct SfrPoint {
     /// deterministic error of at most `ε` per pixel moves the SFR by at most `ε·√pixels·gain`
     /// (Cauchy–Schwarz).
     pub noise_gain: f64,
+    /// How far the support's cut (THEORY §9.5) moved `sfr` from the value with the pilot's
+    /// wider support: it holds the cut's bias (and some noise), so [`Sfr::noise_interval`] adds
+    /// it. 0 where the two supports agree (a clean edge).
+    pub cut_shift: f64,
     /// Standard deviation of `sfr` from a given per-pixel variance map (first order; see
     /// [`measure_with_variance`]); `None` when none was given.
     pub given_sd: Option<f64>,
@@ -129,13 +134,14 @@ impl Sfr {
         })
     }
 
-    /// Half-width of the two-sided `level` interval of the noise at each point (normal
-    /// quantile, statrs).
+    /// Half-width of the two-sided `level` interval of the noise and the support's cut at each
+    /// point: the normal quantile (statrs) of `noise_sd`, plus `cut_shift` (conservative: the
+    /// shift holds some noise as well as the cut's bias; THEORY §9.4 gives the coverage measured).
     pub fn noise_interval(&self, level: f64) -> Vec<f64> {
         let z = Normal::new(0.0, 1.0)
             .map(|n| n.inverse_cdf(0.5 + level / 2.0))
             .unwrap_or(f64::NAN);
-        self.points.iter().map(|p| z * p.noise_sd).collect()
+        self.points.iter().map(|p| z * p.noise_sd + p.cut_shift).collect()
     }
 }
 
@@ -272,20 +278,23 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
     let cos = angle_deg.to_radians().cos();
     // The fitted edge is at distance 0, bin (0 − first)/Δ.
     let centre = ((-bins.first / delta).round().max(0.0) as usize).min(n - 1);
-    let support = support::choose(bins, centre, bins.noise);
+    let x = |k: usize| bins.first + (k as f64 + 1.5) * delta;
+    let (support, pilot) = support::choose(bins, centre, bins.noise, 0.5 * cos, x);
     let e = support.flatten(&bins.mean);
     // Central difference ℓₖ = (E_{k+1} − E_{k−1})/2 at bin centres k = 1 … n − 2; polarity so
     // the ESF rises.
     let sign = if e[n - 1] >= e[0] { 1.0 } else { -1.0 };
     let difference = |e: &[f64]| -> Vec<f64> { (1..n - 1).map(|k| sign * (e[k + 1] - e[k - 1]) / 2.0).collect() };
     let lsf = difference(&e);
-    let x = |k: usize| bins.first + (k as f64 + 1.5) * delta;
-    let dft = |f: f64| -> Complex64 {
+    let pilot_lsf = difference(&pilot.flatten(&bins.mean));
+    let transform = |lsf: &[f64], f: f64| -> Complex64 {
         lsf.iter()
             .enumerate()
             .map(|(k, l)| Complex64::from_polar(*l, -2.0 * std::f64::consts::PI * f * x(k)))
             .sum()
     };
+    let dft = |f: f64| transform(&lsf, f);
+    let pilot_dc0 = transform(&pilot_lsf, 0.0);
     let dc0 = dft(0.0);
     let dc = dc0.norm();
     // What the plateaus changed: the DFT moves by at most Σ|ℓ′ − ℓ| at every frequency.
@@ -309,13 +318,16 @@ fn spectrum_of(bins: &Bins, edge: EdgeFit, rows: usize, angle_deg: f64, horizont
         .take_while(|(_, correction)| *correction >= MIN_CORRECTION)
         .map(|(f, correction)| {
             let value = dft(f);
-            let (gain, given) = noise_gain(bins, &support, sign, (f, value), (dc0, dc), x);
+            let gain = noise_gain(bins, &support, sign, (f, value), (dc0, dc), x);
+            // What the cut moved the SFR from the pilot's: its bias, and some noise.
+            let shift = transform(&pilot_lsf, f).norm() / pilot_dc0.norm() - value.norm() / dc;
             SfrPoint {
+                cut_shift: shift.abs() / correction.abs(),
                 frequency: f / cos,
                 sfr: value.norm() / dc / correction,
-                noise_sd: noise * gain / correction.abs(),
-                noise_gain: gain / correction.abs(),
-                given_sd: given.map(|g| g / correction.abs()),
+                noise_sd: noise * gain.along / correction.abs(),
+                noise_gain: gain.along / correction.abs(),
+                given_sd: gain.given.map(|g| g / correction.abs()),
             }
         })
         .collect();
@@ -353,7 +365,7 @@ fn noise_gain(
     (f, value): (f64, Complex64),
     (dc0, dc): (Complex64, f64),
     x: impl Fn(usize) -> f64,
-) -> (f64, Option<f64>) {
+) -> Gain {
     let n = bins.mean.len();
     // cⱼ(g): Eⱼ enters ℓ_{j−2} as +½ and ℓ_j as −½ (ℓₖ = (E_{k+2} − Eₖ)/2 in bin indices).
     let coefficient = |j: usize, g: f64| {
@@ -373,12 +385,40 @@ fn noise_gain(
         Complex64::new(0.0, 0.0)
     };
     let u0 = dc0.conj() / dc;
+    let along = cell_coefficients(bins, support, |j| {
+        (u * coefficient(j, f)).re / dc - value.norm() * (u0 * coefficient(j, 0.0)).re / (dc * dc)
+    });
+    let given = bins
+        .cell_variance
+        .as_ref()
+        .map(|v| along.iter().zip(v).map(|(b, v)| b * b * v).sum::<f64>().sqrt());
+    Gain {
+        along: along
+            .iter()
+            .zip(&bins.counts)
+            .map(|(b, n)| b * b / *n as f64)
+            .sum::<f64>()
+            .sqrt(),
+        given,
+    }
+}
+
+/// The first-order noise of one point of the SFR, per unit of pixel noise.
+struct Gain {
+    /// Of the modulus (along the DFT's phasor).
+    along: f64,
+    /// Of the modulus, from a given variance map.
+    given: Option<f64>,
+}
+
+/// The coefficients over the cell means of a linear functional with coefficient `a(j)` on bin
+/// `j`: a plateau's bins all hold its one value, so their coefficients add up and go to the
+/// cells through the plateau's own weights.
+fn cell_coefficients(bins: &Bins, support: &support::Support, a: impl Fn(usize) -> f64) -> Vec<f64> {
     let mut per_cell = vec![0.0; bins.counts.len()];
-    // A plateau's bins all hold its one value: their coefficients add up, then go to the cells
-    // through the plateau's own weights.
     let mut plateau_total = [0.0; 2];
-    for j in 0..n {
-        let a = (u * coefficient(j, f)).re / dc - value.norm() * (u0 * coefficient(j, 0.0)).re / (dc * dc);
+    for j in 0..bins.mean.len() {
+        let a = a(j);
         match support.plateau_of(j) {
             Some(side) => plateau_total[side] += a,
             None => {
@@ -393,15 +433,5 @@ fn noise_gain(
             per_cell[k] += plateau_total[side] * w;
         }
     }
-    let gain = per_cell
-        .iter()
-        .zip(&bins.counts)
-        .map(|(b, n)| b * b / *n as f64)
-        .sum::<f64>()
-        .sqrt();
-    let given = bins
-        .cell_variance
-        .as_ref()
-        .map(|v| per_cell.iter().zip(v).map(|(b, v)| b * b * v).sum::<f64>().sqrt());
-    (gain, given)
+    per_cell
 }

@@ -1,11 +1,13 @@
 //! The LSF's support, chosen from the data: beyond it on each side the ESF is taken to be its
 //! plateau (the mean of every bin out there), so the LSF is exactly 0 there and only the bins
-//! inside carry noise into the SFR. Each side's extent minimises the estimated squared error,
-//! the residual rise of the ESF past the extent (bias) against the noise each further bin adds
-//! (THEORY §9.5). Noise-free, the rise is what decides: the extent stops only where the ESF is
-//! flat to the data's own precision, so a clean edge is measured as before.
+//! inside carry noise into the SFR. A detection bounds each side's extent; within it the extent
+//! minimises the SFR's estimated squared error below Nyquist, the residual rise of the ESF past
+//! the extent (bias) against the noise each further bin adds (THEORY §9.5). Noise-free, the rise
+//! is what decides: the extent stops only where the ESF is flat to the data's own precision, so
+//! a clean edge is measured as before.
 
 use super::bins::{Bins, OVERSAMPLING};
+use super::risk::Projection;
 
 /// Fewest bins kept on each side of the edge (1 pixel: the pixel's own aperture reaches ½ √2).
 const MIN_EXTENT: usize = OVERSAMPLING;
@@ -63,20 +65,47 @@ impl Support {
     }
 }
 
-/// Chooses each side's extent from bin `centre` (the fitted edge) and builds its plateau.
-/// `noise` is the per-pixel σ.
-pub(super) fn choose(bins: &Bins, centre: usize, noise: f64) -> Support {
+/// Chooses each side's extent from bin `centre` (the fitted edge) and builds its plateau; also
+/// returns the pilot's support (the estimate's bias is measured against it).
+/// `noise` is the per-pixel σ; `f_max` the highest horizontal frequency the choice serves (the
+/// normal's Nyquist, turned to the row); `x(k)` the position of the LSF's sample `k`.
+///
+/// A detection gives a first extent on each side (the pilot), which reaches past the LSF by up
+/// to a window and a margin; the DFT of the pilot's LSF gives the phase the SFR's modulus moves
+/// along; then each side's extent is the one of least estimated risk between the smallest one
+/// allowed and the pilot's (THEORY §9.5). Noise-free, the risk is the bias alone, zero only where
+/// the ESF past the extent is flat: a clean edge keeps every bin its LSF touches.
+pub(super) fn choose(
+    bins: &Bins,
+    centre: usize,
+    noise: f64,
+    f_max: f64,
+    x: impl Fn(usize) -> f64,
+) -> (Support, Support) {
     let e = &bins.mean;
     let variance: Vec<f64> = bins
         .weights
         .iter()
         .map(|w| noise * noise * w.iter().map(|&(k, a)| a * a / bins.counts[k] as f64).sum::<f64>())
         .collect();
-    let left = side(e, &variance, centre, Direction::Left);
-    let right = side(e, &variance, centre, Direction::Right);
-    Support {
-        plateaus: [left, right].map(|range| range.map(|r| plateau(bins, r))),
-    }
+    let sides = [Direction::Left, Direction::Right].map(|d| outward(e.len(), centre, d));
+    let pilots = sides
+        .clone()
+        .map(|side| detect(e, &variance, &side).map(|start| (side, start)));
+    let pilot = pilots
+        .clone()
+        .map(|p| p.map(|(side, start)| plateau(bins, range_of(&side, start))));
+    let pilot = Support { plateaus: pilot };
+    let projection = Projection::new(&pilot.flatten(e), f_max, x);
+    let chosen = Support {
+        plateaus: pilots.map(|p| {
+            let (side, pilot) = p?;
+            let start = projection.best_start(e, &variance, &side, MIN_EXTENT..pilot + 1);
+            let end = side.len() - 1;
+            (!sloped(e, &variance, &side[start..end])).then(|| plateau(bins, range_of(&side, start)))
+        }),
+    };
+    (chosen, pilot)
 }
 
 #[derive(Clone, Copy)]
@@ -85,28 +114,39 @@ enum Direction {
     Right,
 }
 
-/// The bins beyond the chosen extent on one side, or `None` to keep them all (too few to
-/// average).
+/// One side's bins, ordered outward from bin `centre` to the ROI's end (bin 0 or `n − 1`).
+fn outward(n: usize, centre: usize, direction: Direction) -> Vec<usize> {
+    match direction {
+        Direction::Left => (0..centre.min(n)).rev().collect(),
+        Direction::Right => (centre.min(n)..n).collect(),
+    }
+}
+
+/// The bins from position `start` of `side` to the ROI's end, as a range.
+fn range_of(side: &[usize], start: usize) -> std::ops::Range<usize> {
+    let (a, b) = (side[start], side[side.len() - 1]);
+    a.min(b)..a.max(b) + 1
+}
+
+/// The pilot's extent on one side: the position in `side` where its plateau starts, or `None`
+/// to keep every bin (too few to average, or a plateau that still slopes).
 ///
 /// The extent ends [`MARGIN`] bins past the last window of [`WINDOW`] bins whose LSF mass
 /// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds [`DETECTION`]
 /// standard deviations of its noise. Under-reaching costs far more than over-reaching: a
 /// residual left past the extent moves its mass to the junction, an error of `2πf·M₁` (its first
 /// moment), while each bin kept adds only its noise (THEORY §9.5).
-fn side(e: &[f64], variance: &[f64], centre: usize, direction: Direction) -> Option<std::ops::Range<usize>> {
+fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
     let n = e.len();
-    let outward: Vec<usize> = match direction {
-        Direction::Left => (1..centre.min(n)).rev().collect(),
-        Direction::Right => (centre.min(n)..n - 1).collect(),
-    };
-    let m = outward.len();
+    // The bins whose windows are tested: all but the end bin.
+    let m = side.len().saturating_sub(1);
     if m < MIN_EXTENT + MIN_PLATEAU + WINDOW {
         return None;
     }
     // The window's mass between bins a (nearer) and b (farther) along this side: half the sum
     // of the two bins past b less the two before a (or the mirror on the left).
     let mass = |r: usize| -> (f64, f64) {
-        let (near, far) = (outward[r], outward[r + WINDOW - 1]);
+        let (near, far) = (side[r], side[r + WINDOW - 1]);
         let (lo, hi) = (near.min(far), near.max(far));
         if lo == 0 || hi + 1 >= n {
             return (0.0, f64::INFINITY);
@@ -123,18 +163,9 @@ fn side(e: &[f64], variance: &[f64], centre: usize, direction: Direction) -> Opt
         .max()
         .map_or(0, |r| r + WINDOW);
     let start = (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
-    let bins: Vec<usize> = outward[start..].to_vec();
-    if sloped(e, variance, &bins) {
-        // A tail too faint for any one window but rising across the whole plateau (a lens's
-        // flare): the LSF is kept to the ROI's end on this side.
-        return None;
-    }
-    let (lo, hi) = (*bins.iter().min()?, *bins.iter().max()? + 1);
-    // The end bins beyond `outward` (bin 0 or n − 1) belong to the plateau too.
-    Some(match direction {
-        Direction::Left => 0..hi,
-        Direction::Right => lo..n,
-    })
+    // A tail too faint for any one window but rising across the whole plateau (a lens's
+    // flare): the LSF is kept to the ROI's end on this side.
+    (!sloped(e, variance, &side[start..m])).then_some(start)
 }
 
 /// Whether the ESF over `bins` rises or falls: its weighted least-squares slope against the bin
