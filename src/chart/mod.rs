@@ -7,10 +7,13 @@
 mod area;
 mod blur;
 mod squares;
+mod star;
 
 pub use area::{clipped_area, HalfPlane};
 pub use blur::EdgeBlur;
 pub use squares::{four_squares, squares_chart, Square};
+use star::star_coverage;
+pub use star::{siemens_star, MAX_STAR_CYCLES};
 
 use crate::error::{Error, Result};
 use crate::io::{Encoding, Picture};
@@ -73,12 +76,6 @@ impl SlantedEdge {
     }
 }
 
-/// Sub-samples per side for the pixels that the star's outer circle crosses (the only pixels of
-/// the chart not integrated exactly): the area error there is below one sub-sample's share
-/// times the samples the arc crosses, `≈ 2·16/16² = 1/8` of a pixel's contrast at most, and
-/// confined to the circle, which no measurement uses.
-const CIRCLE_SUBSAMPLES: usize = 16;
-
 /// Sectors of the chart's Siemens star (18 bright spokes, 18 dark), 10° each.
 pub const STAR_SECTORS: usize = 36;
 
@@ -96,7 +93,11 @@ pub fn test_chart(size: usize, encoding: Encoding) -> Result<Picture> {
     // Three bands and the star's coverage (two values a pixel over a quarter).
     crate::budget::check("size", side, (side as f64).powi(2) * 8.0 * 3.5)?;
     let s = side as f64;
-    let star = star_coverage(side);
+    let star = star_coverage(
+        (side / 2 + 1, side / 2 + 1),
+        (0.25 * s, 0.25 * s, 0.23 * s),
+        STAR_SECTORS,
+    );
     let edge = edge_coverage(side);
     let colours = [[0.7, 0.1, 0.05], [0.05, 0.5, 0.1], [0.1, 0.15, 0.7]];
     let band = |c: usize| {
@@ -121,64 +122,6 @@ pub fn test_chart(size: usize, encoding: Encoding) -> Result<Picture> {
         alpha: None,
         encoding,
     })
-}
-
-/// For each pixel of the top-left quadrant: the share of it inside the star's circle and the
-/// share in a bright sector (both exact where the circle does not cross the pixel).
-fn star_coverage(side: usize) -> Array2<(f64, f64)> {
-    let s = side as f64;
-    let (cx, cy, radius) = (0.25 * s, 0.25 * s, 0.23 * s);
-    let sector = std::f64::consts::TAU / STAR_SECTORS as f64;
-    Array2::from_shape_fn((side / 2 + 1, side / 2 + 1), |(y, x)| {
-        let (x0, y0) = (x as f64, y as f64);
-        let corners = [(x0, y0), (x0 + 1.0, y0), (x0, y0 + 1.0), (x0 + 1.0, y0 + 1.0)];
-        let dist = |(px, py): (f64, f64)| (px - cx).hypot(py - cy);
-        let far = corners.iter().map(|&c| dist(c)).fold(0.0, f64::max);
-        let near = nearest_distance((x0, y0), (cx, cy));
-        let bright_in = |px: f64, py: f64| {
-            let a = (py - cy).atan2(px - cx).rem_euclid(std::f64::consts::TAU);
-            ((a / sector) as usize).is_multiple_of(2)
-        };
-        if near >= radius {
-            (0.0, 0.0)
-        } else if far <= radius {
-            // Every bright sector is the wedge between two half-planes through the centre.
-            let bright: f64 = (0..STAR_SECTORS)
-                .step_by(2)
-                .map(|k| {
-                    let (a0, a1) = (k as f64 * sector, (k + 1) as f64 * sector);
-                    // Angles between a0 and a1: cross(d₀, r) ≥ 0 and cross(r, d₁) ≥ 0.
-                    let wedge = [
-                        HalfPlane::through((cx, cy), (-a0.sin(), a0.cos())),
-                        HalfPlane::through((cx, cy), (a1.sin(), -a1.cos())),
-                    ];
-                    clipped_area((x0, y0), &wedge)
-                })
-                .sum();
-            (1.0, bright)
-        } else {
-            let n = CIRCLE_SUBSAMPLES;
-            let (mut inside, mut bright) = (0usize, 0usize);
-            for v in 0..n {
-                for u in 0..n {
-                    let (px, py) = (x0 + (u as f64 + 0.5) / n as f64, y0 + (v as f64 + 0.5) / n as f64);
-                    if dist((px, py)) < radius {
-                        inside += 1;
-                        bright += usize::from(bright_in(px, py));
-                    }
-                }
-            }
-            let total = (n * n) as f64;
-            (inside as f64 / total, bright as f64 / total)
-        }
-    })
-}
-
-/// Distance from `c` to the nearest point of the unit square with top-left corner `corner`.
-fn nearest_distance(corner: (f64, f64), c: (f64, f64)) -> f64 {
-    let dx = (corner.0 - c.0).max(0.0).max(c.0 - corner.0 - 1.0);
-    let dy = (corner.1 - c.1).max(0.0).max(c.1 - corner.1 - 1.0);
-    dx.hypot(dy)
 }
 
 /// For each pixel of the chart: its share right of the slanted edge through the top-right

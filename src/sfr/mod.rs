@@ -12,6 +12,7 @@ mod edge;
 mod find;
 mod risk;
 mod roi;
+mod star;
 mod support;
 
 pub use bins::OVERSAMPLING;
@@ -20,6 +21,7 @@ use bins::{bin, Bins};
 pub use edge::{fit, hamming, row_locations, EdgeFit};
 pub use find::{find_edges, FoundEdge, MIDDLE, MIN_RUN, REACH, SLANTS};
 pub use roi::{Roi, MIN_ROI};
+pub use star::{measure_star, StarMtf, StarOptions, StarPoint, StarSegment, MAX_CYCLES, MIN_RADIUS, MIN_SAMPLES};
 
 use crate::error::{Error, Result};
 use ndarray::{s, Array2, ArrayView2};

@@ -314,8 +314,9 @@ pub fn calibrate(out: Option<PathBuf>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `blurlab chart`: the built-in test chart, or (`squares`) the chart of four blurred squares.
-pub fn chart(out: &Path, size: usize, bits: u8, squares: bool) -> Result<ExitCode> {
+/// `blurlab chart`: the built-in test chart, the chart of four blurred squares (`squares`), or a
+/// sinusoidal Siemens star of `star` cycles.
+pub fn chart(out: &Path, size: usize, bits: u8, squares: bool, star: Option<usize>) -> Result<ExitCode> {
     if !(16..=io::MAX_IMAGE_SIDE as usize).contains(&size) {
         return Err(Error::invalid(
             "size",
@@ -344,6 +345,20 @@ pub fn chart(out: &Path, size: usize, bits: u8, squares: bool) -> Result<ExitCod
                 sq.blur
             );
         }
+        io::Picture {
+            bands: vec![band.clone(), band.clone(), band],
+            alpha: None,
+            encoding,
+        }
+    } else if let Some(cycles) = star {
+        let band = blurlab::chart::siemens_star(size, cycles)?;
+        let half = size as f64 / 2.0;
+        blurlab::outln!(
+            "sinusoidal star of {cycles} cycles: centre ({half}, {half}), radius {:.1} px; measure it with `blurlab sfr {} --star {half},{half},{:.1}`",
+            0.45 * size as f64,
+            out.display(),
+            0.45 * size as f64
+        );
         io::Picture {
             bands: vec![band.clone(), band.clone(), band],
             alpha: None,

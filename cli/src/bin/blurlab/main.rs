@@ -9,6 +9,7 @@ mod measure;
 mod render;
 mod sfr;
 mod sfr_edges;
+mod sfr_star;
 
 use args::RasterArgs;
 use clap::{Parser, Subcommand};
@@ -193,6 +194,10 @@ enum Command {
         /// SFRs are known in closed form, for `sfr` without `--roi`); their MTF50s are printed.
         #[arg(long)]
         squares: bool,
+        /// Instead, ISO 12233's sinusoidal Siemens star of this many cycles a turn (for `sfr
+        /// --star`, which is given the centre and radius it prints).
+        #[arg(long, conflicts_with = "squares")]
+        star: Option<usize>,
     },
     /// Print the spec language: component kinds and their keys.
     #[command(after_help = EXAMPLES_SPECS, allow_negative_numbers = true)]
@@ -324,7 +329,8 @@ fn run() -> ExitCode {
             size,
             bits,
             squares,
-        } => commands::chart(&out, size, bits, squares),
+            star,
+        } => commands::chart(&out, size, bits, squares, star),
         Command::Specs => {
             blurlab::out!("{}", blurlab::psf::spec::HELP);
             Ok(ExitCode::SUCCESS)

@@ -5,6 +5,7 @@
 
 use crate::args::extension;
 use crate::sfr_edges::{band, curves_csv, esf_csv, figure, summary, table, Channel, Measured, Shape, Units};
+use crate::sfr_star::StarArgs;
 use blurlab::error::{Error, Result};
 use blurlab::io;
 use blurlab::psf::Model;
@@ -60,6 +61,17 @@ pub struct SfrArgs {
     /// an area-sampled edge measures.
     #[arg(long, num_args = 1..)]
     pub model: Vec<String>,
+    /// Instead of edges, a Siemens star: `CX,CY,R`, its centre (pixels, refined from the
+    /// picture within 1.5 px) and radius; the MTF is measured against direction, in
+    /// `--segments` angular segments.
+    #[arg(long)]
+    pub star: Option<String>,
+    /// The star's cycles a turn (found from its outer ring if not given).
+    #[arg(long, requires = "star")]
+    pub cycles: Option<usize>,
+    /// The star's angular segments, each measured on its own.
+    #[arg(long, requires = "star", default_value_t = 8)]
+    pub segments: usize,
 }
 
 /// `X,Y,W,H`.
@@ -116,6 +128,9 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
         a.channel
     };
     let image = band(&picture, finder);
+    if let Some(spec) = &a.star {
+        return star(&image, spec, a);
+    }
     let (h, w) = image.dim();
     let rois = match &a.roi {
         Some(text) => vec![(parse_roi(text)?, None)],
@@ -182,6 +197,32 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--star`: the star's measurement, after refusing the edge flags it does not take.
+fn star(image: &ndarray::Array2<f64>, spec: &str, a: &SfrArgs) -> Result<ExitCode> {
+    for (field, given) in [
+        ("roi", a.roi.is_some()),
+        ("out", a.out.is_some()),
+        ("esf", a.esf.is_some()),
+        ("model", !a.model.is_empty()),
+        ("pitch", a.pitch.is_some()),
+    ] {
+        if given {
+            return Err(Error::invalid(
+                field,
+                "given",
+                "nothing with --star (it takes --csv, --cycles and --segments)",
+            ));
+        }
+    }
+    let star = StarArgs {
+        spec,
+        cycles: a.cycles,
+        segments: a.segments,
+        csv: a.csv.as_deref(),
+    };
+    crate::sfr_star::star(image, star)
 }
 
 /// Without `--roi`: the picture's slanted edges. One edge whose boundary runs across most of the
