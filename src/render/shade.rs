@@ -115,8 +115,7 @@ impl<'a> Renderer<'a> {
     fn colour_at(m: &Material, shape: &Shape, p: V3) -> V3 {
         let base = match &m.checker {
             Some(ch) => {
-                let k: i64 = p.iter().map(|x| (x / ch.scale).floor() as i64).sum();
-                if k.rem_euclid(2) == 0 {
+                if checker_parity(shape, p, ch.scale) == 0 {
                     m.colour
                 } else {
                     ch.colour
@@ -299,5 +298,58 @@ impl<'a> Renderer<'a> {
             }
         });
         acc
+    }
+}
+
+/// The checker's parity (0 or 1) at object-frame point `p` of `shape`, in cubes of `scale`. On a
+/// plane only the two coordinates along it count: a hit on the plane y = 0 has y = ±ε, and its
+/// `floor` flips at random, which speckled every checkered floor. The plane's axes come from the
+/// coordinate axis least aligned with its normal, so an axis-aligned plane's are two coordinate
+/// axes exactly (±x and ±z for y = 0: the same squares as before, without the flips).
+fn checker_parity(shape: &Shape, p: V3, scale: f64) -> i64 {
+    let cell = |x: f64| (x / scale).floor() as i64;
+    let k: i64 = match shape {
+        Shape::Plane { normal, .. } => {
+            let n = normalise(*normal);
+            let least = (0..3).min_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap_or(0);
+            let mut axis = [0.0; 3];
+            axis[least] = 1.0;
+            let u = normalise(crate::geometry::cross(n, axis));
+            let v = crate::geometry::cross(n, u);
+            cell(dot(p, u)) + cell(dot(p, v))
+        }
+        _ => p.iter().map(|&x| cell(x)).sum(),
+    };
+    k.rem_euclid(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Either side of the plane y = 0, by rounding, the floor's squares are the same, and they
+    /// still alternate along x and z.
+    #[test]
+    fn a_floor_checker_does_not_flip_across_its_own_plane() {
+        let floor = Shape::Plane {
+            point: [0.0, 0.0, 0.0],
+            normal: [0.0, 1.0, 0.0],
+        };
+        for &(x, z) in &[(0.3, 0.7), (1.3, 0.7), (-2.6, 5.1), (7.9, -3.2)] {
+            let above = checker_parity(&floor, [x, 1e-12, z], 1.0);
+            let below = checker_parity(&floor, [x, -1e-12, z], 1.0);
+            assert_eq!(above, below, "at ({x}, {z})");
+            assert_ne!(above, checker_parity(&floor, [x + 1.0, 1e-12, z], 1.0));
+            assert_ne!(above, checker_parity(&floor, [x, 1e-12, z + 1.0], 1.0));
+        }
+        // Off a plane, the cubes of all three coordinates.
+        let ball = Shape::Sphere {
+            centre: [0.0, 0.0, 0.0],
+            radius: 1.0,
+        };
+        assert_ne!(
+            checker_parity(&ball, [0.5, 0.5, 0.5], 1.0),
+            checker_parity(&ball, [0.5, -0.5, 0.5], 1.0)
+        );
     }
 }
