@@ -59,18 +59,28 @@ impl FieldMap<'_> {
                 buf[i..i + 3].copy_from_slice(&[g, g, g]);
             }
         }
-        // Regions and labels over the picture.
+        // Regions and labels over the picture; each label outside its region, away from its
+        // neighbours (a square's other edges), so it covers neither the edge nor another label.
+        let at = |x: usize, y: usize| ((x as f64 / scale) as i32, (y as f64 / scale) as i32 + TITLE as i32);
+        let boxes: Vec<Box2> = self
+            .marks
+            .iter()
+            .map(|(roi, _)| (at(roi.x, roi.y), at(roi.x + roi.w, roi.y + roi.h)))
+            .collect();
+        let corners = label_corners(&boxes, (width as i32, height as i32));
         let mut buf = overlay(buf, width, height, |root| {
             let e = |x: DrawingAreaErrorKind<_>| format!("{x:?}");
-            for (roi, label) in self.marks {
-                let at = |x: usize, y: usize| ((x as f64 / scale) as i32, (y as f64 / scale) as i32 + TITLE as i32);
-                let (a, b) = (at(roi.x, roi.y), at(roi.x + roi.w, roi.y + roi.h));
+            for (k, (_, label)) in self.marks.iter().enumerate() {
+                let (a, b) = boxes[k];
                 root.draw(&Rectangle::new([a, b], ShapeStyle::from(&RED).stroke_width(2)))
                     .map_err(e)?;
+                let (tx, ty) = corners[k];
                 let text = ("sans-serif", 14).into_font().color(&WHITE);
-                let (tx, ty) = ((a.0 + b.0) / 2 - 18, (a.1 + b.1) / 2 - 9);
-                root.draw(&Rectangle::new([(tx - 3, ty - 2), (tx + 42, ty + 16)], RED.filled()))
-                    .map_err(e)?;
+                root.draw(&Rectangle::new(
+                    [(tx - 3, ty - 2), (tx + LABEL.0 - 3, ty + LABEL.1 - 2)],
+                    RED.filled(),
+                ))
+                .map_err(e)?;
                 root.draw(&Text::new(label.as_str(), (tx, ty), text)).map_err(e)?;
             }
             Ok(())
@@ -79,6 +89,71 @@ impl FieldMap<'_> {
             .ok_or_else(|| Error::Unsupported("image buffer size".into()))?;
         blurlab::io::encode_png(&img)
     }
+}
+
+/// A region on the map: top-left and bottom-right corners, screen pixels.
+type Box2 = ((i32, i32), (i32, i32));
+
+/// A label's size on the map, screen pixels (its red backing).
+const LABEL: (i32, i32) = (45, 18);
+
+/// Where each box's label goes (its text's top-left corner): just outside the box, first on the
+/// side facing away from the mean centre of the boxes near it (a square's other edges, within
+/// twice its size; above it when none is near), then beside that side's corners, then above or
+/// below, the first place that overlaps no label placed before; kept inside the map's `size`.
+fn label_corners(boxes: &[Box2], size: (i32, i32)) -> Vec<(i32, i32)> {
+    let centre = |(a, b): Box2| (f64::from(a.0 + b.0) / 2.0, f64::from(a.1 + b.1) / 2.0);
+    let clamp = |(x, y): (i32, i32)| {
+        (
+            x.clamp(3, size.0 - LABEL.0 - 1),
+            y.clamp(TITLE as i32 + 2, size.1 - LABEL.1),
+        )
+    };
+    let overlaps = |p: (i32, i32), q: (i32, i32)| (p.0 - q.0).abs() < LABEL.0 + 4 && (p.1 - q.1).abs() < LABEL.1 + 2;
+    let mut placed: Vec<(i32, i32)> = vec![];
+    for (k, &(a, b)) in boxes.iter().enumerate() {
+        let (cx, cy) = centre((a, b));
+        let reach = 2.0 * f64::from((b.0 - a.0).max(b.1 - a.1));
+        let near: Vec<(f64, f64)> = boxes
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != k)
+            .map(|(_, &bx)| centre(bx))
+            .filter(|&(x, y)| (x - cx).hypot(y - cy) < reach)
+            .collect();
+        let away = if near.is_empty() {
+            (0.0, -1.0)
+        } else {
+            let n = near.len() as f64;
+            (
+                cx - near.iter().map(|p| p.0).sum::<f64>() / n,
+                cy - near.iter().map(|p| p.1).sum::<f64>() / n,
+            )
+        };
+        let (mx, my) = (cx as i32 - LABEL.0 / 2, cy as i32 - LABEL.1 / 2);
+        let (above, below) = (a.1 - LABEL.1 - 3, b.1 + 4);
+        let candidates = if away.0.abs() > away.1.abs() {
+            let x = if away.0 > 0.0 { b.0 + 6 } else { a.0 - LABEL.0 - 3 };
+            [(x, my), (x, a.1), (x, b.1 - LABEL.1), (mx, above), (mx, below)]
+        } else {
+            let y = if away.1 > 0.0 { below } else { above };
+            [
+                (mx, y),
+                (a.0, y),
+                (b.0 - LABEL.0, y),
+                (a.0 - LABEL.0 - 3, my),
+                (b.0 + 6, my),
+            ]
+        };
+        let spots = candidates.map(clamp);
+        let spot = spots
+            .iter()
+            .copied()
+            .find(|&c| placed.iter().all(|&p| !overlaps(c, p)))
+            .unwrap_or(spots[0]);
+        placed.push(spot);
+    }
+    placed
 }
 
 /// Draws over an existing RGB buffer.
