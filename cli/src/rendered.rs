@@ -94,6 +94,10 @@ pub struct Compared {
     pub paper_bound: f64,
 }
 
+/// The most a reference pixel that no sample can vary may differ from the closed-form picture
+/// (rounding of the renderer's arithmetic).
+pub const FIXED_PIXELS: f64 = 1e-9;
+
 /// One target's row.
 #[derive(Debug, Clone)]
 pub struct Row {
@@ -134,16 +138,24 @@ pub struct Row {
 }
 
 impl Row {
-    /// Whether every reference point is within its bound.
+    /// Whether every reference point is within its bound and the reference is its closed-form
+    /// picture pixel by pixel: its worst pixel within the limit, and no pixel that cannot vary
+    /// off by more than rounding. (The table prints the pixel score beside its limit, so the
+    /// verdict holds it too.)
     pub fn reference_passes(&self) -> bool {
+        let (worst, limit, fixed) = self.reference_pixels;
         self.points
             .iter()
             .all(|p| (p.reference - p.continuous).abs() <= p.reference_bound)
+            && worst.is_none_or(|z| z <= limit)
+            && fixed <= FIXED_PIXELS
     }
 
-    /// Whether every paper's-method point is within its bound.
+    /// Whether every paper's-method point is within its bound and the render is the instant
+    /// convolved with the cell integrals, to the convolution's tolerance.
     pub fn paper_passes(&self) -> bool {
         self.points.iter().all(|p| (p.paper - p.grid).abs() <= p.paper_bound)
+            && self.paper_pixels.0 <= self.paper_pixels.1
     }
 
     /// The largest `|paper − continuous|` below 0.5 cycles per pixel and where: what integrating
@@ -162,7 +174,7 @@ impl Row {
         if !self.reference_passes() {
             let (worst, limit, fixed) = self.reference_pixels;
             out.push(match worst {
-                _ if fixed > 1e-9 => format!(
+                _ if fixed > FIXED_PIXELS => format!(
                     "the reference differs by {fixed:.1e} from the closed-form picture where no sample can vary: the renderer, or one of the target's conditions (THEORY §10.1), broke"
                 ),
                 Some(z) if z > limit => format!(
