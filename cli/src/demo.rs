@@ -108,10 +108,13 @@ fn figure4(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
     let model = blurlab::psf::spec::Model::from_specs(&[spec])?;
     let psf = blurlab::psf::build(&model, &blurlab::psf::Options::default())?;
     let kernel = blurlab::convolve::Kernel::from_psf(&psf)?;
+    // A periodic boundary, so that the blurred image's DFT is exactly the product of the two
+    // panels before it (a reflected or zero border adds the border's own spectrum, a cross on
+    // both axes): a circular convolution is the product of the DFTs (THEORY §7.2).
     let (bands, plan) = blurlab::convolve::convolve_auto(
         &chart.bands,
         &kernel,
-        blurlab::convolve::Boundary::Reflect,
+        blurlab::convolve::Boundary::Wrap,
         None,
         5e-6,
         costs,
@@ -137,7 +140,9 @@ fn figure4(dir: &Path, size: Size, costs: &Costs) -> Result<String> {
     write_spectra(&fig, &chart, &psf, &blurred)?;
     Ok(format!(
         "## Figure 4: blurring in the frequency domain\n\nThe built-in test chart ({side}×{side}), PSF \
-         `{spec}` (engine `{}`).\n\n| original | its spectrum | × the PSF's transfer function | blurred | \
+         `{spec}` (engine `{}`), blurred with a periodic boundary: the picture wraps round at its borders, \
+         and in exchange the blurred image's spectrum |G| is exactly |F|·|H| (a reflected or zero border \
+         would add its own spectrum, a cross on both axes).\n\n| original | its spectrum | × the PSF's transfer function | blurred | \
          blurred's spectrum |\n|---|---|---|---|---|\n| ![](fig4/original.png) | ![](fig4/image-spectrum.png) | \
          ![](fig4/product-spectrum.png) | ![](fig4/blurred.png) | ![](fig4/blurred-spectrum.png) |\n\nThe \
          transfer function alone: ![](fig4/psf-transfer.png)\n\n",

@@ -393,3 +393,46 @@ fn stage_two_is_bit_identical_for_one_and_two_threads() {
         assert!(a.merged.time == b.merged.time, "{name}: the time band differs");
     }
 }
+
+/// Figure 4's claim: the blurred image's spectrum is the product of the image's and the PSF's.
+/// With the periodic boundary the demo uses, the blur is a circular convolution, so
+/// `|G| = |F|·|H|` up to the blur's own error: at most `ε·max|g|` per pixel (the planner's
+/// tolerance, relative to the peak), so at most `N·ε·max|g|` at any frequency (the DFT's weights
+/// have modulus 1), plus the transforms' rounding, far below.
+#[test]
+fn figure_4s_blurred_spectrum_is_the_product_of_its_panels() {
+    use blurlab::spectrum::Spectrum;
+    let chart = blurlab::chart::test_chart(64, blurlab::io::Encoding::Srgb8).unwrap();
+    let model = blurlab::psf::spec::Model::from_specs(&["uniform:length=16,angle=30"]).unwrap();
+    let psf = blurlab::psf::build(&model, &blurlab::psf::Options::default()).unwrap();
+    let kernel = blurlab::convolve::Kernel::from_psf(&psf).unwrap();
+    let tolerance = 5e-6;
+    let (bands, _) = blurlab::convolve::convolve_auto(
+        &chart.bands,
+        &kernel,
+        blurlab::convolve::Boundary::Wrap,
+        None,
+        tolerance,
+        &blurlab::convolve::planner::Costs::default(),
+    )
+    .unwrap();
+    let l = chart.luminance();
+    let blurred = blurlab::io::Picture {
+        bands,
+        alpha: None,
+        encoding: blurlab::io::Encoding::Srgb8,
+    }
+    .luminance();
+    let (h, w) = l.dim();
+    let f = Spectrum::of_array(l.view(), w, h, 1.0).magnitude();
+    let hm = Spectrum::of_array(psf.weights().view(), w, h, 1.0).magnitude();
+    let g = Spectrum::of_array(blurred.view(), w, h, 1.0).magnitude();
+    let peak = blurred.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let bound = (w * h) as f64 * tolerance * peak + 1e-9 * g[[0, 0]];
+    let gap = g
+        .iter()
+        .zip(f.iter().zip(hm.iter()))
+        .map(|(g, (f, h))| (g - f * h).abs())
+        .fold(0.0, f64::max);
+    assert!(gap <= bound, "|G| − |F·H| up to {gap:e}, bound {bound:e}");
+}
