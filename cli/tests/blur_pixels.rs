@@ -31,7 +31,8 @@ fn psf_of(spec: &str) -> (Array2<f64>, (usize, usize)) {
     (p.weights().clone(), (o[0].floor() as usize, o[1].floor() as usize))
 }
 
-/// `image` blurred by the kernel `(w, anchor)` with black past the edges, written out as sums
+/// `image` blurred by the kernel `(w, anchor)` with the picture mirrored past its edges (the
+/// command's default `reflect`, half-sample symmetric: `… b a | a b c …`), written out as sums
 /// over the kernel (a point at p lands at p + displacement), sharing no code with the engines.
 fn convolve(image: &Array2<f64>, w: &Array2<f64>, anchor: (usize, usize)) -> Array2<f64> {
     let (h, wd) = image.dim();
@@ -40,10 +41,17 @@ fn convolve(image: &Array2<f64>, w: &Array2<f64>, anchor: (usize, usize)) -> Arr
         let (dy, dx) = (i as isize - anchor.1 as isize, j as isize - anchor.0 as isize);
         for y in 0..h as isize {
             for x in 0..wd as isize {
-                let (sy, sx) = (y - dy, x - dx);
-                if sy >= 0 && sx >= 0 && sy < h as isize && sx < wd as isize {
-                    out[[y as usize, x as usize]] += k * image[[sy as usize, sx as usize]];
-                }
+                let mirror = |i: isize, n: isize| {
+                    if i < 0 {
+                        -i - 1
+                    } else if i >= n {
+                        2 * n - i - 1
+                    } else {
+                        i
+                    }
+                };
+                let (sy, sx) = (mirror(y - dy, h as isize), mirror(x - dx, wd as isize));
+                out[[y as usize, x as usize]] += k * image[[sy as usize, sx as usize]];
             }
         }
     }

@@ -194,8 +194,10 @@ pub struct BlurArgs {
     /// for it.
     #[arg(long, value_name = "E", alias = "tolerance", default_value_t = blurlab::convolve::planner::DEFAULT_RELATIVE_ERROR)]
     pub relative_error: f64,
-    /// What lies past the image's edges.
-    #[arg(long, default_value = "zero", value_parser = parse_boundary)]
+    /// What lies past the image's edges: `reflect` by default, as SciPy's `ndimage` and
+    /// OpenCV's `filter2D` do (a photograph blurred against zeros darkens along its borders);
+    /// `zero` keeps the energy that leaves the frame out, the paper's choice for its layers.
+    #[arg(long, default_value = "reflect", value_parser = parse_boundary)]
     pub boundary: Boundary,
     /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
     #[arg(long)]
