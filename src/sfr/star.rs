@@ -53,6 +53,27 @@ pub struct StarSegment {
     pub points: Vec<StarPoint>,
 }
 
+impl StarSegment {
+    /// The lowest frequency at which the MTF falls to `level` (linear interpolation), if it
+    /// does within the curve.
+    pub fn crossing(&self, level: f64) -> Option<f64> {
+        self.points.windows(2).find_map(|w| {
+            let (p, q) = (w[0], w[1]);
+            (p.mtf >= level && q.mtf < level)
+                .then(|| p.frequency + (p.mtf - level) / (p.mtf - q.mtf) * (q.frequency - p.frequency))
+        })
+    }
+
+    /// The MTF at frequency `f` (linear interpolation), if the curve reaches it.
+    pub fn at(&self, f: f64) -> Option<f64> {
+        self.points.windows(2).find_map(|w| {
+            let (p, q) = (w[0], w[1]);
+            (p.frequency <= f && f <= q.frequency)
+                .then(|| p.mtf + (f - p.frequency) / (q.frequency - p.frequency) * (q.mtf - p.mtf))
+        })
+    }
+}
+
 /// A measured star.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StarMtf {
@@ -265,10 +286,11 @@ fn detect_cycles(image: &Array2<f64>, centre: (f64, f64), radius: f64) -> Result
         });
         c * c + s * s
     };
-    let (best, strength) = (2..=most)
-        .map(|k| (k, power(k)))
-        .fold((0, 0.0), |b, (k, p)| if p > b.1 { (k, p) } else { b });
-    let total: f64 = (2..=most).map(power).sum();
+    let powers: Vec<(usize, f64)> = (2..=most).map(|k| (k, power(k))).collect();
+    let (best, strength) = powers
+        .iter()
+        .fold((0, 0.0), |b, &(k, p)| if p > b.1 { (k, p) } else { b });
+    let total: f64 = powers.iter().map(|p| p.1).sum();
     if best == 0 || strength < 0.2 * total || spread.sqrt() < 1e-6 * mean.abs().max(1e-6) {
         return Err(Error::invalid(
             "star",

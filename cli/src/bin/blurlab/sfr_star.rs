@@ -3,7 +3,7 @@
 
 use blurlab::error::{Error, Result};
 use blurlab::io;
-use blurlab::sfr::{measure_star, StarMtf, StarOptions, StarPoint};
+use blurlab::sfr::{measure_star, StarMtf, StarOptions};
 use ndarray::Array2;
 use std::path::Path;
 use std::process::ExitCode;
@@ -43,24 +43,6 @@ pub fn star(image: &Array2<f64>, a: StarArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The lowest frequency at which `points` (in rising frequency) fall to `level`.
-fn crossing(points: &[StarPoint], level: f64) -> Option<f64> {
-    points.windows(2).find_map(|w| {
-        let (p, q) = (w[0], w[1]);
-        (p.mtf >= level && q.mtf < level)
-            .then(|| p.frequency + (p.mtf - level) / (p.mtf - q.mtf) * (q.frequency - p.frequency))
-    })
-}
-
-/// The MTF at `f` (linear interpolation), if the points reach it.
-fn at(points: &[StarPoint], f: f64) -> Option<f64> {
-    points.windows(2).find_map(|w| {
-        let (p, q) = (w[0], w[1]);
-        (p.frequency <= f && f <= q.frequency)
-            .then(|| p.mtf + (f - p.frequency) / (q.frequency - p.frequency) * (q.mtf - p.mtf))
-    })
-}
-
 /// The table on stdout.
 fn table(m: &StarMtf) {
     let show = |v: Option<f64>| v.map_or("not reached".to_string(), |v| format!("{v:.4}"));
@@ -78,9 +60,9 @@ fn table(m: &StarMtf) {
             s.angle_deg,
             s.direction_deg,
             s.points.len(),
-            show(crossing(&s.points, 0.5)),
-            show(at(&s.points, 0.25)),
-            show(at(&s.points, 0.5))
+            show(s.crossing(0.5)),
+            show(s.at(0.25)),
+            show(s.at(0.5))
         );
     }
     blurlab::outln!(
