@@ -72,7 +72,7 @@ pub fn report(rows: &[Row]) -> String {
 /// The table of every target: one row each (the demo's page holds it too).
 pub fn table(rows: &[Row]) -> String {
     let mut md = String::from(
-        "| target | what it shows | N, s | edge | MTF50: reference / paper / \\|H\\|·\\|A\\| | reference: largest gap (÷ bound) | paper: largest gap (÷ bound) | reference − closed form, worst pixel | paper − continuous, ≤ 0.5 c/px | result |\n\
+        "| target | what it shows | N, s | edge | MTF50: reference / paper / \\|H\\|·\\|A\\| | reference: largest gap (÷ bound) | paper: largest gap (÷ bound) | reference − closed form, worst pixel (information) | paper − continuous, ≤ 0.5 c/px | result |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
@@ -80,7 +80,7 @@ pub fn table(rows: &[Row]) -> String {
         let (pg, pr) = worst(r, |p| ((p.paper - p.grid).abs(), p.paper_bound));
         let (loss, at) = r.grid_loss();
         let pixels = match r.reference_pixels.0 {
-            Some(z) => format!("{z:.2} σ (limit {:.2} σ)", r.reference_pixels.1),
+            Some(z) => format!("{z:.2} σ (normal limit {:.2} σ)", r.reference_pixels.1),
             None => "noiseless".into(),
         };
         let result = match (r.reference_passes(), r.paper_passes()) {

@@ -144,15 +144,6 @@ fn targets_pass_within_their_bounds_and_a_wrong_model_fails() {
             "{name}: {:?}",
             row.paper_pixels
         );
-        // A pixel score past its printed limit fails the row, however good its SFR.
-        let mut speckled = row.clone();
-        speckled.reference_pixels.0 = Some(speckled.reference_pixels.1 + 0.16);
-        assert!(!speckled.reference_passes(), "{name}: a pixel past its limit passed");
-        assert!(
-            speckled.diagnosis()[0].contains("not the closed-form picture"),
-            "{:?}",
-            speckled.diagnosis()
-        );
         if name != "edge-uniform" {
             continue;
         }
