@@ -511,3 +511,41 @@ fn layers_are_one_multilayer_exr_that_exr_reads_back() {
         assert_eq!(l.size, Vec2(20, 14));
     }
 }
+
+/// The checkered floor of the built-in `whitted` scene has no speckle: in the picture's bottom
+/// third, where each square spans many pixels, no pixel is unlike all four of its neighbours (by
+/// more than 64 codes in some channel; a square's edge leaves a pixel like at least one of
+/// them). Before the floor's parity used its own two coordinates, hits at y = ±ε flipped it at
+/// random: the same count on that render was 8.
+#[test]
+fn a_checkered_floor_renders_without_speckle() {
+    let dir = std::env::temp_dir().join(format!("blurlab-speckle-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("w.png");
+    let o = common::blurlab_command()
+        .args(["render", "whitted", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(isolated_pixels(&img), 0, "speckled floor");
+}
+
+/// Pixels in the bottom third of `img` that differ from each of their four neighbours by more
+/// than 64 codes in some channel.
+fn isolated_pixels(img: &image::RgbImage) -> usize {
+    let (w, h) = img.dimensions();
+    let differs = |a: &image::Rgb<u8>, b: &image::Rgb<u8>| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 64);
+    let mut count = 0;
+    for y in (2 * h / 3)..h - 1 {
+        for x in 1..w - 1 {
+            let p = img.get_pixel(x, y);
+            let around = [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)];
+            if around.iter().all(|&(i, j)| differs(p, img.get_pixel(i, j))) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
