@@ -217,36 +217,22 @@ fn annulus(image: &Array2<f64>, centre: (f64, f64), (lo, hi): (f64, f64)) -> Vec
 }
 
 /// The amplitude of harmonic `n` of the angle in a least-squares fit of `a + b cos nθ + c sin nθ`
-/// over `samples` (in the picture's units: the caller takes ratios); `None` when the fit is
-/// singular.
+/// to the samples' values (in the picture's units: the caller takes ratios); `None` when the fit
+/// is singular.
 fn fit<'a>(samples: impl IntoIterator<Item = &'a Sample>, n: usize) -> Option<f64> {
-    let coefficients = solve(samples, n, |s| s.value)?;
-    Some(coefficients[1].hypot(coefficients[2]))
-}
-
-/// The least-squares coefficients `(a, b, c)` of `a + b cos nθ + c sin nθ` against `value(s)`.
-fn solve<'a>(
-    samples: impl IntoIterator<Item = &'a Sample>,
-    n: usize,
-    value: impl Fn(&Sample) -> f64,
-) -> Option<[f64; 3]> {
     let (mut m, mut r) = ([[0.0; 3]; 3], [0.0; 3]);
     for s in samples {
         let basis = [1.0, (n as f64 * s.angle).cos(), (n as f64 * s.angle).sin()];
-        let v = value(s);
         for i in 0..3 {
-            r[i] += basis[i] * v;
+            r[i] += basis[i] * s.value;
             for j in 0..3 {
                 m[i][j] += basis[i] * basis[j];
             }
         }
     }
     let inverse = inverse3(m)?;
-    let mut c = [0.0; 3];
-    for i in 0..3 {
-        c[i] = (0..3).map(|j| inverse[i][j] * r[j]).sum();
-    }
-    Some(c)
+    let [b, c] = [1, 2].map(|i| (0..3).map(|j| inverse[i][j] * r[j]).sum::<f64>());
+    Some(b.hypot(c))
 }
 
 /// The inverse of a symmetric 3 × 3 matrix by cofactors (no crate needed for three unknowns),
