@@ -26,3 +26,13 @@ pub fn costs() -> Result<Costs> {
         None => Ok(Costs::default()),
     }
 }
+
+/// Where the planner's time constants came from, in words, for `--explain` and `--compare`.
+pub fn source() -> String {
+    match path().filter(|p| p.exists()) {
+        Some(p) => format!("time constants measured on this machine ({})", p.display()),
+        None => {
+            "the shipped time constants, measured on another machine (`blurlab calibrate` measures this one's)".into()
+        }
+    }
+}

@@ -44,23 +44,25 @@ impl Size {
 /// Figure 4's panels into `dir`: log-magnitude spectra (luminance) of the image, of the PSF's
 /// transfer function and of their product, on the image's grid, and of the blurred image.
 pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &blurlab::psf::Psf, blurred: &io::Picture) -> Result<()> {
-    let files = spectra_files(picture, psf, blurred)?;
+    let files = spectra_files(picture, psf.weights().view(), blurred)?;
     io::write_set(&files.into_iter().map(|(n, b)| (dir.join(n), b)).collect::<Vec<_>>())
 }
 
-/// Figure 4's panels as `(file name, PNG bytes)`: see [`write_spectra`].
+/// Figure 4's panels as `(file name, PNG bytes)`: see [`write_spectra`]. `kernel` is the PSF's
+/// weights on the pixel grid (`[row, column]`). |G| equals |F·H| where the blur was periodic
+/// (`Boundary::Wrap`); another boundary adds its edges' spectrum (a cross on both axes).
 pub fn spectra_files(
     picture: &io::Picture,
-    psf: &blurlab::psf::Psf,
+    kernel: ndarray::ArrayView2<f64>,
     blurred: &io::Picture,
 ) -> Result<Vec<(&'static str, Vec<u8>)>> {
     use blurlab::spectrum::Spectrum;
     let l = picture.luminance();
     let (h, w) = l.dim();
-    let (kw, kh) = psf.size();
+    let (kh, kw) = kernel.dim();
     let (nx, ny) = (w.max(kw), h.max(kh));
     let f = Spectrum::of_array(l.view(), nx, ny, 1.0).magnitude();
-    let hmag = Spectrum::of_array(psf.weights().view(), nx, ny, 1.0).magnitude();
+    let hmag = Spectrum::of_array(kernel, nx, ny, 1.0).magnitude();
     let product = &f * &hmag;
     let panels = [
         ("image-spectrum.png", "|F|: the image's spectrum", &f),

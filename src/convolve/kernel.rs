@@ -55,6 +55,43 @@ impl Kernel {
         })
     }
 
+    /// A kernel from weights a user brings (`[row, column]`, rows are y) with displacement zero
+    /// at cell `anchor` `(column, row)`: refused, naming `field`, where a weight is not finite,
+    /// every weight is zero or the anchor lies outside the weights (an engine would read past
+    /// its padded window).
+    pub fn new(field: &str, weights: Array2<f64>, anchor: (usize, usize)) -> Result<Kernel> {
+        let (h, w) = weights.dim();
+        if h == 0 || w == 0 {
+            return Err(Error::invalid(
+                field,
+                format!("{w}×{h}"),
+                "a kernel with at least one cell",
+            ));
+        }
+        if let Some(((j, i), v)) = weights.indexed_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::invalid(
+                format!("{field} cell (column {i}, row {j})"),
+                v,
+                "a finite weight",
+            ));
+        }
+        if weights.iter().all(|v| *v == 0.0) {
+            return Err(Error::invalid(
+                field,
+                "all weights zero",
+                "a kernel with a non-zero weight",
+            ));
+        }
+        if anchor.0 >= w || anchor.1 >= h {
+            return Err(Error::invalid(
+                format!("{field}-origin"),
+                format!("{},{}", anchor.0, anchor.1),
+                format!("a cell of the {w}×{h} kernel: column below {w}, row below {h}"),
+            ));
+        }
+        Ok(Kernel { weights, anchor })
+    }
+
     /// `(width, height)`.
     pub fn size(&self) -> (usize, usize) {
         (self.weights.ncols(), self.weights.nrows())

@@ -11,6 +11,8 @@
 //! ([`Engine::estimate`]); adding an engine is one file (with its
 //! `mod` line) and one line in [`ENGINES`].
 
+/// Every engine run on one problem, measured beside the planner's prediction.
+pub mod compare;
 mod direct;
 mod engine;
 mod fft;
@@ -34,7 +36,7 @@ pub use fft::{fft_size, full_frame, time_forward_transform, Fft, Precision, FFT,
 pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};
 pub use lattice::Lattice;
 pub use overlap_save::{OverlapSave, TILE_CACHE};
-pub use picture::blur_picture;
+pub use picture::{blur_picture, picture_problem};
 pub use problem::{Boundary, Problem, Rect};
 pub use registry::{EngineKind, ENGINES};
 pub use running::Running;

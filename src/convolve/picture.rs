@@ -11,19 +11,10 @@ use crate::io::Picture;
 use crate::progress::Stages;
 use ndarray::Array2;
 
-/// Blurs `picture` with `kernel`: with `engine`, by that engine, else by the one the planner
-/// picks for `relative_error` (the largest error allowed, relative to the peak). Returns the blurred picture (same
-/// encoding) and the planner's plan for the problem (what it predicted for every engine).
-/// `stages` gets the time of each step: premultiply, pad, plan, convolve, unpremultiply.
-pub fn blur_picture(
-    picture: &Picture,
-    kernel: &Kernel,
-    boundary: Boundary,
-    engine: Option<EngineKind>,
-    relative_error: f64,
-    costs: &Costs,
-    stages: &mut Stages,
-) -> Result<(Picture, Plan)> {
+/// The convolution problem [`blur_picture`] solves for `picture`: its bands, premultiplied by
+/// alpha with the alpha band last where there is one, padded by `boundary` (what `blur
+/// --compare` runs every engine on). `stages` gets the premultiply and pad times.
+pub fn picture_problem(picture: &Picture, kernel: &Kernel, boundary: Boundary, stages: &mut Stages) -> Result<Problem> {
     // Premultiplied bands and alpha when there is an alpha; otherwise the picture's own bands
     // (a copy of a 4096² RGB picture had cost 0.2 s).
     let premultiplied: Vec<Array2<f64>>;
@@ -37,6 +28,23 @@ pub fn blur_picture(
     stages.lap("premultiply");
     let problem = Problem::new(bands, kernel.clone(), boundary, None)?;
     stages.lap("pad (boundary rule)");
+    Ok(problem)
+}
+
+/// Blurs `picture` with `kernel`: with `engine`, by that engine, else by the one the planner
+/// picks for `relative_error` (the largest error allowed, relative to the peak). Returns the blurred picture (same
+/// encoding) and the planner's plan for the problem (what it predicted for every engine).
+/// `stages` gets the time of each step: premultiply, pad, plan, convolve, unpremultiply.
+pub fn blur_picture(
+    picture: &Picture,
+    kernel: &Kernel,
+    boundary: Boundary,
+    engine: Option<EngineKind>,
+    relative_error: f64,
+    costs: &Costs,
+    stages: &mut Stages,
+) -> Result<(Picture, Plan)> {
+    let problem = picture_problem(picture, kernel, boundary, stages)?;
     let plan = Planner::new(*costs).plan(&problem, relative_error);
     stages.lap("plan");
     // A forced engine runs on the same padded problem (it had been padded a second time).

@@ -222,27 +222,42 @@ impl Plan {
 
     /// A table of every engine's prediction and the reason for the choice.
     pub fn explain(&self) -> String {
-        let mut s = String::from("engine        supported   predicted time   predicted error (× peak)\n");
+        let name = self
+            .estimates
+            .iter()
+            .map(|e| e.engine.name().len())
+            .max()
+            .unwrap_or(6)
+            .max(6);
+        let mut s = format!(
+            "{:<name$}   {:<9}   {:>14}   {:>24}\n",
+            "engine", "supported", "predicted time", "predicted error (× peak)"
+        );
         for e in &self.estimates {
-            let mark = if e.engine == self.choice { " <- chosen" } else { "" };
+            let mark = if e.engine == self.choice { "  <- chosen" } else { "" };
             if e.supported {
                 let _ = writeln!(
                     s,
-                    "{:<13} yes         {:>11.3} ms   {:>10.2e}{mark}",
+                    "{:<name$}   {:<9}   {:>14}   {:>24.2e}{mark}",
                     e.engine.name(),
-                    e.time * 1e3,
+                    "yes",
+                    format!("{:.3} ms", e.time * 1e3),
                     e.error
                 );
             } else {
                 let _ = writeln!(
                     s,
-                    "{:<13} no (kernel is not {})",
+                    "{:<name$}   no (kernel is not {})",
                     e.engine.name(),
                     e.engine.engine().requirement()
                 );
             }
         }
         let _ = writeln!(s, "{}", self.why());
+        let _ = writeln!(
+            s,
+            "predicted times are warm runs' (memory reused, as when calibrated); a first run also pays its memory's page faults, which `--compare` measures"
+        );
         s
     }
 }

@@ -30,8 +30,9 @@ impl Storage {
     }
 }
 
-/// The kernel in `path` and how its numbers were stored.
-pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
+/// The kernel in `path` and how its numbers were stored; errors name `field`, the option that
+/// named the file (`check`'s `psf`, `blur`'s `kernel`).
+pub fn read_kernel(field: &str, path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -39,19 +40,19 @@ pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<
         .to_ascii_lowercase();
     if !["npy", "csv", "exr"].contains(&ext.as_str()) {
         return Err(Error::invalid(
-            "psf",
+            field,
             path.display(),
             "a file ending in .npy, .csv or .exr",
         ));
     }
     let open = || {
-        std::fs::File::open(path).map_err(|e| Error::invalid("psf", path.display(), format!("a readable file ({e})")))
+        std::fs::File::open(path).map_err(|e| Error::invalid(field, path.display(), format!("a readable file ({e})")))
     };
     match ext.as_str() {
         "npy" => {
             use ndarray_npy::ReadNpyExt;
-            let (descr, shape) = npy_header(path)?;
-            let what = |expected: String| Error::invalid("psf", path.display(), expected);
+            let (descr, shape) = npy_header(field, path)?;
+            let what = |expected: String| Error::invalid(field, path.display(), expected);
             if shape.len() != 2 {
                 let n = shape.len();
                 let plural = if n == 1 { "" } else { "s" };
@@ -66,15 +67,15 @@ pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<
             }
             // The header's claim is checked before ndarray-npy allocates for it.
             let bytes = shape[0] as f64 * shape[1] as f64 * 8.0;
-            crate::budget::check("psf", format!("{}×{} cells", shape[1], shape[0]), 2.0 * bytes)?;
+            crate::budget::check(field, format!("{}×{} cells", shape[1], shape[0]), 2.0 * bytes)?;
             if let Ok(a) = ndarray::Array2::<f64>::read_npy(open()?) {
                 return Ok((a, Storage::F64));
             }
             ndarray::Array2::<f32>::read_npy(open()?)
                 .map(|a| (a.mapv(f64::from), Storage::F32))
-                .map_err(|e| Error::invalid("psf", path.display(), format!("a 2-D float64 or float32 .npy ({e})")))
+                .map_err(|e| Error::invalid(field, path.display(), format!("a 2-D float64 or float32 .npy ({e})")))
         }
-        "csv" => read_csv(path),
+        "csv" => read_csv(field, path),
         _ => {
             let (picture, _) = super::read_picture_layer(path, layer)?;
             Ok((picture.bands[0].clone(), Storage::F32))
@@ -84,11 +85,11 @@ pub fn read_kernel(path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<
 
 /// The `descr` and `shape` an `.npy` header claims (NPY format 1.0–3.0), read before anything is
 /// allocated for the array; an error naming the file where it is not an `.npy`.
-fn npy_header(path: &Path) -> Result<(String, Vec<usize>)> {
+fn npy_header(field: &str, path: &Path) -> Result<(String, Vec<usize>)> {
     use std::io::Read;
-    let bad = |why: &str| Error::invalid("psf", path.display(), format!("an .npy file ({why})"));
+    let bad = |why: &str| Error::invalid(field, path.display(), format!("an .npy file ({why})"));
     let mut f = std::fs::File::open(path)
-        .map_err(|e| Error::invalid("psf", path.display(), format!("a readable file ({e})")))?;
+        .map_err(|e| Error::invalid(field, path.display(), format!("a readable file ({e})")))?;
     let mut head = [0u8; 12];
     f.read_exact(&mut head)
         .map_err(|_| bad("shorter than an .npy header"))?;
@@ -137,9 +138,9 @@ fn npy_header(path: &Path) -> Result<(String, Vec<usize>)> {
 /// Rows of comma-separated numbers (`#` lines skipped); the storage is float64 if every number
 /// carries 15 or more significant digits or is the shortest that round-trips (as this tool
 /// writes them), else decimal at the fewest digits any number has.
-fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
+fn read_csv(field: &str, path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::invalid("psf", path.display(), format!("a readable text file ({e})")))?;
+        .map_err(|e| Error::invalid(field, path.display(), format!("a readable text file ({e})")))?;
     let mut rows: Vec<Vec<f64>> = vec![];
     let mut digits = u32::MAX;
     for (n, line) in text
@@ -152,7 +153,7 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
             let cell = cell.trim();
             let v: f64 = cell
                 .parse()
-                .map_err(|_| Error::invalid(format!("psf line {}", n + 1), cell, "a number"))?;
+                .map_err(|_| Error::invalid(format!("{field} line {}", n + 1), cell, "a number"))?;
             let mantissa = cell.split(['e', 'E']).next().unwrap_or("");
             let significant = mantissa
                 .trim_start_matches(['-', '+', '0', '.'])
@@ -175,7 +176,7 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
     }
     let width = rows.first().map_or(0, Vec::len);
     if rows.is_empty() || rows.iter().any(|r| r.len() != width) {
-        return Err(Error::invalid("psf", path.display(), "rows of equal length"));
+        return Err(Error::invalid(field, path.display(), "rows of equal length"));
     }
     let a = ndarray::Array2::from_shape_fn((rows.len(), width), |(j, i)| rows[j][i]);
     let storage = if digits == u32::MAX {
@@ -184,4 +185,72 @@ fn read_csv(path: &Path) -> Result<(ndarray::Array2<f64>, Storage)> {
         Storage::Decimal { digits }
     };
     Ok((a, storage))
+}
+
+/// Where displacement zero lies in a kernel file this tool wrote, `[x, y]` in cells, as its own
+/// record says: an `.npy`'s JSON sidecar (`origin`, `pitch`), or the `# origin …` comment of a
+/// CSV. `None` for a file without one (another tool's kernel). A record on a grid finer than
+/// the pixels (`pitch` ≠ 1) is refused: such a kernel does not blur pixels one cell each.
+pub fn recorded_origin(field: &str, path: &Path) -> Result<Option<[f64; 2]>> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let (origin, pitch, record) = match ext.as_str() {
+        "npy" => {
+            let sidecar = path.with_extension("json");
+            let Ok(text) = std::fs::read_to_string(&sidecar) else {
+                return Ok(None);
+            };
+            let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) else {
+                return Ok(None);
+            };
+            let number = |v: &serde_json::Value| v.as_f64();
+            let origin = json["origin"]
+                .as_array()
+                .and_then(|o| Some([number(o.first()?)?, number(o.get(1)?)?]));
+            let Some(origin) = origin else { return Ok(None) };
+            (
+                origin,
+                json["pitch"].as_f64().unwrap_or(1.0),
+                sidecar.display().to_string(),
+            )
+        }
+        "csv" => {
+            let Ok(text) = std::fs::read_to_string(path) else {
+                return Ok(None);
+            };
+            let Some(line) = text
+                .lines()
+                .take_while(|l| l.starts_with('#'))
+                .find(|l| l.contains("origin (displacement zero)"))
+            else {
+                return Ok(None);
+            };
+            let after = |key: &str| -> Option<f64> {
+                let rest = &line[line.find(key)? + key.len()..];
+                rest.split([',', ' ', ';']).find(|t| !t.is_empty())?.parse().ok()
+            };
+            let (Some(x), Some(y)) = (after("x = "), after("y = ")) else {
+                return Ok(None);
+            };
+            (
+                [x, y],
+                after("pitch ").unwrap_or(1.0),
+                format!("{}'s header", path.display()),
+            )
+        }
+        _ => return Ok(None),
+    };
+    if pitch != 1.0 || !origin.iter().all(|v| v.is_finite()) {
+        return Err(Error::invalid(
+            field,
+            path.display(),
+            format!(
+                "a kernel on the pixel grid ({record} gives pitch {pitch} and origin {origin:?}: write it with `blurlab psf … --supersample 1`)"
+            ),
+        ));
+    }
+    Ok(Some(origin))
 }

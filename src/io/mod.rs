@@ -16,7 +16,7 @@ mod png;
 pub use self::exr::{multilayer_exr, NamedLayer};
 pub use self::png::{encode_png, encode_srgb_png};
 pub use console::{stdout_failure, write_stderr, write_stdout};
-pub use kernel::{read_kernel, Storage};
+pub use kernel::{read_kernel, recorded_origin, Storage};
 pub use picture::{
     linear_picture, linear_to_srgb, picture_bytes, read_picture, read_picture_layer, read_picture_layer_staged,
     srgb_to_linear, Encoding, Picture,

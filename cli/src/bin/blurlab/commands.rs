@@ -1,14 +1,12 @@
 //! One function per subcommand (except the scene commands, in `render.rs`): parse what the
 //! arguments say, call the library, write the files, print one line per file.
 
-use crate::args::{extension, motion_angle, parse_boundary, parse_engine, EngineChoice, RasterArgs};
-use blurlab::convolve::{blur_picture, Boundary, Kernel};
-use blurlab::error::{finite, positive, Error, Result};
+use crate::args::{extension, motion_angle, RasterArgs};
+use blurlab::error::{finite, Error, Result};
 use blurlab::io;
-use blurlab::psf::{self, Model};
+use blurlab::psf;
 use blurlab_cli::calibration;
 use blurlab_cli::{demo as demo_report, validate as validation};
-use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -168,134 +166,6 @@ pub fn mtf(
     io::write_set(&set)?;
     blurlab::outln!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
-}
-
-/// The arguments of `blurlab blur`.
-#[derive(Args)]
-pub struct BlurArgs {
-    /// Input image.
-    pub input: PathBuf,
-    /// Layer of an OpenEXR input to blur: a part's name, or `part.prefix` for channels named
-    /// `prefix.R` … (default: the first layer with R, G, B or Y channels; the one read is named).
-    #[arg(long)]
-    pub layer: Option<String>,
-    /// Motion path spec (see `blurlab specs`).
-    #[arg(long)]
-    pub motion: String,
-    /// Shutter spec (default box over [0, 1]).
-    #[arg(long)]
-    pub shutter: Option<String>,
-    /// Convolution engine: auto, direct, sparse, separable, running, lattice, fft, fft32,
-    /// overlap-save or overlap-save32.
-    #[arg(long, default_value = "auto", value_parser = parse_engine)]
-    pub engine: EngineChoice,
-    /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
-    /// predicted to meet it; default: below half a 16-bit step). `--tolerance` is an older name
-    /// for it.
-    #[arg(long, value_name = "E", alias = "tolerance", default_value_t = blurlab::convolve::planner::DEFAULT_RELATIVE_ERROR)]
-    pub relative_error: f64,
-    /// What lies past the image's edges: `reflect` by default, as SciPy's `ndimage` and
-    /// OpenCV's `filter2D` do (a photograph blurred against zeros darkens along its borders);
-    /// `zero` keeps the energy that leaves the frame out, the paper's choice for its layers.
-    #[arg(long, default_value = "reflect", value_parser = parse_boundary)]
-    pub boundary: Boundary,
-    /// Output image (.png keeps the input's bit depth; .exr writes linear f32).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Also write figure 4's panels (spectra of the image, the PSF and their product) here.
-    #[arg(long)]
-    pub spectra: Option<PathBuf>,
-    /// Print every engine's predicted time and error and why the winner won.
-    #[arg(long)]
-    pub explain: bool,
-    /// Print the time of each stage (decode, convert, PSF, pad, plan, convolve, encode, write)
-    /// on stderr.
-    #[arg(long)]
-    pub timings: bool,
-    #[command(flatten)]
-    pub raster: RasterArgs,
-}
-
-/// `blurlab blur`: a picture blurred in linear light with a motion PSF.
-pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
-    let mut model = Model::from_motion(&a.motion, a.shutter.as_deref())?;
-    model.reference = a.raster.reference;
-    let opts = a.raster.options()?;
-    if opts.supersample != 1 {
-        return Err(Error::invalid(
-            "supersample",
-            opts.supersample,
-            "1 (blurring uses the pixel grid)",
-        ));
-    }
-    extension("out", &a.out, &["png", "exr"])?;
-    positive("relative-error", a.relative_error)?;
-    if same_file(&a.input, &a.out) {
-        return Err(Error::invalid(
-            "out",
-            a.out.display(),
-            "a file other than the input (blurring in place would destroy it)",
-        ));
-    }
-    let costs = calibration::costs()?;
-    let mut stages = blurlab::progress::Stages::new();
-    let (picture, layer) = io::read_picture_layer_staged(&a.input, a.layer.as_deref(), &mut stages)?;
-    if let Some(name) = layer {
-        let shown = if name.is_empty() {
-            "the unnamed layer".to_string()
-        } else {
-            format!("layer `{name}`")
-        };
-        blurlab::outln!("read {shown} of {}", a.input.display());
-    }
-    let psf = psf::build(&model, &opts)?;
-    // The padded bands, the output and a transform's buffers: about four f64 copies of each
-    // band grown by the kernel.
-    let (h, w) = picture.bands[0].dim();
-    let (kw, kh) = psf.size();
-    let padded = ((w + kw) * (h + kh)) as f64 * picture.bands.len() as f64;
-    blurlab::budget::check("input", format!("{} ({w}×{h})", a.input.display()), padded * 8.0 * 4.0)?;
-    let kernel = Kernel::from_psf(&psf)?;
-    stages.lap("PSF and kernel");
-    let (blurred, plan) = blur_picture(
-        &picture,
-        &kernel,
-        a.boundary,
-        a.engine.0,
-        a.relative_error,
-        &costs,
-        &mut stages,
-    )?;
-    if a.explain {
-        blurlab::err!("{}", plan.explain());
-        if let Some(e) = a.engine.0 {
-            blurlab::errln!("engine forced: `{}`", e.name());
-        }
-    }
-    let mut set = vec![(a.out.clone(), io::picture_bytes(&blurred, &a.out)?)];
-    stages.lap("encode");
-    if let Some(dir) = &a.spectra {
-        set.extend(
-            demo_report::spectra_files(&picture, &psf, &blurred)?
-                .into_iter()
-                .map(|(n, b)| (dir.join(n), b)),
-        );
-    }
-    io::write_set(&set)?;
-    stages.lap("write (atomic)");
-    if a.timings {
-        blurlab::err!("{}", stages.table());
-    }
-    blurlab::outln!("wrote {}", a.out.display());
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Whether `a` and `b` name one file (both exist and resolve to the same path).
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
 }
 
 /// `blurlab calibrate`: measure the planner's constants and store them.

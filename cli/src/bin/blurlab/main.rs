@@ -4,6 +4,7 @@
 //! write nothing; a failed validation, or a kernel `check` finds is not its model, exits with 1.
 
 mod args;
+mod blur;
 mod commands;
 mod measure;
 mod render;
@@ -12,8 +13,8 @@ mod sfr_edges;
 mod sfr_star;
 
 use args::RasterArgs;
+use blur::BlurArgs;
 use clap::{Parser, Subcommand};
-use commands::BlurArgs;
 use render::RenderArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,7 +33,7 @@ const EXAMPLES_SFR: &str = "Examples:\n  blurlab sfr chart.png --roi 352,64,64,1
 const EXAMPLES_CHECK: &str =
     "Examples:\n  blurlab check psf.csv --model uniform:length=12,angle=30\n  blurlab check psf.csv";
 /// `blurlab blur --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
-const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
+const EXAMPLES_BLUR: &str = "Examples:\n  blurlab blur chart.png --motion uniform:length=40,angle=30 --out blurred.png --explain\n  blurlab blur chart.png --psf disc:radius=3 uniform:length=20 --compare --out defocused.png\n  blurlab blur chart.png --kernel psf.npy --out k-blurred.png\n  blurlab blur out/fig8/render.exr --layer reference --motion uniform:length=9 --out ref-blurred.exr";
 /// `blurlab calibrate --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
 const EXAMPLES_CALIBRATE: &str = "Examples:\n  blurlab calibrate";
 /// `blurlab render --help`: its examples (the README's, checked by `cli/tests/cli.rs`).
@@ -135,7 +136,7 @@ enum Command {
         #[command(flatten)]
         raster: RasterArgs,
     },
-    /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a motion PSF.
+    /// Blur an image (PNG 8/16-bit or OpenEXR) in linear light with a PSF from specs or a kernel file.
     #[command(after_help = EXAMPLES_BLUR, allow_negative_numbers = true)]
     Blur(BlurArgs),
     /// Measure the slanted-edge SFR (ISO 12233 e-SFR) of a picture: the curve along the edge
@@ -317,7 +318,7 @@ fn run() -> ExitCode {
             points,
             raster,
         } => commands::mtf(&specs, &out, svg, csv.as_deref(), angle, points, &raster),
-        Command::Blur(a) => commands::blur(&a),
+        Command::Blur(a) => blur::blur(&a),
         Command::Sfr(a) => sfr::sfr(&a),
         Command::Check(a) => measure::check(&a),
         Command::Calibrate { out } => commands::calibrate(out),

@@ -102,7 +102,7 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
 /// The kernel `check` reads, cut to `--roi`, and how it was stored (its rounding enters the
 /// bound).
 fn read_check_kernel(a: &CheckArgs) -> Result<(ndarray::Array2<f64>, check::Storage)> {
-    let (kernel, storage) = io::read_kernel(&a.psf, a.layer.as_deref())?;
+    let (kernel, storage) = io::read_kernel("psf", &a.psf, a.layer.as_deref())?;
     let Some(text) = &a.roi else {
         return Ok((kernel, storage));
     };
