@@ -169,8 +169,17 @@ pub fn stages(scene: &Scene, settings: &Settings) -> Result<Processed> {
     process(scene, &first, settings)
 }
 
-/// Runs the scene without writing anything.
+/// Runs the scene without writing anything; progress lines, where the program turned them on,
+/// name the scene (`fig7b: reference …`).
 pub fn compute(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Summary)> {
+    crate::progress::set_context(name);
+    let result = compute_named(scene, name, opts);
+    crate::progress::set_context("");
+    result
+}
+
+/// [`compute`]'s work.
+fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, Summary)> {
     if let Some(n) = opts.reference {
         Renderer::new(scene).check_reference(n)?;
     }

@@ -14,6 +14,17 @@ pub fn enable() {
     ENABLED.store(true, Ordering::Relaxed);
 }
 
+/// What the bars made now belong to (a figure of the demo, a target of a report), prefixed to
+/// their labels: a long job's lines then say which part they count.
+static CONTEXT: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
+
+/// Names the part of a long job that the bars made from now on belong to (`""` for none).
+pub fn set_context(context: &str) {
+    if let Ok(mut c) = CONTEXT.lock() {
+        *c = context.to_string();
+    }
+}
+
 /// A job's progress bar: `inc` from any thread.
 pub struct Bar {
     bar: indicatif::ProgressBar,
@@ -34,6 +45,11 @@ pub const DELAY: Duration = Duration::from_secs(1);
 impl Bar {
     /// A bar for `len` steps labelled `label`.
     pub fn new(len: u64, label: &str) -> Bar {
+        let label = match CONTEXT.lock().map(|c| c.clone()) {
+            Ok(c) if !c.is_empty() => format!("{c}: {label}"),
+            _ => label.to_string(),
+        };
+        let label = label.as_str();
         let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::hidden());
         if let Ok(style) =
             indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed} (eta {eta})")
@@ -144,5 +160,18 @@ impl Stages {
             s += &format!("{name:<28} {:>9.1} ms  {:>5.1} %\n", t * 1e3, 100.0 * t / total);
         }
         s + &format!("{:<28} {:>9.1} ms\n", "total", total * 1e3)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_bar_made_within_a_context_names_it() {
+        super::set_context("fig7b");
+        let named = super::Bar::new(4, "reference");
+        super::set_context("");
+        let plain = super::Bar::new(4, "reference");
+        assert_eq!(named.label, "fig7b: reference");
+        assert_eq!(plain.label, "reference");
     }
 }

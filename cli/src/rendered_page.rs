@@ -190,8 +190,28 @@ pub fn regenerate_with(out: &Path, time_samples: u32) -> Result<bool> {
         return Err(blurlab::Error::invalid("time-samples", 0, "at least 1"));
     }
     let rows = run_all(time_samples)?;
-    blurlab::out!("{}", report(&rows));
+    blurlab::out!("{}", summary(&rows));
     write_reports(out, &rows)?;
-    blurlab::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
+    blurlab::outln!("wrote {}", out.join("rendered-mtf.md").display());
     Ok(rows.iter().all(|r| r.reference_passes() && r.paper_passes()))
+}
+
+/// What `validate --rendered` prints: each target's two verdicts in a line (the page it writes
+/// has the tables and charts).
+pub fn summary(rows: &[Row]) -> String {
+    let verdict = |p: bool| if p { "pass" } else { "FAIL" };
+    let width = rows.iter().map(|r| r.name.len()).max().unwrap_or(6).max(6);
+    let mut s = format!("{:<width$}   reference   paper's method\n", "target");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<width$}   {:<9}   {}",
+            r.name,
+            verdict(r.reference_passes()),
+            verdict(r.paper_passes())
+        );
+    }
+    let passed = rows.iter().filter(|r| r.reference_passes() && r.paper_passes()).count();
+    let _ = writeln!(s, "{passed} of {} targets pass both", rows.len());
+    s
 }

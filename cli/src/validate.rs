@@ -230,7 +230,45 @@ fn compare(spec: &Spectrum, grid: &GridTransfer, pitch: f64, most: usize) -> (f6
 
 /// Runs every case.
 pub fn run_all() -> Result<Vec<CaseResult>> {
-    cases().iter().map(run_case).collect()
+    let cases = cases();
+    let bar = blurlab::progress::Bar::new(cases.len() as u64, "validation");
+    cases
+        .iter()
+        .map(|c| {
+            let r = run_case(c);
+            bar.inc(1);
+            r
+        })
+        .collect()
+}
+
+/// What `blurlab validate` prints: how many cases passed, each failed one with its gap and
+/// bound (the page it writes has every case).
+pub fn summary(results: &[CaseResult]) -> String {
+    let failed: Vec<&CaseResult> = results.iter().filter(|r| !r.passed()).collect();
+    let mut s = format!(
+        "{} validation cases: {} passed, {} failed\n",
+        results.len(),
+        results.len() - failed.len(),
+        failed.len()
+    );
+    for r in failed {
+        let _ = writeln!(
+            s,
+            "  failed: {} (`{}`): gap {:.2e} against bound {:.2e}{}{}",
+            r.case.title,
+            r.case.specs.join(" "),
+            r.gap,
+            r.bound,
+            r.weight_gap
+                .filter(|g| *g > WEIGHT_TOLERANCE)
+                .map_or(String::new(), |g| format!(", weights gap {g:.2e}")),
+            r.independent
+                .filter(|(g, b)| g > b)
+                .map_or(String::new(), |(g, b)| format!(", alias route {g:.2e} against {b:.2e}"))
+        );
+    }
+    s
 }
 
 /// The Markdown report of `results`.
@@ -363,10 +401,10 @@ pub fn write_reports(dir: &Path, results: &[CaseResult]) -> Result<()> {
 /// into `out`; returns whether every case passed.
 pub fn regenerate(out: &Path) -> Result<bool> {
     let results = run_all()?;
-    blurlab::out!("{}", report(&results));
+    blurlab::out!("{}", summary(&results));
     write_reports(out, &results)?;
     blurlab::outln!(
-        "\nwrote {} and {}",
+        "wrote {} and {}",
         out.join("validation.md").display(),
         out.join("mtf-gallery.md").display()
     );

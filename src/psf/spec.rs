@@ -74,6 +74,29 @@ fn split_top_level(s: &str) -> Vec<&str> {
 /// How a spec in TOML inline-table syntax starts.
 const INLINE_TABLE: char = '{';
 
+/// What is wrong with `value` of `key`, in the user's terms: TOML's own message (`expected
+/// newline, \`#\``) says nothing to someone who wrote `angle=30deg`, so a number followed by a
+/// unit, or a bare word, is named as such.
+fn value_error(key: &str, value: &str, toml: &str) -> String {
+    let number_end = value
+        .find(|c: char| !(c.is_ascii_digit() || "+-.eE_".contains(c)))
+        .unwrap_or(value.len());
+    let (number, unit) = value.split_at(number_end);
+    if !number.is_empty() && number.parse::<f64>().is_ok() && !unit.trim().is_empty() {
+        return format!(
+            "value of `{key}`: `{value}` is a number with a unit (`{}`); write the number alone: lengths are in pixels, angles in degrees, times in exposure units (`{key}={number}`)",
+            unit.trim()
+        );
+    }
+    if value.is_empty() {
+        return format!("value of `{key}` is missing (`{key}=NUMBER`)");
+    }
+    if value.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return format!("value of `{key}`: `{value}` is neither a number nor a quoted string");
+    }
+    format!("value of `{key}`: `{value}`: {toml}")
+}
+
 /// Parses one component spec into a TOML table with a `kind` key.
 pub fn parse_table(spec: &str) -> Result<toml::Table> {
     let err = |message: String| Error::Parse {
@@ -104,7 +127,7 @@ pub fn parse_table(spec: &str) -> Result<toml::Table> {
             .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
         let key = key.trim();
         let doc = format!("v = {}", value.trim());
-        let v: toml::Table = toml::from_str(&doc).map_err(|e| err(format!("value of `{key}`: {}", e.message())))?;
+        let v: toml::Table = toml::from_str(&doc).map_err(|e| err(value_error(key, value.trim(), e.message())))?;
         if table.insert(key.to_string(), v["v"].clone()).is_some() {
             return Err(err(format!("key `{key}` given twice")));
         }
@@ -283,14 +306,16 @@ impl Model {
             parts.push(toml::Value::try_from(s).map(|v| inline(&v)).unwrap_or_default());
         }
         if let Some(d) = &self.disc {
-            parts.push(format!("disc:radius={}", d.radius));
+            parts.push(format!("disc:radius={}", tidy(d.radius)));
         }
         if let Some(g) = &self.gauss {
-            parts.push(format!("gauss:sigma={}", g.sigma));
+            parts.push(format!("gauss:sigma={}", tidy(g.sigma)));
         }
         if let Some(f) = &self.focal_plane {
-            let w = f.half_width.map_or(String::new(), |w| format!(",half-width={w}"));
-            parts.push(format!("focal-plane:cutoff={}{w}", f.cutoff));
+            let w = f
+                .half_width
+                .map_or(String::new(), |w| format!(",half-width={}", tidy(w)));
+            parts.push(format!("focal-plane:cutoff={}{w}", tidy(f.cutoff)));
         }
         if parts.is_empty() {
             "still".into()
@@ -298,6 +323,14 @@ impl Model {
             parts.join(" ")
         }
     }
+}
+
+/// `x` rounded to 12 significant digits and written as briefly as that value allows: a fitted
+/// 11.999999999999998 reads `12` (the change, ≤ 5·10⁻¹³ relative, is far inside any bound a
+/// spec is checked against).
+fn tidy(x: f64) -> String {
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    format!("{rounded}")
 }
 
 /// Renders a TOML value in the shorthand `kind:key=value,…` form.
@@ -308,7 +341,10 @@ fn inline(v: &toml::Value) -> String {
             let rest: Vec<String> = t
                 .iter()
                 .filter(|(k, _)| *k != "kind")
-                .map(|(k, v)| format!("{k}={v}"))
+                .map(|(k, v)| match v {
+                    toml::Value::Float(f) => format!("{k}={}", tidy(*f)),
+                    _ => format!("{k}={v}"),
+                })
                 .collect();
             if rest.is_empty() {
                 kind.to_string()

@@ -136,6 +136,19 @@ impl Scene {
                 return Scene::parse_with(src, Path::new(&format!("<built-in {name}>")), limits);
             }
         }
+        // A name that is neither a file nor a built-in scene: the built-in names are the fix
+        // for a typo (`fig9`), so the error lists them.
+        if !spec.exists() && spec.extension().is_none() && spec.components().count() == 1 {
+            let names: Vec<&str> = BUILTIN.iter().map(|b| b.0).collect();
+            return Err(Error::invalid(
+                "scene",
+                spec.display(),
+                format!(
+                    "a scene file or a built-in scene's name ({}; `blurlab scenes` lists them)",
+                    names.join(", ")
+                ),
+            ));
+        }
         Scene::load_with(spec, limits)
     }
 }

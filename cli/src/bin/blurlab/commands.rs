@@ -66,9 +66,9 @@ pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_sample
             1,
         )?);
     }
-    blurlab::out!("{}", rendered_page::report(&rows));
+    blurlab::out!("{}", rendered_page::summary(&rows));
     rendered_page::write_reports(out, &rows)?;
-    blurlab::outln!("\nwrote {}", out.join("rendered-mtf.md").display());
+    blurlab::outln!("wrote {}", out.join("rendered-mtf.md").display());
     Ok(status(rows.iter().all(|r| r.reference_passes() && r.paper_passes())))
 }
 
@@ -135,7 +135,25 @@ pub fn mtf(
     if !(2..=100_000).contains(&points) {
         return Err(Error::invalid("points", points, "between 2 and 100000"));
     }
-    extension("out", out, if svg { &["svg"] } else { &["png"] })?;
+    match (svg, extension("out", out, if svg { &["svg"] } else { &["png"] })) {
+        (_, Ok(_)) => {}
+        // The commonest slip: an SVG asked for by its name alone.
+        (false, Err(_)) if extension("out", out, &["svg"]).is_ok() => {
+            return Err(Error::invalid(
+                "out",
+                out.display(),
+                "a file ending in .png (for an SVG chart add --svg)",
+            ))
+        }
+        (_, Err(e)) => return Err(e),
+    }
+    if csv.is_some_and(|c| c == out) {
+        return Err(Error::invalid(
+            "csv",
+            out.display(),
+            "a file other than --out (the chart and the CSV are two files)",
+        ));
+    }
     let (_, rows) = blurlab::spectrum::mtf_section(&model, &opts, angle, points)?;
     let chart = validation::mtf_chart(&model.describe(), &rows, angle);
     let mut set = vec![(
@@ -164,7 +182,9 @@ pub fn mtf(
         set.push((path.to_path_buf(), s.into_bytes()));
     }
     io::write_set(&set)?;
-    blurlab::outln!("wrote {}", out.display());
+    for (path, _) in &set {
+        blurlab::outln!("wrote {}", path.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
 

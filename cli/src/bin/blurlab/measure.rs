@@ -158,23 +158,27 @@ fn print_fits(fits: &[fit::Fit]) {
     blurlab::outln!(
         "best fit of each family (motions under a box shutter, defocus disc, Gaussian) to the kernel's cells, 95 % intervals (\"± unresolved\": the cells do not pin that parameter); best first:"
     );
-    let pm = |e: fit::Estimate, digits: usize| {
-        if e.half_width.is_finite() {
-            format!("{:.*} ± {:.1e}", digits, e.value, e.half_width)
+    // An interval wider than the parameter's own range says nothing: `range` is a half-turn's
+    // half for an angle, half a cell for the origin's phase, the value itself for an extent.
+    let pm = |e: fit::Estimate, digits: usize, range: f64, unit: &str| {
+        if e.half_width.is_finite() && e.half_width <= range {
+            format!("{:.*} ± {:.1e}{unit}", digits, e.value, e.half_width)
         } else {
-            format!("{:.*} ± unresolved", digits, e.value)
+            format!("{:.*}{unit} ± unresolved", digits, e.value)
         }
     };
     for f in fits {
-        let angle = f.angle.map_or(String::new(), |a| format!(", angle {}°", pm(a, 3)));
+        let angle = f
+            .angle
+            .map_or(String::new(), |a| format!(", angle {}", pm(a, 3, 90.0, "°")));
         blurlab::outln!(
-            "  {:9} {} {} px{}, origin ({}, {}); RMS kernel − model {:.2e} over {} cells",
+            "  {:9} {} {}{}, origin ({}, {}); RMS kernel − model {:.2e} over {} cells",
             f.family.kind(),
             f.family.extent_name(),
-            pm(f.extent, 4),
+            pm(f.extent, 4, f.extent.value.abs().max(1.0), " px"),
             angle,
-            pm(f.phase[0], 3),
-            pm(f.phase[1], 3),
+            pm(f.phase[0], 3, 0.5, ""),
+            pm(f.phase[1], 3, 0.5, ""),
             f.rms,
             f.points
         );

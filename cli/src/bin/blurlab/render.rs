@@ -213,19 +213,31 @@ fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
         summary.threads,
         summary.seconds_paper
     );
-    for l in summary.layers.iter().filter(|l| l.regions > 0) {
-        let how = if l.regions == 1 {
+    // Columns as wide as their longest entry (an object's name, `sphere 1 in mirror`, had pushed
+    // its row out of line).
+    let moving: Vec<_> = summary.layers.iter().filter(|l| l.regions > 0).collect();
+    let name_width = moving.iter().map(|l| l.name.chars().count()).max().unwrap_or(0);
+    let how = |regions: usize| {
+        if regions == 1 {
             "one PSF".to_string()
         } else {
-            format!("{} regional PSFs", l.regions)
-        };
+            format!("{regions} regional PSFs")
+        }
+    };
+    let how_width = moving.iter().map(|l| how(l.regions).len() + 1).max().unwrap_or(0);
+    let size_width = moving
+        .iter()
+        .map(|l| format!("{}×{},", l.psf.0, l.psf.1).chars().count())
+        .max()
+        .unwrap_or(0);
+    for l in moving {
         blurlab::outln!(
-            "  {:<14} travel {:6.1} px, space variance {:6.2} px: {how}, PSF ≤ {}×{}, engines {}",
+            "  {:<name_width$}  travel {:6.1} px, space variance {:6.2} px: {:<how_width$} PSF ≤ {:<size_width$} engines {}",
             l.name,
             l.travel,
             l.variance,
-            l.psf.0,
-            l.psf.1,
+            format!("{},", how(l.regions)),
+            format!("{}×{},", l.psf.0, l.psf.1),
             l.engines.join(", ")
         );
     }
