@@ -165,12 +165,14 @@ impl Stages {
 
 #[cfg(test)]
 mod tests {
+    use crate::progress::{set_context, Bar};
+
     #[test]
     fn a_bar_made_within_a_context_names_it() {
-        super::set_context("fig7b");
-        let named = super::Bar::new(4, "reference");
-        super::set_context("");
-        let plain = super::Bar::new(4, "reference");
+        set_context("fig7b");
+        let named = Bar::new(4, "reference");
+        set_context("");
+        let plain = Bar::new(4, "reference");
         assert_eq!(named.label, "fig7b: reference");
         assert_eq!(plain.label, "reference");
     }

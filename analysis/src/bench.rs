@@ -97,6 +97,7 @@ pub(super) fn chart(
         series,
         log_x,
         log_y,
+        marks: vec![],
     };
     blurlab::io::write_atomic(path, &c.png(960, 600)?)
 }

@@ -363,5 +363,6 @@ fn chart(name: &str, m: &Measured) -> LineChart {
         ],
         log_x: true,
         log_y: true,
+        marks: vec![],
     }
 }

@@ -98,7 +98,10 @@ fn spectrum_png(magnitude: &ndarray::Array2<f64>, title: &str) -> Result<Vec<u8>
             decades: 6.0,
         },
         ramp: Ramp::Grey,
-        bar_label: format!("magnitude relative to the peak ({peak:.3e}), log scale"),
+        bar_label: format!(
+            "magnitude relative to the peak ({}), log scale",
+            crate::plot::number(peak)
+        ),
     }
     .png()
 }
@@ -264,7 +267,7 @@ pub fn run(dir: &Path, size: Size, costs: &Costs, validation: Validation) -> Res
         "# blurlab demo: Potmesil & Chakravarty (1983), end to end\n\nRegenerate with `cargo run --release -- demo`. \
          Every blurred image (the paper's method: one instantaneous render, per-object PSFs from the projected \
          paths, convolution, time-and-depth merge) stands beside a distribution-ray-traced reference and the \
-         per-pixel RMS error (black 0 → yellow 0.25, linear light). Times are wall clock on this machine.\n\n",
+         per-pixel RMS error (linear light; black 0 → yellow at the 99th percentile of the run's non-zero errors, rounded up to 1, 2 or 5 × 10ᵏ, read from its colour bar). Times are wall clock on this machine.\n\n",
     );
     md += &figure4(dir, size, costs)?;
     let bar = blurlab::progress::Bar::new(6, "demo");

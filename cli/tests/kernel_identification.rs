@@ -116,7 +116,7 @@ fn a_box_is_uniform_motion_and_its_origin_is_named() {
         let (code, out) = check(&dir, &[&name]);
         assert_eq!(code, 0, "{out}");
         assert!(
-            out.contains(&format!("verdict: the kernel is `uniform:angle=0.0,length={n}.0`")),
+            out.contains(&format!("verdict: the kernel is `uniform:angle=0,length={n}`")),
             "{out}"
         );
         let model = format!("uniform:length={n}");

@@ -129,9 +129,60 @@ pub(crate) fn short(v: f64) -> String {
     }
 }
 
+/// One number format for every tick of an axis, so that its labels do not mix `1e-4` with
+/// `0.001`: decimals when the axis's largest magnitude lies in [10⁻³, 10⁴), with as many
+/// places as a tenth of its span needs; else scientific with two significant digits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Format {
+    /// Fixed-point with this many decimal places.
+    Fixed(usize),
+    /// `a.be±k`.
+    Scientific,
+}
+
+impl Format {
+    /// The format for an axis from `a` to `b`.
+    pub fn for_range(a: f64, b: f64) -> Format {
+        let top = a.abs().max(b.abs());
+        let span = (b - a).abs();
+        if !(1e-3..1e4).contains(&top) || span <= 0.0 || !span.is_finite() {
+            return Format::Scientific;
+        }
+        Format::Fixed((-(span / 10.0).log10().floor()).max(0.0) as usize)
+    }
+
+    /// The label of the value `v`.
+    pub fn label(self, v: f64) -> String {
+        match self {
+            _ if v.abs() < 1e-300 => "0".into(),
+            Format::Fixed(places) => {
+                let s = format!("{v:.places$}");
+                if s.contains('.') {
+                    s.trim_end_matches('0').trim_end_matches('.').to_string()
+                } else {
+                    s
+                }
+            }
+            Format::Scientific => format!("{v:.1e}"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_axis_labels_every_tick_in_one_format() {
+        let bar = Format::for_range(0.0, 0.0015);
+        let labels: Vec<String> = [0.0, 0.0005, 0.001, 0.0015].iter().map(|v| bar.label(*v)).collect();
+        assert_eq!(labels, ["0", "0.0005", "0.001", "0.0015"]);
+        let tiny = Format::for_range(0.0, 3e-4);
+        assert_eq!(tiny.label(1e-4), "1.0e-4");
+        assert_eq!(tiny.label(2e-4), "2.0e-4");
+        assert_eq!(Format::for_range(-0.5, 3.5).label(-0.5), "-0.5");
+        assert_eq!(Format::for_range(0.0, 40.0).label(35.0), "35");
+    }
 
     #[test]
     fn ticks_are_round_numbers_inside_the_range() {

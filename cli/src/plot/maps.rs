@@ -1,12 +1,13 @@
 //! Colour maps a reader can read without the text: the values drawn cell for cell, with axes in
 //! the map's own units and a labelled colour bar that says what each colour means.
 
-use super::axes::{short, Ticks};
+use super::axes::{Format, Ticks};
 use super::{render_rgb, text::Glyphs};
 use blurlab::error::{Error, Result};
 use ndarray::Array2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::ops::Range;
 
 /// How values map onto the ramp.
@@ -147,6 +148,17 @@ const BAR: u32 = 14;
 const BAR_AXIS: u32 = 44;
 const RIGHT: u32 = 24;
 const MIN_BAR_WIDTH: u32 = 260;
+/// A map shorter than this names its vertical axis under the horizontal one's title.
+const SHORT_MAP: u32 = 120;
+
+/// The height under the map for its tick labels and axis titles.
+fn x_axis(mh: u32) -> u32 {
+    if mh < SHORT_MAP {
+        X_AXIS + 16
+    } else {
+        X_AXIS
+    }
+}
 
 impl ColourMap<'_> {
     /// `values` rearranged so that DC (index 0) sits at `⌊n/2⌋` on both axes, like numpy's
@@ -169,8 +181,11 @@ impl ColourMap<'_> {
             ));
         }
         let (mw, mh) = (mw as u32, mh as u32);
-        let width = LEFT + mw.max(MIN_BAR_WIDTH) + RIGHT;
-        let height = TITLE + mh + X_AXIS + BAR + BAR_AXIS;
+        // Wide enough for the title (17 px type, about 9 px a character): a small render's
+        // map had cut its title short.
+        let title_width = self.title.chars().count() as u32 * 9;
+        let width = LEFT + mw.max(MIN_BAR_WIDTH).max(title_width) + RIGHT;
+        let height = TITLE + mh + x_axis(mh) + BAR + BAR_AXIS;
         blurlab::budget::check(
             "zoom",
             format!("{zoom} ({width}×{height} screen pixels)"),
@@ -211,47 +226,64 @@ impl ColourMap<'_> {
         root.draw(&Text::new(self.title.as_str(), (LEFT as i32, 6), ("sans-serif", 17)))
             .map_err(e)?;
         let label = ("sans-serif", 13);
-        let map_area = root.clone().shrink((0, TITLE), (LEFT + mw, mh + X_AXIS));
+        let x_area = x_axis(mh);
+        let map_area = root.clone().shrink((0, TITLE), (LEFT + mw, mh + x_area));
         let mut map = ChartBuilder::on(&map_area)
-            .x_label_area_size(X_AXIS)
+            .x_label_area_size(x_area)
             .y_label_area_size(LEFT)
             .build_cartesian_2d(self.x.first..self.x.last, self.y.last..self.y.first)
             .map_err(e)?;
-        // A map too short for a rotated axis title names its vertical axis under the
-        // horizontal one, and gets one vertical tick.
-        let short_map = mh < 120;
-        let x_desc = if short_map {
-            format!("{}; vertical: {}", self.x.label, self.y.label)
-        } else {
-            self.x.label.clone()
-        };
+        // A map too short for a rotated axis title names its vertical axis on a second line
+        // under the horizontal one's.
+        let short_map = mh < SHORT_MAP;
+        let x_format = Format::for_range(self.x.first, self.x.last);
+        let y_format = Format::for_range(self.y.first, self.y.last);
         map.configure_mesh()
             .disable_mesh()
-            .x_desc(x_desc)
             .y_desc(if short_map { "" } else { self.y.label.as_str() })
-            .x_labels(((mw / 50) as usize).max(3))
-            .y_labels(if mh < 40 { 1 } else { ((mh / 36) as usize).max(3) })
-            .x_label_formatter(&|v| short(*v))
-            .y_label_formatter(&|v| short(*v))
+            .x_labels(((mw / 60) as usize).max(1))
+            .y_labels(((mh / 40) as usize).max(1))
+            .x_label_formatter(&|v| x_format.label(*v))
+            .y_label_formatter(&|v| y_format.label(*v))
             .label_style(label)
             .draw()
             .map_err(e)?;
+        // The axis titles are drawn here rather than by plotters, which centres them on the map
+        // and clips them at its edges: under a map narrower than its title, they are centred on
+        // the figure's column (the colour bar's) instead.
+        let mut lines = vec![self.x.label.clone()];
+        if short_map {
+            lines.push(format!("vertical: {}", self.y.label));
+        }
+        let widest = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32 * 7;
+        let centre = if widest + 8 > mw {
+            LEFT + mw.max(MIN_BAR_WIDTH) / 2
+        } else {
+            LEFT + mw / 2
+        };
+        let centred = TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+        for (i, line) in lines.iter().enumerate() {
+            let y = (TITLE + mh + 22 + 16 * i as u32) as i32;
+            root.draw(&Text::new(line.as_str(), (centre as i32, y), centred.clone()))
+                .map_err(e)?;
+        }
         let bar_width = mw.max(MIN_BAR_WIDTH);
         let bar_area = root
             .clone()
-            .shrink((0, TITLE + mh + X_AXIS), (LEFT + bar_width, BAR + BAR_AXIS));
+            .shrink((0, TITLE + mh + x_area), (LEFT + bar_width, BAR + BAR_AXIS));
         let mut bar = ChartBuilder::on(&bar_area);
         bar.x_label_area_size(BAR_AXIS).y_label_area_size(LEFT);
         let (map_x, map_y) = map.plotting_area().get_pixel_range();
         let (bar_x, bar_y) = match self.scale {
             MapScale::Linear { max } => {
+                let bar_format = Format::for_range(0.0, max);
                 let mut c = bar.build_cartesian_2d(0.0..max, 0.0..1.0).map_err(e)?;
                 c.configure_mesh()
                     .disable_mesh()
                     .disable_y_axis()
                     .x_desc(self.bar_label.as_str())
                     .x_labels(((bar_width / 50) as usize).max(3))
-                    .x_label_formatter(&|v| short(*v))
+                    .x_label_formatter(&|v| bar_format.label(*v))
                     .label_style(label)
                     .draw()
                     .map_err(e)?;

@@ -88,8 +88,6 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
             "a file other than the input (blurring in place would destroy it)",
         ));
     }
-    // The kernel first: a mistake in it is found before the picture is decoded.
-    let kernel = blur_kernel(a)?;
     let costs = calibration::costs()?;
     let mut stages = blurlab::progress::Stages::new();
     let (picture, layer) = io::read_picture_layer_staged(&a.input, a.layer.as_deref(), &mut stages)?;
@@ -101,6 +99,7 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
         };
         blurlab::outln!("read {shown} of {}", a.input.display());
     }
+    let kernel = blur_kernel(a)?;
     // The padded bands, the output and a transform's buffers: about four f64 copies of each
     // band grown by the kernel.
     let (h, w) = picture.bands[0].dim();

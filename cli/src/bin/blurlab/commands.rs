@@ -88,9 +88,11 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>)
         "csv" => blurlab::budget::check("out", out.display(), cells * (8.0 + io::CSV_BYTES_PER_VALUE as f64))?,
         _ => {}
     }
-    // The heat map's default zoom: 8 screen pixels a cell, less for a PSF so wide that the map
-    // would pass 2048 pixels (an explicit --zoom is honoured, within the budget).
-    let zoom = zoom.unwrap_or_else(|| (2048 / p.size().0.max(p.size().1).max(1)).clamp(1, 8) as u32);
+    // The heat map's default zoom: 8 screen pixels a cell, more for a narrow PSF, so that its
+    // short side spans at least 128 screen pixels while its long side stays within 1024 (a 4×1
+    // box had been an 8-pixel strip under its own tick label); less for a PSF so wide that the
+    // map would pass 2048 pixels. An explicit --zoom is honoured, within the budget.
+    let zoom = zoom.unwrap_or_else(|| default_zoom(p.size()));
     match ext.as_str() {
         "npy" => {
             let bytes = io::npy_bytes(p.weights())?;
@@ -114,6 +116,13 @@ pub fn psf(specs: &[String], out: &Path, raster: &RasterArgs, zoom: Option<u32>)
         p.error_bound()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The PSF heat map's zoom for a `(width, height)` PSF when `--zoom` is not given.
+fn default_zoom((w, h): (usize, usize)) -> u32 {
+    let (short, long) = (w.min(h).max(1), w.max(h).max(1));
+    let widen = 128usize.div_ceil(short).min(1024 / long).max(8);
+    widen.min(2048 / long).max(1) as u32
 }
 
 /// `blurlab mtf`: the chart (PNG or SVG) and optionally its samples as CSV.

@@ -6,7 +6,7 @@ use blurlab::error::{Error, Result};
 use blurlab::io;
 use blurlab::sfr::{measure, FoundEdge, Roi, Sfr, SfrOptions};
 use blurlab::transfer::Transfer;
-use blurlab_cli::plot::{palette, FieldMap, LineChart, Series};
+use blurlab_cli::plot::{palette, FieldMap, LineChart, Mark, Series};
 use clap::ValueEnum;
 use std::path::Path;
 
@@ -386,9 +386,19 @@ pub(crate) fn csv(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), units: 
     s
 }
 
+/// The highest frequency the SFR chart shows: the sampling frequency. Past it the 4×-binned ESF
+/// holds only the sampling's aliases (the CSV keeps every bin).
+const CHART_TOP: f64 = 1.0;
+
 pub(crate) fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input: &Path) -> LineChart {
-    let band = sfr.noise_interval(0.95);
-    let measured: Vec<(f64, f64)> = sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect();
+    let shown = sfr
+        .points
+        .iter()
+        .take_while(|p| p.frequency <= CHART_TOP + 1e-9)
+        .count();
+    let band = &sfr.noise_interval(0.95)[..shown];
+    let points = &sfr.points[..shown];
+    let measured: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, p.sfr)).collect();
     let mut series = vec![Series {
         label: "measured SFR".into(),
         points: measured,
@@ -399,10 +409,9 @@ pub(crate) fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input
         for (sign, label) in [(1.0, "95 % noise interval"), (-1.0, "")] {
             series.push(Series {
                 label: label.into(),
-                points: sfr
-                    .points
+                points: points
                     .iter()
-                    .zip(&band)
+                    .zip(band)
                     .map(|(p, b)| (p.frequency, p.sfr + sign * b))
                     .collect(),
                 colour: (150, 150, 150),
@@ -411,8 +420,7 @@ pub(crate) fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input
         }
     }
     if let Some(t) = transfer {
-        let (h, ha): (Vec<Point>, Vec<Point>) = sfr
-            .points
+        let (h, ha): (Vec<Point>, Vec<Point>) = points
             .iter()
             .map(|p| {
                 let (h, ha) = predicted(t, n, p.frequency);
@@ -439,5 +447,18 @@ pub(crate) fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input
         series,
         log_x: false,
         log_y: false,
+        marks: [
+            Some(Mark {
+                x: 0.5,
+                label: "Nyquist".into(),
+            }),
+            sfr.mtf50().map(|f| Mark {
+                x: f,
+                label: format!("MTF50 {f:.3}"),
+            }),
+        ]
+        .into_iter()
+        .flatten()
+        .collect(),
     }
 }
