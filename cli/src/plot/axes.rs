@@ -156,6 +156,8 @@ impl Format {
         match self {
             _ if v.abs() < 1e-300 => "0".into(),
             Format::Fixed(places) => {
+                // A tick a rounding away from zero (−1e-17) reads 0, not −0.
+                let v = if format!("{:.places$}", v.abs()).trim_matches(['0', '.']).is_empty() { 0.0 } else { v };
                 let s = format!("{v:.places$}");
                 if s.contains('.') {
                     s.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -181,6 +183,7 @@ mod tests {
         assert_eq!(tiny.label(1e-4), "1.0e-4");
         assert_eq!(tiny.label(2e-4), "2.0e-4");
         assert_eq!(Format::for_range(-0.5, 3.5).label(-0.5), "-0.5");
+        assert_eq!(Format::for_range(-0.5, 0.5).label(-1e-17), "0");
         assert_eq!(Format::for_range(0.0, 40.0).label(35.0), "35");
     }
 
