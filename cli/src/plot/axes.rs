@@ -157,7 +157,11 @@ impl Format {
             _ if v.abs() < 1e-300 => "0".into(),
             Format::Fixed(places) => {
                 // A tick a rounding away from zero (−1e-17) reads 0, not −0.
-                let v = if format!("{:.places$}", v.abs()).trim_matches(['0', '.']).is_empty() { 0.0 } else { v };
+                let v = if format!("{:.places$}", v.abs()).trim_matches(['0', '.']).is_empty() {
+                    0.0
+                } else {
+                    v
+                };
                 let s = format!("{v:.places$}");
                 if s.contains('.') {
                     s.trim_end_matches('0').trim_end_matches('.').to_string()

@@ -38,19 +38,7 @@ where
         let (u, l) = root.split_vertically(h * 62 / 100);
         (u, Some(l))
     };
-    let xmax = chart
-        .curves
-        .iter()
-        .chain(&chart.errors)
-        .flat_map(|s| s.points.iter().map(|p| p.0))
-        .fold(0.0f64, f64::max)
-        .max(1e-9);
-    let ymax = chart
-        .curves
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(1.0f64, f64::max)
-        * 1.05;
+    let (xmax, ymax) = upper_axes(chart);
     let mut c = ChartBuilder::on(&upper)
         .caption(&chart.title, ("sans-serif", 18))
         .margin(12)
@@ -201,6 +189,25 @@ where
     Ok(())
 }
 
+/// The upper panel's axes, `0..xmax` and `0..ymax`: the largest frequency of any series, and 5 %
+/// above the larger of 1 (an MTF's value at zero) and the largest value.
+fn upper_axes(chart: &MtfChart) -> (f64, f64) {
+    let xmax = chart
+        .curves
+        .iter()
+        .chain(&chart.errors)
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold(0.0f64, f64::max)
+        .max(1e-9);
+    let ymax = chart
+        .curves
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(1.0f64, f64::max)
+        * 1.05;
+    (xmax, ymax)
+}
+
 /// The error panel's axis: whole decades from the one below the smallest positive value to the
 /// one above the largest (at least one decade), in `log₁₀` units.
 fn error_axis(errors: &[&Series]) -> Ticks {
@@ -254,6 +261,25 @@ mod tests {
         };
         let axis = error_axis(&[&errors]);
         assert_eq!((axis.range.start, axis.range.end), (-6.0, -1.0));
+    }
+
+    /// The upper panel runs from zero to the last frequency and to 5 % above the curves (an
+    /// SFR above 1 included).
+    #[test]
+    fn the_upper_panel_spans_its_curves() {
+        let curve = |points: Vec<(f64, f64)>| Series {
+            label: "c".into(),
+            points,
+            colour: (0, 0, 0),
+            dashed: false,
+        };
+        let chart = MtfChart {
+            title: "t".into(),
+            x_label: "u".into(),
+            curves: vec![curve(vec![(0.0, 1.0), (0.3, 0.2), (0.7, 0.0)]), curve(vec![(0.1, 1.2)])],
+            errors: vec![],
+        };
+        assert_eq!(upper_axes(&chart), (0.7, 1.2 * 1.05));
     }
 
     /// The error panel draws its curves inside the panel: a constant error of 1e-15 in pure red
