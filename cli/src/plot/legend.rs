@@ -1,7 +1,36 @@
 //! Where a chart's legend goes: the corner of the plotting area that hides the fewest of its
 //! points, as matplotlib's `loc="best"`.
 
-use plotters::prelude::SeriesLabelPosition;
+use plotters::coord::CoordTranslate;
+use plotters::prelude::*;
+
+/// Draws the chart's legend (its series' labels) at the [`best_corner`] for `points`, data
+/// coordinates of what the chart drew, and `labels`, the longest entries it may hold.
+pub(super) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate<From = (f64, f64)>>(
+    c: &mut ChartContext<'a, DB, CT>,
+    points: &[(f64, f64)],
+    labels: &[&str],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let base = c.plotting_area().get_base_pixel();
+    let pixels: Vec<(i32, i32)> = points
+        .iter()
+        .map(|p| {
+            let (x, y) = c.as_coord_spec().translate(p);
+            (x - base.0, y - base.1)
+        })
+        .collect();
+    let corner = best_corner(&pixels, c.plotting_area().dim_in_pixel(), labels);
+    c.configure_series_labels()
+        .position(corner)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|e| format!("{e:?}"))
+}
 
 /// `points` with eight more along each segment between neighbours, so that a line's legend
 /// placement sees the line and not only its vertices.

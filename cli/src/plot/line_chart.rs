@@ -2,7 +2,7 @@
 //! marks (Nyquist, MTF50) and a legend placed where it hides the fewest points.
 
 use super::axes::Ticks;
-use super::legend::{best_corner, dense};
+use super::legend::{dense, draw_legend};
 use super::{render_png, Series};
 use blurlab::error::Result;
 use plotters::coord::Shift;
@@ -151,28 +151,13 @@ where
             }
         }
     }
-    let base = c.plotting_area().get_base_pixel();
-    let pixels: Vec<(i32, i32)> = drawn
-        .iter()
-        .map(|p| {
-            let (px, py) = c.backend_coord(p);
-            (px - base.0, py - base.1)
-        })
-        .collect();
     let labels: Vec<&str> = chart
         .series
         .iter()
         .map(|s| s.label.as_str())
         .filter(|l| !l.is_empty())
         .collect();
-    let corner = best_corner(&pixels, c.plotting_area().dim_in_pixel(), &labels);
-    c.configure_series_labels()
-        .position(corner)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
+    draw_legend(&mut c, &drawn, &labels)?;
     root.present().map_err(e)?;
     Ok(())
 }

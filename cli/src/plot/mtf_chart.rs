@@ -2,7 +2,7 @@
 //! that spans the errors' own decades.
 
 use super::axes::Ticks;
-use super::legend::{best_corner, dense};
+use super::legend::{dense, draw_legend};
 use super::{render_png, Series};
 use blurlab::error::Result;
 use plotters::coord::Shift;
@@ -72,23 +72,8 @@ where
         }
     }
     let all: Vec<(f64, f64)> = chart.curves.iter().flat_map(|s| dense(&s.points)).collect();
-    let base = c.plotting_area().get_base_pixel();
-    let pixels: Vec<(i32, i32)> = all
-        .iter()
-        .map(|p| {
-            let (x, y) = c.backend_coord(p);
-            (x - base.0, y - base.1)
-        })
-        .collect();
     let labels: Vec<&str> = chart.curves.iter().map(|s| s.label.as_str()).collect();
-    let corner = best_corner(&pixels, c.plotting_area().dim_in_pixel(), &labels);
-    c.configure_series_labels()
-        .position(corner)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
+    draw_legend(&mut c, &all, &labels)?;
     if let Some(lower) = lower {
         draw_errors(&lower, &errors, xmax, &chart.x_label)?;
     }
@@ -164,29 +149,13 @@ where
             }
         }
     }
-    let base = c.plotting_area().get_base_pixel();
-    let pixels: Vec<(i32, i32)> = drawn
-        .iter()
-        .map(|p| {
-            let (x, y) = c.backend_coord(p);
-            (x - base.0, y - base.1)
-        })
-        .collect();
     // The longest entry: an all-zero series' label gains ": exactly 0 everywhere".
     let labels: Vec<String> = errors
         .iter()
         .map(|s| format!("{}: exactly 0 everywhere", s.label))
         .collect();
     let labels: Vec<&str> = labels.iter().map(String::as_str).collect();
-    let corner = best_corner(&pixels, c.plotting_area().dim_in_pixel(), &labels);
-    c.configure_series_labels()
-        .position(corner)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    draw_legend(&mut c, &drawn, &labels)
 }
 
 /// The upper panel's axes, `0..xmax` and `0..ymax`: the largest frequency of any series, and 5 %

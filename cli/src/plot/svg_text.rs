@@ -7,7 +7,6 @@
 use ab_glyph::{Font, FontRef, OutlineCurve, ScaleFont};
 use plotters::coord::Shift;
 use plotters::prelude::{DrawingArea, IntoDrawingArea, SVGBackend};
-use plotters::style::text_anchor::{HPos, VPos};
 use plotters::style::FontTransform;
 use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind};
 use std::cell::RefCell;
@@ -182,20 +181,7 @@ impl<B: DrawingBackend> DrawingBackend for SvgGlyphs<B> {
         if colour.alpha == 0.0 {
             return Ok(());
         }
-        let ((min_x, min_y), (max_x, max_y)) = style
-            .layout_box(text)
-            .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
-        let (width, height) = (max_x - min_x, max_y - min_y);
-        let dx = match style.anchor().h_pos {
-            HPos::Left => 0,
-            HPos::Right => -width,
-            HPos::Center => -width / 2,
-        };
-        let dy = match style.anchor().v_pos {
-            VPos::Top => 0,
-            VPos::Center => -height / 2,
-            VPos::Bottom => -height,
-        };
+        let (dx, dy) = super::text::anchor_offset(text, style)?;
         let size = style.size() as f32;
         let scaled = self.font.as_scaled(size);
         let (sx, sy) = (scaled.h_scale_factor(), scaled.v_scale_factor());
@@ -225,7 +211,7 @@ impl<B: DrawingBackend> DrawingBackend for SvgGlyphs<B> {
             if let std::collections::btree_map::Entry::Vacant(slot) = out.defs.entry(id.0) {
                 slot.insert(self.outline(id));
             }
-            let (ox, oy) = rotate(caret + (dx - min_x) as f32, size / 2.0 + (dy - min_y) as f32);
+            let (ox, oy) = rotate(caret + dx as f32, size / 2.0 + dy as f32);
             let _ = writeln!(
                 out.uses,
                 "<use href=\"#g{}\" fill=\"{fill}\" fill-opacity=\"{}\" transform=\"translate({:.2} {:.2}) rotate({degrees}) scale({sx} {})\"/>",

@@ -138,23 +138,10 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         if colour.alpha == 0.0 {
             return Ok(());
         }
-        let ((min_x, min_y), (max_x, max_y)) = style
-            .layout_box(text)
-            .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
-        let (width, height) = (max_x - min_x, max_y - min_y);
-        let dx = match style.anchor().h_pos {
-            HPos::Left => 0,
-            HPos::Right => -width,
-            HPos::Center => -width / 2,
-        };
-        let dy = match style.anchor().v_pos {
-            VPos::Top => 0,
-            VPos::Center => -height / 2,
-            VPos::Bottom => -height,
-        };
+        let (dx, dy) = anchor_offset(text, style)?;
         let transform = style.transform();
         for (x, y, a) in self.coverage(text, style.size()) {
-            let (x, y) = transform.transform(x + dx - min_x, y + dy - min_y);
+            let (x, y) = transform.transform(x + dx, y + dy);
             let c = BackendColor {
                 alpha: colour.alpha * a as f64,
                 rgb: colour.rgb,
@@ -163,6 +150,30 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         }
         Ok(())
     }
+}
+
+/// Where the top-left of `text`'s layout box goes relative to the anchor point, as plotters'
+/// own text drawing places it (its anchor and its layout box from the same font); shared by the
+/// bitmap and the SVG text backends.
+pub(super) fn anchor_offset<S: BackendTextStyle, E: std::error::Error + Send + Sync>(
+    text: &str,
+    style: &S,
+) -> Result<(i32, i32), DrawingErrorKind<E>> {
+    let ((min_x, min_y), (max_x, max_y)) = style
+        .layout_box(text)
+        .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
+    let (width, height) = (max_x - min_x, max_y - min_y);
+    let dx = match style.anchor().h_pos {
+        HPos::Left => 0,
+        HPos::Right => -width,
+        HPos::Center => -width / 2,
+    };
+    let dy = match style.anchor().v_pos {
+        VPos::Top => 0,
+        VPos::Center => -height / 2,
+        VPos::Bottom => -height,
+    };
+    Ok((dx - min_x, dy - min_y))
 }
 
 #[cfg(test)]

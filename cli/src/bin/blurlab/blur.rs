@@ -154,6 +154,8 @@ fn compare(
     use blurlab::convolve::{compare, picture_problem, planner};
     // Warm runs reuse freed memory, as the calibration's did: the times compare with its.
     planner::keep_freed_memory();
+    // Its own padded problem: the blur that follows pads again, a cost that `--compare`, which
+    // runs every engine four times, does not notice.
     let problem = picture_problem(picture, kernel, a.boundary, &mut blurlab::progress::Stages::new())?;
     let plan = planner::Planner::new(*costs).plan(&problem, a.relative_error);
     let (w, h) = problem.image;
