@@ -462,3 +462,43 @@ pub(crate) fn chart(sfr: &Sfr, transfer: Option<&Transfer>, n: (f64, f64), input
         .collect(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use blurlab::chart::{EdgeBlur, SlantedEdge};
+    use blurlab::sfr::{measure, Roi, SfrOptions};
+
+    /// The SFR chart spans 0 … 1 cycle/pixel, past which the binned ESF holds only aliases (the
+    /// measurement itself runs to 2), and marks Nyquist and the measured MTF50 (its axis had run
+    /// to 1.75 with neither marked).
+    #[test]
+    fn the_sfr_chart_stops_at_the_sampling_frequency_and_marks_nyquist_and_mtf50() {
+        let blur = EdgeBlur::BSpline { order: 1, width: 3.0 };
+        let picture = SlantedEdge::centred(64, 128, 5.0, blur).picture(64, 128).unwrap();
+        let roi = Roi {
+            x: 0,
+            y: 0,
+            w: 64,
+            h: 128,
+        };
+        let sfr = measure(&picture, roi, SfrOptions::default()).unwrap();
+        assert!(
+            sfr.points.last().unwrap().frequency > 1.5,
+            "the measurement runs past the chart"
+        );
+        let chart = super::chart(&sfr, None, super::normal(&sfr), std::path::Path::new("edge.png"));
+        let top = chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .fold(0.0f64, f64::max);
+        assert!((top - 1.0).abs() <= 0.03, "the chart's data end at {top}");
+        let marks: Vec<(f64, &str)> = chart.marks.iter().map(|m| (m.x, m.label.as_str())).collect();
+        let mtf50 = sfr.mtf50().unwrap();
+        assert!(marks.contains(&(0.5, "Nyquist")), "{marks:?}");
+        assert!(
+            marks.iter().any(|(x, l)| *x == mtf50 && l.starts_with("MTF50")),
+            "{marks:?}"
+        );
+    }
+}
