@@ -486,7 +486,12 @@ mod tests {
             sfr.points.last().unwrap().frequency > 1.5,
             "the measurement runs past the chart"
         );
-        let chart = super::chart(&sfr, None, super::normal(&sfr), std::path::Path::new("edge.png"));
+        let chart = crate::sfr_edges::chart(
+            &sfr,
+            None,
+            crate::sfr_edges::normal(&sfr),
+            std::path::Path::new("edge.png"),
+        );
         let top = chart
             .series
             .iter()
