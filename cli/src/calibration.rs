@@ -22,6 +22,13 @@ pub fn path() -> Option<PathBuf> {
 /// the shipped defaults.
 pub fn costs() -> Result<Costs> {
     match path().filter(|p| p.exists()) {
+        // A FIFO or a device there would block the read, or never end it: refused by its kind,
+        // before it is opened.
+        Some(p) if !p.is_file() => Err(blurlab::Error::invalid(
+            "calibration",
+            p.display(),
+            "a regular file (a folder, FIFO or device is not a calibration; unset BLURLAB_CALIBRATION or point it at a file)",
+        )),
         Some(p) => Costs::load(&p),
         None => Ok(Costs::default()),
     }

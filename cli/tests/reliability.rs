@@ -243,3 +243,62 @@ fn wait_until_it_catches_sigterm(pid: u32) {
     }
     panic!("process {pid} never installed its SIGTERM handler");
 }
+
+/// Inputs that had crashed, hung or passed unchecked (issue 33's list) are refused with exit
+/// status 2, naming the field and the value: an ROI at the end of `usize` (a capacity-overflow
+/// panic), a calibration path naming a FIFO (blocked forever), and stage 2's settings given NaN
+/// with `--out FILE` (accepted in silence).
+#[test]
+fn overflowing_rois_fifos_and_unused_nans_are_refused() {
+    let dir = temp_dir("refusals");
+    let (code, err) = run(&dir, &["chart", "--out", "c.png", "--size", "64"]);
+    assert_eq!(code, 0, "{err}");
+    let cases: [(&[&str], &[&str]); 3] = [
+        (
+            &["sfr", "c.png", "--roi", "18446744073709551615,0,16,16"],
+            &["roi", "18446744073709551615"],
+        ),
+        (
+            &["render", "disc", "--out", "o.png", "--focal-plane", "nan"],
+            &["focal-plane", "NaN"],
+        ),
+        (
+            &["render", "disc", "--out", "o.png", "--max-variance", "nan"],
+            &["max-variance", "NaN"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let (code, err) = run(&dir, args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
+        }
+    }
+    let fifo = dir.join("calibration.fifo");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let mut child = common::blurlab_command()
+        .args(["blur", "c.png", "--motion", "uniform:length=3", "--out", "b.png"])
+        .env("BLURLAB_CALIBRATION", &fifo)
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A refusal takes milliseconds; a blocked open would never end: wait at most 60 s.
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    if child.try_wait().unwrap().is_none() {
+        child.kill().unwrap();
+        panic!("blur with a FIFO for its calibration was still running after 60 s");
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("calibration") && err.contains("regular file"), "{err}");
+    assert!(!dir.join("b.png").exists() && !dir.join("o.png").exists());
+}

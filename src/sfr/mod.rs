@@ -215,7 +215,7 @@ pub fn measure_with_variance(
 /// The ROI as a view, checked.
 fn crop(image: &Array2<f64>, roi: Roi) -> Result<ArrayView2<'_, f64>> {
     let (h, w) = image.dim();
-    if roi.w < MIN_ROI || roi.h < MIN_ROI || roi.x + roi.w > w || roi.y + roi.h > h {
+    if roi.w < MIN_ROI || roi.h < MIN_ROI || roi.x.saturating_add(roi.w) > w || roi.y.saturating_add(roi.h) > h {
         return Err(Error::invalid(
             "roi",
             format!("{},{},{},{}", roi.x, roi.y, roi.w, roi.h),

@@ -65,6 +65,11 @@ pub struct RenderArgs {
 /// `blurlab render`: a folder end to end, or with `--out FILE.png|.exr` only the
 /// instantaneous image (and the reference, samples and layers when asked).
 pub fn render(a: &RenderArgs) -> Result<ExitCode> {
+    // Stage 2's settings are checked in every mode: with --out FILE they go unused, and a NaN
+    // there had been accepted in silence.
+    focal_plane(a)?;
+    positive("max-variance", a.max_variance)?;
+    positive("band-displacement", a.band_displacement)?;
     if let Some(n) = a.reference {
         if !(1..=4096).contains(&n) {
             return Err(Error::invalid("reference", n, "1..=4096 time samples"));
@@ -115,6 +120,16 @@ pub fn render(a: &RenderArgs) -> Result<ExitCode> {
     }
 }
 
+/// `--focal-plane`, checked: a cut-off in (0, 1] cycles per pixel.
+fn focal_plane(a: &RenderArgs) -> Result<Option<f64>> {
+    match a.focal_plane {
+        Some(d) if !(d.is_finite() && d > 0.0 && d <= 1.0) => {
+            Err(Error::invalid("focal-plane", d, "a cut-off in (0, 1] cycles per pixel"))
+        }
+        d => Ok(d),
+    }
+}
+
 /// The scene limits the arguments set.
 fn limits(a: &RenderArgs) -> Result<Limits> {
     if a.max_resolution == 0 {
@@ -135,12 +150,7 @@ fn render_folder(a: &RenderArgs) -> Result<ExitCode> {
         .to_string();
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&name));
     let scene = Scene::load_or_builtin_with(&a.scene, &limits)?;
-    let focal_plane = match a.focal_plane {
-        Some(d) if !(d.is_finite() && d > 0.0 && d <= 1.0) => {
-            return Err(Error::invalid("focal-plane", d, "a cut-off in (0, 1] cycles per pixel"))
-        }
-        d => d,
-    };
+    let focal_plane = focal_plane(a)?;
     if let (Some(k), None) = (a.probes, a.pixel_error) {
         return Err(Error::invalid(
             "probes",
