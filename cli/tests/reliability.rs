@@ -157,6 +157,23 @@ fn multi_file_outputs_are_written_as_a_set() {
         assert!(err.contains("a-file"), "{args:?}: {err}");
         assert_eq!(files(&dir), before, "{args:?} left part of its set");
     }
+    // A set whose later file is a folder (a sidecar, a reference image) leaves the earlier
+    // files of the set unwritten, and an earlier run's set whole.
+    std::fs::create_dir_all(dir.join("p.json")).unwrap();
+    let (code, err) = run(&dir, &["psf", "uniform:length=3", "--out", "p.npy"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("p.json") && err.contains("folder"), "{err}");
+    assert!(!dir.join("p.npy").exists(), "the .npy of a set whose sidecar failed");
+    // An earlier run's image, marked so that a replacement by the same pixels would show.
+    std::fs::write(dir.join("r.png"), "the earlier set").unwrap();
+    std::fs::create_dir_all(dir.join("r-reference.png")).unwrap();
+    let (code, err) = run(&dir, &["render", "disc", "--out", "r.png", "--reference", "2"]);
+    assert_eq!(code, 1, "{err}");
+    let kept = std::fs::read_to_string(dir.join("r.png")).unwrap_or_default();
+    assert_eq!(kept, "the earlier set", "r.png replaced by a failed set");
+    std::fs::remove_dir(dir.join("r-reference.png")).unwrap();
+    std::fs::remove_dir(dir.join("p.json")).unwrap();
+    std::fs::remove_file(dir.join("r.png")).unwrap();
     // validate with its gallery folder blocked by a file writes nothing.
     std::fs::create_dir_all(dir.join("v")).unwrap();
     std::fs::write(dir.join("v/mtf"), "blocks the gallery").unwrap();

@@ -61,8 +61,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes several files as a set: every file goes to a temporary file beside it first, and only
 /// when all of them are written are they renamed into place; if any write fails, the temporary
-/// files are removed and no file of the set changes. Temporary files an interrupted earlier run
-/// left beside these names are removed first.
+/// files are removed and no file of the set changes. A set naming one path twice, or a path
+/// that is a folder, is refused before anything is written; a rename that still fails puts back
+/// the files the set had already replaced (each kept as a hard link until the set is in place),
+/// so the old set stays whole. Temporary files an interrupted earlier run left beside these
+/// names are removed first.
 pub fn write_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
     let borrowed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
     write_all_or_none(&borrowed)
@@ -70,6 +73,7 @@ pub fn write_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
 
 /// [`write_set`] over borrowed paths and bytes (so a single write copies nothing).
 fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
+    check_destinations(files)?;
     let mut written: Vec<(PathBuf, &Path)> = vec![];
     let result = (|| {
         for &(path, bytes) in files {
@@ -84,7 +88,12 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
         }
         return Err(e);
     }
+    // The files this set replaces, kept as hard links beside them until every rename is done.
+    let mut kept: Vec<(PathBuf, &Path)> = vec![];
     for (i, (tmp, path)) in written.iter().enumerate() {
+        if let Some(old) = keep_old(tmp, path) {
+            kept.push((old, path));
+        }
         let renamed = std::fs::rename(tmp, path);
         settled(tmp);
         if let Err(e) = renamed {
@@ -92,10 +101,59 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
                 let _ = std::fs::remove_file(rest);
                 settled(rest);
             }
+            // Put back what the set had replaced; what it added new is removed.
+            for (_, done) in &written[..i] {
+                if !kept.iter().any(|(_, p)| p == done) {
+                    let _ = std::fs::remove_file(done);
+                }
+            }
+            for (old, path) in &kept {
+                let _ = std::fs::rename(old, path);
+                settled(old);
+            }
             return Err(io_err(path, e));
         }
     }
+    for (old, _) in &kept {
+        let _ = std::fs::remove_file(old);
+        settled(old);
+    }
     Ok(())
+}
+
+/// Refuses a set that names one path twice (the second file would replace the first) or a path
+/// that is a folder, before anything is written.
+fn check_destinations(files: &[(&Path, &[u8])]) -> Result<()> {
+    for (i, (path, _)) in files.iter().enumerate() {
+        if files[..i].iter().any(|(p, _)| p == path) {
+            return Err(io_err(
+                path,
+                "named twice among one command's outputs (give each output its own file)",
+            ));
+        }
+        if path.is_dir() {
+            return Err(io_err(path, "is a folder; the output needs a file's name"));
+        }
+    }
+    Ok(())
+}
+
+/// A hard link to the file at `path` beside the set's temporary `tmp` (`…old`), if there is a
+/// file there to keep; registered as a temporary, so that an interrupted run removes it.
+fn keep_old(tmp: &Path, path: &Path) -> Option<PathBuf> {
+    if !path.is_file() {
+        return None;
+    }
+    let old = tmp.with_extension(format!(
+        "{}old",
+        tmp.extension()
+            .map(|e| e.to_string_lossy().to_string())
+            .unwrap_or_default()
+    ));
+    let _ = std::fs::remove_file(&old);
+    std::fs::hard_link(path, &old).ok()?;
+    pending().push(old.clone());
+    Some(old)
 }
 
 /// Writes `bytes` to a temporary file beside `path` (`.<name>.tmp<pid>`, synced), after removing
