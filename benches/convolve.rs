@@ -29,9 +29,10 @@ fn bench(c: &mut Criterion) {
     ];
     for size in [256usize, 1024, 4096] {
         for bands in [1usize, 4] {
-            let imgs: Vec<Array2<f64>> = (0..bands)
-                .map(|b| Array2::from_shape_fn((size, size), |(y, x)| ((x * 31 + y * 17 + b) % 97) as f64 / 97.0))
-                .collect();
+            let imgs = blurlab::bands::Bands::from_fn(bands, |b| {
+                Array2::from_shape_fn((size, size), |(y, x)| ((x * 31 + y * 17 + b) % 97) as f64 / 97.0)
+            })
+            .expect("bands of one size");
             for (family, pattern) in families {
                 for len in [1usize, 8, 64, 1024] {
                     let param = if family == "disc" {

@@ -54,14 +54,16 @@
 //!
 //! **A blur with the planner.** [`convolve::convolve_auto`] asks every engine for its predicted
 //! time and error and runs the fastest one whose error bound, relative to the image's peak, meets
-//! the request; the [`convolve::planner::Plan`] says which and why.
+//! the request; the [`convolve::planner::Plan`] says which and why. Images are
+//! [`bands::Bands`] throughout: one or more planes of one size (here one grey plane).
 //!
 //! ```
+//! use blurlab::bands::Bands;
 //! use blurlab::convolve::{convolve_auto, planner::Costs, Boundary, Kernel};
 //! use blurlab::psf::{self, Model};
 //! let p = psf::build(&Model::from_specs(&["uniform:length=9"])?, &psf::Options::default())?;
-//! let image = ndarray::Array2::from_shape_fn((64, 64), |(y, x)| ((x / 8 + y / 8) % 2) as f64);
-//! let (out, plan) = convolve_auto(&[image], &Kernel::from_psf(&p)?, Boundary::Reflect, None, 1e-6, &Costs::default())?;
+//! let image = Bands::from(ndarray::Array2::from_shape_fn((64, 64), |(y, x)| ((x / 8 + y / 8) % 2) as f64));
+//! let (out, plan) = convolve_auto(&image, &Kernel::from_psf(&p)?, Boundary::Reflect, None, 1e-6, &Costs::default())?;
 //! assert_eq!(out[0].dim(), (64, 64));
 //! println!("{}", plan.explain());
 //! # Ok::<(), blurlab::Error>(())
@@ -121,9 +123,9 @@
 //! | floor | modules | what they own |
 //! |---|---|---|
 //! | 0 | [`error`] | the one error type |
-//! | 1 | [`numeric`], [`geometry`], [`metrics`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, image error measures, the memory budget, progress bars |
-//! | 2 | [`io`] | files (atomic writes, PNG, EXR, NPY, CSV), on plain arrays |
-//! | 3 | [`psf`] | image-plane paths, shutters, the spec language, rasterised PSFs |
+//! | 1 | [`numeric`], [`geometry`], [`bands`], [`budget`], [`progress`] | primitives: special functions, 3-vectors and rigid transforms, the one image type (equally sized bands), the memory budget, progress bars |
+//! | 2 | [`io`], [`metrics`] | files (atomic writes, PNG, EXR, NPY, CSV); image error measures |
+//! | 3 | [`psf`], [`chart`] | image-plane paths, shutters, the spec language, rasterised PSFs; the built-in test chart |
 //! | 4 | [`transfer`] | analytic and pixel-grid transfer functions (THEORY §2–§3) |
 //! | 5 | [`spectrum`], [`sfr`] | FFTs of PSFs and the one derived FFT error model; the slanted-edge SFR measured from pictures (THEORY §9) |
 //! | 6 | [`check`] | a kernel from anywhere held against a model, and which model it is (THEORY §3.3) |
@@ -137,13 +139,14 @@
 
 pub mod error;
 
+pub mod bands;
 pub mod budget;
 pub mod geometry;
-pub mod metrics;
 pub mod numeric;
 pub mod progress;
 
 pub mod io;
+pub mod metrics;
 
 pub mod chart;
 

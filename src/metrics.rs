@@ -2,10 +2,11 @@
 //! region mask, a per-pixel error map, and the largest absolute difference. Pure functions of
 //! arrays, so stage 2's pipeline, the reports and the tests measure with one definition.
 
+use crate::bands::Bands;
 use ndarray::Array2;
 
 /// Root-mean-square difference over every pixel and band.
-pub fn rmse(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+pub fn rmse(a: &Bands, b: &Bands) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for (x, y) in a.iter().zip(b) {
         for (p, q) in x.iter().zip(y.iter()) {
@@ -17,7 +18,7 @@ pub fn rmse(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
 }
 
 /// RMSE over the pixels where `mask` holds, and how many pixels that is.
-pub fn masked_rmse(a: &[Array2<f64>], b: &[Array2<f64>], mask: &Array2<bool>) -> (f64, usize) {
+pub fn masked_rmse(a: &Bands, b: &Bands, mask: &Array2<bool>) -> (f64, usize) {
     let (mut s, mut n) = (0.0, 0usize);
     for (x, y) in a.iter().zip(b) {
         for ((p, q), m) in x.iter().zip(y.iter()).zip(mask.iter()) {
@@ -40,9 +41,8 @@ pub fn psnr(rmse: f64) -> f64 {
 }
 
 /// Per-pixel RMS difference over the bands.
-pub fn error_map(a: &[Array2<f64>], b: &[Array2<f64>]) -> Array2<f64> {
-    let (h, w) = a[0].dim();
-    Array2::from_shape_fn((h, w), |(y, x)| {
+pub fn error_map(a: &Bands, b: &Bands) -> Array2<f64> {
+    Array2::from_shape_fn(a.dim(), |(y, x)| {
         let s: f64 = a.iter().zip(b).map(|(p, q)| (p[[y, x]] - q[[y, x]]).powi(2)).sum();
         (s / a.len() as f64).sqrt()
     })
@@ -60,7 +60,7 @@ pub fn max_abs<'a>(a: impl IntoIterator<Item = &'a f64>) -> f64 {
 }
 
 /// The largest `|a − b|` over every pixel of every paired band.
-pub fn max_abs_diff_bands(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+pub fn max_abs_diff_bands(a: &Bands, b: &Bands) -> f64 {
     a.iter().zip(b).map(|(x, y)| max_abs_diff(x, y)).fold(0.0, f64::max)
 }
 

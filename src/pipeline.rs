@@ -4,6 +4,7 @@
 //! is written here: [`compute`] returns the images and the [`Summary`], and the command line
 //! writes them as one set of files.
 
+use crate::bands::Bands;
 use crate::blur::{hybrid, overscan, process, Hybrid, HybridOptions, LayerReport, Processed, Settings};
 use crate::error::Result;
 use crate::metrics::{psnr, rmse};
@@ -148,17 +149,17 @@ impl From<&LayerReport> for LayerSummary {
 #[derive(Debug, Clone)]
 pub struct Images {
     /// Stage 1's image.
-    pub instantaneous: Vec<Array2<f64>>,
+    pub instantaneous: Bands,
     /// The paper's method.
-    pub blurred: Vec<Array2<f64>>,
+    pub blurred: Bands,
     /// Its time band (exposure fraction covered by moving layers).
     pub time: Array2<f64>,
     /// The stationary layer's depth.
     pub depth: Array2<f64>,
     /// The reference.
-    pub reference: Option<Vec<Array2<f64>>>,
+    pub reference: Option<Bands>,
     /// The hybrid image and the predicted error map of the paper's method, when asked for.
-    pub hybrid: Option<(Vec<Array2<f64>>, Array2<f64>)>,
+    pub hybrid: Option<(Bands, Array2<f64>)>,
 }
 
 /// The paper's method on a scene: the border stage 2 needs, stage 1's one pass (typed samples
@@ -195,7 +196,7 @@ fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, S
         }
         None => None,
     };
-    let blurred: Vec<Array2<f64>> = p.merged.rgb.to_vec();
+    let blurred = p.merged.rgb;
     let summary = Summary {
         scene: name.to_string(),
         width: scene.camera.width,
@@ -223,7 +224,7 @@ fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, S
             time: p.merged.time,
             depth: p.layers[0].depth.clone(),
             reference: reference.map(|r| r.0),
-            hybrid: hybrid.map(|h| (h.rgb.to_vec(), h.prediction.error)),
+            hybrid: hybrid.map(|h| (h.rgb, h.prediction.error)),
         },
         summary,
     ))

@@ -8,6 +8,7 @@
 //! Rump & Oishi 2005, Prop. 5.5), so an engine within its bound `b` of the exact sum is within
 //! `b + ε‖k‖₁ max|x| + γ_n² ‖k‖₁ max|x|` of `r`.
 
+use blurlab::bands::Bands;
 use blurlab::convolve::planner::gamma;
 use blurlab::convolve::*;
 use blurlab::numeric::two_sum;
@@ -41,7 +42,7 @@ fn compensated(pad: &Array2<f64>, k: &Kernel, (ow, oh): (usize, usize)) -> Array
 /// The first engine taking `k` that is further from the compensated reference than its own
 /// bound (as the planner states it) plus the reference's, with its figures; `None` when none is.
 fn offender(src: &Array2<f64>, k: &Kernel, boundary: Boundary) -> Option<String> {
-    let p = Problem::new(std::slice::from_ref(src), k.clone(), boundary, None).unwrap();
+    let p = Problem::new(&Bands::from(src.clone()), k.clone(), boundary, None).unwrap();
     let plan = planner::Planner::default().plan(&p, 1.0);
     let reference = compensated(&p.padded[0], k, (p.out.w, p.out.h));
     // The library's own Dot2 (the convolution report's reference) is the same sum.
@@ -56,7 +57,7 @@ fn offender(src: &Array2<f64>, k: &Kernel, boundary: Boundary) -> Option<String>
     for e in EngineKind::all().into_iter().filter(|e| e.engine().supports(k)) {
         let bound = plan.estimates.iter().find(|x| x.engine == e).unwrap().error * peak;
         let out = e.engine().run(&p).unwrap();
-        let d = blurlab::metrics::max_abs_diff_bands(&out, std::slice::from_ref(&reference));
+        let d = blurlab::metrics::max_abs_diff_bands(&out, &Bands::from(reference.clone()));
         if d > bound + slack {
             return Some(format!("{}: {d:e} > {bound:e} + {slack:e}", e.name()));
         }

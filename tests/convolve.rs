@@ -3,6 +3,7 @@
 //! interest, determinism, running and lattice sums, and the f32 error model on a 4096² image
 //! (the planner's tests are in `planner.rs`).
 
+use blurlab::bands::Bands;
 use blurlab::convolve::planner::{Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
 use blurlab::psf::spec::Model;
@@ -18,14 +19,14 @@ fn image(w: usize, h: usize, seed: u64) -> Array2<f64> {
     blurlab::numeric::uniform_noise(w, h, seed)
 }
 
-fn max_diff(a: &[Array2<f64>], b: &[Array2<f64>]) -> f64 {
+fn max_diff(a: &Bands, b: &Bands) -> f64 {
     blurlab::metrics::max_abs_diff_bands(a, b)
 }
 
 /// `engine`'s error model on this problem, in the source's units: the summation bound
 /// `γₙ ‖k‖₁ max|x|` of the exact-sum engines, or the derived FFT bound of THEORY §7.2 (see
 /// `the_planner_reports_the_derived_error_models`, which checks the planner uses exactly these).
-fn engine_bound(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, roi: Option<Rect>, engine: EngineKind) -> f64 {
+fn engine_bound(bands: &Bands, k: &Kernel, boundary: Boundary, roi: Option<Rect>, engine: EngineKind) -> f64 {
     let p = Problem::new(bands, k.clone(), boundary, roi).unwrap();
     let est = planner::Planner::default().plan(&p, 1.0);
     let e = est.estimates.iter().find(|e| e.engine == engine).unwrap();
@@ -34,7 +35,7 @@ fn engine_bound(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, roi: Opti
 
 /// The bound on `|engine − direct|`: both engines' models, since `direct` has its own (tiny)
 /// error.
-fn model_error(bands: &[Array2<f64>], k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
+fn model_error(bands: &Bands, k: &Kernel, boundary: Boundary, engine: EngineKind) -> f64 {
     engine_bound(bands, k, boundary, None, engine) + engine_bound(bands, k, boundary, None, EngineKind::DIRECT)
 }
 
@@ -67,7 +68,7 @@ proptest! {
     #[test]
     fn every_engine_matches_direct_within_its_model(w in 1usize..40, h in 1usize..30, bands in 1usize..4, spec in 0..SPECS.len(), boundary in boundary_strategy(), seed in any::<u64>()) {
         let k = kernel(SPECS[spec]);
-        let imgs: Vec<Array2<f64>> = (0..bands).map(|b| image(w, h, seed.wrapping_add(b as u64))).collect();
+        let imgs = Bands::from_fn(bands, |b| image(w, h, seed.wrapping_add(b as u64))).unwrap();
         let reference = convolve(&imgs, &k, boundary, None, EngineKind::DIRECT).unwrap();
         for engine in EngineKind::all() {
             if !engine.engine().supports(&k) {
@@ -97,13 +98,13 @@ fn energy_is_conserved_when_nothing_leaves_the_image() {
             if !engine.engine().supports(&k) {
                 continue;
             }
-            let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
+            let out = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, engine).unwrap();
             // Σ out = Σw · Σ in exactly; each output is within the engine's model, the weights
             // sum to 1 within |Σw − 1|, and the two sums here add γ_N of their absolute sums.
             let n = out[0].len() as f64;
             let weights = k.weights.sum();
             let got = out[0].sum();
-            let slack = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine) * n
+            let slack = engine_bound(&Bands::from(img.clone()), &k, Boundary::Zero, None, engine) * n
                 + (weights - 1.0).abs() * total
                 + planner::gamma(n) * (out[0].mapv(f64::abs).sum() + total);
             assert!(
@@ -131,9 +132,9 @@ fn psf_longer_than_the_image_does_not_wrap() {
         EngineKind::RUNNING,
         EngineKind::DIRECT,
     ] {
-        let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine).unwrap();
+        let out = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, engine).unwrap();
         // The expected values are the kernel's own weights: the engine's model alone.
-        let tol = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, None, engine);
+        let tol = engine_bound(&Bands::from(img.clone()), &k, Boundary::Zero, None, engine);
         for x in 0..32 {
             let expected = if x >= 2 { k.weights[[0, x - 2]] } else { 0.0 };
             assert!((out[0][[1, x]] - expected).abs() <= tol, "{} x = {x}", engine.name());
@@ -156,14 +157,14 @@ fn overlap_save_tiles_join_without_seams() {
         (&["uniform:length=30,angle=30"], Boundary::Reflect),
     ] {
         let k = kernel(specs);
-        let p = Problem::new(std::slice::from_ref(&img), k.clone(), boundary, None).unwrap();
-        let reference = convolve(std::slice::from_ref(&img), &k, boundary, None, EngineKind::DIRECT).unwrap();
+        let p = Problem::new(&Bands::from(img.clone()), k.clone(), boundary, None).unwrap();
+        let reference = convolve(&Bands::from(img.clone()), &k, boundary, None, EngineKind::DIRECT).unwrap();
         let shape = Shape {
             out: (p.out.w, p.out.h),
             bands: 1,
             source: p.norms,
         };
-        let direct = engine_bound(std::slice::from_ref(&img), &k, boundary, None, EngineKind::DIRECT);
+        let direct = engine_bound(&Bands::from(img.clone()), &k, boundary, None, EngineKind::DIRECT);
         for precision in [Precision::F64, Precision::F32] {
             for side in [48, 0] {
                 let engine = OverlapSave { side, precision };
@@ -216,11 +217,11 @@ fn boundary_modes_do_what_they_say() {
             if !engine.engine().supports(&k) {
                 continue;
             }
-            let out = convolve(std::slice::from_ref(&img), &k, b, None, engine).unwrap();
+            let out = convolve(&Bands::from(img.clone()), &k, b, None, engine).unwrap();
             let got: Vec<f64> = out[0].row(0).to_vec();
             // The expected values are exact, so the limit is the engine's own error model
             // alone (its bound with the exact answer in place of `direct`).
-            let bound = engine_bound(std::slice::from_ref(&img), &k, b, None, engine);
+            let bound = engine_bound(&Bands::from(img.clone()), &k, b, None, engine);
             for (g, e) in got.iter().zip(expected) {
                 assert!(
                     (g - e).abs() <= bound,
@@ -247,7 +248,7 @@ fn region_of_interest_blurs_only_its_content() {
         .slice_mut(ndarray::s![10..22, 20..35])
         .assign(&img.slice(ndarray::s![10..22, 20..35]));
     let full = convolve(
-        std::slice::from_ref(&masked),
+        &Bands::from(masked.clone()),
         &k,
         Boundary::Zero,
         None,
@@ -260,11 +261,11 @@ fn region_of_interest_blurs_only_its_content() {
         EngineKind::FFT,
         EngineKind::RUNNING,
     ] {
-        let out = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine).unwrap();
+        let out = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, Some(roi), engine).unwrap();
         // Against `direct` on the masked image: each side within its own model.
-        let bound = engine_bound(std::slice::from_ref(&img), &k, Boundary::Zero, Some(roi), engine)
+        let bound = engine_bound(&Bands::from(img.clone()), &k, Boundary::Zero, Some(roi), engine)
             + engine_bound(
-                std::slice::from_ref(&masked),
+                &Bands::from(masked.clone()),
                 &k,
                 Boundary::Zero,
                 None,
@@ -274,7 +275,7 @@ fn region_of_interest_blurs_only_its_content() {
         assert!(d <= bound, "{}: {d:e} > {bound:e}", engine.name());
     }
     // The output window is the ROI grown by the kernel's support only.
-    let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, Some(roi)).unwrap();
+    let p = Problem::new(&Bands::from(img.clone()), k.clone(), Boundary::Zero, Some(roi)).unwrap();
     assert!(p.out.w < 60 && p.out.h < 40);
 }
 
@@ -295,12 +296,12 @@ fn results_do_not_depend_on_the_thread_count() {
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
+            .install(|| convolve(&Bands::from(img.clone()), &k, Boundary::Reflect, None, engine).unwrap());
         let four = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
             .unwrap()
-            .install(|| convolve(std::slice::from_ref(&img), &k, Boundary::Reflect, None, engine).unwrap());
+            .install(|| convolve(&Bands::from(img.clone()), &k, Boundary::Reflect, None, engine).unwrap());
         assert!(one[0] == four[0], "{} differs between 1 and 2 threads", engine.name());
     }
 }
@@ -325,7 +326,7 @@ fn lattice_results_do_not_depend_on_how_chains_are_split_into_strips() {
                 .unwrap()
                 .install(|| {
                     convolve(
-                        std::slice::from_ref(&img),
+                        &Bands::from(img.clone()),
                         &k,
                         Boundary::Clamp,
                         None,
@@ -348,17 +349,10 @@ fn running_sums_stay_non_negative_and_do_not_drift() {
     let mut img = image(4000, 2, 5);
     img.mapv_inplace(|v| if v < 0.7 { 0.0 } else { v * 1e3 });
     let k = kernel(&["uniform:length=3000"]);
-    let run = convolve(
-        std::slice::from_ref(&img),
-        &k,
-        Boundary::Zero,
-        None,
-        EngineKind::RUNNING,
-    )
-    .unwrap();
-    let dir = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::DIRECT).unwrap();
+    let run = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::RUNNING).unwrap();
+    let dir = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::DIRECT).unwrap();
     assert!(run[0].iter().all(|v| *v >= 0.0));
-    assert!(max_diff(&run, &dir) <= model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::RUNNING));
+    assert!(max_diff(&run, &dir) <= model_error(&Bands::from(img.clone()), &k, Boundary::Zero, EngineKind::RUNNING));
 }
 
 #[test]
@@ -375,22 +369,15 @@ fn running_sums_match_direct_in_row_blocks_and_whole_frames() {
     ] {
         let k = kernel(&[spec]);
         let run = convolve(
-            std::slice::from_ref(&img),
+            &Bands::from(img.clone()),
             &k,
             Boundary::Clamp,
             None,
             EngineKind::RUNNING,
         )
         .unwrap();
-        let dir = convolve(
-            std::slice::from_ref(&img),
-            &k,
-            Boundary::Clamp,
-            None,
-            EngineKind::DIRECT,
-        )
-        .unwrap();
-        let bound = model_error(std::slice::from_ref(&img), &k, Boundary::Clamp, EngineKind::RUNNING);
+        let dir = convolve(&Bands::from(img.clone()), &k, Boundary::Clamp, None, EngineKind::DIRECT).unwrap();
+        let bound = model_error(&Bands::from(img.clone()), &k, Boundary::Clamp, EngineKind::RUNNING);
         let d = max_diff(&run, &dir);
         assert!(d <= bound, "{spec} ({:?}): {d:e} > {bound:e}", k.size());
     }
@@ -418,16 +405,9 @@ fn lattice_sums_find_the_step_of_a_rational_slope_and_stay_within_their_bound() 
         );
         // A long chain (500 rows), against the direct sum, within the model.
         let img = image(160, 500, 9);
-        let lat = convolve(
-            std::slice::from_ref(&img),
-            &k,
-            Boundary::Zero,
-            None,
-            EngineKind::LATTICE,
-        )
-        .unwrap();
-        let dir = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::SPARSE).unwrap();
-        let bound = model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::LATTICE);
+        let lat = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::LATTICE).unwrap();
+        let dir = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::SPARSE).unwrap();
+        let bound = model_error(&Bands::from(img.clone()), &k, Boundary::Zero, EngineKind::LATTICE);
         let d = max_diff(&lat, &dir);
         assert!(d <= bound, "{spec}: {d:e} > {bound:e}");
     }
@@ -448,11 +428,11 @@ fn lattice_sums_find_the_step_of_a_rational_slope_and_stay_within_their_bound() 
 fn fft32_error_stays_within_the_derived_bound_on_a_4096_image() {
     let img = image(4096, 4096, 17);
     let k = kernel(&["disc:radius=3"]);
-    let exact = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::FFT).unwrap();
-    let f32 = convolve(std::slice::from_ref(&img), &k, Boundary::Zero, None, EngineKind::FFT32).unwrap();
+    let exact = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::FFT).unwrap();
+    let f32 = convolve(&Bands::from(img.clone()), &k, Boundary::Zero, None, EngineKind::FFT32).unwrap();
     // The comparison's own error is the f64 engine's bound; both from the one model.
-    let f32_bound = model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::FFT32);
-    let f64_bound = model_error(std::slice::from_ref(&img), &k, Boundary::Zero, EngineKind::FFT);
+    let f32_bound = model_error(&Bands::from(img.clone()), &k, Boundary::Zero, EngineKind::FFT32);
+    let f64_bound = model_error(&Bands::from(img.clone()), &k, Boundary::Zero, EngineKind::FFT);
     let d = max_diff(&f32, &exact);
     assert!(
         d <= f32_bound + f64_bound,
@@ -465,25 +445,21 @@ fn fft32_error_stays_within_the_derived_bound_on_a_4096_image() {
 #[test]
 fn bad_input_is_refused() {
     let k = kernel(&["uniform:length=3"]);
-    assert!(Problem::new(&[], k.clone(), Boundary::Zero, None).is_err());
-    assert!(Problem::new(&[Array2::zeros((0, 5))], k.clone(), Boundary::Zero, None).is_err());
-    assert!(Problem::new(
-        &[Array2::zeros((4, 5)), Array2::zeros((4, 6))],
-        k.clone(),
-        Boundary::Zero,
-        None
-    )
-    .unwrap_err()
-    .to_string()
-    .contains("band[1]"));
+    assert!(Bands::new(vec![]).is_err());
+    let empty = Bands::from(Array2::zeros((0, 5)));
+    assert!(Problem::new(&empty, k.clone(), Boundary::Zero, None).is_err());
+    assert!(Bands::new(vec![Array2::zeros((4, 5)), Array2::zeros((4, 6))])
+        .unwrap_err()
+        .to_string()
+        .contains("band[1]"));
     let mut nan = Array2::zeros((4, 5));
     nan[[1, 1]] = f64::NAN;
-    assert!(Problem::new(&[nan], k.clone(), Boundary::Zero, None)
+    assert!(Problem::new(&Bands::from(nan), k.clone(), Boundary::Zero, None)
         .unwrap_err()
         .to_string()
         .contains("band[0]"));
     assert!(Problem::new(
-        &[Array2::zeros((4, 5))],
+        &Bands::from(Array2::zeros((4, 5))),
         k.clone(),
         Boundary::Zero,
         Some(Rect {
@@ -498,7 +474,7 @@ fn bad_input_is_refused() {
     .contains("roi"));
     let oblique = kernel(&["disc:radius=3"]);
     assert!(convolve(
-        &[Array2::zeros((4, 5))],
+        &Bands::from(Array2::zeros((4, 5))),
         &oblique,
         Boundary::Zero,
         None,

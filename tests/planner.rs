@@ -1,6 +1,7 @@
 //! The planner: its error models against their derivations, its choice against the fastest
 //! eligible engine, and its calibration constants.
 
+use blurlab::bands::Bands;
 use blurlab::convolve::planner::{self, Costs, KernelFacts, Shape};
 use blurlab::convolve::*;
 use blurlab::psf::spec::Model;
@@ -84,7 +85,7 @@ fn the_planner_reports_the_derived_error_models() {
     let img = image(300, 200, 23);
     for spec in ["disc:radius=4", "uniform:length=30,angle=15", "accel:length=12"] {
         let k = kernel(&[spec]);
-        let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None).unwrap();
+        let p = Problem::new(&Bands::from(img.clone()), k.clone(), Boundary::Zero, None).unwrap();
         let est = planner::Planner::default().plan(&p, 1.0);
         let error = |e: EngineKind| est.estimates.iter().find(|x| x.engine == e).unwrap().error;
         let (l1, nnz, cells) = (k.l1(), k.nonzeros() as f64, k.weights.len() as f64);

@@ -6,6 +6,7 @@
 //! Run: `cargo run --release -p blurlab-lab --bin convolution [-- report [OUT_DIR]]` (about 9 minutes on 2 cores),
 //! or as part of the `report` program.
 
+use blurlab::bands::Bands;
 use blurlab::convolve::planner::{self, interleaved_medians, Costs};
 use blurlab::convolve::{Boundary, EngineKind, Kernel, Problem, ENGINES};
 use blurlab::metrics::max_abs_diff;
@@ -92,7 +93,7 @@ fn crossovers(out: &Path, costs: &Costs, md: &mut String) -> R<Option<(f64, f64)
         for &len in lengths {
             let spec = pattern.replace("{}", &format!("{}", if fi == 2 { len / 2.0 } else { len }));
             let k = kernel(&spec)?;
-            let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
+            let p = Problem::new(&Bands::from(img.clone()), k.clone(), Boundary::Zero, None)?;
             let (times, cells) = measure_all(&p, costs);
             for (i, t) in times.iter().enumerate() {
                 if let Some(t) = t {
@@ -143,7 +144,7 @@ fn oblique_target(md: &mut String) -> R<()> {
             .iter()
             .map(|len| -> R<(Problem, EngineKind)> {
                 let p = Problem::new(
-                    std::slice::from_ref(&img),
+                    &Bands::from(img.clone()),
                     kernel(&format!("uniform:length={len},angle={angle}"))?,
                     Boundary::Zero,
                     None,
@@ -207,8 +208,8 @@ fn running_target(running_ratio: Option<(f64, f64)>, md: &mut String) -> R<()> {
     // Running-sum target on a larger image, lengths 8 and 1000.
     let big = image(4096, 4096, 2);
     let (k8, k1000) = (kernel("uniform:length=8")?, kernel("uniform:length=1000")?);
-    let p8 = Problem::new(std::slice::from_ref(&big), k8, Boundary::Zero, None)?;
-    let p1000 = Problem::new(std::slice::from_ref(&big), k1000, Boundary::Zero, None)?;
+    let p8 = Problem::new(&Bands::from(big.clone()), k8, Boundary::Zero, None)?;
+    let p1000 = Problem::new(&Bands::from(big.clone()), k1000, Boundary::Zero, None)?;
     // Alternate the two lengths, 5 rounds, medians.
     let (mut a, mut b) = (vec![], vec![]);
     let run = EngineKind::RUNNING.engine();
@@ -239,7 +240,7 @@ fn fft_target(md: &mut String) -> R<()> {
         weights: k64.weights.slice(ndarray::s![..64, ..64]).to_owned(),
         anchor: (32, 32),
     };
-    let p = Problem::new(std::slice::from_ref(&img), k64, Boundary::Zero, None)?;
+    let p = Problem::new(&Bands::from(img.clone()), k64, Boundary::Zero, None)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     let (f64t, f32t) = pool.install(|| (time(&p, EngineKind::FFT, 5), time(&p, EngineKind::FFT32, 5)));
     let _ = writeln!(md, "**FFT, one thread, 1024² with a 64² PSF**: fft {:.1} ms, fft32 {:.1} ms (compare with SciPy in [peers.md](peers.md)).\n", f64t * 1e3, f32t * 1e3);
@@ -256,7 +257,7 @@ fn size_growth(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     let mut table = engine_table_header("size");
     for size in [256usize, 512, 1024, 2048, 4096] {
         let im = image(size, size, 3);
-        let p = Problem::new(std::slice::from_ref(&im), k.clone(), Boundary::Zero, None)?;
+        let p = Problem::new(&Bands::from(im.clone()), k.clone(), Boundary::Zero, None)?;
         let (times, cells) = measure_all(&p, costs);
         for (i, t) in times.iter().enumerate() {
             if let Some(t) = t {
@@ -289,7 +290,7 @@ fn speed_against_error(out: &Path, costs: &Costs, md: &mut String) -> R<()> {
     let mut pts: Vec<Vec<(f64, f64)>> = vec![vec![]; ENGINES.len()];
     for spec in ["disc:radius=8", "uniform:length=64,angle=30", "uniform:length=256"] {
         let k = kernel(spec)?;
-        let p = Problem::new(std::slice::from_ref(&img), k.clone(), Boundary::Zero, None)?;
+        let p = Problem::new(&Bands::from(img.clone()), k.clone(), Boundary::Zero, None)?;
         let reference = blurlab::convolve::compensated_reference(&p);
         let plan = predictions(&p, f64::INFINITY, costs);
         for (i, est) in plan.estimates.iter().enumerate() {

@@ -4,6 +4,7 @@
 //! `analysis/peers` interleaves with its peers'.
 
 use super::bench::{image, kernel, time};
+use blurlab::bands::Bands;
 use blurlab::convolve::planner;
 use blurlab::convolve::{Boundary, EngineKind, Kernel, Problem};
 use ndarray::Array2;
@@ -33,7 +34,7 @@ fn case(name: &str) -> R<(Array2<f64>, Problem)> {
             anchor: (32, 32),
         };
     }
-    let p = Problem::new(std::slice::from_ref(&img), k, Boundary::Zero, None)?;
+    let p = Problem::new(&Bands::from(img.clone()), k, Boundary::Zero, None)?;
     Ok((img, p))
 }
 

@@ -3,9 +3,9 @@
 //! held-out grid with the shipped constants and the calibrated ones.
 
 use super::bench::{chart, image, kernel, predictions, series, time_interleaved, TOLERANCE};
+use blurlab::bands::Bands;
 use blurlab::convolve::planner::{self, Costs};
 use blurlab::convolve::{Boundary, EngineKind, Problem};
-use ndarray::Array2;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -36,7 +36,7 @@ pub(super) fn planner_against_fastest(out: &Path, costs: &Costs, md: &mut String
     let mut rows = vec![];
     for &size in &[256usize, 512, 1024, 2048] {
         for &bands in &[1usize, 4] {
-            let imgs: Vec<Array2<f64>> = (0..bands).map(|b| image(size, size, 10 + b as u64)).collect();
+            let imgs = Bands::from_fn(bands, |b| image(size, size, 10 + b as u64))?;
             for spec in kernels {
                 let k = kernel(spec)?;
                 let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None)?;
@@ -138,7 +138,7 @@ pub(super) fn planner_held_out(calibrated: &Costs, md: &mut String) -> R<()> {
     let mut rows = vec![];
     for &(w, h) in &sizes {
         for &bands in &[2usize, 3] {
-            let imgs: Vec<Array2<f64>> = (0..bands).map(|b| image(w, h, 40 + b as u64)).collect();
+            let imgs = Bands::from_fn(bands, |b| image(w, h, 40 + b as u64))?;
             for spec in kernels {
                 let k = kernel(spec)?;
                 let p = Problem::new(&imgs, k.clone(), Boundary::Zero, None)?;

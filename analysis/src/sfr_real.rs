@@ -32,7 +32,7 @@ pub struct RealRow {
 /// luminance weights sfrmat5 is given, the whole picture as the region.
 fn blurlab_curve(path: &Path) -> Result<(Curve, Option<f64>)> {
     let mut picture = blurlab::io::read_picture(path)?;
-    for b in &mut picture.bands {
+    for mut b in picture.bands.bands_mut() {
         b.mapv_inplace(blurlab::io::linear_to_srgb);
     }
     let values = picture.luminance();

@@ -9,6 +9,7 @@
 //! within [`REPEAT_BUDGET`] seconds, else one run). Stage 1 is counted once: the hybrid's time is
 //! the paper's median plus its own prediction and re-render.
 
+use blurlab::bands::Bands;
 use blurlab::blur::{hybrid, HybridOptions, Processed, Settings};
 use blurlab::error::Result;
 use blurlab::metrics::{detection, error_map, rmse, spearman};
@@ -87,7 +88,7 @@ pub struct Measured {
     /// The scene at the size measured.
     pub scene: Scene,
     /// The high-sample reference.
-    pub truth: Vec<Array2<f64>>,
+    pub truth: Bands,
     /// The paper's method.
     pub paper: Processed,
     /// Its median time and the range of its runs.
@@ -100,15 +101,15 @@ pub struct Measured {
     /// The hybrid at each of [`TOLERANCES`].
     pub hybrid: Vec<HybridPoint>,
     /// The hybrid image at the tolerance the region table shows ([`TOLERANCES`]`[2]`).
-    pub hybrid_image: Vec<Array2<f64>>,
+    pub hybrid_image: Option<Bands>,
     /// DRT at N = 1, 2, 4, … `most`.
     pub drt: Vec<Point>,
     /// Accumulation of K = 1, 2, 4, … `most` instants.
     pub accumulated: Vec<Point>,
     /// DRT and accumulation images at N = K = 16 (for the region table).
-    pub at16: (Vec<Array2<f64>>, Vec<Array2<f64>>),
+    pub at16: (Option<Bands>, Option<Bands>),
     /// The velocity-buffer blur (`blur::vector`): its time (buffer and filter), RMSE and image.
-    pub vector: (Point, Vec<Array2<f64>>),
+    pub vector: (Point, Bands),
     /// The four regions' names and masks.
     pub regions: [(&'static str, Array2<bool>); 4],
 }
@@ -146,11 +147,15 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
     let (paper, t_paper) = paper_runs(&s, settings)?;
     let e_paper = rmse(&paper.merged.rgb, &truth);
     let true_error = error_map(&paper.merged.rgb, &truth);
-    let exact_error = crate::closed_form::disc_exposure(&s, s.camera.samples as usize)
-        .map(|e| error_map(&paper.merged.rgb, &[e.clone(), e.clone(), e]));
+    let exact_error = crate::closed_form::disc_exposure(&s, s.camera.samples as usize).map(|e| {
+        error_map(
+            &paper.merged.rgb,
+            &Bands::from_fn(3, |_| e.clone()).expect("one plane thrice"),
+        )
+    });
     blurlab::errln!("{name}: hybrid…");
     let mut points = vec![];
-    let mut hybrid_image = vec![];
+    let mut hybrid_image = None;
     let mut rank = f64::NAN;
     for (i, &tolerance) in TOLERANCES.iter().enumerate() {
         let opts = HybridOptions::at(tolerance);
@@ -183,7 +188,7 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
             );
         }
         if i == 2 {
-            hybrid_image = h.rgb.to_vec();
+            hybrid_image = Some(h.rgb.clone());
         }
     }
     blurlab::errln!("{name}: DRT and accumulation…");
@@ -191,7 +196,7 @@ pub fn measure(name: &str, size: Size, settings: &Settings) -> Result<Measured> 
     let (accumulated, acc16) = curve(size.most, |k| crate::accumulate::accumulate(&s, k), &truth)?;
     let (seconds, image) = timed(|| {
         let buffer = r.velocity_buffer()?;
-        Ok(crate::vector_blur::vector_blur(&buffer).to_vec())
+        Ok(crate::vector_blur::vector_blur(&buffer))
     })?;
     let vector = (
         Point {
@@ -248,11 +253,11 @@ fn median_parts(s: &Scene, paper: &Processed, opts: &HybridOptions, first: (f64,
 }
 
 /// A method at 1, 2, 4, … `most`: each point's median time and RMSE, and its image at 16.
-type Curve = (Vec<Point>, Vec<Array2<f64>>);
+type Curve = (Vec<Point>, Option<Bands>);
 
-fn curve(most: u32, f: impl Fn(u32) -> Result<Vec<Array2<f64>>>, truth: &[Array2<f64>]) -> Result<Curve> {
+fn curve(most: u32, f: impl Fn(u32) -> Result<Bands>, truth: &Bands) -> Result<Curve> {
     let mut points = vec![];
-    let mut at16 = vec![];
+    let mut at16 = None;
     let mut n = 1u32;
     while n <= most {
         let (seconds, img) = timed(|| f(n))?;
@@ -262,7 +267,7 @@ fn curve(most: u32, f: impl Fn(u32) -> Result<Vec<Array2<f64>>>, truth: &[Array2
             rmse: rmse(&img, truth),
         });
         if n == 16 {
-            at16 = img;
+            at16 = Some(img);
         }
         n *= 2;
     }

@@ -220,13 +220,13 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> blurlab::Result<String
     blurlab::io::write_atomic(&out.join(&file), &chart(name, m).png(800, 500)?)?;
     let mut s = format!("## {name}, {w}×{h}\n\n![]({file})\n\n");
     if let Some(exact) = crate::closed_form::disc_exposure(&m.scene, m.scene.camera.samples as usize) {
-        let ex = [exact.clone(), exact.clone(), exact];
+        let ex = blurlab::bands::Bands::from_fn(3, |_| exact.clone())?;
         let _ = writeln!(
             s,
             "Against the closed form: paper's method {:.5}, hybrid at E = {} {:.5}, high-sample reference {:.5} (its own error).\n",
             rmse(&m.paper.merged.rgb, &ex),
             TOLERANCES[2],
-            rmse(&m.hybrid_image, &ex),
+            m.hybrid_image.as_ref().map_or(f64::NAN, |h| rmse(h, &ex)),
             rmse(&m.truth, &ex)
         );
     }
@@ -293,23 +293,20 @@ fn scene_section(out: &Path, name: &str, m: &Measured) -> blurlab::Result<String
         TOLERANCES[2]
     );
     for (label, mask) in &m.regions {
-        let e = |img: &[ndarray::Array2<f64>]| {
-            if img.is_empty() {
-                "—".to_string()
-            } else {
-                format!("{:.5}", masked_rmse(img, &m.truth, mask).0)
-            }
+        let e = |img: Option<&blurlab::bands::Bands>| match img {
+            None => "—".to_string(),
+            Some(img) => format!("{:.5}", masked_rmse(img, &m.truth, mask).0),
         };
         let count = mask.iter().filter(|&&b| b).count();
         let _ = writeln!(
             s,
             "| {label} | {count} | {} | {} | {} | {} | {} | {} |",
-            e(&m.paper.instantaneous),
-            e(&m.paper.merged.rgb),
-            e(&m.hybrid_image),
-            e(&m.vector.1),
-            e(&m.at16.1),
-            e(&m.at16.0)
+            e(Some(&m.paper.instantaneous)),
+            e(Some(&m.paper.merged.rgb)),
+            e(m.hybrid_image.as_ref()),
+            e(Some(&m.vector.1)),
+            e(m.at16.1.as_ref()),
+            e(m.at16.0.as_ref())
         );
     }
     s += "\n";

@@ -11,6 +11,7 @@
 //! sample is in front (its own blur cone reaches the pixel) or behind (the pixel's cone reaches
 //! it), and by a cylinder term for samples that blur together.
 
+use blurlab::bands::Bands;
 use blurlab::render::VelocityBuffer;
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -25,7 +26,7 @@ pub const SOFT_DEPTH: f64 = 0.1;
 const STILL: f64 = 0.5;
 
 /// The reconstruction filter on `buffer`: the blurred R, G, B.
-pub fn vector_blur(buffer: &VelocityBuffer) -> [Array2<f64>; 3] {
+pub fn vector_blur(buffer: &VelocityBuffer) -> Bands {
     let (h, w) = buffer.depth.dim();
     let speed = |y: usize, x: usize| buffer.velocity[0][[y, x]].hypot(buffer.velocity[1][[y, x]]);
     let largest = (0..h)
@@ -42,7 +43,7 @@ pub fn vector_blur(buffer: &VelocityBuffer) -> [Array2<f64>; 3] {
                 .collect()
         })
         .collect();
-    [0, 1, 2].map(|c| Array2::from_shape_fn((h, w), |(y, x)| rows[y][x][c]))
+    Bands::from_fn(3, |c| Array2::from_shape_fn((h, w), |(y, x)| rows[y][x][c])).expect("three bands of one size")
 }
 
 /// Per `k × k` tile, the largest-magnitude velocity among its own and its 3 × 3 neighbours'

@@ -140,16 +140,14 @@ pub fn skew_figure(dir: &Path) -> Result<(PathBuf, Vec<u8>)> {
     let reference = images.reference.expect("a reference was asked for");
     let gap = 4;
     let (h, w) = images.blurred[0].dim();
-    let bands: Vec<Array2<f64>> = (0..3)
-        .map(|b| {
-            let mut out = Array2::from_elem((h, 3 * w + 2 * gap), 1.0);
-            for (k, picture) in [&images.instantaneous, &images.blurred, &reference].iter().enumerate() {
-                let x0 = k * (w + gap);
-                out.slice_mut(ndarray::s![.., x0..x0 + w]).assign(&picture[b]);
-            }
-            out
-        })
-        .collect();
+    let bands = blurlab::bands::Bands::from_fn(3, |b| {
+        let mut out = Array2::from_elem((h, 3 * w + 2 * gap), 1.0);
+        for (k, picture) in [&images.instantaneous, &images.blurred, &reference].iter().enumerate() {
+            let x0 = k * (w + gap);
+            out.slice_mut(ndarray::s![.., x0..x0 + w]).assign(&picture[b]);
+        }
+        out
+    })?;
     let path = dir.join("rendered-mtf").join(format!("{SKEW_SCENE}.png"));
     let bytes = blurlab::io::picture_bytes(
         &blurlab::io::Picture {

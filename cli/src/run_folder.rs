@@ -2,6 +2,7 @@
 //! PNGs, the error maps as figures, every layer in one linear multi-layer OpenEXR file and the
 //! summary as JSON, written as one set.
 
+use blurlab::bands::Bands;
 use blurlab::error::Result;
 use blurlab::io;
 use blurlab::metrics::error_map;
@@ -9,10 +10,10 @@ use blurlab::pipeline::{Images, Summary};
 use ndarray::Array2;
 use std::path::Path;
 
-fn png(bands: &[Array2<f64>], path: &Path) -> Result<Vec<u8>> {
+fn png(bands: &Bands, path: &Path) -> Result<Vec<u8>> {
     io::picture_bytes(
         &io::Picture {
-            bands: bands.to_vec(),
+            bands: bands.clone(),
             alpha: None,
             encoding: io::Encoding::Srgb8,
         },

@@ -4,6 +4,7 @@
 
 mod common;
 
+use blurlab::bands::Bands;
 use blurlab::blur::{merge, Blurred};
 use blurlab::metrics::max_abs_diff;
 use blurlab::scene::Scene;
@@ -14,14 +15,19 @@ fn one(v: f64) -> Array2<f64> {
     Array2::from_elem((1, 1), v)
 }
 
+/// One plane as R, G and B.
+fn grey(plane: Array2<f64>) -> Bands {
+    Bands::new(vec![plane.clone(), plane.clone(), plane]).unwrap()
+}
+
 fn layer(rgb: f64, time: f64, depth: f64) -> Blurred {
     Blurred {
         origin: (0, 0),
-        rgb: [one(rgb), one(rgb), one(rgb)],
+        rgb: grey(one(rgb)),
         time: one(time),
         depth: one(depth),
-        gain: [one(0.0), one(0.0), one(0.0)],
-        loss: [one(0.0), one(0.0), one(0.0)],
+        gain: grey(one(0.0)),
+        loss: grey(one(0.0)),
     }
 }
 
@@ -62,8 +68,8 @@ fn merge_rule_3_times_past_the_exposure_scale_the_moving_layers_down_together() 
 fn merge_losses_never_remove_more_light_than_is_left() {
     let s = layer(0.5, 1.0, 5.0);
     let mut a = layer(0.0, 0.0, f64::INFINITY);
-    a.loss = [one(0.4), one(0.4), one(0.4)];
-    a.gain = [one(0.05), one(0.05), one(0.05)];
+    a.loss = grey(one(0.4));
+    a.gain = grey(one(0.05));
     let b = a.clone();
     // Two shadows each taking 0.4 of the 0.5 there: capped at 0.5; the gains still add.
     let m = merge(&s, &[a.clone(), b]);
@@ -324,18 +330,18 @@ fn a_windowed_layer_merges_like_the_full_frame_one() {
     let row = |v: [f64; 3]| Array2::from_shape_vec((1, 3), v.to_vec()).unwrap();
     let s = Blurred {
         origin: (0, 0),
-        rgb: [row([0.2, 0.4, 0.6]), row([0.2, 0.4, 0.6]), row([0.2, 0.4, 0.6])],
+        rgb: grey(row([0.2, 0.4, 0.6])),
         time: row([1.0; 3]),
         depth: row([5.0; 3]),
-        gain: [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])],
-        loss: [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])],
+        gain: grey(row([0.0; 3])),
+        loss: grey(row([0.0; 3])),
     };
     let mut full = layer(0.0, 0.0, f64::INFINITY);
-    full.rgb = [row([0.0, 0.3, 0.0]), row([0.0, 0.3, 0.0]), row([0.0, 0.3, 0.0])];
+    full.rgb = grey(row([0.0, 0.3, 0.0]));
     full.time = row([0.0, 0.5, 0.0]);
     full.depth = row([f64::INFINITY, 2.0, f64::INFINITY]);
-    full.gain = [row([0.0, 0.1, 0.0]), row([0.0, 0.1, 0.0]), row([0.0, 0.1, 0.0])];
-    full.loss = [row([0.0; 3]), row([0.0; 3]), row([0.0; 3])];
+    full.gain = grey(row([0.0, 0.1, 0.0]));
+    full.loss = grey(row([0.0; 3]));
     let window = full.crop(1, 0, 1, 1);
     let window = Blurred {
         origin: (1, 0),

@@ -77,7 +77,7 @@ fn sweep(detail: &Detail, path: &[[f64; 2]], stationary: &Layer, pixels: &[(usiz
         if !reachable(x, y) {
             continue;
         }
-        let behind = stationary.rgb.each_ref().map(|b| b[[y, x]]);
+        let behind = [0, 1, 2].map(|k| stationary.rgb[k][[y, x]]);
         let mut sum = [0.0; 3];
         for d in path {
             let z = [x as f64 + 0.5 - d[0], y as f64 + 0.5 - d[1]];
@@ -130,7 +130,7 @@ impl Detail {
             .enumerate()
             .map(|(n, (&(x, y), rays))| {
                 index[[y, x]] = n;
-                let value = layer.rgb.each_ref().map(|b| b[[y, x]]);
+                let value = [0, 1, 2].map(|k| layer.rgb[k][[y, x]]);
                 let deltas = rays
                     .iter()
                     .map(|r| match r {

@@ -15,6 +15,7 @@
 
 use super::predict::{predict, Prediction};
 use super::Processed;
+use crate::bands::Bands;
 use crate::error::{positive, Error, Result};
 use crate::render::Renderer;
 use crate::scene::Scene;
@@ -65,7 +66,7 @@ impl HybridOptions {
 #[derive(Debug, Clone)]
 pub struct Hybrid {
     /// The merged image: the paper's result, re-rendered pixels replaced.
-    pub rgb: [Array2<f64>; 3],
+    pub rgb: Bands,
     /// Time samples per pixel (0: the paper's value kept).
     pub samples: Array2<u32>,
     /// The prediction the choice was made from.
@@ -123,9 +124,10 @@ pub fn hybrid(scene: &Scene, processed: &Processed, opts: &HybridOptions) -> Res
     let seconds_rerender = start.elapsed().as_secs_f64();
     let mut rgb = processed.merged.rgb.clone();
     let mut samples = Array2::<u32>::zeros(prediction.error.dim());
+    let mut bands: Vec<_> = rgb.bands_mut().collect();
     for (&(x, y, n), v) in chosen.iter().zip(&values) {
-        for k in 0..3 {
-            rgb[k][[y, x]] = v[k];
+        for (k, band) in bands.iter_mut().enumerate() {
+            band[[y, x]] = v[k];
         }
         samples[[y, x]] = n;
     }

@@ -5,6 +5,7 @@
 use super::merge::{composite_slices, Blurred};
 use super::regions::{object_jobs, stationary_jobs, Job};
 use super::settings::{LayerReport, Settings};
+use crate::bands::Bands;
 use crate::convolve::{convolve_auto, Boundary, Kernel, Rect};
 use crate::error::Result;
 use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf, ShutterSpec};
@@ -163,12 +164,12 @@ fn convolve_jobs(
     win: Rect,
     settings: &Settings,
     report: &mut LayerReport,
-) -> Result<Vec<Array2<f64>>> {
+) -> Result<Bands> {
     let bands = bands_in(layer, win);
     let (h, w) = (win.h, win.w);
-    let mut acc: Vec<Array2<f64>> = (0..bands.len()).map(|_| Array2::zeros((h, w))).collect();
+    let mut acc = Bands::zeros(bands.len(), (h, w));
     // Depth slices (stationary layer under a lens): R, G, B and coverage per slice.
-    let mut slices: Vec<(i64, Vec<Array2<f64>>)> = vec![];
+    let mut slices: Vec<(i64, Bands)> = vec![];
     for (job, kernel) in jobs.iter().zip(kernels) {
         let (kw, kh) = kernel.size();
         report.psf_size = (report.psf_size.0.max(kw), report.psf_size.1.max(kh));
@@ -206,16 +207,16 @@ fn convolve_jobs(
                 let k = match slices.iter().position(|e| e.0 == key) {
                     Some(k) => k,
                     None => {
-                        slices.push((key, (0..4).map(|_| Array2::zeros((h, w))).collect()));
+                        slices.push((key, Bands::zeros(4, (h, w))));
                         slices.len() - 1
                     }
                 };
                 &mut slices[k].1
             }
         };
-        for (a, o) in target.iter_mut().zip(out) {
+        for (mut a, o) in target.bands_mut().zip(&out) {
             let mut window = a.slice_mut(ndarray::s![crop.y0..crop.y0 + crop.h, crop.x0..crop.x0 + crop.w]);
-            window += &o;
+            window += o;
         }
     }
     if !slices.is_empty() {
@@ -251,8 +252,8 @@ fn only_reaching(kernel: &mut Kernel, rect: Rect, lines: super::regions::Lines) 
 
 /// Zeroes every pixel of `out` (bands whose pixel `(0, 0)` is image pixel `at`) outside the
 /// output lines a curtain's band keeps.
-fn keep_lines(out: &mut [Array2<f64>], lines: super::regions::Lines, at: [usize; 2]) {
-    for band in out.iter_mut() {
+fn keep_lines(out: &mut Bands, lines: super::regions::Lines, at: [usize; 2]) {
+    for mut band in out.bands_mut() {
         for ((y, x), v) in band.indexed_iter_mut() {
             let line = if lines.vertical { at[1] + y } else { at[0] + x };
             if line < lines.lo || line >= lines.hi {
@@ -263,30 +264,27 @@ fn keep_lines(out: &mut [Array2<f64>], lines: super::regions::Lines, at: [usize;
 }
 
 /// The job's pixels of every band (its mask's, if any) in a `crop`-sized array, at `rect`'s place.
-fn crop_bands(bands: &[Array2<f64>], job: &Job, rect: Rect, crop: Rect) -> Vec<Array2<f64>> {
-    bands
-        .iter()
-        .map(|b| {
-            let mut l = Array2::zeros((crop.h, crop.w));
-            for y in rect.y0..rect.y0 + rect.h {
-                for x in rect.x0..rect.x0 + rect.w {
-                    if job
-                        .mask
-                        .as_ref()
-                        .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
-                    {
-                        l[[y - crop.y0, x - crop.x0]] = b[[y, x]];
-                    }
+fn crop_bands(bands: &Bands, job: &Job, rect: Rect, crop: Rect) -> Bands {
+    bands.map(|b| {
+        let mut l = Array2::zeros((crop.h, crop.w));
+        for y in rect.y0..rect.y0 + rect.h {
+            for x in rect.x0..rect.x0 + rect.w {
+                if job
+                    .mask
+                    .as_ref()
+                    .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
+                {
+                    l[[y - crop.y0, x - crop.x0]] = b[[y, x]];
                 }
             }
-            l
-        })
-        .collect()
+        }
+        l
+    })
 }
 
 /// A layer's bands inside `win`, in the order they are convolved: R, G, B, coverage,
 /// coverage·depth, gain R, G, B, loss R, G, B.
-fn bands_in(layer: &Layer, win: Rect) -> Vec<Array2<f64>> {
+fn bands_in(layer: &Layer, win: Rect) -> Bands {
     let cut = |a: &Array2<f64>| {
         a.slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
             .to_owned()
@@ -304,12 +302,12 @@ fn bands_in(layer: &Layer, win: Rect) -> Vec<Array2<f64>> {
     v.push(zc);
     v.extend(layer.gain.iter().map(cut));
     v.extend(layer.loss.iter().map(cut));
-    v
+    Bands::of(v)
 }
 
 /// The blurred layer from its convolved bands over window `win` (for the stationary layer its
 /// own unblurred depth, `stationary_depth` over the same window).
-fn blurred_of(bands: Vec<Array2<f64>>, win: Rect, stationary_depth: Option<Array2<f64>>) -> Blurred {
+fn blurred_of(bands: Bands, win: Rect, stationary_depth: Option<Array2<f64>>) -> Blurred {
     let depth = stationary_depth.unwrap_or_else(|| {
         ndarray::Zip::from(&bands[3]).and(&bands[4]).map_collect(|c, zc| {
             // Below 1e-9 coverage the ratio is round-off: treat the layer as absent.
@@ -320,18 +318,20 @@ fn blurred_of(bands: Vec<Array2<f64>>, win: Rect, stationary_depth: Option<Array
             }
         })
     });
-    let mut b = bands.into_iter();
-    let mut next = || b.next().expect("eleven bands");
+    // R, G, B | coverage | coverage·depth (its ratio to coverage is `depth`) | gain | loss.
+    let mut planes = bands.into_planes();
+    assert_eq!(planes.len(), 11, "a layer convolves eleven bands");
+    let loss = Bands::of(planes.split_off(8));
+    let gain = Bands::of(planes.split_off(5));
+    planes.truncate(4);
+    let time = planes.pop().expect("the coverage band");
     Blurred {
         origin: (win.x0, win.y0),
-        rgb: [next(), next(), next()],
-        time: next(),
-        depth: {
-            next();
-            depth
-        },
-        gain: [next(), next(), next()],
-        loss: [next(), next(), next()],
+        rgb: Bands::of(planes),
+        time,
+        depth,
+        gain,
+        loss,
     }
 }
 

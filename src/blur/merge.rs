@@ -21,6 +21,7 @@
 //! changes during the exposure, which is where the paper's method is known to fail: see the
 //! `crossing` scene).
 
+use crate::bands::Bands;
 use ndarray::Array2;
 
 /// One layer after blurring, over a window of the frame (the layer is empty outside it: no
@@ -31,22 +32,22 @@ pub struct Blurred {
     pub origin: (usize, usize),
     /// Premultiplied colour: the time integral of the layer's colour over the exposure, as a
     /// fraction of the exposure.
-    pub rgb: [Array2<f64>; 3],
+    pub rgb: Bands,
     /// Fraction of the exposure the layer covers each pixel (the paper's time band over `T`).
     pub time: Array2<f64>,
     /// Coverage-weighted mean depth (+∞ where the layer is empty).
     pub depth: Array2<f64>,
     /// Light added to stationary surfaces (see the module docs).
-    pub gain: [Array2<f64>; 3],
+    pub gain: Bands,
     /// Stationary light removed (see the module docs).
-    pub loss: [Array2<f64>; 3],
+    pub loss: Bands,
 }
 
 /// The merged image and its time band.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Merged {
     /// Linear RGB.
-    pub rgb: [Array2<f64>; 3],
+    pub rgb: Bands,
     /// Total exposure fraction of the visible moving layers after the rules (0 … 1).
     pub time: Array2<f64>,
 }
@@ -68,14 +69,13 @@ impl Blurred {
         let (cx0, cy0) = (a0.max(x0).min(a1), b0.max(y0).min(b1));
         let (cx1, cy1) = (a1.min(x0 + w).max(cx0), b1.min(y0 + h).max(cy0));
         let cut = |a: &Array2<f64>| a.slice(ndarray::s![cy0 - b0..cy1 - b0, cx0 - a0..cx1 - a0]).to_owned();
-        let cut3 = |a: &[Array2<f64>; 3]| [cut(&a[0]), cut(&a[1]), cut(&a[2])];
         Blurred {
             origin: (cx0.saturating_sub(x0).min(w), cy0.saturating_sub(y0).min(h)),
-            rgb: cut3(&self.rgb),
+            rgb: self.rgb.map(cut),
             time: cut(&self.time),
             depth: cut(&self.depth),
-            gain: cut3(&self.gain),
-            loss: cut3(&self.loss),
+            gain: self.gain.map(cut),
+            loss: self.loss.map(cut),
         }
     }
 }
@@ -107,23 +107,24 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
     // surface keeps the rest of the exposure.
     let scale = total.mapv(|t| if t > 1.0 { 1.0 / t } else { 1.0 });
     let keep = total.mapv(|t| (1.0 - t).max(0.0));
-    let mut rgb = [0, 1, 2].map(|k| &stationary.rgb[k] * &keep);
+    let mut rgb = stationary.rgb.map(|band| band * &keep);
     let mut loss = [zeros(), zeros(), zeros()];
+    let mut out: Vec<_> = rgb.bands_mut().collect();
     for (l, v) in moving.iter().zip(&visible) {
         let (x0, y0, _, _) = l.span();
         for ((y, x), a) in v.indexed_iter() {
             let (fy, fx) = (y + y0, x + x0);
             for k in 0..3 {
                 if *a > 0.0 {
-                    rgb[k][[fy, fx]] += scale[[fy, fx]] * l.rgb[k][[y, x]];
+                    out[k][[fy, fx]] += scale[[fy, fx]] * l.rgb[k][[y, x]];
                 }
-                rgb[k][[fy, fx]] += l.gain[k][[y, x]].max(0.0);
+                out[k][[fy, fx]] += l.gain[k][[y, x]].max(0.0);
                 loss[k][[fy, fx]] += l.loss[k][[y, x]].max(0.0);
             }
         }
     }
     // Losses cannot remove more than the stationary light left.
-    for (k, band) in rgb.iter_mut().enumerate() {
+    for (k, band) in out.iter_mut().enumerate() {
         ndarray::Zip::indexed(band).for_each(|(y, x), v| {
             let kept = (keep[[y, x]] * stationary.rgb[k][[y, x]]).max(0.0);
             *v -= loss[k][[y, x]].min(kept);
@@ -143,8 +144,9 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
 /// objects): that share takes the mean colour of the slices behind the front one (or of the front
 /// one itself where nothing is behind it), so a blurred silhouette fades into its own background,
 /// not into black.
-pub fn composite_slices(acc: &mut [Array2<f64>], slices: &[(i64, Vec<Array2<f64>>)]) {
-    let (h, w) = acc[0].dim();
+pub fn composite_slices(acc: &mut Bands, slices: &[(i64, Bands)]) {
+    let (h, w) = acc.dim();
+    let mut acc: Vec<_> = acc.bands_mut().collect();
     let mut through = Array2::<f64>::ones((h, w));
     let mut front: Array2<Option<usize>> = Array2::from_elem((h, w), None);
     let mut behind = [0, 1, 2, 3].map(|_| Array2::<f64>::zeros((h, w)));

@@ -35,6 +35,7 @@ pub use overscan::overscan;
 pub use predict::{predict, Prediction, DEFAULT_PROBES, MAX_PROBES};
 pub use settings::{LayerReport, Settings};
 
+use crate::bands::Bands;
 use crate::error::{positive, Result};
 use crate::render::{layers, FirstPass, Layer, Projector};
 use crate::scene::Scene;
@@ -44,7 +45,7 @@ use ndarray::Array2;
 #[derive(Debug, Clone)]
 pub struct Processed {
     /// The instantaneous image (R, G, B), stage 1's, reused.
-    pub instantaneous: Vec<Array2<f64>>,
+    pub instantaneous: Bands,
     /// The layers before blurring.
     pub layers: Vec<Layer>,
     /// The layers after blurring (stationary first).
@@ -81,24 +82,23 @@ pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<
         a.slice(ndarray::s![margin..margin + fh, margin..margin + fw])
             .to_owned()
     };
-    let crop3 = |a: &[Array2<f64>; 3]| [crop(&a[0]), crop(&a[1]), crop(&a[2])];
     Ok(Processed {
-        instantaneous: first.instantaneous.iter().map(crop).collect(),
+        instantaneous: first.instantaneous.map(crop),
         layers: layers
             .iter()
             .map(|l| Layer {
                 object: l.object,
                 mirror: l.mirror,
-                rgb: crop3(&l.rgb),
+                rgb: l.rgb.map(crop),
                 coverage: crop(&l.coverage),
                 depth: crop(&l.depth),
-                gain: crop3(&l.gain),
-                loss: crop3(&l.loss),
+                gain: l.gain.map(crop),
+                loss: l.loss.map(crop),
             })
             .collect(),
         blurred: blurred.iter().map(|b| b.crop(margin, margin, fw, fh)).collect(),
         merged: Merged {
-            rgb: crop3(&merged.rgb),
+            rgb: merged.rgb.map(crop),
             time: crop(&merged.time),
         },
         reports,

@@ -118,7 +118,7 @@ pub fn test_chart(size: usize, encoding: Encoding) -> Result<Picture> {
         })
     };
     Ok(Picture {
-        bands: (0..3).map(band).collect(),
+        bands: crate::bands::Bands::from_fn(3, band)?,
         alpha: None,
         encoding,
     })

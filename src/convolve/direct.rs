@@ -4,6 +4,7 @@
 use super::engine::Engine;
 use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::Result;
 use ndarray::{Array2, ArrayView2};
 
@@ -44,12 +45,10 @@ impl Engine for Direct {
         ))
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         let cells: Vec<(usize, usize, f64)> = p.kernel.weights.indexed_iter().map(|((j, i), &w)| (j, i, w)).collect();
         Ok(p.padded
-            .iter()
-            .map(|pad| accumulate(pad.view(), &cells, p.kernel.size(), (p.out.w, p.out.h)))
-            .collect())
+            .map(|pad| accumulate(pad.view(), &cells, p.kernel.size(), (p.out.w, p.out.h))))
     }
 }
 
@@ -88,32 +87,29 @@ pub(super) fn accumulate(
 /// exact sum (`n` the kernel's non-zeros): a reference whose own error is far below every
 /// engine's, for *measuring* their errors (the convolution report). A TwoProduct and a TwoSum a
 /// term where the sparse sum has one multiply-add, so nothing in the pipeline runs it.
-pub fn compensated(p: &Problem) -> Vec<Array2<f64>> {
+pub fn compensated(p: &Problem) -> Bands {
     use rayon::prelude::*;
     let (kw, kh) = p.kernel.size();
     let (ow, oh) = (p.out.w, p.out.h);
     let cells = p.nonzero_cells();
-    p.padded
-        .iter()
-        .map(|pad| {
-            let mut out = Array2::<f64>::zeros((oh, ow));
-            out.axis_iter_mut(ndarray::Axis(0))
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(oy, mut row)| {
-                    for (ox, o) in row.iter_mut().enumerate() {
-                        let (mut s, mut c) = (0.0, 0.0);
-                        for &(j, i, w) in cells {
-                            let x = pad[[oy + kh - 1 - j, ox + kw - 1 - i]];
-                            let prod = w * x;
-                            let (t, e) = crate::numeric::two_sum(s, prod);
-                            s = t;
-                            c += w.mul_add(x, -prod) + e;
-                        }
-                        *o = s + c;
+    p.padded.map(|pad| {
+        let mut out = Array2::<f64>::zeros((oh, ow));
+        out.axis_iter_mut(ndarray::Axis(0))
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(oy, mut row)| {
+                for (ox, o) in row.iter_mut().enumerate() {
+                    let (mut s, mut c) = (0.0, 0.0);
+                    for &(j, i, w) in cells {
+                        let x = pad[[oy + kh - 1 - j, ox + kw - 1 - i]];
+                        let prod = w * x;
+                        let (t, e) = crate::numeric::two_sum(s, prod);
+                        s = t;
+                        c += w.mul_add(x, -prod) + e;
                     }
-                });
-            out
-        })
-        .collect()
+                    *o = s + c;
+                }
+            });
+        out
+    })
 }

@@ -4,8 +4,8 @@
 use super::kernel::Kernel;
 use super::model::{Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::Result;
-use ndarray::Array2;
 
 /// A convolution engine: computes, for every band, the valid convolution of `padded` with the
 /// kernel (an `out.h × out.w` window), and predicts its own time and error, so the planner needs
@@ -32,7 +32,7 @@ pub trait Engine: Send + Sync {
         &[]
     }
     /// The window results, one per band.
-    fn run(&self, problem: &Problem) -> Result<Vec<Array2<f64>>>;
+    fn run(&self, problem: &Problem) -> Result<Bands>;
     /// What the engine needs of a kernel, for `--explain` when it cannot run one.
     fn requirement(&self) -> &'static str {
         "any kernel"

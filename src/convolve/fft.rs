@@ -15,6 +15,7 @@ use super::model::{
     convolution_units, nlogn, spectrum_units, Calibration, Constant, Costs, KernelFacts, Shape, EPS32, EPS64,
 };
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::Result;
 use crate::spectrum::fft_convolution_bound;
 use ndarray::Array2;
@@ -451,15 +452,13 @@ pub fn fft_size(min: usize) -> usize {
 }
 
 /// Valid convolution of every band by one FFT of the whole padded window per band.
-fn run_typed<T: Real>(p: &Problem) -> Vec<Array2<f64>> {
+fn run_typed<T: Real>(p: &Problem) -> Bands {
     let (kw, kh) = p.kernel.size();
-    let (ph, pw) = p.padded[0].dim();
+    let (ph, pw) = p.padded.dim();
     let (n, m) = (fft_size(ph), fft_size(pw));
     let conv = Convolver::<T>::new(&p.kernel.weights, n, m);
     p.padded
-        .iter()
         .map(|pad| conv.apply_window(pad.view(), kh - 1..kh - 1 + p.out.h, kw - 1..kw - 1 + p.out.w))
-        .collect()
 }
 
 impl Fft {
@@ -532,13 +531,13 @@ impl Engine for Fft {
         ))
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         // What is held while a band is transformed: every band's window (the problem's), the
         // outputs made so far (all of them, at the end), and per transform cell about one T
         // each for the kernel's spectrum and the band's column-major spectrum (half spectra:
         // (m/2 + 1)·n complex values ≈ m·n reals), with one T spare for the per-task rows,
         // scratch and gathered inverse rows: 3 T a cell.
-        let (ph, pw) = p.padded.first().map_or((0, 0), |a| a.dim());
+        let (ph, pw) = p.padded.dim();
         let cells = (fft_size(ph) * fft_size(pw)) as f64;
         let t = match self.precision {
             Precision::F64 => 8.0,

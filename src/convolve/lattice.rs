@@ -34,6 +34,7 @@ use super::engine::Engine;
 use super::kernel::Stride;
 use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -99,7 +100,7 @@ impl Engine for Lattice {
         "repeating along a step of at most 8 cells (e.g. straight motion at a slope p/q, p, q ≤ 8)"
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         let s = p
             .stride()
             .ok_or_else(|| Error::Unsupported("lattice: kernel does not repeat along a short step".into()))?;
@@ -115,9 +116,7 @@ impl Engine for Lattice {
             (cells * p.padded.len() as f64 + seeds) * 8.0,
         )?;
         Ok(p.padded
-            .iter()
-            .map(|pad| along_step(pad, s, p.nonzero_cells(), p.kernel.size(), (ow, oh)))
-            .collect())
+            .map(|pad| along_step(pad, s, p.nonzero_cells(), p.kernel.size(), (ow, oh))))
     }
 }
 

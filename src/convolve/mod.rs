@@ -43,17 +43,17 @@ pub use running::Running;
 pub use separable::Separable;
 pub use sparse::Sparse;
 
+use crate::bands::Bands;
 use crate::error::{Error, Result};
-use ndarray::Array2;
 
 /// Convolves `bands` with `kernel` using `engine`; returns full-size bands.
 pub fn convolve(
-    bands: &[Array2<f64>],
+    bands: &Bands,
     kernel: &Kernel,
     boundary: Boundary,
     roi: Option<Rect>,
     engine: EngineKind,
-) -> Result<Vec<Array2<f64>>> {
+) -> Result<Bands> {
     let e = engine.engine();
     if !e.supports(kernel) {
         return Err(Error::Unsupported(format!(
@@ -72,13 +72,13 @@ pub fn convolve(
 /// Convolves with the engine the planner picks for `relative_error` (the largest error
 /// allowed, relative to the source's peak); returns the bands and the plan.
 pub fn convolve_auto(
-    bands: &[Array2<f64>],
+    bands: &Bands,
     kernel: &Kernel,
     boundary: Boundary,
     roi: Option<Rect>,
     relative_error: f64,
     costs: &planner::Costs,
-) -> Result<(Vec<Array2<f64>>, planner::Plan)> {
+) -> Result<(Bands, planner::Plan)> {
     let relative_error = crate::error::positive("relative-error", relative_error)?;
     let problem = Problem::new(bands, kernel.clone(), boundary, roi)?;
     let plan = planner::Planner::new(*costs).plan(&problem, relative_error);

@@ -17,6 +17,7 @@ use super::model::{
     convolution_units, nlogn, spectrum_units, Calibration, Constant, Costs, KernelFacts, Precision, Shape, EPS32, EPS64,
 };
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::Result;
 use crate::spectrum::{fft_convolution_bound, Norms};
 use ndarray::{s, Array2};
@@ -166,7 +167,7 @@ impl Engine for OverlapSave {
         Some((time, relative(tile, p)))
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         match self.precision {
             Precision::F64 => self.run_typed::<f64>(p),
             Precision::F32 => self.run_typed::<f32>(p),
@@ -176,7 +177,7 @@ impl Engine for OverlapSave {
 
 impl OverlapSave {
     /// Every band's tiles, in parallel, in transforms of type `T`.
-    fn run_typed<T: Real>(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run_typed<T: Real>(&self, p: &Problem) -> Result<Bands> {
         let (kw, kh) = p.kernel.size();
         let (oh, ow) = (p.out.h, p.out.w);
         let ((n, m), (bh, bw)) = self.tiling(kw, kh, (ow, oh), p.padded.len());
@@ -252,14 +253,16 @@ impl OverlapSave {
                 },
             );
         }
-        Ok(outputs
-            .into_iter()
-            .map(|mut o| {
-                // SAFETY: the band's tiles cover every cell of its `oh × ow` window, each wrote
-                // all of its cells, and the parallel loop has returned.
-                unsafe { o.set_len(oh * ow) };
-                Array2::from_shape_vec((oh, ow), o).expect("the shape matches the cells")
-            })
-            .collect())
+        Ok(Bands::of(
+            outputs
+                .into_iter()
+                .map(|mut o| {
+                    // SAFETY: the band's tiles cover every cell of its `oh × ow` window, each
+                    // wrote all of its cells, and the parallel loop has returned.
+                    unsafe { o.set_len(oh * ow) };
+                    Array2::from_shape_vec((oh, ow), o).expect("the shape matches the cells")
+                })
+                .collect(),
+        ))
     }
 }

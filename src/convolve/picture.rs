@@ -6,10 +6,10 @@ use super::kernel::Kernel;
 use super::planner::{Costs, Plan, Planner};
 use super::problem::{Boundary, Problem};
 use super::registry::EngineKind;
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use crate::io::Picture;
 use crate::progress::Stages;
-use ndarray::Array2;
 
 /// The convolution problem [`blur_picture`] solves for `picture`: its bands, premultiplied by
 /// alpha with the alpha band last where there is one, padded by `boundary` (what `blur
@@ -17,10 +17,10 @@ use ndarray::Array2;
 pub fn picture_problem(picture: &Picture, kernel: &Kernel, boundary: Boundary, stages: &mut Stages) -> Result<Problem> {
     // Premultiplied bands and alpha when there is an alpha; otherwise the picture's own bands
     // (a copy of a 4096² RGB picture had cost 0.2 s).
-    let premultiplied: Vec<Array2<f64>>;
-    let bands: &[Array2<f64>] = match &picture.alpha {
+    let premultiplied: Bands;
+    let bands = match &picture.alpha {
         Some(a) => {
-            premultiplied = picture.bands.iter().map(|b| b * a).chain([a.clone()]).collect();
+            premultiplied = Bands::new(picture.bands.iter().map(|b| b * a).chain([a.clone()]).collect())?;
             &premultiplied
         }
         None => &picture.bands,
@@ -60,7 +60,7 @@ pub fn blur_picture(
     }
     let windows = chosen.engine().run(&problem)?;
     stages.lap("convolve (engine)");
-    let mut out = problem.assemble(windows);
+    let mut out = problem.assemble(windows).into_planes();
     let alpha = picture.alpha.as_ref().map(|_| out.pop().expect("alpha band"));
     if let Some(a) = &alpha {
         for b in out.iter_mut() {
@@ -72,7 +72,7 @@ pub fn blur_picture(
     stages.lap("assemble, unpremultiply");
     Ok((
         Picture {
-            bands: out,
+            bands: Bands::new(out)?,
             alpha,
             encoding: picture.encoding,
         },

@@ -87,8 +87,8 @@ pub struct Plan {
 ///     &blurlab::psf::Model::from_specs(&["uniform:length=33"])?,
 ///     &blurlab::psf::Options::default(),
 /// )?)?;
-/// let image = ndarray::Array2::<f64>::ones((64, 64));
-/// let problem = Problem::new(&[image], kernel, Boundary::Zero, None)?;
+/// let image = blurlab::bands::Bands::from(ndarray::Array2::<f64>::ones((64, 64)));
+/// let problem = Problem::new(&image, kernel, Boundary::Zero, None)?;
 /// let plan = Planner::default().plan(&problem, 1e-6);
 /// assert_eq!(plan.choice.name(), "running");
 /// let out = plan.run(&problem)?;
@@ -180,7 +180,7 @@ impl Planner {
 
 impl Plan {
     /// Runs the chosen engine on `problem` (the one planned): the window results, one per band.
-    pub fn run(&self, problem: &Problem) -> Result<Vec<ndarray::Array2<f64>>> {
+    pub fn run(&self, problem: &Problem) -> Result<crate::bands::Bands> {
         self.choice.engine().run(problem)
     }
 
@@ -308,7 +308,7 @@ fn calibration_problem(c: &Calibration) -> Result<Problem> {
     )?;
     let image = crate::numeric::uniform_noise(c.side, c.side, 1);
     Problem::new(
-        std::slice::from_ref(&image),
+        &crate::bands::Bands::new(vec![image])?,
         Kernel::from_psf(&psf)?,
         Boundary::Zero,
         None,

@@ -3,6 +3,7 @@
 //! and regions of interest cannot differ between engines.
 
 use super::kernel::{stride, Kernel, Stride};
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use crate::spectrum::Norms;
 use ndarray::{s, Array2};
@@ -93,7 +94,7 @@ pub struct Problem {
     pub image: (usize, usize),
     /// Per band, the source window `(out.h + kh − 1) × (out.w + kw − 1)`: the output window grown
     /// by the kernel, filled by the boundary rule and the region of interest.
-    pub padded: Vec<Array2<f64>>,
+    pub padded: Bands,
     /// The padded source's norms (largest over the bands): its peak `max |x|` scales every
     /// engine's relative error, its L1 and L2 norms enter the FFT error bound.
     pub norms: Norms,
@@ -113,22 +114,12 @@ struct Structure {
 impl Problem {
     /// Sets up a problem. `roi`: only this part of the input is blurred (zero elsewhere); with
     /// zero boundaries the output window shrinks to the ROI grown by the kernel's support.
-    pub fn new(bands: &[Array2<f64>], kernel: Kernel, boundary: Boundary, roi: Option<Rect>) -> Result<Problem> {
-        let first = bands
-            .first()
-            .ok_or_else(|| Error::invalid("image", "no bands", "at least one band"))?;
-        let (h, w) = first.dim();
+    pub fn new(bands: &Bands, kernel: Kernel, boundary: Boundary, roi: Option<Rect>) -> Result<Problem> {
+        let (h, w) = bands.dim();
         if h == 0 || w == 0 {
             return Err(Error::invalid("image", format!("{w}×{h}"), "a non-empty image"));
         }
         for (b, band) in bands.iter().enumerate() {
-            if band.dim() != (h, w) {
-                return Err(Error::invalid(
-                    format!("band[{b}]"),
-                    format!("{}×{}", band.ncols(), band.nrows()),
-                    format!("the size of band 0, {w}×{h}"),
-                ));
-            }
             if let Some(v) = band.iter().find(|v| !v.is_finite()) {
                 return Err(Error::invalid(format!("band[{b}]"), v, "finite pixel values"));
             }
@@ -181,44 +172,41 @@ impl Problem {
             l1: 0.0,
             l2: 0.0,
         };
-        let padded = bands
-            .iter()
-            .map(|band| {
-                use rayon::prelude::*;
-                let mut p = Array2::zeros((ph, pw));
-                let sums: Vec<(f64, f64, f64)> = p
-                    .axis_iter_mut(ndarray::Axis(0))
-                    .into_par_iter()
-                    .enumerate()
-                    .map(|(py, mut row)| {
-                        let (mut peak, mut l1, mut l2) = (0.0f64, 0.0f64, 0.0f64);
-                        let Some(y) = boundary.map(oy + py as i64, h) else {
-                            return (peak, l1, l2);
-                        };
-                        let src = band.row(y);
-                        for (dst, x) in row.iter_mut().zip(&xs) {
-                            if let Some(x) = *x {
-                                if inside(y, x) {
-                                    let v = src[x];
-                                    *dst = v;
-                                    peak = peak.max(v.abs());
-                                    l1 += v.abs();
-                                    l2 += v * v;
-                                }
+        let padded = bands.map(|band| {
+            use rayon::prelude::*;
+            let mut p = Array2::zeros((ph, pw));
+            let sums: Vec<(f64, f64, f64)> = p
+                .axis_iter_mut(ndarray::Axis(0))
+                .into_par_iter()
+                .enumerate()
+                .map(|(py, mut row)| {
+                    let (mut peak, mut l1, mut l2) = (0.0f64, 0.0f64, 0.0f64);
+                    let Some(y) = boundary.map(oy + py as i64, h) else {
+                        return (peak, l1, l2);
+                    };
+                    let src = band.row(y);
+                    for (dst, x) in row.iter_mut().zip(&xs) {
+                        if let Some(x) = *x {
+                            if inside(y, x) {
+                                let v = src[x];
+                                *dst = v;
+                                peak = peak.max(v.abs());
+                                l1 += v.abs();
+                                l2 += v * v;
                             }
                         }
-                        (peak, l1, l2)
-                    })
-                    .collect();
-                let (peak, l1, l2) = sums
-                    .iter()
-                    .fold((0.0f64, 0.0, 0.0), |a, r| (a.0.max(r.0), a.1 + r.1, a.2 + r.2));
-                norms.peak = norms.peak.max(peak);
-                norms.l1 = norms.l1.max(l1);
-                norms.l2 = norms.l2.max(l2.sqrt());
-                p
-            })
-            .collect();
+                    }
+                    (peak, l1, l2)
+                })
+                .collect();
+            let (peak, l1, l2) = sums
+                .iter()
+                .fold((0.0f64, 0.0, 0.0), |a, r| (a.0.max(r.0), a.1 + r.1, a.2 + r.2));
+            norms.peak = norms.peak.max(peak);
+            norms.l1 = norms.l1.max(l1);
+            norms.l2 = norms.l2.max(l2.sqrt());
+            p
+        });
         Ok(Problem {
             kernel,
             out,
@@ -240,22 +228,19 @@ impl Problem {
     }
 
     /// Places per-band window results into full-size images (zero outside the window).
-    pub fn assemble(&self, windows: Vec<Array2<f64>>) -> Vec<Array2<f64>> {
+    pub fn assemble(&self, windows: Bands) -> Bands {
         let (w, h) = self.image;
-        windows
-            .into_iter()
-            .map(|win| {
-                if win.dim() == (h, w) {
-                    return win; // the window is the image: nothing to place
-                }
-                let mut full = Array2::zeros((h, w));
-                full.slice_mut(s![
-                    self.out.y0..self.out.y0 + self.out.h,
-                    self.out.x0..self.out.x0 + self.out.w
-                ])
-                .assign(&win);
-                full
-            })
-            .collect()
+        if windows.dim() == (h, w) {
+            return windows; // the window is the image: nothing to place
+        }
+        windows.map(|win| {
+            let mut full = Array2::zeros((h, w));
+            full.slice_mut(s![
+                self.out.y0..self.out.y0 + self.out.h,
+                self.out.x0..self.out.x0 + self.out.w
+            ])
+            .assign(win);
+            full
+        })
     }
 }

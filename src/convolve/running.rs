@@ -14,6 +14,7 @@ use super::engine::Engine;
 use super::kernel::{decompose, Run};
 use super::model::{Calibration, Constant, Costs, KernelFacts, Shape, EPS64};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use crate::numeric::two_sum;
 use ndarray::Array2;
@@ -170,19 +171,16 @@ impl Engine for Running {
         "made of constant runs"
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         let (runs, along_rows, _) = decompose(&p.kernel)
             .ok_or_else(|| Error::Unsupported("running: kernel is not made of constant runs".into()))?;
-        Ok(p.padded
-            .iter()
-            .map(|pad| {
-                if along_rows {
-                    row_runs(pad, &runs, p)
-                } else {
-                    column_runs(pad, &runs, p)
-                }
-            })
-            .collect())
+        Ok(p.padded.map(|pad| {
+            if along_rows {
+                row_runs(pad, &runs, p)
+            } else {
+                column_runs(pad, &runs, p)
+            }
+        }))
     }
 }
 

@@ -7,6 +7,7 @@ use super::engine::Engine;
 use super::kernel::rank1;
 use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -51,7 +52,7 @@ impl Engine for Separable {
         "rank 1"
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         let (_, _, res) = rank1(&p.kernel);
         if res > 1e-12 * p.kernel.l1().max(f64::MIN_POSITIVE) {
             return Err(Error::Unsupported("separable: kernel is not rank 1".into()));
@@ -59,41 +60,38 @@ impl Engine for Separable {
         let (c, r, _) = rank1(&p.kernel);
         let (kw, kh) = p.kernel.size();
         let (ow, oh) = (p.out.w, p.out.h);
-        Ok(p.padded
-            .iter()
-            .map(|pad| {
-                // Horizontal pass over every padded row, then vertical.
-                let ph = pad.nrows();
-                let mut tmp = Array2::<f64>::zeros((ph, ow));
-                tmp.axis_iter_mut(ndarray::Axis(0))
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(py, mut row)| {
-                        let src = pad.row(py);
-                        let src = src.as_slice().expect("contiguous");
-                        for (i, &wi) in r.iter().enumerate() {
-                            if wi != 0.0 {
-                                for (o, s) in row.iter_mut().zip(&src[kw - 1 - i..kw - 1 - i + ow]) {
-                                    *o += wi * s;
-                                }
+        Ok(p.padded.map(|pad| {
+            // Horizontal pass over every padded row, then vertical.
+            let ph = pad.nrows();
+            let mut tmp = Array2::<f64>::zeros((ph, ow));
+            tmp.axis_iter_mut(ndarray::Axis(0))
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(py, mut row)| {
+                    let src = pad.row(py);
+                    let src = src.as_slice().expect("contiguous");
+                    for (i, &wi) in r.iter().enumerate() {
+                        if wi != 0.0 {
+                            for (o, s) in row.iter_mut().zip(&src[kw - 1 - i..kw - 1 - i + ow]) {
+                                *o += wi * s;
                             }
                         }
-                    });
-                let mut out = Array2::<f64>::zeros((oh, ow));
-                out.axis_iter_mut(ndarray::Axis(0))
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(oy, mut row)| {
-                        for (j, &cj) in c.iter().enumerate() {
-                            if cj != 0.0 {
-                                for (o, s) in row.iter_mut().zip(tmp.row(oy + kh - 1 - j)) {
-                                    *o += cj * s;
-                                }
+                    }
+                });
+            let mut out = Array2::<f64>::zeros((oh, ow));
+            out.axis_iter_mut(ndarray::Axis(0))
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(oy, mut row)| {
+                    for (j, &cj) in c.iter().enumerate() {
+                        if cj != 0.0 {
+                            for (o, s) in row.iter_mut().zip(tmp.row(oy + kh - 1 - j)) {
+                                *o += cj * s;
                             }
                         }
-                    });
-                out
-            })
-            .collect())
+                    }
+                });
+            out
+        }))
     }
 }

@@ -5,8 +5,8 @@ use super::direct::{accumulate, DIRECT};
 use super::engine::Engine;
 use super::model::{gamma, Costs, KernelFacts, Shape};
 use super::problem::Problem;
+use crate::bands::Bands;
 use crate::error::Result;
-use ndarray::Array2;
 
 /// Sparse direct engine.
 #[derive(Debug, Clone, Copy, Default)]
@@ -23,10 +23,8 @@ impl Engine for Sparse {
         Some((costs.get(&DIRECT) * p.bands as f64 * p.cells() * nnz, gamma(nnz) * k.l1))
     }
 
-    fn run(&self, p: &Problem) -> Result<Vec<Array2<f64>>> {
+    fn run(&self, p: &Problem) -> Result<Bands> {
         Ok(p.padded
-            .iter()
-            .map(|pad| accumulate(pad.view(), p.nonzero_cells(), p.kernel.size(), (p.out.w, p.out.h)))
-            .collect())
+            .map(|pad| accumulate(pad.view(), p.nonzero_cells(), p.kernel.size(), (p.out.w, p.out.h))))
     }
 }

@@ -3,6 +3,7 @@
 
 use super::png::encode_srgb_png;
 use super::MAX_IMAGE_SIDE;
+use crate::bands::Bands;
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -21,7 +22,7 @@ pub enum Encoding {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Picture {
     /// Colour bands, linear light, `[row, column]`.
-    pub bands: Vec<ndarray::Array2<f64>>,
+    pub bands: Bands,
     /// Alpha (coverage), if the file had it.
     pub alpha: Option<ndarray::Array2<f64>>,
     /// Storage the image came from.
@@ -31,7 +32,7 @@ pub struct Picture {
 impl Picture {
     /// Luminance in linear light (Rec. 709 weights of R, G, B); the one band of a grey picture.
     pub fn luminance(&self) -> ndarray::Array2<f64> {
-        match self.bands.as_slice() {
+        match &self.bands[..] {
             [r, g, b, ..] => r * 0.2126 + g * 0.7152 + b * 0.0722,
             [grey, ..] => grey.clone(),
             [] => ndarray::Array2::zeros((0, 0)),
@@ -147,6 +148,7 @@ fn read_exr_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, String)>
         .into_iter()
         .map(|c| band(c).map_err(shape))
         .collect::<Result<Vec<_>>>()?;
+    let bands = Bands::new(bands)?;
     let alpha = alpha.map(|a| band(a).map_err(shape)).transpose()?;
     let picture = Picture {
         bands,
@@ -280,7 +282,7 @@ pub fn linear_picture(img: &image::DynamicImage) -> Picture {
                 });
             band
         };
-        let bands = (0..n).map(|c| plane(c, &colour_lut)).collect();
+        let bands = Bands::of((0..n).map(|c| plane(c, &colour_lut)).collect());
         let alpha = has_alpha.then(|| plane(channels - 1, &alpha_lut));
         return Picture { bands, alpha, encoding };
     }
@@ -292,9 +294,11 @@ pub fn linear_picture(img: &image::DynamicImage) -> Picture {
             srgb_to_linear(v as f64)
         }
     };
-    let bands = (0..n)
-        .map(|c| ndarray::Array2::from_shape_fn((h, w), |(y, x)| decode(rgba.get_pixel(x as u32, y as u32)[c])))
-        .collect();
+    let bands = Bands::of(
+        (0..n)
+            .map(|c| ndarray::Array2::from_shape_fn((h, w), |(y, x)| decode(rgba.get_pixel(x as u32, y as u32)[c])))
+            .collect(),
+    );
     let alpha = has_alpha
         .then(|| ndarray::Array2::from_shape_fn((h, w), |(y, x)| rgba.get_pixel(x as u32, y as u32)[3] as f64));
     Picture { bands, alpha, encoding }
@@ -304,7 +308,7 @@ pub fn linear_picture(img: &image::DynamicImage) -> Picture {
 /// RGBA, grey repeated), rows in parallel: colour sRGB-encoded, alpha linear, both rounded.
 fn quantise(p: &Picture, bits: u32, channels: usize) -> Vec<u16> {
     use rayon::prelude::*;
-    let (h, w) = p.bands[0].dim();
+    let (h, w) = p.bands.dim();
     let top = ((1u32 << bits) - 1) as f64;
     let grey = p.bands.len() == 1;
     let mut codes = vec![0u16; w * h * channels];
@@ -327,7 +331,7 @@ fn quantise(p: &Picture, bits: u32, channels: usize) -> Vec<u16> {
 /// Encodes a picture in the format of `path`'s extension (`png` at the picture's bit depth, or
 /// `exr` as linear f32).
 pub fn picture_bytes(p: &Picture, path: &Path) -> Result<Vec<u8>> {
-    let (h, w) = p.bands[0].dim();
+    let (h, w) = p.bands.dim();
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

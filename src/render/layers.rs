@@ -6,6 +6,7 @@
 
 use super::samples::Sample;
 use super::shade::SampleKind;
+use crate::bands::Bands;
 use ndarray::Array2;
 
 /// A layer: R, G, B, coverage and depth (see [`layers`]).
@@ -18,7 +19,7 @@ pub struct Layer {
     /// (THEORY §6.6). `None` for the object's own layer.
     pub mirror: Option<usize>,
     /// R, G, B (linear).
-    pub rgb: [Array2<f64>; 3],
+    pub rgb: Bands,
     /// Coverage before blurring (the paper's time band divided by the exposure length): the
     /// fraction of the pixel's sub-pixel samples whose primary surface belongs to the layer.
     pub coverage: Array2<f64>,
@@ -29,11 +30,11 @@ pub struct Layer {
     /// a still mirror, its image through still glass). Blurred with the object's PSF and added
     /// after the merge, with no depth test: the surface showing it is stationary. Zero for the
     /// stationary layer.
-    pub gain: [Array2<f64>; 3],
+    pub gain: Bands,
     /// Stationary light the object takes away: what a mirror showed where the object's
     /// reflection now is, and the light its shadows remove. Blurred like `gain` and subtracted
     /// after the merge (see `blur::merge`). Zero for the stationary layer.
-    pub loss: [Array2<f64>; 3],
+    pub loss: Bands,
 }
 
 /// Groups samples into the stationary layer (what the scene without its moving objects shows:
@@ -48,11 +49,11 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
     let empty = |(object, mirror)| Layer {
         object,
         mirror,
-        rgb: [0, 1, 2].map(|_| Array2::zeros((height, width))),
+        rgb: Bands::zeros(3, (height, width)),
         coverage: Array2::zeros((height, width)),
         depth: Array2::zeros((height, width)),
-        gain: [0, 1, 2].map(|_| Array2::zeros((height, width))),
-        loss: [0, 1, 2].map(|_| Array2::zeros((height, width))),
+        gain: Bands::zeros(3, (height, width)),
+        loss: Bands::zeros(3, (height, width)),
     };
     // Slots: the stationary layer, each moving object's own layer, then one per (object,
     // mirror) pair the samples show, in object then mirror order.
@@ -88,9 +89,9 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             let depth_weight = &mut depth_weights[slot];
             for k in 0..3 {
                 match into {
-                    Into::Colour => l.rgb[k][[y, x]] += s.rgb[k],
-                    Into::Gain => l.gain[k][[y, x]] += s.rgb[k],
-                    Into::Loss => l.loss[k][[y, x]] += s.rgb[k],
+                    Into::Colour => l.rgb.band_mut(k)[[y, x]] += s.rgb[k],
+                    Into::Gain => l.gain.band_mut(k)[[y, x]] += s.rgb[k],
+                    Into::Loss => l.loss.band_mut(k)[[y, x]] += s.rgb[k],
                 }
             }
             if counts {

@@ -34,6 +34,7 @@ pub use samples::{to_csv, FirstPass, Sample};
 pub use shade::SampleKind;
 pub use velocity::VelocityBuffer;
 
+use crate::bands::Bands;
 use crate::geometry::{add, scale, Rigid, V3};
 use crate::scene::Scene;
 use ndarray::Array2;
@@ -82,12 +83,12 @@ impl<'a> Renderer<'a> {
     }
 
     /// The image at the scene's instant (`time`, default the exposure's start).
-    pub fn render(&self) -> Vec<Array2<f64>> {
+    pub fn render(&self) -> Bands {
         self.render_at(self.camera.instant())
     }
 
     /// The image at time `t`: R, G, B bands (linear), box-filtered over `samples²` sub-pixels.
-    pub fn render_at(&self, t: f64) -> Vec<Array2<f64>> {
+    pub fn render_at(&self, t: f64) -> Bands {
         let poses = self.poses(t);
         let frame = self.camera.frame(t);
         let n = self.scene.camera.samples as usize;
@@ -110,7 +111,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// Evaluates `f(column, row)` for every pixel, rows in parallel, into R, G, B bands.
-    fn per_pixel(&self, label: &str, f: impl Fn(usize, usize) -> V3 + Sync) -> Vec<Array2<f64>> {
+    fn per_pixel(&self, label: &str, f: impl Fn(usize, usize) -> V3 + Sync) -> Bands {
         let (w, h) = self.size();
         let bar = crate::progress::Bar::new(h as u64, label);
         let rows: Vec<Vec<V3>> = (0..h)
@@ -121,8 +122,10 @@ impl<'a> Renderer<'a> {
                 row
             })
             .collect();
-        (0..3)
-            .map(|k| Array2::from_shape_fn((h, w), |(j, i)| rows[j][i][k]))
-            .collect()
+        Bands::of(
+            (0..3)
+                .map(|k| Array2::from_shape_fn((h, w), |(j, i)| rows[j][i][k]))
+                .collect(),
+        )
     }
 }

@@ -6,6 +6,7 @@
 use super::camera::concentric_disc;
 use super::intersect::Ray;
 use super::Renderer;
+use crate::bands::Bands;
 use crate::geometry::{add, scale, Rigid, V3};
 use ndarray::Array2;
 
@@ -16,7 +17,7 @@ impl<'a> Renderer<'a> {
     /// jitter `ξ` from a hash of `(seed, pixel, sub-pixel, k)`: deterministic for a seed, any
     /// thread count. The camera is placed at each sample's time; with a thin lens each sample
     /// also takes its own aperture point (two more hashes, concentric disc map).
-    pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::error::Result<Vec<Array2<f64>>> {
+    pub fn render_reference(&self, time_samples: u32, seed: u64) -> crate::error::Result<Bands> {
         self.integrate(time_samples, seed, "reference", |ray, poses| {
             self.trace(ray, self.scene.max_depth, poses)
         })
@@ -61,7 +62,7 @@ impl<'a> Renderer<'a> {
         seed: u64,
         label: &str,
         f: impl Fn(&Ray, &[Rigid]) -> V3 + Sync,
-    ) -> crate::error::Result<Vec<Array2<f64>>> {
+    ) -> crate::error::Result<Bands> {
         let plan = self.time_plan(time_samples, seed)?;
         self.check_reference(time_samples)?;
         Ok(self.per_pixel(label, |i, j| self.integrate_pixel(&plan, i, j, &f)))

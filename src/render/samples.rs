@@ -18,6 +18,7 @@
 
 use super::shade::{Branch, SampleKind};
 use super::Renderer;
+use crate::bands::Bands;
 use crate::error::Result;
 use crate::geometry::{add, scale, V3};
 use crate::scene::Scene;
@@ -74,7 +75,7 @@ pub struct FirstPass {
     /// The typed samples, pixel by pixel.
     pub samples: Vec<Sample>,
     /// The instantaneous image (R, G, B, linear), the frame plus the camera's margins.
-    pub instantaneous: Vec<Array2<f64>>,
+    pub instantaneous: Bands,
     /// Pixels around the frame on every side (the camera's margin).
     pub margin: usize,
 }
@@ -182,9 +183,11 @@ impl<'a> Renderer<'a> {
                 Ok((out, image_row))
             })
             .collect::<Result<_>>()?;
-        let instantaneous = (0..3)
-            .map(|k| Array2::from_shape_fn((height, width), |(j, i)| rows[j].1[i][k]))
-            .collect();
+        let instantaneous = Bands::of(
+            (0..3)
+                .map(|k| Array2::from_shape_fn((height, width), |(j, i)| rows[j].1[i][k]))
+                .collect(),
+        );
         // Reserved once, so gathering never doubles the list.
         let mut samples = Vec::with_capacity(rows.iter().map(|r| r.0.len()).sum());
         for (row, _) in rows {

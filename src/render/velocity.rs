@@ -3,6 +3,7 @@
 //! the surface it shows.
 
 use super::Renderer;
+use crate::bands::Bands;
 use crate::error::Result;
 use crate::geometry::{add, scale};
 use ndarray::Array2;
@@ -12,7 +13,7 @@ use rayon::prelude::*;
 #[derive(Debug, Clone)]
 pub struct VelocityBuffer {
     /// Linear R, G, B at the middle of the exposure (box filtered over the sub-pixel grid).
-    pub rgb: [Array2<f64>; 3],
+    pub rgb: Bands,
     /// Depth along the optical axis of the pixel centre's surface (+∞ for the background).
     pub depth: Array2<f64>,
     /// Half the image displacement of the pixel centre's surface point over the exposure,
@@ -63,7 +64,7 @@ impl<'a> Renderer<'a> {
             .collect();
         let band = |f: &dyn Fn(&Surface) -> f64| Array2::from_shape_fn((h, w), |(j, i)| f(&rows[j][i]));
         Ok(VelocityBuffer {
-            rgb: [rgb[0].clone(), rgb[1].clone(), rgb[2].clone()],
+            rgb,
             depth: band(&|p| p.0),
             velocity: [band(&|p| p.1[0]), band(&|p| p.1[1])],
         })

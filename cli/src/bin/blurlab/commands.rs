@@ -247,7 +247,7 @@ pub fn chart(out: &Path, size: usize, bits: u8, squares: bool, star: Option<usiz
             );
         }
         io::Picture {
-            bands: vec![band.clone(), band.clone(), band],
+            bands: blurlab::bands::Bands::new(vec![band.clone(), band.clone(), band])?,
             alpha: None,
             encoding,
         }
@@ -261,7 +261,7 @@ pub fn chart(out: &Path, size: usize, bits: u8, squares: bool, star: Option<usiz
             0.45 * size as f64
         );
         io::Picture {
-            bands: vec![band.clone(), band.clone(), band],
+            bands: blurlab::bands::Bands::new(vec![band.clone(), band.clone(), band])?,
             alpha: None,
             encoding,
         }

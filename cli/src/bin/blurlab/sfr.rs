@@ -117,7 +117,7 @@ pub fn sfr(a: &SfrArgs) -> Result<ExitCode> {
             ));
         }
         // The decoder applied the sRGB curve: undone exactly (to rounding), the code values.
-        for b in &mut picture.bands {
+        for mut b in picture.bands.bands_mut() {
             b.mapv_inplace(io::linear_to_srgb);
         }
     }
