@@ -75,7 +75,8 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
     (
         &["psf", "uniform:length=3", "trapezoid:ramp=0.7", "--out", "p.npy"],
         2,
-        &["shutter.open", "1.4"],
+        // The key the user wrote (it had named `shutter.open` = 1.4).
+        &["shutter.ramp", "0.7"],
     ),
     (
         &[

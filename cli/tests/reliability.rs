@@ -119,12 +119,15 @@ fn closed_or_full_stdout_does_not_panic() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
-    // A full device is an I/O failure: status 1, stdout named.
-    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
-        let o = common::blurlab_command().arg("specs").stdout(full).output().unwrap();
+    // A full device is an I/O failure: status 1, stdout named; `--help` too (it had exited 0).
+    for args in [&["specs"][..], &["--help"], &["sfr", "--help"]] {
+        let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+            break;
+        };
+        let o = common::blurlab_command().args(args).stdout(full).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{err}");
-        assert!(err.contains("stdout") && !err.contains("panicked"), "{err}");
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("stdout") && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
 
@@ -216,49 +219,53 @@ fn a_panic_is_one_line_and_status_101() {
 }
 
 #[test]
-fn a_signal_stops_the_run_with_status_130_and_no_files() {
-    let dir = temp_dir("signal");
-    // A reference render long enough to be interrupted: 256 × 192 pixels × 4096 rays.
-    let child = common::blurlab_command()
-        .args(["render", "fig8", "--out", "run", "--reference", "4096"])
-        .current_dir(&dir)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_until_it_catches_sigterm(child.id());
-    let killed = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted"), "{err}");
-    assert_eq!(
-        files(&dir),
-        Vec::<String>::new(),
-        "nothing written, no temporaries left"
-    );
+fn a_signal_stops_the_run_with_128_plus_its_number_and_no_files() {
+    // SIGTERM is 143 and SIGINT 130, as shells report them (SIGTERM had been 130).
+    for (signal, code) in [("TERM", 143), ("INT", 130)] {
+        let dir = temp_dir(&format!("signal-{signal}"));
+        // A reference render long enough to be interrupted: 256 × 192 pixels × 4096 rays.
+        let child = common::blurlab_command()
+            .args(["render", "fig8", "--out", "run", "--reference", "4096"])
+            .current_dir(&dir)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_until_it_waits_for_signals(child.id());
+        let killed = std::process::Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "SIG{signal}: {err}");
+        assert!(err.contains("interrupted"), "{err}");
+        assert_eq!(
+            files(&dir),
+            Vec::<String>::new(),
+            "nothing written, no temporaries left"
+        );
+    }
 }
 
-/// Waits (up to 60 s) until process `pid` has a handler for SIGTERM, read from the caught-signal
-/// mask in `/proc/PID/status`, so the test does not depend on how fast the machine starts it.
-fn wait_until_it_catches_sigterm(pid: u32) {
+/// Waits (up to 60 s) until process `pid` blocks SIGTERM (its signals are taken by a thread that
+/// waits for them), read from the blocked-signal mask in `/proc/PID/status`, so the test does not
+/// depend on how fast the machine starts it.
+fn wait_until_it_waits_for_signals(pid: u32) {
     const SIGTERM: u32 = 15;
     for _ in 0..6000 {
         let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
-        let caught = status
+        let blocked = status
             .lines()
-            .find_map(|l| l.strip_prefix("SigCgt:"))
+            .find_map(|l| l.strip_prefix("SigBlk:"))
             .and_then(|hex| u64::from_str_radix(hex.trim(), 16).ok())
             .unwrap_or(0);
-        if caught & (1 << (SIGTERM - 1)) != 0 {
+        if blocked & (1 << (SIGTERM - 1)) != 0 {
             return;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    panic!("process {pid} never installed its SIGTERM handler");
+    panic!("process {pid} never took over its signals");
 }
 
 /// Inputs that had crashed, hung or passed unchecked (issue 33's list) are refused with exit
@@ -318,4 +325,35 @@ fn overflowing_rois_fifos_and_unused_nans_are_refused() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("calibration") && err.contains("regular file"), "{err}");
     assert!(!dir.join("b.png").exists() && !dir.join("o.png").exists());
+}
+
+/// A signal at any instant of a run that writes a set (here `psf`'s `.npy` and its `.json`)
+/// leaves the old set or the new one, and no temporary: the temporaries are created and
+/// registered in one step, and a set's renames finish before the handler removes anything (4 of
+/// 20 signals sent as the first temporary appeared had left it).
+#[test]
+fn a_signal_at_any_instant_leaves_a_whole_set_and_no_temporaries() {
+    let dir = temp_dir("signal-instants");
+    for trial in 0..24u64 {
+        let child = common::blurlab_command()
+            .args(["psf", "uniform:length=3000,angle=30", "--out", "p.npy"])
+            .current_dir(&dir)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Spread over the run's life: from before its handler exists to after it has written.
+        std::thread::sleep(std::time::Duration::from_millis(trial * 4));
+        let _ = std::process::Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        let o = child.wait_with_output().unwrap();
+        let left = files(&dir);
+        assert!(
+            left.iter().all(|f| !f.contains(".tmp")),
+            "trial {trial}: temporaries left: {left:?} ({})",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let set: Vec<&String> = left.iter().filter(|f| f.starts_with("p.")).collect();
+        assert!(set.is_empty() || set.len() == 2, "trial {trial}: half a set: {left:?}");
+    }
 }

@@ -17,14 +17,14 @@ use crate::scene::Scene;
 use ndarray::Array2;
 
 /// Sub-pixel rays per axis in a silhouette pixel.
-pub const DETAIL: usize = 8;
+pub(crate) const DETAIL: usize = 8;
 
 /// Most path steps per object (a path of 512 pixels at [`DETAIL`] steps a pixel).
 const MAX_STEPS: usize = 4096;
 
 /// The model's silhouette error `model − truth` (linear RGB) at each listed `(column, row)`
 /// pixel, summed over the moving objects.
-pub fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, usize)]) -> Result<Vec<V3>> {
+pub(crate) fn silhouette_error(scene: &Scene, processed: &Processed, pixels: &[(usize, usize)]) -> Result<Vec<V3>> {
     let renderer = Renderer::new(scene);
     let shutter = scene.exposure()?;
     let instant = renderer.camera().instant();

@@ -24,7 +24,7 @@ pub struct Frame {
 
 /// `jobs` cut into bands across `timing`'s travel, each with its delay and the part of its path
 /// its own window needs.
-pub fn curtain_bands(jobs: Vec<Job>, timing: &Timing, settings: &Settings, frame: Frame) -> Vec<Job> {
+pub(crate) fn curtain_bands(jobs: Vec<Job>, timing: &Timing, settings: &Settings, frame: Frame) -> Vec<Job> {
     jobs.into_iter()
         .flat_map(|job| split(job, timing, settings, frame))
         .collect()

@@ -56,7 +56,7 @@ impl HybridOptions {
     /// Time samples for a pixel whose probes' jumps have root-sum-square `jumps`: the fewest
     /// whose stratified RMS error bound `jumps / 2N` is within the pixel error allowed (see the module docs),
     /// kept within the floor and the cap.
-    pub fn samples_for(&self, jumps: f64) -> u32 {
+    pub(crate) fn samples_for(&self, jumps: f64) -> u32 {
         let n = (jumps / (2.0 * self.pixel_error)).ceil();
         (n.max(self.min_samples as f64).min(self.max_samples as f64)) as u32
     }

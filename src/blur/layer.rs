@@ -376,7 +376,7 @@ fn window_of(scene: &Scene, camera: &Projector) -> Result<ShutterSpec> {
 }
 
 /// Knots of a window spread by the aperture (see [`ShutterSpec::spread`]).
-pub const SPREAD_KNOTS: usize = 257;
+pub(crate) const SPREAD_KNOTS: usize = 257;
 
 /// The PSF of an image path `[(t, x, y)]` under `window`, with a defocus disc of `coc` pixels
 /// radius and the settings' focal-plane shutter.

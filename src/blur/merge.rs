@@ -144,7 +144,7 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
 /// objects): that share takes the mean colour of the slices behind the front one (or of the front
 /// one itself where nothing is behind it), so a blurred silhouette fades into its own background,
 /// not into black.
-pub fn composite_slices(acc: &mut Bands, slices: &[(i64, Bands)]) {
+pub(crate) fn composite_slices(acc: &mut Bands, slices: &[(i64, Bands)]) {
     let (h, w) = acc.dim();
     let mut acc: Vec<_> = acc.bands_mut().collect();
     let mut through = Array2::<f64>::ones((h, w));

@@ -25,7 +25,7 @@ pub const DEFAULT_PROBES: usize = 8;
 
 /// How many times more probes a pixel gets when its first probes see a moving shadow, a moving
 /// object indirectly, or two moving objects.
-pub const REFINE: usize = 4;
+pub(crate) const REFINE: usize = 4;
 
 /// Most probes per pixel a prediction may take.
 pub const MAX_PROBES: usize = 256;

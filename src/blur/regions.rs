@@ -10,15 +10,15 @@ use crate::render::{Layer, Projector};
 use crate::scene::{Lens, Scene};
 
 /// Depth standing for "at infinity" (background pixels), scene units.
-pub const FAR: f64 = 1e9;
+pub(crate) const FAR: f64 = 1e9;
 
 /// Narrowest circle-of-confusion bin the stationary layer is split into, pixels.
-pub const COC_STEP: f64 = 0.25;
+pub(crate) const COC_STEP: f64 = 0.25;
 
 /// One convolution of a layer: a rectangle (optionally only the pixels of `mask` in it, row-major
 /// over the rectangle), the image path its content follows, and its circle of confusion.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Job {
+pub(crate) struct Job {
     /// The rectangle of the layer, frame coordinates.
     pub rect: Rect,
     /// Image path `(t, x, y)` of the rectangle's content.
@@ -38,7 +38,7 @@ pub struct Job {
 
 /// The output lines a band keeps: rows (`vertical`) or columns `[lo, hi)` of the image.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Lines {
+pub(crate) struct Lines {
     /// First line kept.
     pub lo: usize,
     /// One past the last line kept.
@@ -48,7 +48,7 @@ pub struct Lines {
 }
 
 /// Radius in pixels of the circle of confusion at depth `z` (0 without a lens or at infinity).
-pub fn coc_at(scene: &Scene, z: f64) -> f64 {
+pub(crate) fn coc_at(scene: &Scene, z: f64) -> f64 {
     scene.camera.lens.map_or(0.0, |l| {
         if z.is_finite() {
             l.coc_radius_px(z, scene.camera.fov, scene.camera.height)
@@ -79,7 +79,7 @@ pub fn tiles(roi: Rect, s: usize) -> Vec<Rect> {
 /// confusion of its own mean surface point, and under a lens split into depth slices. Records
 /// the space-variance figure (how far each region's path strays from the first one's) in
 /// `report`.
-pub fn stationary_jobs(
+pub(crate) fn stationary_jobs(
     camera: &Projector,
     scene: &Scene,
     layer: &Layer,
@@ -190,7 +190,7 @@ fn depth_slices(scene: &Scene, layer: &Layer, tile: Rect, path: &[[f64; 3]], len
 /// [`Settings::max_variance`], else one per square region with the path of the region's own
 /// coverage-weighted mean surface point (piecewise space-invariant). Records the figure in
 /// `report`.
-pub fn object_jobs(
+pub(crate) fn object_jobs(
     camera: &Projector,
     scene: &Scene,
     layer: &Layer,

@@ -27,7 +27,7 @@ impl HalfPlane {
 }
 
 /// Area of the unit square with top-left corner `corner` inside every one of `planes`.
-pub fn clipped_area(corner: (f64, f64), planes: &[HalfPlane]) -> f64 {
+pub(crate) fn clipped_area(corner: (f64, f64), planes: &[HalfPlane]) -> f64 {
     let (x, y) = corner;
     let mut polygon = vec![(x, y), (x + 1.0, y), (x + 1.0, y + 1.0), (x, y + 1.0)];
     for plane in planes {

@@ -9,7 +9,8 @@ mod blur;
 mod squares;
 mod star;
 
-pub use area::{clipped_area, HalfPlane};
+pub(crate) use area::clipped_area;
+pub use area::HalfPlane;
 pub use blur::EdgeBlur;
 pub use squares::{four_squares, squares_chart, Square};
 use star::star_coverage;

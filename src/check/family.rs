@@ -53,7 +53,7 @@ impl Family {
     }
 
     /// Whether the family has a direction (the motions do; the disc and the Gaussian do not).
-    pub fn has_angle(&self) -> bool {
+    pub(crate) fn has_angle(&self) -> bool {
         matches!(self, Family::Uniform | Family::Accel | Family::Harmonic)
     }
 

@@ -111,7 +111,7 @@ impl<T> Cells<T> {
 /// transform while a block of columns is in cache. Only rows that hold data are transformed
 /// forward, and only the rows and columns the caller keeps are transformed back and written.
 /// Every transform reuses its task's scratch (no allocation per transform).
-pub struct Convolver<T: Real> {
+pub(crate) struct Convolver<T: Real> {
     n: usize,
     m: usize,
     r2c: Arc<dyn RealToComplex<T>>,
@@ -384,7 +384,7 @@ impl<T: Real> Convolver<T> {
 /// One thread's buffers for [`Convolver::tile`]: the column-major half spectrum, a group of
 /// rows, one real row and the transforms' scratch (about `8·n·m` bytes in f64: a 324² tile's
 /// 0.84 MB stays in a core's L2 through all three passes).
-pub struct Workspace<T> {
+pub(crate) struct Workspace<T> {
     spec: Vec<Complex<T>>,
     local: Vec<Complex<T>>,
     row: Vec<T>,
@@ -433,7 +433,7 @@ fn fill_row<T: Real>(dst: &mut [T], row: ndarray::ArrayView1<f64>) {
 /// Smallest `2^a 3^b ≥ min` with `a ≥ 1` (above 2): rustfft's radix-2/3 kernels are markedly
 /// faster than its radix-5/7 ones, and pure powers of 3 are slower again (`convolution
 /// peers-time transform` measures them). Consecutive such sizes are at most 4/3 apart.
-pub fn fft_size(min: usize) -> usize {
+pub(crate) fn fft_size(min: usize) -> usize {
     let min = min.max(1);
     if min <= 2 {
         return min;

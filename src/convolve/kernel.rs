@@ -119,7 +119,7 @@ impl Kernel {
 
 /// `(column factor c, row factor r, L1 residual)` of the best rank-1 fit through the row of
 /// largest norm.
-pub fn rank1(k: &Kernel) -> (Vec<f64>, Vec<f64>, f64) {
+pub(crate) fn rank1(k: &Kernel) -> (Vec<f64>, Vec<f64>, f64) {
     let w = &k.weights;
     let (best, _) = w
         .outer_iter()
@@ -161,7 +161,7 @@ pub struct Run {
 }
 
 /// A kernel as runs: `(runs, along_rows, L1 deviation of the interior weights from `inner`)`.
-pub fn decompose(k: &Kernel) -> Option<(Vec<Run>, bool, f64)> {
+pub(crate) fn decompose(k: &Kernel) -> Option<(Vec<Run>, bool, f64)> {
     let by = |rows: bool| -> Option<(Vec<Run>, f64)> {
         let w = if rows {
             k.weights.clone()

@@ -32,8 +32,8 @@ mod sparse;
 
 pub use direct::{compensated as compensated_reference, Direct};
 pub use engine::Engine;
-pub use fft::{fft_size, full_frame, time_forward_transform, Fft, Precision, FFT, FFT32, FFT32_LARGE, FFT_LARGE};
-pub use kernel::{decompose as runs_of, rank1, stride, Kernel, Run, Stride};
+pub use fft::{full_frame, time_forward_transform, Fft, Precision, FFT, FFT32, FFT32_LARGE, FFT_LARGE};
+pub use kernel::{stride, Kernel, Run, Stride};
 pub use lattice::Lattice;
 pub use overlap_save::{OverlapSave, TILE_CACHE};
 pub use picture::{blur_picture, picture_problem};

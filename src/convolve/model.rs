@@ -129,7 +129,7 @@ impl Costs {
     }
 
     /// What any engine pays per output cell and band.
-    pub fn per_output(&self) -> f64 {
+    pub(crate) fn per_output(&self) -> f64 {
         self.get(&PER_OUTPUT)
     }
 
@@ -304,7 +304,7 @@ pub fn gamma(terms: f64) -> f64 {
 }
 
 /// `N log₂ N` for an `n × m` transform (at least `N`).
-pub fn nlogn(n: usize, m: usize) -> f64 {
+pub(crate) fn nlogn(n: usize, m: usize) -> f64 {
     (n * m) as f64 * ((n * m) as f64).log2().max(1.0)
 }
 

@@ -39,7 +39,7 @@ impl OverlapSave {
         precision: Precision::F64,
     };
     /// f32 tiles sized for the kernel.
-    pub const AUTO32: OverlapSave = OverlapSave {
+    pub(crate) const AUTO32: OverlapSave = OverlapSave {
         side: 0,
         precision: Precision::F32,
     };

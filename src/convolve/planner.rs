@@ -18,8 +18,8 @@
 //! [`crate::convolve::Engine::estimate`].
 
 pub use super::model::{
-    gamma, nlogn, Calibration, Constant, Costs, KernelFacts, Shape, EPS32, EPS64, LARGE_TRANSFORM, OVERHEAD,
-    PER_OUTPUT, SMALL_TRANSFORM,
+    gamma, Calibration, Constant, Costs, KernelFacts, Shape, EPS32, EPS64, LARGE_TRANSFORM, OVERHEAD, PER_OUTPUT,
+    SMALL_TRANSFORM,
 };
 pub use super::registry::constants;
 

@@ -128,7 +128,7 @@ pub const RUNNING: Constant = Constant {
 };
 
 /// Seconds per padded source cell (the running engine's prefix sums).
-pub const RUNNING_PREFIX: Constant = Constant {
+pub(crate) const RUNNING_PREFIX: Constant = Constant {
     key: "running-prefix",
     shipped: 1.7e-9,
     unit: "padded source cell (prefix sums)",

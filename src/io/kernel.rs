@@ -33,6 +33,34 @@ impl Storage {
 /// The kernel in `path` and how its numbers were stored; errors name `field`, the option that
 /// named the file (`check`'s `psf`, `blur`'s `kernel`).
 pub fn read_kernel(field: &str, path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
+    let exr = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if let (Some(l), false) = (layer, exr) {
+        return Err(Error::invalid(
+            "layer",
+            l,
+            "no --layer: the kernel is not an OpenEXR file",
+        ));
+    }
+    let (cells, storage) = read_cells(field, path, layer)?;
+    // Finite weights whose sum is not (1e307 each) would normalise to zeros and NaN: refused
+    // here, by the file's name, rather than reported later as a gap of NaN.
+    let finite = cells.iter().all(|v| v.is_finite());
+    let sum: f64 = cells.iter().map(|v| v.abs()).sum();
+    if finite && !sum.is_finite() {
+        return Err(Error::invalid(
+            field,
+            path.display(),
+            "weights whose sum is a finite number (these add up past 1.8e308: scale them down)",
+        ));
+    }
+    Ok((cells, storage))
+}
+
+/// [`read_kernel`]'s reading of the file's cells, by its extension.
+fn read_cells(field: &str, path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

@@ -14,7 +14,7 @@ mod picture;
 mod png;
 
 pub use self::exr::{multilayer_exr, NamedLayer};
-pub use self::png::{encode_png, encode_srgb_png};
+pub use self::png::encode_png;
 pub use console::{stdout_failure, write_stderr, write_stdout};
 pub use kernel::{read_kernel, recorded_origin, Storage};
 pub use picture::{
@@ -33,25 +33,52 @@ pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 }
 
 /// Temporary files this process has created and not yet renamed or removed, so that a signal or
-/// a panic can remove them ([`remove_temporaries`]).
-static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// a panic can remove them ([`remove_temporaries`]). A temporary is created and registered under
+/// the one lock, and a set's renames all happen under it, so an interrupt lands between whole
+/// steps: never on a file created but not yet registered, nor half way through a set's renames.
+struct Pending {
+    files: Vec<PathBuf>,
+    /// Set by [`remove_temporaries`]: the process is ending, and no new temporary may appear.
+    closing: bool,
+}
 
-fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+static PENDING: Mutex<Pending> = Mutex::new(Pending {
+    files: Vec::new(),
+    closing: false,
+});
+
+fn pending() -> std::sync::MutexGuard<'static, Pending> {
     PENDING.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// Removes every temporary file this process still has open for an unfinished write; for the
-/// CLI's signal handler and panic hook, so that an interrupted run leaves nothing behind (a
-/// `kill -9` cannot be caught: the next write beside the same name removes what it left).
-pub fn remove_temporaries() {
-    for tmp in pending().drain(..) {
-        let _ = std::fs::remove_file(tmp);
+impl Pending {
+    /// Forgets `tmp` once it has been renamed into place or removed.
+    fn settle(&mut self, tmp: &Path) {
+        self.files.retain(|p| p != tmp);
+    }
+
+    /// Removes every registered temporary.
+    fn remove_all(&mut self) {
+        for tmp in self.files.drain(..) {
+            let _ = std::fs::remove_file(tmp);
+        }
     }
 }
 
-/// Forgets `tmp` once it has been renamed into place or removed.
-fn settled(tmp: &Path) {
-    pending().retain(|p| p != tmp);
+/// Removes every temporary file this process still has open for an unfinished write, and lets
+/// no new one be made; for the CLI's signal handler and panic hook, so that an interrupted run
+/// leaves nothing behind. It waits for a set whose renames have begun to finish them, so the set
+/// is either all old or all new (a `kill -9` cannot be caught: the next write beside the same
+/// name removes what it left).
+pub fn remove_temporaries() {
+    let mut p = pending();
+    p.closing = true;
+    p.remove_all();
+}
+
+/// The error a write meets once the process has begun to end.
+fn ending(path: &Path) -> Error {
+    io_err(path, "the program is ending (interrupted): nothing more is written")
 }
 
 /// Writes `bytes` to `path` atomically, creating the parent folder if needed.
@@ -81,25 +108,31 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
         }
         Ok(())
     })();
+    // The renames happen under the registry's lock (see `Pending`).
+    let mut p = pending();
+    let result = result.and_then(|()| match (p.closing, files.first()) {
+        (true, Some((path, _))) => Err(ending(path)),
+        _ => Ok(()),
+    });
     if let Err(e) = result {
         for (tmp, _) in &written {
             let _ = std::fs::remove_file(tmp);
-            settled(tmp);
+            p.settle(tmp);
         }
         return Err(e);
     }
     // The files this set replaces, kept as hard links beside them until every rename is done.
     let mut kept: Vec<(PathBuf, &Path)> = vec![];
     for (i, (tmp, path)) in written.iter().enumerate() {
-        if let Some(old) = keep_old(tmp, path) {
+        if let Some(old) = keep_old(&mut p, tmp, path) {
             kept.push((old, path));
         }
         let renamed = std::fs::rename(tmp, path);
-        settled(tmp);
+        p.settle(tmp);
         if let Err(e) = renamed {
             for (rest, _) in &written[i..] {
                 let _ = std::fs::remove_file(rest);
-                settled(rest);
+                p.settle(rest);
             }
             // Put back what the set had replaced; what it added new is removed.
             for (_, done) in &written[..i] {
@@ -109,14 +142,14 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
             }
             for (old, path) in &kept {
                 let _ = std::fs::rename(old, path);
-                settled(old);
+                p.settle(old);
             }
             return Err(io_err(path, e));
         }
     }
     for (old, _) in &kept {
         let _ = std::fs::remove_file(old);
-        settled(old);
+        p.settle(old);
     }
     Ok(())
 }
@@ -140,7 +173,7 @@ fn check_destinations(files: &[(&Path, &[u8])]) -> Result<()> {
 
 /// A hard link to the file at `path` beside the set's temporary `tmp` (`…old`), if there is a
 /// file there to keep; registered as a temporary, so that an interrupted run removes it.
-fn keep_old(tmp: &Path, path: &Path) -> Option<PathBuf> {
+fn keep_old(pending: &mut Pending, tmp: &Path, path: &Path) -> Option<PathBuf> {
     if !path.is_file() {
         return None;
     }
@@ -152,7 +185,7 @@ fn keep_old(tmp: &Path, path: &Path) -> Option<PathBuf> {
     ));
     let _ = std::fs::remove_file(&old);
     std::fs::hard_link(path, &old).ok()?;
-    pending().push(old.clone());
+    pending.files.push(old.clone());
     Some(old)
 }
 
@@ -180,15 +213,21 @@ fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         }
     }
     let tmp = dir.join(format!("{stale}{}", std::process::id()));
-    pending().push(tmp.clone());
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    })();
+    let mut file = {
+        // Created and registered in one step (see `Pending`).
+        let mut p = pending();
+        if p.closing {
+            return Err(ending(path));
+        }
+        let file = std::fs::File::create(&tmp).map_err(|e| io_err(path, e))?;
+        p.files.push(tmp.clone());
+        file
+    };
+    let result = file.write_all(bytes).and_then(|()| file.sync_all());
+    drop(file);
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        settled(&tmp);
+        pending().settle(&tmp);
         return Err(io_err(path, e));
     }
     Ok(tmp)
@@ -236,11 +275,13 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("blurlab-io-pending-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let tmp = write_temp(&dir.join("half.bin"), b"abc").unwrap();
-        assert!(tmp.is_file() && pending().contains(&tmp));
+        assert!(tmp.is_file() && pending().files.contains(&tmp));
         write_atomic(&dir.join("whole.bin"), b"abc").unwrap();
-        remove_temporaries();
+        // What `remove_temporaries` does, short of ending this process's writes (the other
+        // tests run in it).
+        pending().remove_all();
         assert!(!tmp.exists(), "the unfinished write's temporary is gone");
-        assert!(!pending().contains(&tmp));
+        assert!(!pending().files.contains(&tmp));
         let left: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .flatten()

@@ -10,7 +10,7 @@ pub fn encode_png(img: &image::RgbImage) -> Result<Vec<u8>> {
 /// A PNG of `img` marked as sRGB: the `sRGB` chunk (perceptual intent) with the `gAMA` and
 /// `cHRM` chunks the PNG specification gives for readers that do not know `sRGB`. Written with
 /// the `png` crate directly because the `image` crate's encoder writes no colour-space chunk.
-pub fn encode_srgb_png(img: &image::DynamicImage) -> Result<Vec<u8>> {
+pub(crate) fn encode_srgb_png(img: &image::DynamicImage) -> Result<Vec<u8>> {
     use image::DynamicImage as D;
     let (color, depth) = match img {
         D::ImageLuma8(_) => (png::ColorType::Grayscale, png::BitDepth::Eight),

@@ -34,7 +34,7 @@ fn signed_quadrant(x: f64, y: f64, r: f64) -> f64 {
 
 /// Exact area of the disc centred at `c` with radius `r` inside `[x0, x1] × [y0, y1]`
 /// (inclusion–exclusion of the signed quadrant areas; absolute error ~ `4ε r²`).
-pub fn disc_cell_area(c: [f64; 2], r: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+pub(crate) fn disc_cell_area(c: [f64; 2], r: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
     let (a0, a1, b0, b1) = (x0 - c[0], x1 - c[0], y0 - c[1], y1 - c[1]);
     if r <= 0.0 || a0 >= r || a1 <= -r || b0 >= r || b1 <= -r {
         return 0.0;

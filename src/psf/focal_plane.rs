@@ -24,7 +24,7 @@ pub struct FocalPlaneSpec {
 }
 
 /// `∫₀ˣ d sinc²(d ξ) dξ = (Si(2πdx) − sin²(πdx)/(πdx)) / π`, odd in `x`, → ±1/2.
-pub fn focal_plane_cdf(d: f64, x: f64) -> f64 {
+pub(crate) fn focal_plane_cdf(d: f64, x: f64) -> f64 {
     let w = PI * d * x;
     if w.abs() < 1e-8 {
         return d * x; // sinc² ≈ 1 near 0

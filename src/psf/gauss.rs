@@ -20,10 +20,10 @@ pub struct GaussSpec {
 
 /// Half-widths the raster keeps, in standard deviations: the mass beyond `±TRUNCATION σ` on one
 /// axis is `erfc(TRUNCATION/√2) ≈ 1.2·10⁻¹⁷`, below a weight's rounding.
-pub const TRUNCATION: f64 = 8.5;
+pub(crate) const TRUNCATION: f64 = 8.5;
 
 /// `P(x₀ ≤ X ≤ x₁)` for `X ~ N(0, σ²)`, from the tail nearer each end so neither end cancels.
-pub fn gauss_interval(x0: f64, x1: f64, sigma: f64) -> f64 {
+pub(crate) fn gauss_interval(x0: f64, x1: f64, sigma: f64) -> f64 {
     let s = sigma * std::f64::consts::SQRT_2;
     let upper = |x: f64| 0.5 * erfc(x / s); // P(X ≥ x)
     if x0 >= 0.0 {
@@ -37,12 +37,12 @@ pub fn gauss_interval(x0: f64, x1: f64, sigma: f64) -> f64 {
 
 impl GaussSpec {
     /// The spec's σ, checked.
-    pub fn checked_sigma(&self) -> Result<f64> {
+    pub(crate) fn checked_sigma(&self) -> Result<f64> {
         non_negative("gauss.sigma", self.sigma)
     }
 
     /// The mass the raster leaves out beyond `±TRUNCATION σ` (both axes): its error bound in L1.
-    pub fn truncated_mass(&self) -> f64 {
+    pub(crate) fn truncated_mass(&self) -> f64 {
         2.0 * erfc(TRUNCATION / std::f64::consts::SQRT_2)
     }
 

@@ -27,11 +27,11 @@ pub mod spec;
 
 pub use build::build;
 pub use cascade::cascade;
-pub use disc::{disc_cell_area, DiscSpec};
+pub use disc::DiscSpec;
 pub use files::{csv_header, sidecar_json};
-pub use focal_plane::{focal_plane_cdf, FocalPlaneSpec};
-pub use gauss::{gauss_interval, GaussSpec};
-pub use motion::rasterise_motion;
+pub use focal_plane::FocalPlaneSpec;
+pub(crate) use gauss::gauss_interval;
+pub use gauss::GaussSpec;
 pub use path::{Path, PathSpec};
 pub use raster::{Options, Psf, MAX_CELLS};
 pub use shutter::{Shutter, ShutterSpec};

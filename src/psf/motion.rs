@@ -199,7 +199,7 @@ fn monotone_pieces<'a>(path: &'a Path, shutter: &Shutter) -> Splitter<'a> {
 }
 
 /// Rasterises `path` over `shutter`, displacement measured from `path(reference)`.
-pub fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &Options) -> Result<Psf> {
+pub(crate) fn rasterise_motion(path: &Path, shutter: &Shutter, reference: f64, opts: &Options) -> Result<Psf> {
     check_turning_points(path, shutter)?;
     let sp = monotone_pieces(path, shutter);
     let p_ref = path.position(reference);

@@ -112,7 +112,7 @@ pub const MAX_CELLS: usize = 1 << 27;
 /// Bytes a PSF's construction holds per cell at its peak: the f64 weights and one working copy.
 /// Measured: a 6399×4203-cell cascade (`uniform:length=3000,angle=30 disc:radius=300
 /// --supersample 2`) peaked at 7.9 bytes a cell above what its `.npy` encoding added.
-pub const BYTES_PER_CELL: f64 = 16.0;
+pub(crate) const BYTES_PER_CELL: f64 = 16.0;
 
 /// A rasterised PSF: non-negative f64 weights summing to 1.
 #[derive(Debug, Clone, PartialEq)]

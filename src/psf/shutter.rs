@@ -150,34 +150,41 @@ fn opt(field: String, v: Option<f64>, default: f64) -> Result<f64> {
 }
 
 /// Opening ramp `open`, flat top, closing ramp `close` on `[t0, t0 + len]`, each piece made by
-/// `piece(t0, t1, value at t0, value at t1)` (transmittance or aperture radius).
+/// `piece(t0, t1, value at t0, value at t1)` (transmittance or aperture radius). `both`: the
+/// user gave one `ramp` for the two, so a refusal names that key.
+#[allow(clippy::too_many_arguments)]
 fn ramps(
     f: &dyn Fn(&str) -> String,
     t0: f64,
     len: f64,
     open: f64,
     close: f64,
+    both: bool,
     piece: fn(f64, f64, f64, f64) -> Piece,
 ) -> Result<Vec<Piece>> {
-    let o = non_negative(&f("open"), open)?;
-    let c = non_negative(&f("close"), close)?;
+    let key = |name: &str| f(if both { "ramp" } else { name });
+    let o = non_negative(&key("open"), open)?;
+    let c = non_negative(&key("close"), close)?;
     // A ramp's slope is 1/ramp: one far shorter than the exposure overflows it (1e-320 gives
     // ∞) and differs from a box by less than rounding anyway.
     for (name, r) in [("open", o), ("close", c)] {
         if r > 0.0 && r < 1e-9 * len {
             return Err(Error::invalid(
-                f(name),
+                key(name),
                 r,
                 format!("0 (a box) or at least 1e-9 of the length {len}"),
             ));
         }
     }
     if o + c > len * (1.0 + 1e-12) {
-        return Err(Error::invalid(
-            f("open"),
-            o + c,
-            format!("open + close ≤ length = {len}"),
-        ));
+        return Err(match both {
+            true => Error::invalid(
+                key("open"),
+                o,
+                format!("a ramp ≤ half the length {len} (one opens, one closes)"),
+            ),
+            false => Error::invalid(f("open"), o + c, format!("open + close ≤ length = {len}")),
+        });
     }
     let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
     let mut p = vec![];
@@ -196,7 +203,7 @@ fn ramps(
 /// Shortest accepted exposure, period or opening, in the exposure's units: the slopes of ramps
 /// (at least 1e-9 of a length) and the densities `1/duration` must stay finite, and 1e-100 keeps
 /// them below 1e109.
-pub const MIN_DURATION: f64 = 1e-100;
+pub(crate) const MIN_DURATION: f64 = 1e-100;
 
 /// Checks a duration: finite, and at least [`MIN_DURATION`].
 fn duration(field: &str, value: f64) -> Result<f64> {
@@ -385,9 +392,9 @@ impl ShutterSpec {
             } => {
                 let t0 = opt(f("start"), *start, 0.0)?;
                 let len = duration(&f("length"), length.unwrap_or(1.0))?;
-                let (o, c) = match (ramp, open, close) {
-                    (Some(r), None, None) => (*r, *r),
-                    (None, Some(o), Some(c)) => (*o, *c),
+                let (o, c, both) = match (ramp, open, close) {
+                    (Some(r), None, None) => (*r, *r, true),
+                    (None, Some(o), Some(c)) => (*o, *c, false),
                     (Some(_), _, _) => {
                         return Err(Error::invalid(
                             f("ramp"),
@@ -403,7 +410,7 @@ impl ShutterSpec {
                         ))
                     }
                 };
-                let p = ramps(&f, t0, len, o, c, Piece::linear)?;
+                let p = ramps(&f, t0, len, o, c, both, Piece::linear)?;
                 (p, (t0, t0 + len))
             }
             ShutterSpec::Multi {
@@ -448,7 +455,7 @@ impl ShutterSpec {
                 has_blades = true;
                 let t0 = opt(f("start"), *start, 0.0)?;
                 let len = duration(&f("length"), length.unwrap_or(1.0))?;
-                let p = ramps(&f, t0, len, *open, *close, Piece::blades)?;
+                let p = ramps(&f, t0, len, *open, *close, false, Piece::blades)?;
                 (p, (t0, t0 + len))
             }
         };
@@ -487,7 +494,7 @@ impl Shutter {
     }
 
     /// Whether the shutter has blades whose aperture scales a defocus disc.
-    pub fn has_blades(&self) -> bool {
+    pub(crate) fn has_blades(&self) -> bool {
         self.has_blades
     }
 
@@ -557,7 +564,7 @@ impl Shutter {
     }
 
     /// The time intervals where the shutter may be open, merged where pieces touch.
-    pub fn open_intervals(&self) -> Vec<(f64, f64)> {
+    pub(crate) fn open_intervals(&self) -> Vec<(f64, f64)> {
         let mut out: Vec<(f64, f64)> = vec![];
         for p in &self.pieces {
             if p.c == [0.0; 3] {

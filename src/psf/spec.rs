@@ -98,7 +98,7 @@ fn value_error(key: &str, value: &str, toml: &str) -> String {
 }
 
 /// Parses one component spec into a TOML table with a `kind` key.
-pub fn parse_table(spec: &str) -> Result<toml::Table> {
+pub(crate) fn parse_table(spec: &str) -> Result<toml::Table> {
     let err = |message: String| Error::Parse {
         spec: spec.to_string(),
         message,

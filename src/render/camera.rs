@@ -32,7 +32,7 @@ pub struct Projector<'a> {
 
 /// Maps `(a, b)` uniform in `[0, 1)²` to the unit disc, area-preserving (Shirley–Chiu concentric
 /// map: keeps the strata of a stratified square compact on the disc).
-pub fn concentric_disc(a: f64, b: f64) -> [f64; 2] {
+pub(crate) fn concentric_disc(a: f64, b: f64) -> [f64; 2] {
     let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
     if x == 0.0 && y == 0.0 {
         return [0.0, 0.0];
@@ -288,7 +288,7 @@ impl<'a> Projector<'a> {
     }
 
     /// Depth of world point `p` along the optical axis at the instant.
-    pub fn depth_of(&self, p: V3) -> f64 {
+    pub(crate) fn depth_of(&self, p: V3) -> f64 {
         let f = self.frame(self.instant);
         dot(sub(p, f.origin), f.forward)
     }

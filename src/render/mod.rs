@@ -25,7 +25,7 @@ mod samples;
 mod shade;
 mod velocity;
 
-pub use camera::{concentric_disc, Frame, Projector};
+pub use camera::{Frame, Projector};
 pub use intersect::{intersect, reflect, refract, Hit, Ray, T_MIN};
 pub use layers::{layers, layers_exr, Layer};
 pub use probe::{Causes, LayerModel, PixelProbe, RegionPath};
@@ -78,7 +78,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// Every object's pose at time `t`.
-    pub fn poses(&self, t: f64) -> Vec<Rigid> {
+    pub(crate) fn poses(&self, t: f64) -> Vec<Rigid> {
         self.scene.objects.iter().map(|o| o.pose(t)).collect()
     }
 

@@ -95,7 +95,7 @@ impl Curtain {
 }
 
 /// The thin lens's image distance `v = F z_f / (z_f − F)`: where the film sits.
-pub fn image_distance(focal_length: f64, focus_distance: f64) -> f64 {
+pub(crate) fn image_distance(focal_length: f64, focus_distance: f64) -> f64 {
     focal_length * focus_distance / (focus_distance - focal_length)
 }
 
@@ -123,7 +123,7 @@ impl Timing {
     }
 
     /// Time the slit takes to move one pixel.
-    pub fn per_pixel(&self) -> f64 {
+    pub(crate) fn per_pixel(&self) -> f64 {
         self.curtain.travel / self.extent
     }
 

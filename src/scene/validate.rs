@@ -39,6 +39,9 @@ fn oversized(v: &serde_json::Value, path: &str) -> Option<(String, f64)> {
     }
 }
 
+/// The longest curtain travel accepted, in lengths of the exposure (see [`Scene::validate`]).
+pub const MAX_TRAVEL_RATIO: f64 = 1e6;
+
 impl Scene {
     /// Refuses any number past [`MAX_MAGNITUDE`], naming its field.
     fn validate_magnitudes(&self) -> Result<()> {
@@ -80,7 +83,37 @@ impl Scene {
         for (i, o) in self.objects.iter().enumerate() {
             validate_object(i, o)?;
         }
-        self.shutter.compile("shutter")?;
+        let (w0, w1) = self.shutter.compile("shutter")?.window();
+        if let Some(curtain) = &self.camera.curtain {
+            // Each image point's window opens up to `travel` after the first: past about 10⁶
+            // exposure lengths the window's own length is lost to rounding of its opening time
+            // (1e100 had come out as a shutter that never opens).
+            let most = MAX_TRAVEL_RATIO * (w1 - w0);
+            if curtain.travel > most {
+                return Err(Error::invalid(
+                    "camera.curtain.travel",
+                    curtain.travel,
+                    format!(
+                        "at most {MAX_TRAVEL_RATIO:e} times the shutter's length {} (a curtain crossing the frame that slowly leaves no exposure time to resolve)",
+                        w1 - w0
+                    ),
+                ));
+            }
+            // In front of the film a lens spreads each point's window over the aperture; a slit
+            // almost at the film's own distance spreads it without bound (its dose had come out
+            // as a shutter that never opens).
+            let spread = self.camera.timing(0).map_or(0.0, |t| t.spread_time());
+            if spread > most {
+                return Err(Error::invalid(
+                    "camera.curtain.distance",
+                    curtain.distance,
+                    format!(
+                        "a slit clearly nearer the film than the lens at {} (this close to the lens the aperture spreads each point's window over {spread:.3e} time units, past {MAX_TRAVEL_RATIO:e} shutter lengths)",
+                        self.camera.image_distance().unwrap_or(f64::NAN)
+                    ),
+                ));
+            }
+        }
         if let Some(t) = self.time {
             crate::error::finite("time", t)?;
         }

@@ -32,7 +32,7 @@ impl EdgeFit {
 }
 
 /// Hamming window of `n` points centred at `centre` (in point indices), as ISO 12233 uses it.
-pub fn hamming(n: usize, centre: f64) -> Vec<f64> {
+pub(crate) fn hamming(n: usize, centre: f64) -> Vec<f64> {
     let half = n as f64 / 2.0;
     (0..n)
         .map(|i| {
@@ -55,7 +55,7 @@ fn centroid(values: &[f64]) -> Option<f64> {
 /// The edge location in each row of `roi` (dark to bright or bright to dark along x): the
 /// centroid of the row's central difference, windowed about a first unwindowed centroid.
 /// Returns `(y, x)` pairs in pixel coordinates of the ROI (centres at `+ 0.5`).
-pub fn row_locations(roi: ArrayView2<f64>) -> Result<Vec<(f64, f64)>> {
+pub(crate) fn row_locations(roi: ArrayView2<f64>) -> Result<Vec<(f64, f64)>> {
     let w = roi.ncols();
     let mut out = vec![];
     for (j, row) in roi.axis_iter(Axis(0)).enumerate() {

@@ -30,11 +30,11 @@ pub const MIN_RUN: usize = 24;
 
 /// Share of a run's length, about its middle, that its region spans along the edge (the ends
 /// are near a square's corners, where another edge's blur reaches).
-pub const MIDDLE: f64 = 0.7;
+pub(crate) const MIDDLE: f64 = 0.7;
 
 /// The most pixels a region reaches to each side of its edge (it reaches less where another
 /// boundary is nearer).
-pub const REACH: usize = 24;
+pub(crate) const REACH: usize = 24;
 
 /// Fewest pixels a region reaches to each side of its edge.
 const MIN_REACH: usize = 8;

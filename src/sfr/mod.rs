@@ -18,8 +18,9 @@ mod support;
 pub use bins::OVERSAMPLING;
 use bins::{bin, Bins};
 
-pub use edge::{fit, hamming, row_locations, EdgeFit};
-pub use find::{find_edges, FoundEdge, MIDDLE, MIN_RUN, REACH, SLANTS};
+pub(crate) use edge::row_locations;
+pub use edge::{fit, EdgeFit};
+pub use find::{find_edges, FoundEdge, MIN_RUN, SLANTS};
 pub use roi::{Roi, MIN_ROI};
 pub use star::{measure_star, StarMtf, StarOptions, StarPoint, StarSegment, MAX_CYCLES, MIN_RADIUS, MIN_SAMPLES};
 
@@ -195,6 +196,7 @@ pub fn measure_with_variance(
         }
     };
     let region = orient(view);
+    stands_out(region.view())?;
     let region_variance = variance.map(orient);
     let located = row_locations(region.view())?;
     let edge = fit(&located, options.degree)?;
@@ -210,6 +212,45 @@ pub fn measure_with_variance(
     )?;
     let angle_deg = slope.atan().to_degrees();
     Ok(spectrum_of(&bins, edge, rows, angle_deg, horizontal))
+}
+
+/// The least step between a region's two sides, in noise deviations per pixel, that counts as
+/// an edge: a region of pure noise still yields a best-fitting line, and had been reported with
+/// an angle and MTF figures. A step of 3σ is far below any edge an SFR can be read from (the
+/// noisy edges of the peer report are 50σ and more) and far above what noise alone gives (the
+/// two halves of a noise region differ by about `σ·2/√pixels`).
+pub const MIN_STEP_IN_NOISE: f64 = 3.0;
+
+/// Refuses a region whose two sides (its first and last quarter of columns, the edge running
+/// down the rows) differ by less than [`MIN_STEP_IN_NOISE`] noise deviations, before any edge is
+/// fitted (a fit to noise lands at any angle, so the refusal would otherwise name the angle).
+/// The noise is read from neighbours along the edge, `σ = 1.4826 · median|Δ| / √2`: robust to
+/// the few differences the edge itself makes, and 0 for a noiseless picture (never refused).
+fn stands_out(region: ArrayView2<f64>) -> Result<()> {
+    let (h, w) = region.dim();
+    let mut steps: Vec<f64> = (1..h)
+        .flat_map(|j| (0..w).map(move |i| (j, i)))
+        .map(|(j, i)| (region[[j, i]] - region[[j - 1, i]]).abs())
+        .collect();
+    if steps.is_empty() {
+        return Ok(());
+    }
+    let mid = steps.len() / 2;
+    let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let noise = 1.4826 * median / std::f64::consts::SQRT_2;
+    let quarter = (w / 4).max(1);
+    let side = |cols: std::ops::Range<usize>| region.slice(s![.., cols]).mean().unwrap_or(0.0);
+    let step = (side(w - quarter..w) - side(0..quarter)).abs();
+    if noise > 0.0 && step < MIN_STEP_IN_NOISE * noise {
+        return Err(Error::invalid(
+            "edge",
+            format!("a step of {step:.3e} between the sides, noise σ {noise:.3e} per pixel"),
+            format!(
+                "an edge whose step stands out of the noise (at least {MIN_STEP_IN_NOISE} σ): this region looks like noise, or holds no edge"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The ROI as a view, checked.

@@ -56,7 +56,13 @@ impl Projection {
     /// `Σ_f [Var(F̃_s) + B̃_s² − Var(B̃_s)]`, with `B̃_s` the change the plateau from `s` makes
     /// to the projected DFT and `F̃_s` the projected DFT with it. Terms that do not depend on
     /// `s` are left out; bins are taken as independent with variances `variance`.
-    pub fn best_start(&self, e: &[f64], variance: &[f64], side: &[usize], starts: std::ops::Range<usize>) -> usize {
+    pub(crate) fn best_start(
+        &self,
+        e: &[f64],
+        variance: &[f64],
+        side: &[usize],
+        starts: std::ops::Range<usize>,
+    ) -> usize {
         let m = side.len();
         let mut risk = vec![0.0; m + 1];
         for terms in &self.terms {

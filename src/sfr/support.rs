@@ -58,7 +58,7 @@ impl Support {
     }
 
     /// Which plateau (0 left, 1 right) bin `j` belongs to, if any.
-    pub fn plateau_of(&self, j: usize) -> Option<usize> {
+    pub(crate) fn plateau_of(&self, j: usize) -> Option<usize> {
         self.plateaus
             .iter()
             .position(|p| p.as_ref().is_some_and(|p| p.bins.contains(&j)))

@@ -13,7 +13,7 @@ use realfft::RealFftPlanner;
 use rustfft::FftPlanner;
 
 /// Smallest `n ≥ min` whose prime factors are 2, 3, 5 and 7 (fast sizes for rustfft).
-pub fn fast_size(min: usize) -> usize {
+pub(crate) fn fast_size(min: usize) -> usize {
     let mut n = min.max(1);
     loop {
         let mut m = n;

@@ -38,7 +38,7 @@ pub struct BlurArgs {
     /// The kernel cell `column,row` holding displacement zero (default: the file's own record
     /// where `blurlab psf` wrote it, else the centre cell (width/2, height/2) rounded down, as
     /// OpenCV's and SciPy's defaults; note that OpenCV's `filter2D` correlates: flip its kernel).
-    #[arg(long, value_name = "X,Y", requires = "kernel")]
+    #[arg(long, value_name = "X,Y", requires = "kernel", allow_hyphen_values = true)]
     pub kernel_origin: Option<String>,
     /// Convolution engine: auto, direct, sparse, separable, running, lattice, fft, fft32,
     /// overlap-save or overlap-save32.
@@ -47,7 +47,7 @@ pub struct BlurArgs {
     /// Largest acceptable error, relative to the image's peak (auto picks the cheapest engine
     /// predicted to meet it; default: below half a 16-bit step). `--tolerance` is an older name
     /// for it.
-    #[arg(long, value_name = "E", alias = "tolerance", default_value_t = blurlab::convolve::planner::DEFAULT_RELATIVE_ERROR)]
+    #[arg(long, value_name = "E", alias = "tolerance", default_value_t = blurlab::convolve::planner::DEFAULT_RELATIVE_ERROR, allow_hyphen_values = true)]
     pub relative_error: f64,
     /// What lies past the image's edges: `reflect` by default, as SciPy's `ndimage` and
     /// OpenCV's `filter2D` do (a photograph blurred against zeros darkens along its borders);

@@ -53,15 +53,38 @@ pub fn validate_rendered(out: &Path, targets: &[std::path::PathBuf], time_sample
     if time_samples == 0 {
         return Err(Error::invalid("time-samples", 0, "at least 1"));
     }
-    let mut rows = vec![];
+    // Every target is read, and named once, before the first is rendered: a typo in the last one
+    // must not cost the renders before it, and two targets of one name would write one page.
+    let mut scenes = vec![];
     for t in targets {
-        let scene = blurlab::scene::Scene::load_or_builtin(t)?;
         let name = t
             .file_stem()
             .map_or("target".into(), |s| s.to_string_lossy().to_string());
+        if scenes.iter().any(|(n, _, _)| *n == name) {
+            return Err(Error::invalid(
+                "target",
+                t.display(),
+                format!(
+                    "each target once (a target named `{name}` is already given: its pages would be written twice)"
+                ),
+            ));
+        }
+        let scene = blurlab::scene::Scene::load_or_builtin(t).map_err(|e| match e {
+            // The scene was named by `--target`: the message says so.
+            Error::Invalid { field, value, expected } if field == "scene" => Error::Invalid {
+                field: "target".into(),
+                value,
+                expected,
+            },
+            e => e,
+        })?;
+        scenes.push((name, t, scene));
+    }
+    let mut rows = vec![];
+    for (name, t, scene) in &scenes {
         rows.push(rendered::run_scene(
-            &scene,
-            (&name, &format!("`{}`", t.display())),
+            scene,
+            (name, &format!("`{}`", t.display())),
             time_samples,
             1,
         )?);

@@ -58,7 +58,7 @@ const EXAMPLES_SPECS: &str = "Examples:\n  blurlab specs";
 struct Cli {
     /// Memory budget for one command (e.g. 512MiB, 8GiB; default half the machine's memory):
     /// work predicted to need more is refused up front (exit 2).
-    #[arg(long, global = true, value_name = "SIZE")]
+    #[arg(long, global = true, value_name = "SIZE", allow_hyphen_values = true)]
     max_memory: Option<String>,
     #[command(subcommand)]
     command: Command,
@@ -205,10 +205,6 @@ enum Command {
     Specs,
 }
 
-/// Exit status of an interrupted run (SIGINT, SIGTERM or SIGHUP): 128 + SIGINT, as shells
-/// report it.
-const INTERRUPTED: i32 = 130;
-
 /// The last resort for a bug: a panic prints one line naming where it happened (instead of
 /// Rust's multi-line message), removes this run's temporary files, and the process exits with
 /// status 101. Every input error is an `Error` long before this; the hook is never how bad input
@@ -232,13 +228,26 @@ fn install_panic_hook() {
 }
 
 /// On SIGINT, SIGTERM or SIGHUP, removes the temporary files of unfinished writes and exits with
-/// [`INTERRUPTED`], so an interrupted run leaves no `.name.tmp*` behind (the handler runs on
-/// ctrlc's own thread, where taking the registry's lock is safe).
+/// 128 + the signal's number (130, 143, 129), as shells report a run a signal ended; a set whose
+/// renames have begun finishes them first (`io::remove_temporaries`). The three signals are
+/// blocked in every thread (this runs before any other thread starts, and threads inherit the
+/// mask) and waited for on a thread of their own, so the handler knows which signal came and
+/// may take locks: it is ordinary code, not an asynchronous signal handler.
 fn install_signal_handler() {
-    let _ = ctrlc::set_handler(|| {
-        blurlab::io::remove_temporaries();
-        blurlab::errln!("error: interrupted");
-        std::process::exit(INTERRUPTED);
+    use nix::sys::signal::{SigSet, Signal};
+    let mut set = SigSet::empty();
+    for signal in [Signal::SIGINT, Signal::SIGTERM, Signal::SIGHUP] {
+        set.add(signal);
+    }
+    if set.thread_block().is_err() {
+        return;
+    }
+    std::thread::spawn(move || {
+        if let Ok(signal) = set.wait() {
+            blurlab::io::remove_temporaries();
+            blurlab::errln!("error: interrupted ({signal})");
+            std::process::exit(128 + signal as i32);
+        }
     });
 }
 
@@ -275,7 +284,17 @@ fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            let _ = e.print();
+            // `--help` and `--version` print to stdout: a write that fails (a closed pipe is
+            // quiet, a full disk is not) ends the run with status 1, as every other output does.
+            use std::io::Write;
+            let printed = e.print().and_then(|()| std::io::stdout().flush());
+            match printed {
+                Err(failure) if failure.kind() != std::io::ErrorKind::BrokenPipe => {
+                    blurlab::errln!("error: cannot write stdout: {failure}");
+                    return ExitCode::from(1);
+                }
+                _ => {}
+            }
             return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
         }
     };

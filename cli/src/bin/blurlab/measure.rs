@@ -28,7 +28,7 @@ pub struct CheckArgs {
     pub origin: String,
     /// Only this region of the file, `X,Y,W,H` (a point spread in a rendered picture: a small
     /// light or disc on black).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub roi: Option<String>,
     /// Layer of an OpenEXR file (as for `blur --layer`).
     #[arg(long)]

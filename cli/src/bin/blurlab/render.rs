@@ -39,11 +39,11 @@ pub struct RenderArgs {
     pub max_resolution: u32,
     /// Largest space-variance figure (pixels) for one PSF per object; past it, the object is
     /// blurred piecewise with regional PSFs.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     pub max_variance: f64,
     /// Largest displacement (pixels) that timing a travelling curtain's band of lines at its
     /// centre may cost; smaller gives more, narrower bands (THEORY §4.3).
-    #[arg(long, default_value_t = 0.1, alias = "band-tolerance")]
+    #[arg(long, default_value_t = 0.1, alias = "band-tolerance", allow_hyphen_values = true)]
     pub band_displacement: f64,
     /// Hybrid rendering: predict the paper's method's error per pixel from probes of the
     /// exposure (no reference) and re-render by stratified time sampling the pixels whose
@@ -51,14 +51,14 @@ pub struct RenderArgs {
     /// pixel's variation needs for E (THEORY §6.7). Writes `hybrid.png`, `predicted-error.png`
     /// and a `hybrid` entry in `summary.json`.
     /// (`--tolerance` is an older name for it.)
-    #[arg(long, value_name = "E", alias = "tolerance")]
+    #[arg(long, value_name = "E", alias = "tolerance", allow_hyphen_values = true)]
     pub pixel_error: Option<f64>,
     /// Probes per pixel for `--pixel-error` (1..=256).
     #[arg(long, value_name = "K")]
     pub probes: Option<usize>,
     /// Also cascade a focal-plane shutter with cut-off D cycles per pixel into every moving
     /// object's PSF (THEORY §4.3).
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
     pub focal_plane: Option<f64>,
 }
 

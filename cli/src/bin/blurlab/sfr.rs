@@ -24,7 +24,7 @@ pub struct SfrArgs {
     /// Region holding one slanted edge: `X,Y,W,H` in pixels. Without it, the picture's slanted
     /// edges are found by themselves: a picture holding one edge across it is measured whole,
     /// a chart edge by edge (each in a region about its middle).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub roi: Option<String>,
     /// Channel to measure.
     #[arg(long, value_enum, default_value = "y")]
@@ -54,7 +54,7 @@ pub struct SfrArgs {
     pub linear: bool,
     /// Pixel pitch in micrometres: the frequencies are also given in cycles per mm (line pairs
     /// per mm).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub pitch: Option<f64>,
     /// A model (PSF specs, as for `psf`) whose prediction is drawn beside the measurement: its
     /// continuous |H| along the normal, and |H| times the pixel square's aperture, which is what
@@ -64,7 +64,7 @@ pub struct SfrArgs {
     /// Instead of edges, a Siemens star: `CX,CY,R`, its centre (pixels, refined from the
     /// picture within 1.5 px) and radius; the MTF is measured against direction, in
     /// `--segments` angular segments.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub star: Option<String>,
     /// The star's cycles a turn (found from its outer ring if not given).
     #[arg(long, requires = "star")]
