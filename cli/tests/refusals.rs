@@ -113,6 +113,13 @@ fn scene_and_spec_refusals_name_the_key_the_user_wrote() {
             ),
         ],
     );
+    // An edge 0.01 units from the lens: a defocus disc of ~3000 px per region. It had run for
+    // minutes and grown past the memory budget (the fuzzer's case 93536 was the same in a curtain).
+    let defocus = std::fs::read_to_string(dir.join("sc/edge-defocus.toml")).unwrap();
+    let near = defocus.replace("translate = [0.0, 0.0, 0.0]", "translate = [0.0, 0.0, 9.99]");
+    assert_ne!(near, defocus);
+    std::fs::write(dir.join("at-lens.toml"), near).unwrap();
+    refused(&dir, &[(&["render", "at-lens.toml", "--out", "o"], &["`kernels`", "cells"])]);
     // The same slit a little further from the lens still renders.
     std::fs::write(
         dir.join("near.toml"),

@@ -222,3 +222,35 @@ fn every_channel_is_measured_in_one_run() {
     let csv = std::fs::read_to_string(dir.join("c.csv")).unwrap();
     assert!(csv.starts_with("channel,frequency,sfr,noise_sd\nr,"), "{}", &csv[..60]);
 }
+
+/// Bars, not squares: a bar 40 px wide across the whole picture, tilted 6°, upright and lying
+/// down, light on dark and dark on light. Each pixel is exact (the bar is the difference of two
+/// nested half-planes, so its pixel mean is the difference of theirs). The finder finds the
+/// bar's two long edges and nothing else, each measured within 0.5 % of the closed-form MTF50;
+/// the bar's ends are outside the picture, so there is no third edge to find.
+#[test]
+fn bars_in_either_orientation_and_polarity_are_found() {
+    let blur = blurlab::chart::EdgeBlur::Gaussian { sigma: 1.0 };
+    let (w, h, width) = (320usize, 240usize, 40usize);
+    // The edge through the centre and the same edge `width` columns further right.
+    let edge = common::edge_picture(w + width, h, 6.0, blur);
+    let inside = ndarray::Array2::from_shape_fn((h, w), |(y, x)| edge[[y, x + width]] - edge[[y, x]]);
+    let truth = blur.crossing(0.5, 6.0).unwrap();
+    for lying in [false, true] {
+        for light in [true, false] {
+            let bar = if lying { inside.t().to_owned() } else { inside.clone() };
+            let picture = bar.mapv(|v| if light { 0.1 + 0.5 * v } else { 0.6 - 0.5 * v });
+            let edges = find_edges(&picture).unwrap();
+            let what = format!("lying {lying}, light {light}");
+            assert_eq!(edges.len(), 2, "{what}: {edges:?}");
+            for e in &edges {
+                let got = measure(&picture, e.roi, SfrOptions::default()).unwrap().mtf50().unwrap();
+                assert!(
+                    (got / truth - 1.0).abs() < 5e-3,
+                    "{what}: MTF50 {got} against {truth} at {:?}",
+                    e.centre
+                );
+            }
+        }
+    }
+}

@@ -69,6 +69,7 @@ pub fn blur_layer(
         }
         None => jobs,
     };
+    check_kernel_memory(scene, layer, &jobs)?;
     let mut kernels = Vec::with_capacity(jobs.len());
     let mut win: Option<Rect> = None;
     let mut kept = Vec::with_capacity(jobs.len());
@@ -147,6 +148,48 @@ fn cut(a: &Array2<f64>, win: Rect) -> Array2<f64> {
     a.slice(ndarray::s![win.y0..win.y0 + win.h, win.x0..win.x0 + win.w])
         .to_owned()
 }
+
+/// Refuses, before any kernel is made, a layer whose kernels would pass the memory budget or
+/// [`MAX_LAYER_KERNEL_CELLS`]: they
+/// are all held until the layer is convolved, each about its job's path box grown by its defocus
+/// disc (8 bytes a cell), and the largest one's PSF beside it while it is made. An object almost
+/// at the lens had rasterised discs of 3000 px, one per region, for minutes past the budget.
+fn check_kernel_memory(scene: &Scene, layer: &Layer, jobs: &[Job]) -> Result<()> {
+    let cells = |j: &Job| {
+        let (lo, hi) = j.path.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+            ([lo[0].min(p[1]), lo[1].min(p[2])], [hi[0].max(p[1]), hi[1].max(p[2])])
+        });
+        let span = |k: usize| if hi[k] >= lo[k] { hi[k] - lo[k] } else { 0.0 };
+        (span(0) + 2.0 * j.coc + 3.0) * (span(1) + 2.0 * j.coc + 3.0)
+    };
+    let total: f64 = jobs.iter().map(cells).sum();
+    let largest = jobs.iter().map(cells).fold(0.0, f64::max);
+    let whose = match layer.object {
+        None => "the stationary layer's (camera motion and lens)".to_string(),
+        Some(i) => format!("object `{}`'s", scene.objects[i].name),
+    };
+    let what = format!(
+        "{} kernels for {whose} regions, the largest about {:.0}×{:.0} cells",
+        jobs.len(),
+        largest.sqrt(),
+        largest.sqrt()
+    );
+    if total > MAX_LAYER_KERNEL_CELLS {
+        return Err(crate::error::Error::invalid(
+            "kernels",
+            what,
+            format!(
+                "kernels of at most {MAX_LAYER_KERNEL_CELLS:.0e} cells in all for one layer ({total:.2e} here: a smaller aperture, a lens focused nearer the objects, objects farther from the lens, or slower motion)"
+            ),
+        ));
+    }
+    crate::budget::check("kernels", what, (total + largest) * 8.0)
+}
+
+/// The most kernel cells one layer may rasterise and convolve with (see [`check_kernel_memory`]):
+/// far above any scene whose blur is a few percent of its frame (640×480 under discs of 50 px in
+/// a hundred regions is 10⁶), far below the 1.4·10⁹ of an object 0.01 units from the lens.
+pub const MAX_LAYER_KERNEL_CELLS: f64 = 2e8;
 
 /// A layer left as it is over `win`: the stationary layer keeps its own depth.
 fn unblurred(layer: &Layer, win: Rect) -> Blurred {
