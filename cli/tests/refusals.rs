@@ -119,7 +119,10 @@ fn scene_and_spec_refusals_name_the_key_the_user_wrote() {
     let near = defocus.replace("translate = [0.0, 0.0, 0.0]", "translate = [0.0, 0.0, 9.99]");
     assert_ne!(near, defocus);
     std::fs::write(dir.join("at-lens.toml"), near).unwrap();
-    refused(&dir, &[(&["render", "at-lens.toml", "--out", "o"], &["`kernels`", "cells"])]);
+    refused(
+        &dir,
+        &[(&["render", "at-lens.toml", "--out", "o"], &["`kernels`", "cells"])],
+    );
     // The same slit a little further from the lens still renders.
     std::fs::write(
         dir.join("near.toml"),

@@ -244,7 +244,10 @@ fn bars_in_either_orientation_and_polarity_are_found() {
             let what = format!("lying {lying}, light {light}");
             assert_eq!(edges.len(), 2, "{what}: {edges:?}");
             for e in &edges {
-                let got = measure(&picture, e.roi, SfrOptions::default()).unwrap().mtf50().unwrap();
+                let got = measure(&picture, e.roi, SfrOptions::default())
+                    .unwrap()
+                    .mtf50()
+                    .unwrap();
                 assert!(
                     (got / truth - 1.0).abs() < 5e-3,
                     "{what}: MTF50 {got} against {truth} at {:?}",

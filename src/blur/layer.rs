@@ -6,7 +6,8 @@ use super::merge::{composite_slices, Blurred};
 use super::regions::{object_jobs, stationary_jobs, Job};
 use super::settings::{LayerReport, Settings};
 use crate::bands::Bands;
-use crate::convolve::{convolve_auto, Boundary, Kernel, Rect};
+use crate::convolve::planner::Planner;
+use crate::convolve::{Boundary, Kernel, Problem, Rect};
 use crate::error::Result;
 use crate::psf::{build, DiscSpec, FocalPlaneSpec, Model, Options, PathSpec, Psf, ShutterSpec};
 use crate::render::{Layer, Projector};
@@ -156,9 +157,12 @@ fn cut(a: &Array2<f64>, win: Rect) -> Array2<f64> {
 /// at the lens had rasterised discs of 3000 px, one per region, for minutes past the budget.
 fn check_kernel_memory(scene: &Scene, layer: &Layer, jobs: &[Job]) -> Result<()> {
     let cells = |j: &Job| {
-        let (lo, hi) = j.path.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
-            ([lo[0].min(p[1]), lo[1].min(p[2])], [hi[0].max(p[1]), hi[1].max(p[2])])
-        });
+        let (lo, hi) = j
+            .path
+            .iter()
+            .fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+                ([lo[0].min(p[1]), lo[1].min(p[2])], [hi[0].max(p[1]), hi[1].max(p[2])])
+            });
         let span = |k: usize| if hi[k] >= lo[k] { hi[k] - lo[k] } else { 0.0 };
         (span(0) + 2.0 * j.coc + 3.0) * (span(1) + 2.0 * j.coc + 3.0)
     };
@@ -229,17 +233,14 @@ fn convolve_jobs(
             w: local_rect.w,
             h: local_rect.h,
         };
-        let (out, plan) = convolve_auto(
-            &local,
-            kernel,
-            Boundary::Zero,
-            Some(roi),
-            settings.relative_error,
-            &settings.costs,
-        )?;
-        let mut out = out;
+        // A curtain's band keeps only its lines: the rest of its output is not computed.
+        let at = [win.x0 + crop.x0, win.y0 + crop.y0];
+        let clip = job.lines.map(|l| band_clip(l, at, (crop.w, crop.h)));
+        let problem = Problem::clipped(&local, kernel.clone(), Boundary::Zero, Some(roi), clip)?;
+        let plan = Planner::new(settings.costs).plan(&problem, settings.relative_error);
+        let mut out = problem.assemble(plan.run(&problem)?);
         if let Some(l) = job.lines {
-            keep_lines(&mut out, l, [win.x0 + crop.x0, win.y0 + crop.y0]);
+            keep_lines(&mut out, l, at);
         }
         if !report.engines.contains(&plan.choice) {
             report.engines.push(plan.choice);
@@ -290,6 +291,32 @@ fn only_reaching(kernel: &mut Kernel, rect: Rect, lines: super::regions::Lines) 
         if d < lo || d > hi {
             *w = 0.0;
         }
+    }
+}
+
+/// The part of a `size` window whose pixel `(0, 0)` is image pixel `at` that holds `lines`
+/// (window coordinates; the whole window across the travel).
+fn band_clip(lines: super::regions::Lines, at: [usize; 2], size: (usize, usize)) -> Rect {
+    let (first, extent) = if lines.vertical {
+        (at[1], size.1)
+    } else {
+        (at[0], size.0)
+    };
+    let lo = lines.lo.saturating_sub(first).min(extent);
+    let hi = lines.hi.saturating_sub(first).min(extent).max(lo);
+    match lines.vertical {
+        true => Rect {
+            x0: 0,
+            y0: lo,
+            w: size.0,
+            h: hi - lo,
+        },
+        false => Rect {
+            x0: lo,
+            y0: 0,
+            w: hi - lo,
+            h: size.1,
+        },
     }
 }
 

@@ -115,6 +115,20 @@ impl Problem {
     /// Sets up a problem. `roi`: only this part of the input is blurred (zero elsewhere); with
     /// zero boundaries the output window shrinks to the ROI grown by the kernel's support.
     pub fn new(bands: &Bands, kernel: Kernel, boundary: Boundary, roi: Option<Rect>) -> Result<Problem> {
+        Problem::clipped(bands, kernel, boundary, roi, None)
+    }
+
+    /// [`Problem::new`] whose output window is also cut to `clip` (image coordinates): only
+    /// those pixels are computed, the rest of the assembled image is zero. Stage 2 asks this of a
+    /// curtain's band, which keeps a few lines of a job's output (it had computed the job's whole
+    /// window per band and discarded all but its lines).
+    pub(crate) fn clipped(
+        bands: &Bands,
+        kernel: Kernel,
+        boundary: Boundary,
+        roi: Option<Rect>,
+        clip: Option<Rect>,
+    ) -> Result<Problem> {
         let (h, w) = bands.dim();
         if h == 0 || w == 0 {
             return Err(Error::invalid("image", format!("{w}×{h}"), "a non-empty image"));
@@ -135,21 +149,7 @@ impl Problem {
             ));
         }
         let full = roi == Rect { x0: 0, y0: 0, w, h };
-        let out = if boundary == Boundary::Zero {
-            // Output can be non-zero only where the ROI's content lands: ROI + [−a, k−1−a].
-            let x0 = (roi.x0 as i64 - ax).max(0) as usize;
-            let y0 = (roi.y0 as i64 - ay).max(0) as usize;
-            let x1 = ((roi.x0 + roi.w) as i64 + kw as i64 - 1 - ax).clamp(0, w as i64) as usize;
-            let y1 = ((roi.y0 + roi.h) as i64 + kh as i64 - 1 - ay).clamp(0, h as i64) as usize;
-            Rect {
-                x0,
-                y0,
-                w: x1.saturating_sub(x0).max(1),
-                h: y1.saturating_sub(y0).max(1),
-            }
-        } else {
-            Rect { x0: 0, y0: 0, w, h }
-        };
+        let out = output_window(roi, &kernel, boundary, (w, h), clip);
         let (pw, ph) = (out.w + kw - 1, out.h + kh - 1);
         // Every band's window is held at once: checked before any is made.
         crate::budget::check(
@@ -242,5 +242,41 @@ impl Problem {
             .assign(win);
             full
         })
+    }
+}
+
+/// Where a problem's output is computed, in image coordinates: with zero boundaries only where
+/// the ROI's content lands (the ROI grown by the kernel's support, `ROI + [−a, k−1−a]`), else
+/// the whole image; cut to `clip` if given (at least one pixel, at the clip's corner, when
+/// nothing of the output lies in it).
+fn output_window(roi: Rect, kernel: &Kernel, boundary: Boundary, (w, h): (usize, usize), clip: Option<Rect>) -> Rect {
+    let (kw, kh) = kernel.size();
+    let (ax, ay) = (kernel.anchor.0 as i64, kernel.anchor.1 as i64);
+    let out = if boundary == Boundary::Zero {
+        let x0 = (roi.x0 as i64 - ax).max(0) as usize;
+        let y0 = (roi.y0 as i64 - ay).max(0) as usize;
+        let x1 = ((roi.x0 + roi.w) as i64 + kw as i64 - 1 - ax).clamp(0, w as i64) as usize;
+        let y1 = ((roi.y0 + roi.h) as i64 + kh as i64 - 1 - ay).clamp(0, h as i64) as usize;
+        Rect {
+            x0,
+            y0,
+            w: x1.saturating_sub(x0).max(1),
+            h: y1.saturating_sub(y0).max(1),
+        }
+    } else {
+        Rect { x0: 0, y0: 0, w, h }
+    };
+    let Some(c) = clip else {
+        return out;
+    };
+    let (x0, y0) = (out.x0.max(c.x0), out.y0.max(c.y0));
+    let x1 = (out.x0 + out.w).min(c.x0 + c.w).max(x0 + 1).min(w);
+    let y1 = (out.y0 + out.h).min(c.y0 + c.h).max(y0 + 1).min(h);
+    let (x0, y0) = (x0.min(x1 - 1), y0.min(y1 - 1));
+    Rect {
+        x0,
+        y0,
+        w: x1 - x0,
+        h: y1 - y0,
     }
 }
