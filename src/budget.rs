@@ -43,11 +43,38 @@ fn machine_memory() -> Option<u64> {
 /// prediction adds it, so a budget bounds the whole process, not only the large arrays.
 pub const BASELINE: f64 = 16.0 * (1u64 << 20) as f64;
 
+/// Bytes that live results hold against the budget ([`hold`]).
+static HELD: AtomicU64 = AtomicU64::new(0);
+
+/// Memory a result keeps while it lives (stage 1's samples through stage 2): every later
+/// [`check`] counts it, so two stages' predictions add up instead of each fitting the budget
+/// alone. Released when dropped.
+#[derive(Debug)]
+pub struct Held(u64);
+
+impl Drop for Held {
+    fn drop(&mut self) {
+        HELD.fetch_sub(self.0, Ordering::Relaxed);
+    }
+}
+
+/// Holds `bytes` against the budget until the returned [`Held`] is dropped.
+pub fn hold(bytes: f64) -> Held {
+    let b = if bytes.is_finite() && bytes > 0.0 {
+        bytes as u64
+    } else {
+        0
+    };
+    HELD.fetch_add(b, Ordering::Relaxed);
+    Held(b)
+}
+
 /// Refuses work predicted to need `bytes` (as f64, so an overflowing product still compares) when
-/// that plus [`BASELINE`] exceeds the budget, naming `field` and `value`.
+/// that plus [`BASELINE`] and what live results [`hold`] exceeds the budget, naming `field` and
+/// `value`.
 pub fn check(field: &str, value: impl std::fmt::Display, bytes: f64) -> Result<()> {
     let budget = memory_budget();
-    let total = bytes + BASELINE;
+    let total = bytes + BASELINE + HELD.load(Ordering::Relaxed) as f64;
     if total.is_finite() && total <= budget as f64 {
         return Ok(());
     }

@@ -450,7 +450,7 @@ fn typed_samples_decompose_the_image_and_layers_cover_it() {
     // Layers: the stationary layer covers every pixel exactly once (no holes); each moving layer
     // is non-empty, with coverage in [0, 1]; after them, one mirror-image layer per moving object
     // seen in the stationary mirror, with gain but no coverage of its own.
-    let layers = blurlab::render::layers(&samples, &moving, 40, 30);
+    let layers = blurlab::render::layers(&samples, &moving, 40, 30).unwrap();
     let own = 1 + moving.iter().filter(|m| **m).count();
     assert!(layers[..own].iter().all(|l| l.mirror.is_none()));
     let mirror = s.objects.iter().position(|o| o.name == "mirror");
@@ -483,7 +483,7 @@ fn layers_are_one_multilayer_exr_that_exr_reads_back() {
     let r = Renderer::new(&s);
     let samples = r.samples().unwrap();
     let moving: Vec<bool> = s.objects.iter().map(|o| o.motion.is_some()).collect();
-    let layers = blurlab::render::layers(&samples, &moving, 20, 14);
+    let layers = blurlab::render::layers(&samples, &moving, 20, 14).unwrap();
     let bytes = blurlab::render::layers_exr(&layers).unwrap();
     let image = read()
         .no_deep_data()

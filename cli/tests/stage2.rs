@@ -102,7 +102,7 @@ fn merging_the_unblurred_layers_gives_back_the_instantaneous_image() {
         let r = blurlab::render::Renderer::new(&s);
         let inst = r.render();
         let moving: Vec<bool> = s.objects.iter().map(|o| o.moves()).collect();
-        let layers = blurlab::render::layers(&r.samples().unwrap(), &moving, 80, 60);
+        let layers = blurlab::render::layers(&r.samples().unwrap(), &moving, 80, 60).unwrap();
         let b: Vec<Blurred> = layers.iter().map(unblurred).collect();
         let m = merge(&b[0], &b[1..]);
         for (k, band) in inst.iter().enumerate() {

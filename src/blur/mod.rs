@@ -67,7 +67,7 @@ pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<
     let camera = Projector::with_margin(scene, margin);
     let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
     let (w, h) = camera.size();
-    let layers = layers(&first.samples, &moving, w, h);
+    let layers = layers(&first.samples, &moving, w, h)?;
     let mut reports = vec![];
     let mut blurred = vec![];
     for l in &layers {

@@ -45,7 +45,7 @@ pub struct Layer {
 /// pixel once. Samples of an object seen indirectly go to its layer's `gain` bands, the stationary
 /// light it hides there and its shadows to its `loss` bands; those seen by exactly one reflection
 /// off a stationary plane go to the mirror-image layer of that object and plane instead.
-pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) -> Vec<Layer> {
+pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) -> crate::error::Result<Vec<Layer>> {
     let empty = |(object, mirror)| Layer {
         object,
         mirror,
@@ -67,6 +67,12 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
     mirrored.sort_unstable();
     mirrored.dedup();
     keys.extend(mirrored);
+    // Eleven planes a layer and its depth weights, checked before any is made.
+    crate::budget::check(
+        "layers",
+        format!("{} layers of {width}×{height}", keys.len()),
+        (keys.len() * 12 * width * height) as f64 * 8.0,
+    )?;
     let mut out: Vec<Layer> = keys.iter().map(|&k| empty(k)).collect();
     let slot = |object: Option<usize>, mirror: Option<usize>| {
         object
@@ -127,7 +133,7 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             *d = if w > 0.0 { *d / w } else { f64::INFINITY };
         });
     }
-    out
+    Ok(out)
 }
 
 /// The layers as one multi-layer OpenEXR file (f32): one EXR layer per [`Layer`], named

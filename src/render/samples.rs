@@ -78,6 +78,9 @@ pub struct FirstPass {
     pub instantaneous: Bands,
     /// Pixels around the frame on every side (the camera's margin).
     pub margin: usize,
+    /// The samples' memory, held against the budget while they live: the list, and as much
+    /// again for the rows they were gathered from (freed, but kept by the allocator).
+    _held: std::sync::Arc<crate::budget::Held>,
 }
 
 impl<'a> Renderer<'a> {
@@ -174,10 +177,13 @@ impl<'a> Renderer<'a> {
                     image_row[i as usize] = pixel;
                 }
                 bar.inc(1);
-                // The rows' samples held so far (gathered later into one list reserved once, while
-                // the rows are freed: held once, not twice).
-                // Capacity, not length: a row's vector holds up to twice what it filled.
-                let bytes = out.capacity() * std::mem::size_of::<Sample>();
+                // The rows' samples held so far, counted twice: they are gathered later into one
+                // list reserved once, and the rows' memory stays with the allocator until the
+                // process ends (a 143×101 render had peaked at 1.12× its 32 MiB budget when they
+                // were counted once). Trimmed first: a row's vector had held up to twice what
+                // it filled.
+                out.shrink_to_fit();
+                let bytes = 2 * out.len() * std::mem::size_of::<Sample>();
                 let total = held.fetch_add(bytes as u64, std::sync::atomic::Ordering::Relaxed) + bytes as u64;
                 crate::budget::check("camera", what(), total as f64 + bands)?;
                 Ok((out, image_row))
@@ -193,10 +199,12 @@ impl<'a> Renderer<'a> {
         for (row, _) in rows {
             samples.extend(row);
         }
+        let held = crate::budget::hold(2.0 * (samples.len() * std::mem::size_of::<Sample>()) as f64);
         Ok(FirstPass {
             samples,
             instantaneous,
             margin: self.camera.margin(),
+            _held: std::sync::Arc::new(held),
         })
     }
 }

@@ -260,14 +260,18 @@ fn findings(s: &mut String, o: &Options, records: &[Record]) {
             .clone()
             .or_else(|| r.outcome.left_files.clone())
             .unwrap_or_else(|| r.outcome.message.clone());
+        // A case killed at the time limit wrote nothing to say: no empty "— " after its command.
+        let detail = match detail.trim() {
+            "" => String::new(),
+            d => format!(" — {}", d.replace('`', "'")),
+        };
         let _ = writeln!(
             s,
-            "- case {} ({}): {} — `{}` — {}",
+            "- case {} ({}): {} — `{}`{detail}",
             r.index,
             r.family.name(),
             what.join("; "),
             shell_words(&r.args),
-            detail.replace('`', "'")
         );
     }
     let _ = writeln!(s);

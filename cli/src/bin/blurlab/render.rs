@@ -321,7 +321,7 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
     if let (Some(path), Some(typed)) = (&a.layers, &typed) {
         let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
         let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-        let layers = build_layers(typed, &moving, w, h);
+        let layers = build_layers(typed, &moving, w, h)?;
         set.push((path.clone(), layers_exr(&layers)?));
         notes.push(format!("wrote {} ({} layers)", path.display(), layers.len()));
     }
