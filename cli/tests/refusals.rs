@@ -4,21 +4,7 @@
 mod common;
 
 use blurlab::bands::Bands;
-use common::{files, run_in as run, temp_dir};
-
-/// `(arguments, words the message must hold)`: each must exit 2, name them, and write nothing.
-fn refused(dir: &std::path::Path, cases: &[(&[&str], &[&str])]) {
-    for (args, needles) in cases {
-        let before = files(dir);
-        let (code, err) = run(dir, args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        for n in *needles {
-            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
-        }
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
-        assert_eq!(files(dir), before, "{args:?} left files behind");
-    }
-}
+use common::{assert_refused as refused, run_in as run, temp_dir};
 
 #[test]
 fn values_that_start_with_a_minus_are_values_and_are_refused_by_name() {

@@ -16,7 +16,6 @@ fn work_past_the_budget_is_refused_before_it_starts() {
     let wide = "[camera]\nposition = [0.0, 2.0, 7.0]\nlook-at = [0.0, 0.0, 0.0]\nfov = 38\nwidth = 2000\nheight = 1000\nsamples = 2\n";
     std::fs::write(dir.join("wide.toml"), wide).unwrap();
     std::fs::write(dir.join("huge.toml"), wide.replace("samples = 2", "samples = 64")).unwrap();
-    let before = files(&dir);
     let cases: &[(&[&str], &[&str])] = &[
         // Memory: predicted from sizes alone, against --max-memory.
         (
@@ -93,14 +92,7 @@ fn work_past_the_budget_is_refused_before_it_starts() {
             &["reference", "4096", "primary rays"],
         ),
     ];
-    for (args, needles) in cases {
-        let (code, err) = run(&dir, args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        for n in *needles {
-            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
-        }
-        assert_eq!(files(&dir), before, "{args:?} left files behind");
-    }
+    common::assert_refused(&dir, cases);
 }
 
 #[test]
@@ -291,13 +283,7 @@ fn overflowing_rois_fifos_and_unused_nans_are_refused() {
             &["max-variance", "NaN"],
         ),
     ];
-    for (args, needles) in cases {
-        let (code, err) = run(&dir, args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
-        }
-    }
+    common::assert_refused(&dir, &cases);
     let fifo = dir.join("calibration.fifo");
     assert!(std::process::Command::new("mkfifo")
         .arg(&fifo)

@@ -99,3 +99,19 @@ pub fn fspecial_motion(len: f64, theta: f64) -> ndarray::Array2<f64> {
     let sum: f64 = k.iter().sum();
     k / sum
 }
+
+/// Each `(arguments, words the message must hold)` run in `dir` must exit 2 with one line that
+/// holds every word, and leave the folder's files as they were.
+#[allow(dead_code)]
+pub fn assert_refused(dir: &Path, cases: &[(&[&str], &[&str])]) {
+    for (args, needles) in cases {
+        let before = files(dir);
+        let (code, err) = run_in(dir, args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: the message does not name {n}: {err}");
+        }
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+        assert_eq!(files(dir), before, "{args:?} left files behind");
+    }
+}
