@@ -114,13 +114,13 @@ where
     // Drawn last to first, so that the first series (the measured one) lies on top; a line of
     // many points has no markers, which would hide the curves beneath it.
     let mut drawn = vec![];
+    let style_of = |s: &Series| ShapeStyle {
+        color: RGBColor(s.colour.0, s.colour.1, s.colour.2).to_rgba(),
+        filled: s.dashed,
+        stroke_width: 2,
+    };
     for s in chart.series.iter().rev() {
-        let col = RGBColor(s.colour.0, s.colour.1, s.colour.2);
-        let style = ShapeStyle {
-            color: col.to_rgba(),
-            filled: s.dashed,
-            stroke_width: 2,
-        };
+        let style = style_of(s);
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -128,27 +128,30 @@ where
             .collect();
         drawn.extend(dense(&pts));
         let many = pts.len() > 40;
-        let radius = if many { 2 } else { 4 };
-        if s.dashed && s.label.is_empty() {
-            // A second series of a pair (e.g. an interval's lower edge): no legend entry of its own.
+        if s.dashed {
+            let radius = if many { 2 } else { 4 };
             c.draw_series(pts.iter().map(|&p| Circle::new(p, radius, style)))
                 .map_err(e)?;
-        } else if s.dashed {
-            c.draw_series(pts.iter().map(|&p| Circle::new(p, radius, style)))
-                .map_err(e)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
         } else {
-            let line = c.draw_series(LineSeries::new(pts.clone(), style)).map_err(e)?;
-            if many {
-                line.label(s.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            } else {
+            c.draw_series(LineSeries::new(pts.clone(), style)).map_err(e)?;
+            if !many {
                 c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, style)))
-                    .map_err(e)?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                    .map_err(e)?;
             }
+        }
+    }
+    // The legend lists the series in their own order (plotters lists them in drawing order,
+    // which is reversed above): an empty series each, carrying its label and swatch.
+    for s in chart.series.iter().filter(|s| !s.label.is_empty()) {
+        let style = style_of(s);
+        let entry = c
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(e)?
+            .label(s.label.as_str());
+        if s.dashed {
+            entry.legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
+        } else {
+            entry.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
     }
     let labels: Vec<&str> = chart
