@@ -286,6 +286,31 @@ pub fn mean(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
+/// The standard error of the mean of `v` (0 for fewer than two values).
+pub fn standard_error(v: &[f64]) -> f64 {
+    match (mean(v), v.len()) {
+        (Some(m), n) if n > 1 => {
+            let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+            (var / n as f64).sqrt()
+        }
+        _ => 0.0,
+    }
+}
+
+/// blurlab's mean error over the best peer's, with the 95 % range of that ratio from the two
+/// means' standard errors (to first order: the relative errors add in quadrature). `None` where
+/// no peer measured the case.
+pub fn ratio_to_best(row: &Row) -> Option<(f64, f64, f64)> {
+    let (peer, peer_se) = [&row.sfrmat5, &row.mtf_mapper]
+        .into_iter()
+        .filter_map(|v| Some((mean(v)?, standard_error(v))))
+        .min_by(|a, b| a.0.total_cmp(&b.0))?;
+    let ours = mean(&row.blurlab)?;
+    let ratio = ours / peer;
+    let relative = ((standard_error(&row.blurlab) / ours).powi(2) + (peer_se / peer).powi(2)).sqrt();
+    Some((ratio, ratio * (1.0 - 1.96 * relative), ratio * (1.0 + 1.96 * relative)))
+}
+
 /// Measures every case over `seeds` seeds with every tool present, writing the pictures into
 /// `scratch`.
 pub fn measure_all(peers: &Peers, seeds: u64, scratch: &Path) -> Result<Vec<Row>> {
@@ -342,62 +367,81 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
          seeded Gaussian noise, stored as a linear grey PNG that all three tools read as it is. The \
          figure is the RMS of each tool's curve against the closed form (blur × pixel aperture \
          along the normal) at its own frequencies up to 0.5 cycles per pixel, the mean over {seeds} \
-         seeds (clean rows: the same picture each seed). sfrmat5 runs with a first-order edge fit and \
+         seeds (clean rows: the same picture each seed), and the ratio's 95 % range from the two means' \
+         standard errors. sfrmat5 runs with a first-order edge fit and \
          its default Tukey window; MTF Mapper with `--single-roi -f` (and `--linear` for 8-bit).\n\n\
          {}; {}.\n\n\
-         | case | blurlab | sfrmat5 | MTF Mapper | blurlab ÷ best peer |\n|---|---|---|---|---|\n",
+         | case | blurlab | sfrmat5 | MTF Mapper | blurlab ÷ best peer (95 % range) |\n|---|---|---|---|---|\n",
         present(peers.sfrmat5.is_some(), "sfrmat5"),
         present(peers.mtf_mapper.is_some(), "MTF Mapper"),
     );
     let show = |v: &[f64]| mean(v).map_or("—".into(), |m| format!("{m:.2e}"));
     // The verdict, from every row: noisy cases where blurlab is at or below the best peer, the
-    // largest ratio among them, and the clean 16-bit edges' largest error.
-    let ratios: Vec<f64> = rows
+    // largest ratio among them (and how many of those above 1 the seeds' noise cannot tell
+    // from 1), and the clean 16-bit edges' largest error.
+    let ratios: Vec<(f64, f64, f64)> = rows
         .iter()
         .filter(|r| r.case.noise > 0.0)
-        .filter_map(|r| {
-            let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)]
-                .into_iter()
-                .flatten()
-                .reduce(f64::min)?;
-            Some(mean(&r.blurlab)? / best)
-        })
+        .filter_map(ratio_to_best)
         .collect();
     let clean = rows
         .iter()
         .filter(|r| r.case.noise == 0.0 && r.case.bits == 16)
         .filter_map(|r| mean(&r.blurlab))
         .fold(0.0, f64::max);
+    // The clean 8-bit edges: quantisation is their only noise, and no bar is set for them, but
+    // the table prints them, so the verdict says where blurlab stands there too.
+    let eight: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.case.noise == 0.0 && r.case.bits == 8)
+        .filter_map(|r| ratio_to_best(r).map(|q| q.0))
+        .collect();
     if !ratios.is_empty() {
+        let above: Vec<&(f64, f64, f64)> = ratios.iter().filter(|r| r.0 > 1.0).collect();
+        let ties = above.iter().filter(|r| r.1 <= 1.0).count();
+        let tie_note = match (above.len(), ties) {
+            (0, _) => String::new(),
+            (1, 1) => " (the one case above 1 has a 95 % range that reaches below 1: the seeds cannot tell it from a tie)".into(),
+            (1, _) => " (the one case above 1 is above it beyond the seeds' noise)".into(),
+            (n, k) => format!(" (of the {n} cases above 1, {k} have a 95 % range that reaches below 1)"),
+        };
+        let eight_note = if eight.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " On the clean 8-bit edges, where quantisation is the only noise, blurlab is at or below the best \
+                 peer in {} of {}, its ratio {:.2}–{:.2}.",
+                eight.iter().filter(|&&q| q <= 1.0).count(),
+                eight.len(),
+                eight.iter().cloned().fold(f64::INFINITY, f64::min),
+                eight.iter().cloned().fold(0.0, f64::max),
+            )
+        };
         s = s.replacen(
             "| case |",
             &format!(
                 "**Verdict:** on the noisy edges blurlab is at or below the best peer in {} of {} cases; its \
                  largest ratio to the best peer is {:.2} (the issue's bar is ≤ 1 on every case, aim 0.8), \
-                 so the bar is {}. On the clean 16-bit edges its largest RMS error is {clean:.1e} \
-                 (bar 5·10⁻⁴: {}).\n\n| case |",
-                ratios.iter().filter(|&&r| r <= 1.0).count(),
+                 so the bar is {}{tie_note}. On the clean 16-bit edges its largest RMS error is {clean:.1e} \
+                 (bar 5·10⁻⁴: {}).{eight_note}\n\n| case |",
+                ratios.len() - above.len(),
                 ratios.len(),
-                ratios.iter().cloned().fold(0.0, f64::max),
-                if ratios.iter().all(|&r| r <= 1.0) {
-                    "met"
-                } else {
-                    "**not met**"
-                },
+                ratios.iter().map(|r| r.0).fold(0.0, f64::max),
+                if above.is_empty() { "met" } else { "**not met**" },
                 if clean <= 5e-4 { "met" } else { "**not met**" },
             ),
             1,
         );
     }
     for r in rows {
-        let best = [mean(&r.sfrmat5), mean(&r.mtf_mapper)]
-            .into_iter()
-            .flatten()
-            .fold(f64::INFINITY, f64::min);
-        let ratio = match mean(&r.blurlab) {
-            Some(b) if best.is_finite() => format!("{:.2}", b / best),
-            _ => "—".into(),
-        };
+        let ratio = ratio_to_best(r).map_or("—".into(), |(q, lo, hi)| {
+            // Clean rows measure one picture each seed: no spread to show.
+            if r.case.noise > 0.0 {
+                format!("{q:.2} ({lo:.2}–{hi:.2})")
+            } else {
+                format!("{q:.2}")
+            }
+        });
         s.push_str(&format!(
             "| {} | {} | {} | {} | {ratio} |\n",
             r.case.label,
@@ -409,5 +453,7 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
     s
 }
 
-/// Seeds per case in the report.
-pub const SEEDS: u64 = 6;
+/// Seeds per case in the report: 30. A seed's RMS error varies by about a third, so at 6 seeds
+/// the means moved by up to a quarter (one case's MTF Mapper mean was 4.5·10⁻³ at 6 seeds and 5.9·10⁻³
+/// at 30); at 30 the ratios' 95 % ranges are ±15–20 %.
+pub const SEEDS: u64 = 30;

@@ -20,8 +20,11 @@ fn interval_at(sfr: &Sfr, f: f64) -> Option<f64> {
 
 /// Per case (a 3 px box at 5° and a Gaussian of σ 1 at 12°, 100 × 128 px, contrast 0.5, noise
 /// σ 0.004 and 0.01), at 0.1, 0.2, 0.3 and 0.4 cycles per pixel: the count of 200 seeds whose
-/// `|SFR − truth|` is within 1.96 of the reported deviations. A correct 95 % interval covers
-/// 181 … 198 of 200 except with probability below 2·10⁻³ (binomial). The counts are printed
+/// `|SFR − truth|` is within the reported interval (1.96 deviations plus the cut's shift). The
+/// interval is built conservative (the shift holds noise as well as the cut's bias), so what is
+/// asserted is that it covers at least 95 % and is not so wide as a 99 % one: each count at least
+/// 181 of 200 (a 95 % interval falls below that with probability 2.7·10⁻³, binomial) and all 16
+/// together at most 99 % of 3200 (the mean a 99 % interval would cover). The counts are printed
 /// (`--nocapture`) and quoted in THEORY §9.4.
 #[test]
 fn the_noise_interval_covers_the_truth_as_often_as_it_claims() {
@@ -51,6 +54,8 @@ fn the_noise_interval_covers_the_truth_as_often_as_it_claims() {
         }
     }
     for c in all.iter().flatten() {
-        assert!((181..=198).contains(c), "{all:?}");
+        assert!(*c >= 181, "{all:?}");
     }
+    let pooled: usize = all.iter().flatten().sum();
+    assert!(pooled * 100 <= 99 * 3200, "{pooled} of 3200: {all:?}");
 }

@@ -1,6 +1,6 @@
 //! Each side's extent chosen by the SFR's estimated squared error below Nyquist: Stein's
 //! unbiased risk estimate of the plateau's bias and noise, each a linear functional of the bins
-//! (THEORY §9.5). No crate estimates this; it is a few prefix sums.
+//! (THEORY §9.5). No crate estimates this; it is a few sums per candidate extent.
 
 use num_complex::Complex64;
 
@@ -52,10 +52,12 @@ impl Projection {
     }
 
     /// The position in `side` (bins ordered outward from the edge, the ROI's end bin last) at
-    /// which the plateau should start, among `starts`: the one of least estimated risk
-    /// `Σ_f [Var(F̃_s) + B̃_s² − Var(B̃_s)]`, with `B̃_s` the change the plateau from `s` makes
-    /// to the projected DFT and `F̃_s` the projected DFT with it. Terms that do not depend on
-    /// `s` are left out; bins are taken as independent with variances `variance`.
+    /// which the plateau should start, among `starts` (the last of which is the pilot's): the one
+    /// of least estimated risk `Σ_f [Var(F̃_s) + D̃_s² − Var(D̃_s)]`, with `F̃_s` the projected
+    /// DFT with the plateau from `s` and `D̃_s = F̃_pilot − F̃_s` the cut's change from the
+    /// pilot's support, whose bias is taken as 0 (it holds every window of detectable mass and a
+    /// margin). Terms that do not depend on `s` are left out; bins are taken as independent with
+    /// variances `variance`.
     pub(crate) fn best_start(
         &self,
         e: &[f64],
@@ -64,39 +66,48 @@ impl Projection {
         starts: std::ops::Range<usize>,
     ) -> usize {
         let m = side.len();
+        let pilot = starts.end.saturating_sub(1).min(m - 1);
+        let lo = starts.start.min(pilot);
         let mut risk = vec![0.0; m + 1];
         for terms in &self.terms {
-            // Suffix sums over side[s..]: Σ c, Σ c², Σ c·v... each bin's (c̃, E, v).
-            let (mut sc, mut se, mut sv, mut sce, mut scv, mut sccv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-            for s in (0..m).rev() {
-                let j = side[s];
-                let (c, v) = (terms[j], variance[j]);
-                sc += c;
-                se += e[j];
-                sv += v;
-                sce += c * e[j];
-                scv += c * v;
-                sccv += c * c * v;
+            let c: Vec<f64> = side.iter().map(|&j| terms[j]).collect();
+            let v: Vec<f64> = side.iter().map(|&j| variance[j]).collect();
+            let ev: Vec<f64> = side.iter().map(|&j| e[j]).collect();
+            // The plateau from s: its coefficient on each of its bins C_s / M_s, the bins' summed
+            // value and variance.
+            let tail = |s: usize| -> (f64, f64, f64) {
                 let count = (m - s) as f64;
-                let spread = sc / count;
-                // B̃ = Σ c̃E − C̃·mean(E); its variance Σ (c̃ − C̃/M)² v; the plateau's own
-                // share of F̃'s variance (C̃/M)² V; the kept bins' share is Σ_{i<s} c̃²v =
-                // const − Σ_{i≥s} c̃²v.
-                let bias = sce - spread * se;
-                let bias_variance = sccv - 2.0 * spread * scv + spread * spread * sv;
-                let kept_variance = -sccv + spread * spread * sv;
-                risk[s] += kept_variance + bias * bias - bias_variance;
+                (
+                    c[s..].iter().sum::<f64>() / count,
+                    ev[s..].iter().sum(),
+                    v[s..].iter().sum(),
+                )
+            };
+            let (spread_p, sum_e_p, sum_v_p) = tail(pilot);
+            for (s, risk) in risk.iter_mut().enumerate().take(pilot + 1).skip(lo) {
+                let (spread, _, sum_v) = tail(s);
+                // Var F̃_s over this side: the kept bins' Σ c²v and the plateau's (C/M)²·ΣV.
+                let kept: f64 = (0..s).map(|i| c[i] * c[i] * v[i]).sum();
+                let variance_f = kept + spread * spread * sum_v;
+                // D̃ = F̃_pilot − F̃_s: bins s..pilot at c − C_s/M_s, bins past the pilot at
+                // C_p/M_p − C_s/M_s.
+                let between = s..pilot;
+                let d: f64 =
+                    between.clone().map(|i| (c[i] - spread) * ev[i]).sum::<f64>() + (spread_p - spread) * sum_e_p;
+                let d_variance: f64 = between.map(|i| (c[i] - spread).powi(2) * v[i]).sum::<f64>()
+                    + (spread_p - spread).powi(2) * sum_v_p;
+                *risk += variance_f + d * d - d_variance;
             }
         }
         // The estimate is unbiased at each extent but noisy, and its noise makes a lone dip the
         // minimum: the mean over each extent and its two neighbours is minimised instead.
-        let smoothed: Vec<f64> = (0..=m)
-            .map(|s| {
-                let around = s.saturating_sub(1)..(s + 2).min(m + 1);
-                let count = around.len() as f64;
-                risk[around].iter().sum::<f64>() / count
-            })
-            .collect();
-        starts.min_by(|&a, &b| smoothed[a].total_cmp(&smoothed[b])).unwrap_or(m)
+        let smoothed = |s: usize| {
+            let around = s.saturating_sub(1).max(lo)..(s + 2).min(pilot + 1);
+            let count = around.len().max(1) as f64;
+            risk[around].iter().sum::<f64>() / count
+        };
+        (lo..=pilot)
+            .min_by(|&a, &b| smoothed(a).total_cmp(&smoothed(b)))
+            .unwrap_or(m)
     }
 }

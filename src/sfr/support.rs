@@ -8,6 +8,7 @@
 
 use super::bins::{Bins, OVERSAMPLING};
 use super::risk::Projection;
+use statrs::distribution::{ContinuousCDF, Normal};
 
 /// Fewest bins kept on each side of the edge (1 pixel: the pixel's own aperture reaches ½ √2).
 const MIN_EXTENT: usize = OVERSAMPLING;
@@ -18,9 +19,12 @@ const MIN_PLATEAU: usize = 2 * OVERSAMPLING;
 /// Bins in a window whose LSF mass is tested (1 pixel).
 const WINDOW: usize = OVERSAMPLING;
 
-/// Standard deviations of noise a window's mass must exceed to count as the LSF's: 3.5, so that
-/// over the ~40 independent windows of a side noise alone exceeds it about once in 50 sides.
-const DETECTION: f64 = 3.5;
+/// How often noise alone may pass a side's detection: once in 500 sides. The threshold is the
+/// two-sided normal quantile for that rate shared out over every window the side tests
+/// (Bonferroni: the windows overlap, so the true rate is lower). A false detection keeps every
+/// bin out to it, as much as the whole side's noise: at a fixed 3.5 deviations, 3 sides in 40
+/// of a noisy Gaussian edge 100 px wide (~170 windows a side) detected 18–40 px out.
+const FALSE_DETECTION: f64 = 2e-3;
 
 /// Standard deviations a plateau's fitted slope must exceed for the plateau to count as a tail:
 /// one test a side, on a standard deviation made conservative (`√OVERSAMPLING` larger, as if
@@ -132,10 +136,10 @@ fn range_of(side: &[usize], start: usize) -> std::ops::Range<usize> {
 /// to keep every bin (too few to average, or a plateau that still slopes).
 ///
 /// The extent ends [`MARGIN`] bins past the last window of [`WINDOW`] bins whose LSF mass
-/// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds [`DETECTION`]
-/// standard deviations of its noise. Under-reaching costs far more than over-reaching: a
-/// residual left past the extent moves its mass to the junction, an error of `2πf·M₁` (its first
-/// moment), while each bin kept adds only its noise (THEORY §9.5).
+/// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds its noise's
+/// standard deviation times [`detection_threshold`] of the windows tested. Under-reaching costs
+/// far more than over-reaching: a residual left past the extent moves its mass to the junction,
+/// an error of `2πf·M₁` (its first moment), while each bin kept adds only its noise (§9.5).
 fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
     let n = e.len();
     // The bins whose windows are tested: all but the end bin.
@@ -155,10 +159,12 @@ fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
         let var = (variance[hi + 1] + variance[hi] + variance[lo] + variance[lo - 1]) / 4.0;
         (value.abs(), var.sqrt())
     };
-    let last = (0..m - MIN_PLATEAU - WINDOW)
+    let tested = m - MIN_PLATEAU - WINDOW;
+    let threshold = detection_threshold(tested);
+    let last = (0..tested)
         .filter(|&r| {
             let (value, sd) = mass(r);
-            value > DETECTION * sd
+            value > threshold * sd
         })
         .max()
         .map_or(0, |r| r + WINDOW);
@@ -166,6 +172,14 @@ fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
     // A tail too faint for any one window but rising across the whole plateau (a lens's
     // flare): the LSF is kept to the ROI's end on this side.
     (!sloped(e, variance, &side[start..m])).then_some(start)
+}
+
+/// Standard deviations a window's mass must exceed when `tested` windows are tested on a side:
+/// the two-sided normal quantile (statrs) of the rate [`FALSE_DETECTION`] shared over them, 4.4
+/// for the ~170 windows of each side of a region 100 px wide.
+fn detection_threshold(tested: usize) -> f64 {
+    let tail = FALSE_DETECTION / (2.0 * tested.max(1) as f64);
+    Normal::new(0.0, 1.0).map_or(f64::INFINITY, |n| n.inverse_cdf(1.0 - tail))
 }
 
 /// Whether the ESF over `bins` rises or falls: its weighted least-squares slope against the bin
