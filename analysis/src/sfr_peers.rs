@@ -401,7 +401,10 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
         let ties = above.iter().filter(|r| r.1 <= 1.0).count();
         let tie_note = match (above.len(), ties) {
             (0, _) => String::new(),
-            (1, 1) => " (the one case above 1 has a 95 % range that reaches below 1: the seeds cannot tell it from a tie)".into(),
+            (1, 1) => {
+                " (the one case above 1 has a 95 % range that reaches below 1: the seeds cannot tell it from a tie)"
+                    .into()
+            }
             (1, _) => " (the one case above 1 is above it beyond the seeds' noise)".into(),
             (n, k) => format!(" (of the {n} cases above 1, {k} have a 95 % range that reaches below 1)"),
         };

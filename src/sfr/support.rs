@@ -139,7 +139,7 @@ fn range_of(side: &[usize], start: usize) -> std::ops::Range<usize> {
 /// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds its noise's
 /// standard deviation times [`detection_threshold`] of the windows tested. Under-reaching costs
 /// far more than over-reaching: a residual left past the extent moves its mass to the junction,
-/// an error of `2πf·M₁` (its first moment), while each bin kept adds only its noise (§9.5).
+/// an error of `2πf·M₁` (its first moment), while each bin kept adds only its noise (THEORY §9.5).
 fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
     let n = e.len();
     // The bins whose windows are tested: all but the end bin.
