@@ -442,3 +442,47 @@ fn figure_4s_blurred_spectrum_is_the_product_of_its_panels() {
         .fold(0.0, f64::max);
     assert!(gap <= bound, "|G| − |F·H| up to {gap:e}, bound {bound:e}");
 }
+
+/// An infinite plane has no bounding points to measure its space variance from (it had been
+/// reported as `inf px`, and `null` in `summary.json`): it is blurred by regions, and its figure
+/// is what the regions' paths measure over its visible part — finite, and at most twice the
+/// longest path, since two displacements differ by at most their sum.
+#[test]
+fn a_moving_infinite_plane_is_blurred_by_regions_with_a_measured_figure() {
+    let src = blurlab::scene::BUILTIN.iter().find(|b| b.0 == "moving").unwrap().2;
+    let floor = r#"shape = { kind = "plane", point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }"#;
+    assert!(src.contains(floor));
+    let text = src
+        .replace(
+            floor,
+            &format!("{floor}\nmotion = {{ kind = \"linear\", velocity = [1.0, 0.0, 0.0] }}"),
+        )
+        .replace("width = 240", "width = 96")
+        .replace("height = 160", "height = 64");
+    let scene = Scene::parse(&text, Path::new("plane.toml")).unwrap();
+    let p = blurlab::pipeline::stages(&scene, &blurlab::blur::Settings::default()).unwrap();
+    let floor = p.reports.iter().find(|r| r.name == "floor").unwrap();
+    assert!(floor.regions > 1, "{floor:?}");
+    assert!(
+        floor.variance.is_finite() && floor.variance > 0.5 && floor.variance <= 2.0 * floor.travel,
+        "{floor:?}"
+    );
+    // The command's summary carries the number.
+    let dir = std::env::temp_dir().join(format!("blurlab-plane-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("plane.toml"), &text).unwrap();
+    let o = blurlab_cmd(&[
+        "render",
+        dir.join("plane.toml").to_str().unwrap(),
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("inf px"));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("run/summary.json")).unwrap()).unwrap();
+    let layers = summary["layers"].as_array().unwrap();
+    assert!(layers.iter().all(|l| l["variance"].as_f64().is_some()), "{layers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -111,12 +111,8 @@ pub(crate) fn stationary_jobs(
         } else {
             vec![[w0, px, py], [w1, px, py]]
         };
-        let c = first_path.get_or_insert_with(|| path.clone());
-        let (a, b) = (c[0], path[0]);
-        for (q, p) in c.iter().zip(&path) {
-            let d = ((p[1] - b[1]) - (q[1] - a[1])).hypot((p[2] - b[2]) - (q[2] - a[2]));
-            report.variance = report.variance.max(d);
-        }
+        let first = first_path.get_or_insert_with(|| path.clone());
+        report.variance = report.variance.max(path_spread(first, &path));
         match scene.camera.lens {
             Some(lens) => jobs.extend(depth_slices(scene, layer, tile, &path, lens, coc_step)),
             None => jobs.push(Job {
@@ -216,7 +212,13 @@ pub(crate) fn object_jobs(
             lines: None,
         }]);
     }
-    let mut jobs = vec![];
+    // A shape with no bounding points (an infinite plane) has no figure from them: its figure is
+    // then what its regions' paths measure over its visible part.
+    let unbounded = !variance.is_finite();
+    if unbounded {
+        report.variance = 0.0;
+    }
+    let mut jobs: Vec<Job> = vec![];
     for tile in tiles(roi, settings.region.max(4)) {
         let (cw, sx, sy, sz) = coverage_moments(layer, tile);
         let has_adjust = layer.gain.iter().chain(&layer.loss).any(|b| {
@@ -235,6 +237,10 @@ pub(crate) fn object_jobs(
             continue;
         };
         let z = if cw > 0.0 { sz / cw } else { z_ref };
+        if unbounded {
+            let spread = jobs.first().map_or(0.0, |first| path_spread(&first.path, &p));
+            report.variance = report.variance.max(spread);
+        }
         jobs.push(Job {
             rect: tile,
             path: p,
@@ -246,6 +252,20 @@ pub(crate) fn object_jobs(
         });
     }
     Ok(jobs)
+}
+
+/// How far `path` strays from `first` once both start at the same place: the largest distance
+/// between their displacements at the same step, pixels (the space-variance figure of two
+/// regions).
+fn path_spread(first: &[[f64; 3]], path: &[[f64; 3]]) -> f64 {
+    let (Some(a), Some(b)) = (first.first(), path.first()) else {
+        return 0.0;
+    };
+    first
+        .iter()
+        .zip(path)
+        .map(|(q, p)| ((p[1] - b[1]) - (q[1] - a[1])).hypot((p[2] - b[2]) - (q[2] - a[2])))
+        .fold(0.0, f64::max)
 }
 
 /// `(Σc, Σc·x, Σc·y, Σc·z)` over a region's pixels with coverage `c > 0` and a finite depth,

@@ -50,7 +50,9 @@ pub struct LayerReport {
     pub object: Option<usize>,
     /// Object name.
     pub name: String,
-    /// Space-variance figure, pixels.
+    /// Space-variance figure, pixels: how far the image paths of the object's points stray from
+    /// one another; for a shape without bounding points (an infinite plane), how far its
+    /// regions' paths do over its visible part.
     pub variance: f64,
     /// Regions blurred (1: one PSF for the object).
     pub regions: usize,
