@@ -139,6 +139,8 @@ fn kernels_that_overflow_and_pictures_of_noise_are_refused() {
     };
     let path = dir.join("noise.png");
     std::fs::write(&path, blurlab::io::picture_bytes(&picture, &path).unwrap()).unwrap();
+    let exr = dir.join("noise.exr");
+    std::fs::write(&exr, blurlab::io::picture_bytes(&picture, &exr).unwrap()).unwrap();
     refused(
         &dir,
         &[
@@ -149,6 +151,12 @@ fn kernels_that_overflow_and_pictures_of_noise_are_refused() {
             ),
             // `--layer` names an OpenEXR layer; with a CSV it had been ignored.
             (&["check", "box.csv", "--layer", ""], &["`layer`"]),
+            // An empty layer name, even on an OpenEXR file whose one layer has no name (it had
+            // read that layer, and elsewhere printed the value as nothing).
+            (
+                &["sfr", "noise.exr", "--layer", ""],
+                &["`layer` = \"\"", "leave --layer out"],
+            ),
             (&["sfr", "noise.png", "--roi", "0,0,64,64"], &["`edge`", "noise"]),
         ],
     );

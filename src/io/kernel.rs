@@ -33,6 +33,7 @@ impl Storage {
 /// The kernel in `path` and how its numbers were stored; errors name `field`, the option that
 /// named the file (`check`'s `psf`, `blur`'s `kernel`).
 pub fn read_kernel(field: &str, path: &Path, layer: Option<&str>) -> Result<(ndarray::Array2<f64>, Storage)> {
+    super::picture::named_layer(layer)?;
     let exr = path
         .extension()
         .and_then(|e| e.to_str())
@@ -40,7 +41,7 @@ pub fn read_kernel(field: &str, path: &Path, layer: Option<&str>) -> Result<(nda
     if let (Some(l), false) = (layer, exr) {
         return Err(Error::invalid(
             "layer",
-            l,
+            format!("{l:?}"),
             "no --layer: the kernel is not an OpenEXR file",
         ));
     }

@@ -73,6 +73,20 @@ pub fn read_picture_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, 
     read_picture_layer_staged(path, layer, &mut crate::progress::Stages::new())
 }
 
+/// Refuses an empty layer name: an OpenEXR layer without a name is the file's only or first
+/// one, which leaving `--layer` out already reads, and an empty argument is far more often a
+/// shell variable that was not set.
+pub(crate) fn named_layer(layer: Option<&str>) -> Result<()> {
+    match layer {
+        Some("") => Err(Error::invalid(
+            "layer",
+            "\"\"",
+            "a layer's name (leave --layer out to read the file's first layer with R, G, B or Y)",
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// [`read_picture_layer`], timing its stages into `stages`: `decode` (the file to samples) and
 /// `convert` (samples to linear f64 bands).
 pub fn read_picture_layer_staged(
@@ -80,6 +94,7 @@ pub fn read_picture_layer_staged(
     layer: Option<&str>,
     stages: &mut crate::progress::Stages,
 ) -> Result<(Picture, Option<String>)> {
+    named_layer(layer)?;
     let mut magic = [0u8; 4];
     let is_exr = std::fs::File::open(path)
         .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
@@ -93,7 +108,7 @@ pub fn read_picture_layer_staged(
         }
         (false, Some(l)) => Err(Error::invalid(
             "layer",
-            l,
+            format!("{l:?}"),
             "no --layer: the input is not an OpenEXR file",
         )),
         (false, None) => read_png(path, stages).map(|p| (p, None)),
@@ -129,7 +144,7 @@ fn read_exr_layer(path: &Path, layer: Option<&str>) -> Result<(Picture, String)>
         return Err(match layer {
             Some(want) => Error::invalid(
                 "layer",
-                want,
+                format!("{want:?}"),
                 format!("a layer of {} with R, G, B or Y: {}", path.display(), listed()),
             ),
             None => Error::invalid(
