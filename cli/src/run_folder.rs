@@ -73,8 +73,9 @@ fn error_png(error: &Array2<f64>, title: &str, max: f64) -> Result<Vec<u8>> {
 /// colour bar: black 0 → yellow at [`error_map_max`]); `render.exr` with layers `blurred` (R, G, B, `time`, `Z`; first, so a reader
 /// of only the first part gets the main result), `instantaneous`, `reference`, `error` (unless `exr` is false: the demo keeps its folder small);
 /// with a hybrid render `hybrid.png`, `predicted-error.png` (the same scale as `error.png`) and
-/// their layers `hybrid` and `predicted-error`; `summary.json`. The files are written as a set (all or none), and any of [`RUN_FILES`] an
-/// earlier run left that this one does not write is removed.
+/// their layers `hybrid` and `predicted-error`; `summary.json`. The folder is replaced as a
+/// whole ([`io::replace_folder`]): any of [`RUN_FILES`] an earlier run left that this one does
+/// not write is gone, other files and subfolders there are kept.
 pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Result<()> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
         (
@@ -129,19 +130,8 @@ pub fn write(dir: &Path, images: &Images, summary: &Summary, exr: bool) -> Resul
     }
     let json = serde_json::to_string_pretty(summary).map_err(|e| blurlab::Error::Unsupported(e.to_string()))?;
     files.push(("summary.json".into(), json.into_bytes()));
-    let set: Vec<(std::path::PathBuf, Vec<u8>)> = files.into_iter().map(|(n, b)| (dir.join(n), b)).collect();
-    io::write_set(&set)?;
-    // A folder reused from an earlier run keeps nothing this run did not write.
-    for stale in RUN_FILES {
-        let path = dir.join(stale);
-        if !set.iter().any(|(p, _)| *p == path) && path.is_file() {
-            std::fs::remove_file(&path).map_err(|e| blurlab::Error::Io {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
-        }
-    }
-    Ok(())
+    // The folder is replaced as a whole: a reader or a `kill -9` finds the old set or this one.
+    io::replace_folder(dir, &files, &RUN_FILES)
 }
 
 /// Every file [`write()`] may put in a run's folder.

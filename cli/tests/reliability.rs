@@ -343,3 +343,89 @@ fn a_signal_at_any_instant_leaves_a_whole_set_and_no_temporaries() {
         assert!(set.is_empty() || set.len() == 2, "trial {trial}: half a set: {left:?}");
     }
 }
+
+/// The run folder's files in name order, and which run wrote its summary (its
+/// `reference_samples`: 2 for the run with a reference, null without).
+fn folder_state(run: &std::path::Path) -> (Vec<String>, Option<u64>) {
+    let mut names: Vec<String> = std::fs::read_dir(run)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n != "notes.txt")
+        .collect();
+    names.sort();
+    let summary: Option<serde_json::Value> = std::fs::read(run.join("summary.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok());
+    (names, summary.and_then(|s| s["reference_samples"].as_u64()))
+}
+
+/// A folder render over an older one, killed with SIGKILL at instants spread over its life
+/// (`kill -9` cannot be caught), leaves the older set or the newer one — never a mix, which
+/// writing the files one by one had left in 1 of 12 trials — and the next run clears what the
+/// killed one staged beside it. The user's own file and subfolder in the folder survive.
+#[test]
+fn a_kill_at_any_instant_leaves_the_old_folder_or_the_new_one() {
+    let dir = temp_dir("kill-folder");
+    let old_run = ["render", "disc", "--out", "run", "--reference", "2"];
+    let (code, err) = run(&dir, &old_run);
+    assert_eq!(code, 0, "{err}");
+    std::fs::write(dir.join("run/notes.txt"), "mine").unwrap();
+    std::fs::create_dir(dir.join("run/mine")).unwrap();
+    std::fs::write(dir.join("run/mine/a.txt"), "also mine").unwrap();
+    let old = folder_state(&dir.join("run"));
+    let with_reference: Vec<String> = [
+        "blurred.png",
+        "error.png",
+        "instantaneous.png",
+        "reference.png",
+        "render.exr",
+        "summary.json",
+    ]
+    .map(String::from)
+    .to_vec();
+    assert_eq!(old, (with_reference.clone(), Some(2)));
+    let without: Vec<String> = ["blurred.png", "instantaneous.png", "render.exr", "summary.json"]
+        .map(String::from)
+        .to_vec();
+    let (mut olds, mut news) = (0, 0);
+    for trial in 0..40u64 {
+        let child = common::blurlab_command()
+            .args(["render", "disc", "--out", "run"])
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_micros(trial * 2000));
+        let _ = std::process::Command::new("kill")
+            .args(["-KILL", &child.id().to_string()])
+            .status();
+        let _ = child.wait_with_output().unwrap();
+        match folder_state(&dir.join("run")) {
+            s if s == (with_reference.clone(), Some(2)) => olds += 1,
+            s if s == (without.clone(), None) => news += 1,
+            s => panic!("trial {trial}: a mix of two runs: {s:?}"),
+        }
+        // Back to the old set, which also clears what the killed run staged.
+        let (code, err) = run(&dir, &old_run);
+        assert_eq!(code, 0, "{err}");
+        let left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().to_string())
+            .collect();
+        assert_eq!(left, ["run"], "trial {trial}: left beside the folder");
+        assert_eq!(std::fs::read_to_string(dir.join("run/notes.txt")).unwrap(), "mine");
+        assert_eq!(
+            std::fs::read_to_string(dir.join("run/mine/a.txt")).unwrap(),
+            "also mine"
+        );
+    }
+    eprintln!("{olds} trials left the old set, {news} the new one");
+    assert!(
+        olds > 0 && news > 0,
+        "the kills missed the write: {olds} old, {news} new"
+    );
+}

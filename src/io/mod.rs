@@ -9,6 +9,7 @@ use std::sync::Mutex;
 
 mod console;
 mod exr;
+mod folder;
 mod kernel;
 mod picture;
 mod png;
@@ -16,6 +17,7 @@ mod png;
 pub use self::exr::{multilayer_exr, NamedLayer};
 pub use self::png::encode_png;
 pub use console::{stdout_failure, write_stderr, write_stdout};
+pub use folder::replace_folder;
 pub use kernel::{read_kernel, recorded_origin, Storage};
 pub use picture::{
     linear_picture, linear_to_srgb, picture_bytes, read_picture, read_picture_layer, read_picture_layer_staged,
@@ -38,12 +40,15 @@ pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 /// steps: never on a file created but not yet registered, nor half way through a set's renames.
 struct Pending {
     files: Vec<PathBuf>,
+    /// Staged folders of [`replace_folder`], removed whole.
+    folders: Vec<PathBuf>,
     /// Set by [`remove_temporaries`]: the process is ending, and no new temporary may appear.
     closing: bool,
 }
 
 static PENDING: Mutex<Pending> = Mutex::new(Pending {
     files: Vec::new(),
+    folders: Vec::new(),
     closing: false,
 });
 
@@ -61,6 +66,9 @@ impl Pending {
     fn remove_all(&mut self) {
         for tmp in self.files.drain(..) {
             let _ = std::fs::remove_file(tmp);
+        }
+        for staged in self.folders.drain(..) {
+            let _ = std::fs::remove_dir_all(staged);
         }
     }
 }
