@@ -11,13 +11,11 @@ use blurlab::render::Projector;
 use blurlab::scene::{Motion, Scene, Shape};
 use ndarray::Array2;
 
-/// The `disc` scene's exact time-integrated image, sampled as the renderer samples (an `n × n`
-/// grid of sub-pixel centres per pixel, box filter): the scene's first object must be a flat,
-/// ambient-only disc of radiance `colour` moving linearly parallel to the image plane over a
-/// black background, seen through a still pinhole with a box shutter. Its image is a circle
-/// moving at constant image speed, so at each sample point the time inside is one interval: the
-/// chord of the circle along the motion. `None` if the scene is not of that kind.
-pub fn disc_exposure(scene: &Scene, n: usize) -> Option<Array2<f64>> {
+/// The `disc` scene's image over the exposure: the circle's centre at the window's start, its
+/// displacement over the window, its radius (pixels) and its radiance. The scene's first object
+/// must be a flat, ambient-only disc moving linearly parallel to the image plane, facing a still
+/// pinhole, under a box shutter; `None` otherwise.
+pub fn disc_image(scene: &Scene) -> Option<([f64; 2], [f64; 2], f64, f64)> {
     let o = scene.objects.first()?;
     let (Shape::Disc { centre, radius, normal }, Some(Motion::Linear { velocity })) = (&o.shape, &o.motion) else {
         return None;
@@ -38,9 +36,18 @@ pub fn disc_exposure(scene: &Scene, n: usize) -> Option<Array2<f64>> {
     let right = r.frame(r.instant()).right;
     let rim = r.project(o.pose(w0).apply([0, 1, 2].map(|k| centre[k] + radius * right[k])))?;
     let rad = (rim[0] - c0[0]).hypot(rim[1] - c0[1]);
-    let (dx, dy) = (c1[0] - c0[0], c1[1] - c0[1]);
-    let len2 = dx * dx + dy * dy;
     let colour = o.material.colour[0] * o.material.ambient;
+    Some(([c0[0], c0[1]], [c1[0] - c0[0], c1[1] - c0[1]], rad, colour))
+}
+
+/// The `disc` scene's exact time-integrated image, sampled as the renderer samples (an `n × n`
+/// grid of sub-pixel centres per pixel, box filter), for a scene [`disc_image`] accepts. Its
+/// image is a circle moving at constant image speed, so at each sample point the time inside is
+/// one interval: the chord of the circle along the motion. `None` if the scene is not of that
+/// kind.
+pub fn disc_exposure(scene: &Scene, n: usize) -> Option<Array2<f64>> {
+    let (c0, [dx, dy], rad, colour) = disc_image(scene)?;
+    let len2 = dx * dx + dy * dy;
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     Some(Array2::from_shape_fn((h, w), |(j, i)| {
         let mut acc = 0.0;

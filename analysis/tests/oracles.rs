@@ -182,3 +182,70 @@ fn reference_converges_at_the_stratified_rate() {
         fit.mean, fit.half_width
     );
 }
+
+/// The `disc` scene with its velocity turned `angle_deg` in the image plane (same speed).
+fn disc_turned(angle_deg: f64) -> Scene {
+    let mut s = Scene::load_or_builtin(Path::new("disc")).unwrap();
+    let (sin, cos) = angle_deg.to_radians().sin_cos();
+    if let Some(blurlab::scene::Motion::Linear { velocity }) = &mut s.objects[0].motion {
+        let speed = velocity[0].hypot(velocity[1]);
+        *velocity = [speed * cos, speed * sin, 0.0];
+    }
+    s
+}
+
+/// THEORY §6.5's bound for a circle of radius `r` px moving uniformly by `d` px (image plane),
+/// displacement 0 at a cell centre: `(2 w + [δ > 0]·(4√(r δ) + 4 c)) / L`, with `w` the longest
+/// piece of the path in one cell, `c = |cos θ| + |sin θ|` the length of a cell's projection onto
+/// the path's line, and `δ` the largest distance from that line of the centre of a cell the path
+/// crosses (0 along an axis or a diagonal, where the path runs through the centres).
+fn oblique_bound(d: [f64; 2], r: f64) -> f64 {
+    let l = d[0].hypot(d[1]);
+    let u = [d[0] / l, d[1] / l];
+    let w = 1.0 / u[0].abs().max(u[1].abs());
+    let c = u[0].abs() + u[1].abs();
+    // The cells the path crosses, walked in steps far below a cell: a piece shorter than a step
+    // could be missed, and it would carry under 1e-4 / L of the kernel's mass.
+    let steps = (l * 1e4).ceil() as usize;
+    let delta = (0..=steps)
+        .map(|i| {
+            let s = l * i as f64 / steps as f64;
+            let k = [(s * u[0]).round(), (s * u[1]).round()];
+            (k[0] * u[1] - k[1] * u[0]).abs()
+        })
+        .fold(0.0, f64::max);
+    let cross = if delta > 1e-9 {
+        4.0 * (r * delta).sqrt() + 4.0 * c
+    } else {
+        0.0
+    };
+    (2.0 * w + cross) / l + 1e-4 / l
+}
+
+/// The paper's method against the disc's closed form at directions 0° … 45° (THEORY §6.5): the
+/// nearest-cell error of a point-sampled silhouette grows off the axes, so `2/L` holds only where
+/// the path runs through the cells' centres (0°, and 45° with its longer pieces); the bound for
+/// any direction holds at every angle.
+#[test]
+fn the_disc_moving_in_any_direction_meets_the_direction_bound() {
+    let mut over_old = vec![];
+    for angle in [0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 30.0, 45.0] {
+        let s = disc_turned(angle);
+        let (_, d, r, colour) = blurlab_lab::closed_form::disc_image(&s).unwrap();
+        let l = d[0].hypot(d[1]);
+        let p = blurlab::pipeline::stages(&s, &blurlab::blur::Settings::default()).unwrap();
+        let exact = blurlab_lab::closed_form::disc_exposure(&s, 1).unwrap();
+        let error = max_abs_diff(p.merged.rgb[0].iter(), exact.iter()) / colour;
+        let bound = oblique_bound(d, r) + 5e-6;
+        eprintln!(
+            "{angle:>4}°: largest error {error:.4} (2/L = {:.4}, bound {bound:.4})",
+            2.0 / l
+        );
+        assert!(error <= bound, "{angle}°: {error} > {bound}");
+        if error > 2.0 / l + 5e-6 {
+            over_old.push(angle);
+        }
+    }
+    // The old claim, 2/L in every direction, fails off the axes.
+    assert!(over_old.contains(&3.0), "{over_old:?}");
+}
