@@ -21,6 +21,14 @@ const SWAP: &str = ".swap-";
 /// ([`super::write_set`]): every file whole, but a `kill -9` during the renames can leave a mix
 /// of two runs.
 pub fn replace_folder(dir: &Path, files: &[(String, Vec<u8>)], owned: &[&str]) -> Result<()> {
+    // A link to a folder: the folder it names is replaced, and the link stays a link.
+    let resolved;
+    let dir = if dir.is_symlink() {
+        resolved = std::fs::canonicalize(dir).map_err(|e| io_err(dir, e))?;
+        resolved.as_path()
+    } else {
+        dir
+    };
     if dir.exists() && !dir.is_dir() {
         return Err(io_err(dir, "is a file; the output is a folder"));
     }
