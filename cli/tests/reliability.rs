@@ -321,18 +321,13 @@ fn overflowing_rois_fifos_and_unused_nans_are_refused() {
 fn a_signal_at_any_instant_leaves_a_whole_set_and_no_temporaries() {
     let dir = temp_dir("signal-instants");
     for trial in 0..24u64 {
-        let child = common::blurlab_command()
-            .args(["psf", "uniform:length=3000,angle=30", "--out", "p.npy"])
-            .current_dir(&dir)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
         // Spread over the run's life: from before its handler exists to after it has written.
-        std::thread::sleep(std::time::Duration::from_millis(trial * 4));
-        let _ = std::process::Command::new("kill")
-            .args(["-TERM", &child.id().to_string()])
-            .status();
-        let o = child.wait_with_output().unwrap();
+        let o = signalled_after(
+            &dir,
+            &["psf", "uniform:length=3000,angle=30", "--out", "p.npy"],
+            std::time::Duration::from_millis(trial * 4),
+            "-TERM",
+        );
         let left = files(&dir);
         assert!(
             left.iter().all(|f| !f.contains(".tmp")),
@@ -342,6 +337,28 @@ fn a_signal_at_any_instant_leaves_a_whole_set_and_no_temporaries() {
         let set: Vec<&String> = left.iter().filter(|f| f.starts_with("p.")).collect();
         assert!(set.is_empty() || set.len() == 2, "trial {trial}: half a set: {left:?}");
     }
+}
+
+/// Runs the CLI in `dir` with `args`, sends it `signal` (`kill`'s flag) after `delay`, and
+/// returns what it wrote.
+fn signalled_after(
+    dir: &std::path::Path,
+    args: &[&str],
+    delay: std::time::Duration,
+    signal: &str,
+) -> std::process::Output {
+    let child = common::blurlab_command()
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(delay);
+    let _ = std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status();
+    child.wait_with_output().unwrap()
 }
 
 /// The run folder's files in name order, and which run wrote its summary (its
@@ -361,8 +378,8 @@ fn folder_state(run: &std::path::Path) -> (Vec<String>, Option<u64>) {
     (names, summary.and_then(|s| s["reference_samples"].as_u64()))
 }
 
-/// A folder render over an older one, killed with SIGKILL at instants spread over its life
-/// (`kill -9` cannot be caught), leaves the older set or the newer one — never a mix, which
+/// A folder render over an older one, killed with SIGKILL at 40 instants spread over twice its
+/// life (`kill -9` cannot be caught), leaves the older set or the newer one — never a mix, which
 /// writing the files one by one had left in 1 of 12 trials — and the next run clears what the
 /// killed one staged beside it. The user's own file and subfolder in the folder survive.
 #[test]
@@ -389,20 +406,17 @@ fn a_kill_at_any_instant_leaves_the_old_folder_or_the_new_one() {
     let without: Vec<String> = ["blurred.png", "instantaneous.png", "render.exr", "summary.json"]
         .map(String::from)
         .to_vec();
+    // The instants span twice one unkilled run's time on this machine now, so that they cover
+    // its whole life (writing included) however loaded the machine is.
+    let started = std::time::Instant::now();
+    let (code, err) = run(&dir, &["render", "disc", "--out", "run"]);
+    assert_eq!(code, 0, "{err}");
+    let life = started.elapsed();
+    let (code, err) = run(&dir, &old_run);
+    assert_eq!(code, 0, "{err}");
     let (mut olds, mut news) = (0, 0);
-    for trial in 0..40u64 {
-        let child = common::blurlab_command()
-            .args(["render", "disc", "--out", "run"])
-            .current_dir(&dir)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_micros(trial * 2000));
-        let _ = std::process::Command::new("kill")
-            .args(["-KILL", &child.id().to_string()])
-            .status();
-        let _ = child.wait_with_output().unwrap();
+    for trial in 0..40u32 {
+        signalled_after(&dir, &["render", "disc", "--out", "run"], life * trial / 20, "-KILL");
         match folder_state(&dir.join("run")) {
             s if s == (with_reference.clone(), Some(2)) => olds += 1,
             s if s == (without.clone(), None) => news += 1,
