@@ -12,6 +12,9 @@ use std::path::{Path, PathBuf};
 /// Marks a sibling folder as this module's: `.{name}{SWAP}{pid}`.
 const SWAP: &str = ".swap-";
 
+/// Linux's `EINVAL`: what `renameat2` answers on a file system that cannot exchange.
+const EINVAL: i32 = 22;
+
 /// Replaces the folder `dir` by one holding `files` (name, bytes) and whatever `dir` held that
 /// is not among `owned` (the names this writer may put there: those it does not write this time
 /// are gone with the old set). Creates `dir` if it is absent.
@@ -61,8 +64,8 @@ pub fn replace_folder(dir: &Path, files: &[(String, Vec<u8>)], owned: &[&str]) -
             }
             Ok(())
         }
-        // A file system without the exchange (EINVAL): the set goes in place instead.
-        Err(e) if existed && e.raw_os_error() == Some(22) => {
+        // A file system without the exchange: the set goes in place instead.
+        Err(e) if existed && e.raw_os_error() == Some(EINVAL) => {
             let _ = std::fs::remove_dir_all(&staged);
             drop(p);
             in_place(dir, files, owned)
