@@ -109,7 +109,7 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
             "p.npy",
         ],
         2,
-        &["shutter.open", "1.4"],
+        &["shutter.open + shutter.close", "0.7 + 0.7"],
     ),
     (
         &["psf", "uniform:length=3", "box:length=0", "--out", "p.npy"],

@@ -81,6 +81,18 @@ fn scene_and_spec_refusals_name_the_key_the_user_wrote() {
                 ],
                 &["shutter.ramp", "0.7"],
             ),
+            // Two ramps that together outlast the exposure: the message had named
+            // `shutter.open` and given their sum as its value.
+            (
+                &[
+                    "psf",
+                    "uniform:length=5",
+                    "trapezoid:open=0.6,close=0.6,length=1",
+                    "--out",
+                    "t.npy",
+                ],
+                &["`shutter.open + shutter.close` = 0.6 + 0.6"],
+            ),
             // A target had been named `scene`; one given twice had run and then clashed.
             (
                 &["validate", "--rendered", "--target", "nosuch"],
