@@ -183,11 +183,10 @@ fn ramps(
                 o,
                 format!("a ramp ≤ half the length {len} (one opens, one closes)"),
             ),
-            false => Error::invalid(
-                format!("{} + {}", f("open"), f("close")),
-                format!("{o} + {c}"),
-                format!("open + close ≤ length = {len}"),
-            ),
+            false => {
+                let keys = format!("{} + {}", f("open"), f("close"));
+                Error::invalid(keys, format!("{o} + {c}"), format!("open + close ≤ length = {len}"))
+            }
         });
     }
     let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
