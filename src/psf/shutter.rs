@@ -177,16 +177,12 @@ fn ramps(
         }
     }
     if o + c > len * (1.0 + 1e-12) {
-        return Err(match both {
-            true => Error::invalid(
-                key("open"),
-                o,
-                format!("a ramp ≤ half the length {len} (one opens, one closes)"),
-            ),
-            false => {
-                let keys = format!("{} + {}", f("open"), f("close"));
-                Error::invalid(keys, format!("{o} + {c}"), format!("open + close ≤ length = {len}"))
-            }
+        let half = format!("a ramp ≤ half the length {len} (one opens, one closes)");
+        return Err(if both {
+            Error::invalid(key("open"), o, half)
+        } else {
+            let keys = format!("{} + {}", f("open"), f("close"));
+            Error::invalid(keys, format!("{o} + {c}"), format!("open + close ≤ length = {len}"))
         });
     }
     let (a, b) = (t0 + o, (t0 + len - c).max(t0 + o));
