@@ -195,10 +195,11 @@ fn disc_turned(angle_deg: f64) -> Scene {
 }
 
 /// THEORY §6.5's bound for a circle of radius `r` px moving uniformly by `d` px (image plane),
-/// displacement 0 at a cell centre: `(2 w + [δ > 0]·(4√(r δ) + 4 c)) / L`, with `w` the longest
-/// piece of the path in one cell, `c = |cos θ| + |sin θ|` the length of a cell's projection onto
-/// the path's line, and `δ` the largest distance from that line of the centre of a cell the path
-/// crosses (0 along an axis or a diagonal, where the path runs through the centres).
+/// displacement 0 at a cell centre: `(2 w_p + [δ_c > 0]·(4√(R_d δ_c) + 4 c_p)) / L` (`R_d = r`),
+/// with `w_p` the longest piece of the path in one cell, `c_p = |cos θ| + |sin θ|` the length of a
+/// cell's projection onto the path's line, and `δ_c` the largest distance from that line of the
+/// centre of a cell the path crosses (0 along an axis or a diagonal, where the path runs through
+/// the centres).
 fn oblique_bound(d: [f64; 2], r: f64) -> f64 {
     let l = d[0].hypot(d[1]);
     let u = [d[0] / l, d[1] / l];
