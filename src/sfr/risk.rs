@@ -73,19 +73,16 @@ impl Projection {
             let c: Vec<f64> = side.iter().map(|&j| terms[j]).collect();
             let v: Vec<f64> = side.iter().map(|&j| variance[j]).collect();
             let ev: Vec<f64> = side.iter().map(|&j| e[j]).collect();
-            // The plateau from s: its coefficient on each of its bins C_s / M_s, the bins' summed
-            // value and variance.
-            let tail = |s: usize| -> (f64, f64, f64) {
+            // The plateau from s: its coefficient on each of its bins C_s / M_s, and the bins'
+            // summed variance.
+            let tail = |s: usize| -> (f64, f64) {
                 let count = (m - s) as f64;
-                (
-                    c[s..].iter().sum::<f64>() / count,
-                    ev[s..].iter().sum(),
-                    v[s..].iter().sum(),
-                )
+                (c[s..].iter().sum::<f64>() / count, v[s..].iter().sum())
             };
-            let (spread_p, sum_e_p, sum_v_p) = tail(pilot);
+            let (spread_p, sum_v_p) = tail(pilot);
+            let sum_e_p: f64 = ev[pilot..].iter().sum();
             for (s, risk) in risk.iter_mut().enumerate().take(pilot + 1).skip(lo) {
-                let (spread, _, sum_v) = tail(s);
+                let (spread, sum_v) = tail(s);
                 // Var F̃_s over this side: the kept bins' Σ c²v and the plateau's (C/M)²·ΣV.
                 let kept: f64 = (0..s).map(|i| c[i] * c[i] * v[i]).sum();
                 let variance_f = kept + spread * spread * sum_v;
