@@ -57,6 +57,10 @@ pub enum Error {
         /// The underlying error.
         message: String,
     },
+    /// The job was stopped by [`crate::progress::interrupt`] (a binding's Ctrl-C) before it
+    /// finished; what it had computed is dropped.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 impl Error {
@@ -71,7 +75,7 @@ impl Error {
 
     /// Whether the error is the caller's input (exit status 2) rather than the environment's.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::Io { .. })
+        !matches!(self, Error::Io { .. } | Error::Interrupted)
     }
 }
 

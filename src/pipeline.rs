@@ -186,8 +186,10 @@ fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, S
     }
     let start = std::time::Instant::now();
     let p = stages(scene, &opts.settings)?;
+    crate::progress::check_interrupt()?;
     let seconds_paper = start.elapsed().as_secs_f64();
     let hybrid = opts.hybrid.map(|h| hybrid(scene, &p, &h)).transpose()?;
+    crate::progress::check_interrupt()?;
     let reference = match opts.reference {
         Some(n) => {
             let start = std::time::Instant::now();

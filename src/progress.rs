@@ -9,6 +9,36 @@ use std::time::{Duration, Instant};
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
 
+/// Set by [`interrupt`]: the long loops (the renderer's rows and pixels) skip their work once it
+/// is set, and [`check_interrupt`] turns it into [`Error::Interrupted`](crate::Error) at the
+/// end of each stage. One flag for the process: an embedding program (the Python module on
+/// Ctrl-C) stops every job in flight, then [`clear_interrupt`]s.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Asks every job in flight to stop as soon as it can (its result is an error).
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::Relaxed);
+}
+
+/// Lets jobs run again after an [`interrupt`].
+pub fn clear_interrupt() {
+    INTERRUPTED.store(false, Ordering::Relaxed);
+}
+
+/// Whether an [`interrupt`] is pending: a loop's step returns at once when it is.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::Relaxed)
+}
+
+/// [`Error::Interrupted`](crate::Error) if an [`interrupt`] is pending, so that a stage whose
+/// loops skipped their work does not return it as a result.
+pub fn check_interrupt() -> crate::Result<()> {
+    if interrupted() {
+        return Err(crate::Error::Interrupted);
+    }
+    Ok(())
+}
+
 /// Turns progress bars on for this process.
 pub fn enable() {
     ENABLED.store(true, Ordering::Relaxed);

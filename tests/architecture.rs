@@ -1,5 +1,5 @@
 //! The layout is the pipeline, in every crate of the workspace (the library `src/`, the command
-//! line `cli/src/`, the lab `analysis/src/`): each crate's top-level modules sit on floors and a
+//! line `cli/src/`, the lab `analysis/src/`, the Python module `python/src/`): each crate's top-level modules sit on floors and a
 //! module uses only modules on floors below its own; inside a folder the files import each other
 //! without a circle; the library spawns no process and reads nothing of the checkout; no file
 //! passes 600 lines and no function 120 lines without a reason written at its top; and the
@@ -63,15 +63,30 @@ const LAB: &[(&str, u32)] = &[
     ("report", 3),
 ];
 
+/// The Python module (`python/src/lib.rs`): how a call runs, arrays across the boundary, then
+/// the entry points.
+const PYTHON: &[(&str, u32)] = &[
+    ("calls", 0),
+    ("arrays", 1),
+    ("models", 2),
+    ("measure", 2),
+    ("scenes", 2),
+];
+
 /// Each crate: its source folder, relative to the checkout, and its floors.
-const CRATES: &[(&str, &[(&str, u32)])] = &[("src", LIBRARY), ("cli/src", CLI), ("analysis/src", LAB)];
+const CRATES: &[(&str, &[(&str, u32)])] = &[
+    ("src", LIBRARY),
+    ("cli/src", CLI),
+    ("analysis/src", LAB),
+    ("python/src", PYTHON),
+];
 
 fn checkout() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 struct Source {
-    /// The crate's source folder (`src`, `cli/src`, `analysis/src`).
+    /// The crate's source folder (`src`, `cli/src`, `analysis/src`, `python/src`).
     krate: &'static str,
     /// Top-level module (`bin/NAME` for a program of the crate).
     top: String,

@@ -295,6 +295,18 @@ impl Model {
         Model::from_specs(&specs)
     }
 
+    /// The motion's direction in degrees from +x toward +y, where the spec names one (else 0):
+    /// the direction an MTF section is taken along by default.
+    pub fn motion_direction(&self) -> f64 {
+        match &self.motion {
+            Some(PathSpec::Uniform { vector: Some(v), .. }) => v[1].atan2(v[0]).to_degrees(),
+            Some(PathSpec::Uniform { angle, .. })
+            | Some(PathSpec::Accel { angle, .. })
+            | Some(PathSpec::Harmonic { angle, .. }) => angle.unwrap_or(0.0),
+            _ => 0.0,
+        }
+    }
+
     /// The model in the spec language, components separated by spaces (what `--model` or `psf`
     /// takes back, and a plot's title).
     pub fn describe(&self) -> String {

@@ -117,6 +117,11 @@ impl<'a> Renderer<'a> {
         let rows: Vec<Vec<V3>> = (0..h)
             .into_par_iter()
             .map(|j| {
+                // Interrupted: the row is skipped (black) and the stage's caller refuses the
+                // result (`progress::check_interrupt`).
+                if crate::progress::interrupted() {
+                    return vec![[0.0; 3]; w];
+                }
                 let row = (0..w).map(|i| f(i, j)).collect();
                 bar.inc(1);
                 row

@@ -65,7 +65,9 @@ impl<'a> Renderer<'a> {
     ) -> crate::error::Result<Bands> {
         let plan = self.time_plan(time_samples, seed)?;
         self.check_reference(time_samples)?;
-        Ok(self.per_pixel(label, |i, j| self.integrate_pixel(&plan, i, j, &f)))
+        let bands = self.per_pixel(label, |i, j| self.integrate_pixel(&plan, i, j, &f));
+        crate::progress::check_interrupt()?;
+        Ok(bands)
     }
 
     /// The reference (as [`Renderer::render_reference`], the same seed giving the same values)
@@ -93,13 +95,18 @@ impl<'a> Renderer<'a> {
                 .collect::<crate::error::Result<_>>()?
         };
         let trace = |ray: &Ray, poses: &[Rigid]| self.trace(ray, self.scene.max_depth, poses);
-        Ok(pixels
+        let values = pixels
             .par_iter()
             .map(|&(i, j, c)| {
+                if crate::progress::interrupted() {
+                    return [0.0; 3];
+                }
                 let plan = &plans.iter().find(|p| p.0 == c.max(1)).expect("a plan per count").1;
                 self.integrate_pixel(plan, i, j, &trace)
             })
-            .collect())
+            .collect();
+        crate::progress::check_interrupt()?;
+        Ok(values)
     }
 
     /// What every pixel of a reference shares: the shutter, the curtain, the sub-pixel grid,

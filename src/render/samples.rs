@@ -132,6 +132,7 @@ impl<'a> Renderer<'a> {
         let rows: Vec<(Vec<Sample>, Vec<V3>)> = (0..height as u32)
             .into_par_iter()
             .map(|j| -> Result<(Vec<Sample>, Vec<V3>)> {
+                crate::progress::check_interrupt()?;
                 let mut out = vec![];
                 let mut image_row = vec![[0.0; 3]; width];
                 for i in 0..width as u32 {

@@ -52,6 +52,23 @@ const STEADY: f64 = 8.0;
 /// Largest RMS distance of a run's pixels from its line, pixels (a staircase is about 0.3).
 const STRAIGHT: f64 = 0.8;
 
+/// Where to measure a picture's edges when no region is given: one edge whose boundary runs
+/// across most of the picture in the whole picture (every row helps against noise); several,
+/// each in its own region about its middle; empty where none is found.
+pub fn measurement_regions(image: &Array2<f64>) -> Result<Vec<(Roi, FoundEdge)>> {
+    let (h, w) = image.dim();
+    let found = find_edges(image)?;
+    let across = |e: &FoundEdge| {
+        let d = e.direction_deg.to_radians();
+        let extent = (w as f64 * d.cos().abs()).max(h as f64 * d.sin().abs());
+        e.length >= 0.6 * extent
+    };
+    Ok(match found.as_slice() {
+        [one] if across(one) => vec![(Roi::whole(w, h), *one)],
+        many => many.iter().map(|e| (e.roi, *e)).collect(),
+    })
+}
+
 /// Every slanted edge in `image` (linear light, one channel) that a slanted-edge measurement can
 /// use, top to bottom and left to right; empty where there is none.
 pub fn find_edges(image: &Array2<f64>) -> Result<Vec<FoundEdge>> {

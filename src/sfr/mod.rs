@@ -14,15 +14,17 @@ mod risk;
 mod roi;
 mod star;
 mod support;
+mod warnings;
 
 pub use bins::OVERSAMPLING;
 use bins::{bin, Bins};
 
 pub(crate) use edge::row_locations;
 pub use edge::{fit, EdgeFit};
-pub use find::{find_edges, FoundEdge, MIN_RUN, SLANTS};
+pub use find::{find_edges, measurement_regions, FoundEdge, MIN_RUN, SLANTS};
 pub use roi::{Roi, MIN_ROI};
 pub use star::{measure_star, StarMtf, StarOptions, StarPoint, StarSegment, MAX_CYCLES, MIN_RADIUS, MIN_SAMPLES};
+pub use warnings::warnings;
 
 use crate::error::{Error, Result};
 use ndarray::{s, Array2, ArrayView2};

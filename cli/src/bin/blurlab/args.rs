@@ -3,7 +3,7 @@
 
 use blurlab::convolve::EngineKind;
 use blurlab::error::{Error, Result};
-use blurlab::psf::{Model, Options, PathSpec};
+use blurlab::psf::{Model, Options};
 use clap::Args;
 use std::path::Path;
 
@@ -78,17 +78,6 @@ impl RasterArgs {
         let mut m = Model::from_specs(specs)?;
         m.reference = self.reference;
         Ok(m)
-    }
-}
-
-/// The motion's direction in degrees, where the spec names one.
-pub fn motion_angle(m: &Model) -> f64 {
-    match &m.motion {
-        Some(PathSpec::Uniform { vector: Some(v), .. }) => v[1].atan2(v[0]).to_degrees(),
-        Some(PathSpec::Uniform { angle, .. })
-        | Some(PathSpec::Accel { angle, .. })
-        | Some(PathSpec::Harmonic { angle, .. }) => angle.unwrap_or(0.0),
-        _ => 0.0,
     }
 }
 

@@ -1,7 +1,7 @@
 //! One function per subcommand (except the scene commands, in `render.rs`): parse what the
 //! arguments say, call the library, write the files, print one line per file.
 
-use crate::args::{extension, motion_angle, RasterArgs};
+use crate::args::{extension, RasterArgs};
 use blurlab::error::{finite, Error, Result};
 use blurlab::io;
 use blurlab::psf;
@@ -162,7 +162,7 @@ pub fn mtf(
     let opts = raster.options()?;
     let angle = match angle {
         Some(a) => finite("angle", a)?,
-        None => motion_angle(&model),
+        None => model.motion_direction(),
     };
     if !(2..=100_000).contains(&points) {
         return Err(Error::invalid("points", points, "between 2 and 100000"));

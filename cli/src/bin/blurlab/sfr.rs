@@ -9,7 +9,7 @@ use crate::sfr_star::StarArgs;
 use blurlab::error::{Error, Result};
 use blurlab::io;
 use blurlab::psf::Model;
-use blurlab::sfr::{find_edges, FoundEdge, Roi};
+use blurlab::sfr::{measurement_regions, FoundEdge, Roi};
 use blurlab::transfer::Transfer;
 use clap::Args;
 use std::path::PathBuf;
@@ -225,20 +225,12 @@ fn star(image: &ndarray::Array2<f64>, spec: &str, a: &SfrArgs) -> Result<ExitCod
     crate::sfr_star::star(image, star)
 }
 
-/// Without `--roi`: the picture's slanted edges. One edge whose boundary runs across most of the
-/// picture is measured in the whole picture (every row helps against noise); several, each in
-/// its own region; none is an error naming the picture, not the `--roi` that was not given.
+/// Without `--roi`: the picture's slanted edges ([`measurement_regions`]); none is an error
+/// naming the picture, not the `--roi` that was not given.
 fn found_regions(image: &ndarray::Array2<f64>, a: &SfrArgs) -> Result<Vec<(Roi, Option<FoundEdge>)>> {
-    let (h, w) = image.dim();
-    let found = find_edges(image)?;
-    let across = |e: &FoundEdge| {
-        let d = e.direction_deg.to_radians();
-        let extent = (w as f64 * d.cos().abs()).max(h as f64 * d.sin().abs());
-        e.length >= 0.6 * extent
-    };
-    match found.as_slice() {
-        [one] if across(one) => Ok(vec![(Roi::whole(w, h), Some(*one))]),
-        [] => Err(Error::invalid(
+    let found = measurement_regions(image)?;
+    if found.is_empty() {
+        return Err(Error::invalid(
             "input",
             a.input.display(),
             format!(
@@ -247,9 +239,9 @@ fn found_regions(image: &ndarray::Array2<f64>, a: &SfrArgs) -> Result<Vec<(Roi, 
                 blurlab::sfr::SLANTS.1,
                 blurlab::sfr::MIN_RUN
             ),
-        )),
-        many => Ok(many.iter().map(|e| (e.roi, Some(*e))).collect()),
+        ));
     }
+    Ok(found.into_iter().map(|(r, e)| (r, Some(e))).collect())
 }
 
 /// The model's closed-form transfer function, if one was given.

@@ -129,42 +129,6 @@ pub(crate) fn table(edges: &[Measured], shape: Shape, units: Units, (w, h): (usi
     }
 }
 
-/// What may bias an edge's measurement: pixels at the code range's ends in its region (`coded`:
-/// the picture came from integer codes, so 0 and 1 are the ends), and a step barely above the
-/// noise.
-pub(crate) fn warnings(image: &ndarray::Array2<f64>, r: Roi, sfr: &Sfr, coded: bool) -> Vec<String> {
-    let region = image.slice(ndarray::s![r.y..r.y + r.h, r.x..r.x + r.w]);
-    let mut out = vec![];
-    if coded {
-        let n = region.len() as f64;
-        let top = region.iter().filter(|&&v| v >= 1.0 - 1e-9).count() as f64 / n;
-        let bottom = region.iter().filter(|&&v| v <= 1e-12).count() as f64 / n;
-        for (share, end) in [(top, "top"), (bottom, "bottom")] {
-            if share >= 0.01 {
-                out.push(format!(
-                    "clipped: {:.0} % of the region's pixels are at the {end} code, so the ESF's plateau there is cut and the SFR is biased (lower the exposure, or pick a region away from it)",
-                    100.0 * share
-                ));
-            }
-        }
-    }
-    // The step between the ESF's two ends against the noise per pixel.
-    let esf = &sfr.esf;
-    let ends = esf.len().min(16) / 2;
-    if ends > 0 {
-        let mean = |v: &[[f64; 2]]| v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64;
-        let step = (mean(&esf[esf.len() - ends..]) - mean(&esf[..ends])).abs();
-        if step < 20.0 * sfr.noise {
-            out.push(format!(
-                "low contrast: the edge's step {step:.3e} is {:.1} times the noise σ {:.2e} a pixel; the SFR's noise interval is wide",
-                step / sfr.noise,
-                sfr.noise
-            ));
-        }
-    }
-    out
-}
-
 /// One edge measured in one channel, and where.
 pub(crate) struct Measured {
     /// Which region (0-based, in the order found).
@@ -192,7 +156,7 @@ impl Measured {
             roi,
             found,
             channel,
-            warnings: warnings(image, roi, &sfr, coded),
+            warnings: blurlab::sfr::warnings(image, roi, &sfr, coded),
             sfr,
         })
     }

@@ -1,0 +1,57 @@
+//! How a call into the library runs: on a thread of its own while the caller waits without the
+//! GIL, stopped by Ctrl-C, its errors turned into Python's exceptions with the CLI's messages.
+
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// The Python exception for a library error: the CLI's message, as `ValueError` for the
+/// caller's input and `OSError` for the file system's refusals.
+pub(crate) fn to_py(e: blurlab::Error) -> PyErr {
+    match e {
+        blurlab::Error::Io { .. } => PyOSError::new_err(e.to_string()),
+        blurlab::Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+        e => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// How often the waiting thread looks for a signal.
+const POLL: Duration = Duration::from_millis(20);
+
+/// Runs `work` on a thread of its own while this one waits without the GIL; a signal handler
+/// that raises (Ctrl-C's `KeyboardInterrupt`) interrupts the work, which ends at its next check,
+/// and its exception is raised here.
+pub(crate) fn run<T: Send>(py: Python<'_>, work: impl FnOnce() -> blurlab::Result<T> + Send) -> PyResult<T> {
+    let done = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let job = s.spawn(|| {
+            let out = work();
+            done.store(true, Ordering::Release);
+            out
+        });
+        loop {
+            let finished = py.detach(|| {
+                let start = std::time::Instant::now();
+                while !done.load(Ordering::Acquire) && start.elapsed() < POLL * 5 {
+                    std::thread::sleep(POLL / 10);
+                }
+                done.load(Ordering::Acquire)
+            });
+            if finished {
+                return match job.join() {
+                    Ok(out) => out.map_err(to_py),
+                    Err(_) => Err(PyRuntimeError::new_err(
+                        "blurlab: internal error (a panic); please report it",
+                    )),
+                };
+            }
+            if let Err(signal) = py.check_signals() {
+                blurlab::progress::interrupt();
+                let _ = py.detach(|| job.join());
+                blurlab::progress::clear_interrupt();
+                return Err(signal);
+            }
+        }
+    })
+}
