@@ -7,7 +7,7 @@ The functions are the library's entry points, with the command line's meanings a
 >>> round(float(p.weights.sum()), 12), p.origin
 (1.0, (0.5, 0.5))
 >>> h = blurlab.transfer("uniform:length=8", f=[0.0, 0.125])
->>> [round(abs(x), 12) for x in h]
+>>> [round(float(abs(x)), 12) for x in h]
 [1.0, 0.0]
 
 Every length is in pixels (x right, y down), every frequency in cycles per pixel, every picture
@@ -108,7 +108,10 @@ def transfer(
     the pixel-grid transfer function that the rasterised PSF's DTFT equals, as ``(values,
     bounds)`` where each bound covers what its evaluation leaves out.
 
-    >>> abs(blurlab.transfer("uniform:length=8", f=0.125)) < 1e-12
+    >>> bool(abs(blurlab.transfer("uniform:length=8", f=0.125)) < 1e-12)
+    True
+    >>> values, bounds = blurlab.transfer("uniform:length=8", f=[0.1, 0.3], grid=True)
+    >>> bool(np.all(bounds < 1e-9))
     True
     """
     fs = as_array(f, "f").astype(np.float64)
@@ -131,7 +134,12 @@ def mtf_section(
 ) -> MtfSection:
     """A model's MTF along ``angle`` degrees (default the motion's direction) at ``points``
     frequencies from 0 to the edge of the baseband square (``blurlab mtf --csv``): continuous,
-    pixel-grid and numeric."""
+    pixel-grid and numeric.
+
+    >>> m = blurlab.mtf_section("uniform:length=12,angle=30", points=64)
+    >>> bool(np.all(np.abs(m.numeric - m.grid) <= m.bound))
+    True
+    """
     angle = None if angle is None else float(angle)
     d = _native.mtf_section(_specs(specs), angle, int(points), tuple(origin), int(supersample), reference)
     return MtfSection(**d)
@@ -156,6 +164,10 @@ def blur(
     ``boundary`` is ``zero``, ``clamp``, ``reflect`` or ``wrap``. An alpha channel (the 2nd of
     two, the 4th of four) is premultiplied before and divided out after, as ``blurlab blur``
     does. The result is float64 in linear light, shaped as ``image``.
+
+    >>> b = blurlab.blur(np.eye(64), "uniform:length=9")
+    >>> b.image.shape, b.plan.engine == b.plan.planned, b.plan.predicted_error <= 5e-6
+    ((64, 64), True, True)
     """
     planes, alpha, _ = picture_planes(image, "image", linear)
     if (kernel is None) == (not specs):
@@ -210,6 +222,12 @@ def sfr(
 
     ``channel`` is ``y`` (Rec. 709 luminance), ``r``, ``g`` or ``b``; ``fit`` 1 for a straight
     edge, 2 for a curved one; ``pitch`` the pixel pitch in micrometres (for cycles per mm).
+
+    >>> y, x = np.mgrid[0:64, 0:64]
+    >>> edge = np.clip(x + 1.0 - (32 + (y + 0.5 - 32) * np.tan(np.deg2rad(5))), 0, 1)
+    >>> s = blurlab.sfr(edge)
+    >>> round(s.angle, 2), s.mtf50 is not None
+    (5.0, True)
     """
     planes, coded = _sfr_args(image, channel, fit, linear, pitch)
     edges = _native.sfr(planes, channel, region(roi), int(fit), coded)
@@ -233,7 +251,15 @@ def check(kernel: Any, *specs: str, origin: Origin = (0.5, 0.5)) -> Check:
     """A kernel from anywhere (rows are y, any sum) held against the model of ``specs`` with
     displacement zero at the sub-pixel ``origin`` (``blurlab check --model``); without specs,
     which family and parameters fit it best, and the check against that fit. A float32 kernel's
-    rounding enters the bound."""
+    rounding enters the bound.
+
+    >>> k = blurlab.psf("uniform:length=12,angle=30").weights
+    >>> blurlab.check(k, "uniform:length=12,angle=30").passed
+    True
+    >>> c = blurlab.check(k)
+    >>> c.fits[0].family, round(c.fits[0].extent[0], 6)
+    ('uniform', 12.0)
+    """
     k, float32 = kernel_plane(kernel)
     d = _native.check(k, _specs(specs) if specs else None, tuple(origin), float32)
     d["fits"] = [Fit(**f) for f in d["fits"]]
@@ -253,7 +279,12 @@ def render(
 ) -> Render:
     """A built-in scene (``blurlab.scenes()``) or a scene file rendered end to end by the
     paper's method (``blurlab render SCENE``): with ``reference`` time samples, the
-    distribution-ray-traced reference too; with ``pixel_error``, the hybrid render."""
+    distribution-ray-traced reference too; with ``pixel_error``, the hybrid render.
+
+    >>> r = blurlab.render("disc", reference=4)
+    >>> r.blurred.shape, r.summary["rmse_blurred"] < 0.1
+    ((120, 160, 3), True)
+    """
     args: List[Any] = [os.fspath(scene), reference, int(seed), pixel_error, probes, float(max_variance)]
     args += [float(band_displacement), focal_plane]
     if max_resolution is not None:

@@ -9,6 +9,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
+/// One plane handed to Python.
+pub(crate) type Plane<'py> = Bound<'py, PyArray2<f64>>;
+
 /// The planes a Python call passed, as the library's arrays (`field` names them in errors): one
 /// or more of one size, every value finite.
 pub(crate) fn planes_in(field: &str, planes: &[PyReadonlyArray2<'_, f64>]) -> blurlab::Result<Vec<Array2<f64>>> {
@@ -46,7 +49,7 @@ pub(crate) fn planes_in(field: &str, planes: &[PyReadonlyArray2<'_, f64>]) -> bl
 }
 
 /// Planes for Python, each moved into a numpy array.
-pub(crate) fn planes_out<'py>(py: Python<'py>, planes: Vec<Array2<f64>>) -> Vec<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn planes_out<'py>(py: Python<'py>, planes: Vec<Array2<f64>>) -> Vec<Plane<'py>> {
     planes.into_iter().map(|p| p.into_pyarray(py)).collect()
 }
 
@@ -60,7 +63,7 @@ pub(crate) fn decode_codes<'py>(
     py: Python<'py>,
     codes: PyReadonlyArray3<'py, u16>,
     bits: u32,
-) -> PyResult<(Vec<Bound<'py, PyArray2<f64>>>, Option<Bound<'py, PyArray2<f64>>>)> {
+) -> PyResult<(Vec<Plane<'py>>, Option<Plane<'py>>)> {
     let a = codes.as_array();
     let (h, w, c) = a.dim();
     let raw: Vec<u16> = a.iter().copied().collect();

@@ -7,8 +7,23 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// The Python exception for a library error: the CLI's message, as `ValueError` for the
-/// caller's input and `OSError` for the file system's refusals.
+/// caller's input and `OSError` for the file system's refusals. A field the CLI names by its
+/// flag is named by the keyword a Python caller wrote (`--kernel-origin` is `kernel_origin`,
+/// `--relative-error` is `tolerance`).
 pub(crate) fn to_py(e: blurlab::Error) -> PyErr {
+    let e = match e {
+        blurlab::Error::Invalid { field, value, expected } => blurlab::Error::Invalid {
+            field: match field.as_str() {
+                "relative-error" => "tolerance".to_string(),
+                // The flags that are keywords here; a scene file's own keys (`max-depth`) stay.
+                "kernel-origin" | "max-extent" => field.replace('-', "_"),
+                _ => field,
+            },
+            value,
+            expected,
+        },
+        e => e,
+    };
     match e {
         blurlab::Error::Io { .. } => PyOSError::new_err(e.to_string()),
         blurlab::Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),

@@ -1,7 +1,7 @@
 //! Models: a PSF from specs, its transfer functions and MTF section, and a blur by a PSF or by a
 //! kernel the user brings, with the planner's choice.
 
-use crate::arrays::{planes_in, planes_out};
+use crate::arrays::{planes_in, planes_out, Plane};
 use blurlab::convolve::{blur_picture, Boundary, EngineKind, Kernel};
 use blurlab::psf::{build, sidecar_json, Model, Options};
 use blurlab::transfer::{grid::GridTransfer, Transfer};
@@ -10,6 +10,9 @@ use num_complex::Complex64;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+/// One column of values handed to Python.
+type Column<'py> = Bound<'py, numpy::PyArray1<f64>>;
 
 /// The model of `specs`, displacement measured from `reference` if given.
 fn model(specs: &[String], reference: Option<f64>) -> blurlab::Result<Model> {
@@ -42,7 +45,7 @@ pub(crate) fn psf<'py>(
     supersample: u32,
     max_extent: usize,
     reference: Option<f64>,
-) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, String)> {
+) -> PyResult<(Plane<'py>, String)> {
     let (weights, json) = crate::calls::run(py, || {
         let m = model(&specs, reference)?;
         let p = build(&m, &options(origin, supersample, max_extent)?)?;
@@ -67,10 +70,7 @@ pub(crate) fn transfer<'py>(
     origin: (f64, f64),
     supersample: u32,
     reference: Option<f64>,
-) -> PyResult<(
-    Bound<'py, numpy::PyArray1<Complex64>>,
-    Option<Bound<'py, numpy::PyArray1<f64>>>,
-)> {
+) -> PyResult<(Bound<'py, numpy::PyArray1<Complex64>>, Option<Column<'py>>)> {
     let (u, v) = (u.as_array().to_vec(), v.as_array().to_vec());
     let (values, bounds) = crate::calls::run(py, || {
         if u.len() != v.len() {
@@ -167,11 +167,7 @@ pub(crate) fn blur<'py>(
     boundary: &str,
     tolerance: Option<f64>,
     engine: Option<String>,
-) -> PyResult<(
-    Vec<Bound<'py, numpy::PyArray2<f64>>>,
-    Option<Bound<'py, numpy::PyArray2<f64>>>,
-    Bound<'py, PyDict>,
-)> {
+) -> PyResult<(Vec<Plane<'py>>, Option<Plane<'py>>, Bound<'py, PyDict>)> {
     let by = match (specs, kernel) {
         (Some(s), None) => By::Specs(s),
         (None, Some(k)) => {
