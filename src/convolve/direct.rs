@@ -52,10 +52,10 @@ impl Engine for Direct {
     }
 }
 
-/// Valid convolution of one padded band, accumulating `w · shifted row` per kernel cell: the
-/// shared inner loop of `direct` and `sparse` (contiguous rows, so it vectorises). Output rows
-/// are independent and computed in parallel; each row's sum order is fixed, so results are
-/// bit-identical for any thread count.
+/// Valid convolution of one padded band: the shared inner loop of `direct` and `sparse`. Output
+/// rows are independent and computed in parallel; every output sums its kernel cells in the
+/// cells' order from zero, one multiply and one add a cell (no fused multiply-add), so results
+/// are bit-identical for any thread count and any instruction set.
 pub(super) fn accumulate(
     pad: ArrayView2<f64>,
     cells: &[(usize, usize, f64)],
@@ -71,15 +71,80 @@ pub(super) fn accumulate(
         .enumerate()
         .for_each(|(oy, mut row)| {
             let orow = row.as_slice_mut().expect("contiguous");
-            for &(j, i, w) in cells {
-                let src = pad.row(oy + kh - 1 - j);
-                let src = &src.as_slice().expect("contiguous")[kw - 1 - i..kw - 1 - i + ow];
-                for (o, s) in orow.iter_mut().zip(src) {
-                    *o += w * s;
-                }
-            }
+            let terms: Vec<(&[f64], f64)> = cells
+                .iter()
+                .map(|&(j, i, w)| {
+                    let src = pad.row(oy + kh - 1 - j).to_slice().expect("contiguous");
+                    (&src[kw - 1 - i..kw - 1 - i + ow], w)
+                })
+                .collect();
+            accumulate_row(orow, &terms);
         });
     out
+}
+
+/// Outputs a block holds in registers while every kernel cell is added to them: 32 f64, eight
+/// AVX2 registers (independent sums, so the adds' latency overlaps), four AVX-512 ones. Each
+/// cell then costs one load, one multiply and one add per output, where a pass of the whole row
+/// per cell had cost two loads and a store. Measured on this project's 2-core AVX2 machine, one
+/// thread (`convolution peers-time case NAME ENGINE 1`): 16 outputs 0.45 s on the 64² disc
+/// (direct), 32 outputs 0.37 s, 64 outputs (spilling) 0.46–0.57 s.
+const BLOCK: usize = 32;
+
+/// `out[x] = Σ_k w_k · src_k[x]` in the terms' order, with the widest vector instructions the
+/// machine has (chosen at run time: the binary is built for the baseline x86-64; `std`'s
+/// feature detection, no crate needed for one function compiled three ways).
+fn accumulate_row(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked on the line above.
+            return unsafe { accumulate_row_avx512(out, terms) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked on the line above.
+            return unsafe { accumulate_row_avx2(out, terms) };
+        }
+    }
+    accumulate_blocks(out, terms)
+}
+
+/// [`accumulate_blocks`] compiled for AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_row_avx512(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    accumulate_blocks(out, terms)
+}
+
+/// [`accumulate_blocks`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accumulate_row_avx2(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    accumulate_blocks(out, terms)
+}
+
+/// The blocked sum, written so that the compiler vectorises the block (a fixed-size array
+/// updated lane by lane); the last `len % BLOCK` outputs one by one, in the same order.
+#[inline(always)]
+fn accumulate_blocks(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    let full = out.len() / BLOCK * BLOCK;
+    for x0 in (0..full).step_by(BLOCK) {
+        let mut acc = [0.0f64; BLOCK];
+        for &(src, w) in terms {
+            let s: &[f64; BLOCK] = src[x0..x0 + BLOCK].try_into().expect("a block");
+            for l in 0..BLOCK {
+                acc[l] += w * s[l];
+            }
+        }
+        out[x0..x0 + BLOCK].copy_from_slice(&acc);
+    }
+    for (x, o) in out.iter_mut().enumerate().skip(full) {
+        let mut a = 0.0;
+        for &(src, w) in terms {
+            a += w * src[x];
+        }
+        *o = a;
+    }
 }
 
 /// Every band's convolution summed as a compensated dot product (Ogita, Rump & Oishi's Dot2:
