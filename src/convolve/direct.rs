@@ -94,7 +94,7 @@ const BLOCK: usize = 32;
 /// `out[x] = Σ_k w_k · src_k[x]` in the terms' order, with the widest vector instructions the
 /// machine has (chosen at run time: the binary is built for the baseline x86-64; `std`'s
 /// feature detection, no crate needed for one function compiled three ways).
-fn accumulate_row(out: &mut [f64], terms: &[(&[f64], f64)]) {
+pub(super) fn accumulate_row(out: &mut [f64], terms: &[(&[f64], f64)]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {

@@ -1,8 +1,10 @@
 //! Rank-1 kernels (`w = c rᵀ`, e.g. axis-aligned motion, boxes) as two 1D passes: cost per
 //! output `kw + kh` instead of `kw·kh`. Rank 1 is detected from the weights, not declared: the
 //! factorisation is accepted when its residual is below `1e-12 Σ|w|`, and that residual is part
-//! of the error model.
+//! of the error model. Each pass is `direct`'s blocked, vectorised row sum (the same order as a
+//! pass per weight, so the same bits).
 
+use super::direct::accumulate_row;
 use super::engine::Engine;
 use super::kernel::rank1;
 use super::model::{gamma, Calibration, Constant, Costs, KernelFacts, Shape};
@@ -68,28 +70,27 @@ impl Engine for Separable {
                 .into_par_iter()
                 .enumerate()
                 .for_each(|(py, mut row)| {
-                    let src = pad.row(py);
-                    let src = src.as_slice().expect("contiguous");
-                    for (i, &wi) in r.iter().enumerate() {
-                        if wi != 0.0 {
-                            for (o, s) in row.iter_mut().zip(&src[kw - 1 - i..kw - 1 - i + ow]) {
-                                *o += wi * s;
-                            }
-                        }
-                    }
+                    let src = pad.row(py).to_slice().expect("contiguous");
+                    let terms: Vec<(&[f64], f64)> = r
+                        .iter()
+                        .enumerate()
+                        .filter(|t| *t.1 != 0.0)
+                        .map(|(i, &wi)| (&src[kw - 1 - i..kw - 1 - i + ow], wi))
+                        .collect();
+                    accumulate_row(row.as_slice_mut().expect("contiguous"), &terms);
                 });
             let mut out = Array2::<f64>::zeros((oh, ow));
             out.axis_iter_mut(ndarray::Axis(0))
                 .into_par_iter()
                 .enumerate()
                 .for_each(|(oy, mut row)| {
-                    for (j, &cj) in c.iter().enumerate() {
-                        if cj != 0.0 {
-                            for (o, s) in row.iter_mut().zip(tmp.row(oy + kh - 1 - j)) {
-                                *o += cj * s;
-                            }
-                        }
-                    }
+                    let terms: Vec<(&[f64], f64)> = c
+                        .iter()
+                        .enumerate()
+                        .filter(|t| *t.1 != 0.0)
+                        .map(|(j, &cj)| (tmp.row(oy + kh - 1 - j).to_slice().expect("contiguous"), cj))
+                        .collect();
+                    accumulate_row(row.as_slice_mut().expect("contiguous"), &terms);
                 });
             out
         }))
