@@ -58,6 +58,7 @@ const LAB: &[(&str, u32)] = &[
     ("speed_measure", 1),
     ("sfr_peers", 1),
     ("sfr_real", 2),
+    ("roofline", 2),
     ("convolution", 2),
     ("speed_vs_error", 2),
     ("report", 3),

@@ -5,7 +5,8 @@
 //!   below, the demo's figures (from the command line's crate), the peers script and the fuzzer.
 //! - [`convolution`] with [`bench`](mod@bench) and [`planner_grid`]: the convolution engines' crossovers,
 //!   growth, the planner against the measured fastest; [`peers_data`]: what `analysis/peers`
-//!   compares with SciPy, OpenCV and FFTW.
+//!   compares with SciPy, OpenCV and FFTW; [`roofline`]: the machine's measured arithmetic peak
+//!   and memory bandwidth beside each spatial engine's achieved rate.
 //! - [`speed_vs_error`] with [`speed_measure`]: the paper's method, the hybrid, accumulation
 //!   ([`accumulate`]), a velocity-buffer blur ([`vector_blur`]) and distribution ray tracing
 //!   against a high-sample reference and, for the `disc` scene, its [`closed_form`].
@@ -25,6 +26,7 @@ pub mod bench;
 pub mod convolution;
 pub mod peers_data;
 pub mod planner_grid;
+pub mod roofline;
 
 pub mod speed_measure;
 pub mod speed_vs_error;

@@ -13,7 +13,7 @@ use std::path::Path;
 type R<T> = blurlab::Result<T>;
 
 /// The cases shared with `analysis/peers`: name, image size, PSF.
-const CASES: [(&str, usize, &str); 4] = [
+pub(crate) const CASES: [(&str, usize, &str); 4] = [
     ("disc64-1024", 1024, "disc:radius=32"),
     ("line30-1024", 1024, "uniform:length=64,angle=30"),
     ("linex-512", 512, "uniform:length=33"),
@@ -21,7 +21,7 @@ const CASES: [(&str, usize, &str); 4] = [
 ];
 
 /// A case's image and prepared problem (its kernel the disc cropped to 64 × 64).
-fn case(name: &str) -> R<(Array2<f64>, Problem)> {
+pub(crate) fn case(name: &str) -> R<(Array2<f64>, Problem)> {
     let &(_, size, spec) = CASES
         .iter()
         .find(|c| c.0 == name)

@@ -37,6 +37,11 @@ pub const PARTS: &[(&str, &str, &str)] = &[
         "the convolution engines: crossovers, growth with image size, the oblique-line target, the planner against the measured fastest in sample and on a held-out grid, speed against error",
     ),
     (
+        "roofline",
+        "roofline.md",
+        "the machine's measured f64 and f32 arithmetic peak and memory bandwidth, and each spatial engine's achieved rate on the peers cases, one thread",
+    ),
+    (
         "peers",
         "peers.md",
         "blurlab's engines against SciPy and OpenCV on the same images, and its raw 2-D transform against FFTW, in the same run",
@@ -103,6 +108,7 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
                 crate::speed_vs_error::run(out, &crate::speed_vs_error::SIZES, costs).map(|_| "regenerated".into())
             }
             "convolution" => crate::convolution::report(out).map(|_| "regenerated".into()),
+            "roofline" => crate::roofline::report(out).map(|_| "regenerated".into()),
             "fuzz" => Ok(run_fuzz(&out.join("fuzz.md"))),
             "sfr-peers" => crate::sfr_real::regenerate(out, crate::sfr_peers::SEEDS),
             _ => {

@@ -26,6 +26,12 @@ enum Command {
         /// Output folder.
         dir: PathBuf,
     },
+    /// Write OUT/roofline.md: the machine's measured peaks beside each spatial engine's rate.
+    Roofline {
+        /// Output folder.
+        #[arg(default_value = "reports")]
+        out: PathBuf,
+    },
     /// One median timing, in seconds, for `analysis/peers` to interleave with its peers':
     /// `case NAME ENGINE 1|all` or `transform ROWS COLUMNS f64|f32`.
     PeersTime {
@@ -40,6 +46,7 @@ fn main() -> std::process::ExitCode {
     let result = match Args::parse().command {
         None => blurlab_lab::convolution::report(&PathBuf::from("reports")),
         Some(Command::Report { out }) => blurlab_lab::convolution::report(&out),
+        Some(Command::Roofline { out }) => blurlab_lab::roofline::report(&out),
         Some(Command::PeersData { dir }) => blurlab_lab::peers_data::peers_data(&dir),
         Some(Command::PeersTime { words }) => blurlab_lab::peers_data::peers_time(&words, 5).map(|s| println!("{s:e}")),
     };
