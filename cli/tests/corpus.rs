@@ -437,6 +437,48 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         2,
         &["spin.toml:7:1", "camera.spin", "unknown field"],
     ),
+    // Inputs that are not regular files: a FIFO would block the read forever, a folder fails
+    // with the system's words; each is refused by its kind before it is opened.
+    (&["sfr", "fifo.png"], 2, &["`input` = fifo.png", "FIFO"]),
+    (&["check", "fifo.npy"], 2, &["`psf` = fifo.npy", "FIFO"]),
+    (
+        &["render", "fifo.toml", "--out", "o.png"],
+        2,
+        &["`scene` = fifo.toml", "FIFO"],
+    ),
+    (
+        &["blur", "c.png", "--kernel", "fifo.npy", "--out", "o.png"],
+        2,
+        &["`kernel` = fifo.npy", "FIFO"],
+    ),
+    (&["sfr", "folder.png"], 2, &["`input` = folder.png", "folder"]),
+    (
+        &["render", "folder.toml", "--out", "o.png"],
+        2,
+        &["`scene` = folder.toml", "folder"],
+    ),
+    // A header that lies about the array's size: refused by the budget before any allocation.
+    (
+        &["check", "lie.npy"],
+        2,
+        &["`psf` = 100000×100000 cells", "memory budget"],
+    ),
+    (
+        &["blur", "c.png", "--kernel", "lie.npy", "--out", "o.png"],
+        2,
+        &["`kernel` = 100000×100000 cells", "memory budget"],
+    ),
+    // One path given for two outputs of a set.
+    (
+        &["mtf", "uniform:length=5", "--out", "m.png", "--csv", "m.png"],
+        2,
+        &["`csv` = m.png", "other than --out"],
+    ),
+    (
+        &["blur", "c.png", "--psf", "uniform:length=3", "--out", "c.png"],
+        2,
+        &["`out` = c.png", "other than the input"],
+    ),
     // Outputs that cannot be what was asked for.
     (&["render", "disc", "--out", "o.jpg"], 2, &["out", "o.jpg"]),
     (
@@ -494,6 +536,23 @@ fn write_inputs(dir: &Path) {
     )
     .unwrap();
     std::fs::write(dir.join("empty.png"), []).unwrap();
+    for fifo in ["fifo.png", "fifo.npy", "fifo.toml"] {
+        let made = std::process::Command::new("mkfifo")
+            .arg(dir.join(fifo))
+            .status()
+            .unwrap();
+        assert!(made.success(), "mkfifo {fifo}");
+    }
+    std::fs::create_dir(dir.join("folder.png")).unwrap();
+    std::fs::create_dir(dir.join("folder.toml")).unwrap();
+    // An .npy header claiming 100000 × 100000 float64 over 64 bytes of data.
+    let header = "{'descr': '<f8', 'fortran_order': False, 'shape': (100000, 100000), }";
+    let header = format!("{header:<117}\n");
+    let mut lie = b"\x93NUMPY\x01\x00".to_vec();
+    lie.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    lie.extend_from_slice(header.as_bytes());
+    lie.extend_from_slice(&[0; 64]);
+    std::fs::write(dir.join("lie.npy"), lie).unwrap();
     let chart = std::fs::read(dir.join("c.png")).unwrap();
     std::fs::write(dir.join("cut.png"), &chart[..60]).unwrap();
     std::fs::write(dir.join("junk.toml"), "not toml [[").unwrap();

@@ -191,6 +191,7 @@ impl Costs {
 
     /// Reads and parses a calibration file (see [`Costs::parse`]).
     pub fn load(path: &Path) -> Result<Costs> {
+        crate::io::regular_file("calibration", path, "a readable calibration file")?;
         let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
             path: path.into(),
             message: e.to_string(),

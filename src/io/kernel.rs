@@ -74,6 +74,7 @@ fn read_cells(field: &str, path: &Path, layer: Option<&str>) -> Result<(ndarray:
             "a file ending in .npy, .csv or .exr",
         ));
     }
+    super::regular_file(field, path, "a readable kernel file")?;
     let open = || {
         std::fs::File::open(path).map_err(|e| Error::invalid(field, path.display(), format!("a readable file ({e})")))
     };
@@ -229,6 +230,10 @@ pub fn recorded_origin(field: &str, path: &Path) -> Result<Option<[f64; 2]>> {
     let (origin, pitch, record) = match ext.as_str() {
         "npy" => {
             let sidecar = path.with_extension("json");
+            // A sidecar that is not a regular file is no record (and a FIFO would block).
+            if !sidecar.is_file() {
+                return Ok(None);
+            }
             let Ok(text) = std::fs::read_to_string(&sidecar) else {
                 return Ok(None);
             };
@@ -247,6 +252,9 @@ pub fn recorded_origin(field: &str, path: &Path) -> Result<Option<[f64; 2]>> {
             )
         }
         "csv" => {
+            if !path.is_file() {
+                return Ok(None);
+            }
             let Ok(text) = std::fs::read_to_string(path) else {
                 return Ok(None);
             };

@@ -89,6 +89,47 @@ fn ending(path: &Path) -> Error {
     io_err(path, "the program is ending (interrupted): nothing more is written")
 }
 
+/// Refuses, before it is opened, an input `path` that exists but is not a regular file (after
+/// symbolic links): a FIFO would block the read forever, a device never end it, and a folder
+/// fails with the operating system's words. `what` is what the field expects ("a readable image
+/// file"); a path that does not exist is left to the open, which names it.
+pub fn regular_file(field: &str, path: &Path, what: &str) -> Result<()> {
+    let Ok(meta) = std::fs::metadata(path) else {
+        return Ok(());
+    };
+    if meta.is_file() {
+        return Ok(());
+    }
+    let kind = special_kind(&meta);
+    Err(Error::invalid(
+        field,
+        path.display(),
+        format!("{what} (it is a {kind}, not a regular file)"),
+    ))
+}
+
+/// What a path that is not a regular file is, in a word.
+fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+    if meta.is_dir() {
+        return "folder";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "device";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+    }
+    "special file"
+}
+
 /// Writes `bytes` to `path` atomically, creating the parent folder if needed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_all_or_none(&[(path, bytes)])

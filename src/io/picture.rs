@@ -95,6 +95,7 @@ pub fn read_picture_layer_staged(
     stages: &mut crate::progress::Stages,
 ) -> Result<(Picture, Option<String>)> {
     named_layer(layer)?;
+    super::regular_file("input", path, "a readable image file")?;
     let mut magic = [0u8; 4];
     let is_exr = std::fs::File::open(path)
         .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))

@@ -141,6 +141,7 @@ impl Mesh {
             single_index: false,
             ..Default::default()
         };
+        crate::io::regular_file(field, path, "a readable OBJ file")?;
         let (models, _) = tobj::load_obj(path, &opts)
             .map_err(|e| Error::invalid(field, path.display(), format!("a readable OBJ file ({e})")))?;
         let mut triangles = vec![];

@@ -122,6 +122,7 @@ impl Scene {
 
     /// [`Scene::load`] under `limits`.
     pub fn load_with(path: &Path, limits: &Limits) -> Result<Scene> {
+        crate::io::regular_file("scene", path, "a readable TOML file")?;
         let src = std::fs::read_to_string(path)
             .map_err(|e| Error::invalid("scene", path.display(), format!("a readable TOML file ({e})")))?;
         Scene::parse_with(&src, path, limits)
