@@ -16,7 +16,7 @@ pub struct Direct;
 /// non-zero ones, in one inner loop, hence one constant.
 pub const DIRECT: Constant = Constant {
     key: "direct",
-    shipped: 9.0e-11,
+    shipped: 4.4e-11,
     unit: "output cell and kernel cell summed (direct and sparse)",
 };
 

@@ -84,15 +84,16 @@ pub struct Plan {
 /// ```
 /// use blurlab::convolve::{planner::Planner, Boundary, Kernel, Problem};
 /// let kernel = Kernel::from_psf(&blurlab::psf::build(
-///     &blurlab::psf::Model::from_specs(&["uniform:length=33"])?,
+///     &blurlab::psf::Model::from_specs(&["uniform:length=201"])?,
 ///     &blurlab::psf::Options::default(),
 /// )?)?;
-/// let image = blurlab::bands::Bands::from(ndarray::Array2::<f64>::ones((64, 64)));
+/// let image = blurlab::bands::Bands::from(ndarray::Array2::<f64>::ones((256, 256)));
 /// let problem = Problem::new(&image, kernel, Boundary::Zero, None)?;
 /// let plan = Planner::default().plan(&problem, 1e-6);
+/// // A long straight line: two prefix-sum lookups a pixel beat 202 products a pixel.
 /// assert_eq!(plan.choice.name(), "running");
 /// let out = plan.run(&problem)?;
-/// assert_eq!(out[0].dim(), (64, 64));
+/// assert_eq!(out[0].dim(), (256, 256));
 /// # Ok::<(), blurlab::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -21,7 +21,7 @@ pub struct Separable;
 /// Seconds per cell of each 1-D pass.
 pub const SEPARABLE: Constant = Constant {
     key: "separable",
-    shipped: 1.12e-10,
+    shipped: 5.5e-11,
     unit: "cell of each 1-D pass",
 };
 
