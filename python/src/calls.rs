@@ -31,8 +31,11 @@ pub(crate) fn to_py(e: blurlab::Error) -> PyErr {
     }
 }
 
-/// How often the waiting thread looks for a signal.
-const POLL: Duration = Duration::from_millis(20);
+/// How often the waiting thread takes the GIL back to look for a signal.
+const SIGNALS: Duration = Duration::from_millis(50);
+
+/// How soon, at most, the waiting thread notices that the work is done.
+const WAKE: Duration = Duration::from_millis(1);
 
 /// Runs `work` on a thread of its own while this one waits without the GIL; a signal handler
 /// that raises (Ctrl-C's `KeyboardInterrupt`) interrupts the work, which ends at its next check,
@@ -48,8 +51,8 @@ pub(crate) fn run<T: Send>(py: Python<'_>, work: impl FnOnce() -> blurlab::Resul
         loop {
             let finished = py.detach(|| {
                 let start = std::time::Instant::now();
-                while !done.load(Ordering::Acquire) && start.elapsed() < POLL * 5 {
-                    std::thread::sleep(POLL / 10);
+                while !done.load(Ordering::Acquire) && start.elapsed() < SIGNALS {
+                    std::thread::sleep(WAKE);
                 }
                 done.load(Ordering::Acquire)
             });
