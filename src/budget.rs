@@ -17,8 +17,8 @@ pub fn set_memory_budget(bytes: u64) {
     BUDGET.store(bytes.max(1 << 20), Ordering::Relaxed);
 }
 
-/// The budget in bytes.
-pub(crate) fn memory_budget() -> u64 {
+/// The budget in bytes: what [`set_memory_budget`] set, else half the machine's memory.
+pub fn memory_budget() -> u64 {
     match BUDGET.load(Ordering::Relaxed) {
         0 => {
             let b = machine_memory().map_or(FALLBACK, |m| m / 2);

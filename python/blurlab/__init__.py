@@ -42,11 +42,13 @@ __all__ = [
     "Sfr",
     "blur",
     "check",
+    "memory_budget",
     "mtf_section",
     "psf",
     "read_picture",
     "render",
     "scenes",
+    "set_memory_budget",
     "sfr",
     "sfr_edges",
     "transfer",
@@ -305,3 +307,16 @@ def read_picture(path: Union[str, os.PathLike], layer: Optional[str] = None) -> 
 def scenes() -> List[Tuple[str, str]]:
     """The built-in scenes, ``(name, what it shows)``."""
     return list(_native.scenes())
+
+
+def set_memory_budget(size: Union[int, str]) -> None:
+    """Sets the memory budget that every large allocation is checked against before it is
+    made (``blurlab --max-memory``): bytes, or a size such as ``"512MiB"``; at least 1 MiB. Work
+    predicted to need more raises ``ValueError`` before it starts. The default is half the
+    machine's memory; the budget is one for the process."""
+    _native.set_memory_budget(size)
+
+
+def memory_budget() -> int:
+    """The memory budget in bytes (see ``set_memory_budget``)."""
+    return int(_native.memory_budget())

@@ -20,7 +20,8 @@ pub(crate) fn to_py(e: blurlab::Error) -> PyErr {
                 _ => field,
             },
             value,
-            expected,
+            // The budget is set from Python by a function, not a flag.
+            expected: expected.replace("`--max-memory` changes", "`blurlab.set_memory_budget` changes"),
         },
         e => e,
     };
@@ -72,4 +73,34 @@ pub(crate) fn run<T: Send>(py: Python<'_>, work: impl FnOnce() -> blurlab::Resul
             }
         }
     })
+}
+
+/// Sets the memory budget every large allocation is checked against (`--max-memory`): a number
+/// of bytes, or a size such as `"512MiB"` or `"8GiB"`; at least 1 MiB.
+#[pyfunction]
+pub(crate) fn set_memory_budget(size: &Bound<'_, PyAny>) -> PyResult<()> {
+    let bytes = match size.extract::<u64>() {
+        Ok(b) => b,
+        Err(_) => {
+            let text: String = size.extract().map_err(|_| {
+                PyValueError::new_err("invalid `size`: expected bytes (an int) or a size such as \"512MiB\"")
+            })?;
+            blurlab::budget::parse_size(&text).map_err(to_py)?
+        }
+    };
+    if bytes < 1 << 20 {
+        return Err(to_py(blurlab::Error::invalid(
+            "size",
+            bytes,
+            "a budget of at least 1 MiB (1048576 bytes)",
+        )));
+    }
+    blurlab::budget::set_memory_budget(bytes);
+    Ok(())
+}
+
+/// The memory budget in bytes: what `set_memory_budget` set, else half the machine's memory.
+#[pyfunction]
+pub(crate) fn memory_budget() -> u64 {
+    blurlab::budget::memory_budget()
 }

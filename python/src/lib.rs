@@ -30,5 +30,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenes::scenes, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::decode_codes, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::read_picture, m)?)?;
+    m.add_function(wrap_pyfunction!(calls::set_memory_budget, m)?)?;
+    m.add_function(wrap_pyfunction!(calls::memory_budget, m)?)?;
     Ok(())
 }

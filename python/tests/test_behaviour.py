@@ -111,3 +111,19 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch):
     scope: dict = {}
     exec(compile(code, "README.md", "exec"), scope)
     assert scope["s"].mtf50 is not None and scope["c"].passed and scope["r"].reference is not None
+
+
+def test_the_memory_budget_refuses_work_up_front():
+    before = blurlab.memory_budget()
+    try:
+        blurlab.set_memory_budget("2MiB")
+        assert blurlab.memory_budget() == 2 << 20
+        with pytest.raises(ValueError) as e:
+            blurlab.blur(np.zeros((1024, 1024)), "uniform:length=9")
+        assert "memory budget of 2.0 MiB" in str(e.value) and "blurlab.set_memory_budget" in str(e.value)
+        for bad in ["lots", 1000, -1]:
+            with pytest.raises(ValueError):
+                blurlab.set_memory_budget(bad)
+    finally:
+        blurlab.set_memory_budget(before)
+    assert blurlab.blur(np.zeros((1024, 1024)), "uniform:length=9").image.shape == (1024, 1024)
