@@ -210,3 +210,38 @@ pub fn disc_share_below(z: f64) -> f64 {
     let z = z.clamp(-1.0, 1.0);
     0.5 + (z * (1.0 - z * z).sqrt() + z.asin()) / std::f64::consts::PI
 }
+
+/// The inverse of a small square matrix by Gauss–Jordan elimination with partial pivoting
+/// (`None` if singular to working precision): the crate's one for the few normal equations it
+/// solves (3 to 6 unknowns), where no linear-algebra crate without a system LAPACK does less.
+pub(crate) fn invert(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut a = a.to_vec();
+    let mut inv: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
+    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for c in 0..n {
+        let pivot = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
+        if a[pivot][c].abs() <= 1e-13 * scale || scale == 0.0 {
+            return None;
+        }
+        a.swap(c, pivot);
+        inv.swap(c, pivot);
+        let d = a[c][c];
+        for k in 0..n {
+            a[c][k] /= d;
+            inv[c][k] /= d;
+        }
+        for r in 0..n {
+            if r != c {
+                let m = a[r][c];
+                for k in 0..n {
+                    a[r][k] -= m * a[c][k];
+                    inv[r][k] -= m * inv[c][k];
+                }
+            }
+        }
+    }
+    Some(inv)
+}

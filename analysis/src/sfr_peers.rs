@@ -34,6 +34,9 @@ pub struct Case {
     pub bits: u8,
     /// Picture size, pixels (`w`, `h`).
     pub size: (usize, usize),
+    /// A flare tail: the share of the step blurred by this second, broad LSF instead (a lens's
+    /// veiling glare, as on sfrmat5's captured edges); `None` for a single blur.
+    pub flare: Option<(EdgeBlur, f64)>,
 }
 
 impl Case {
@@ -41,9 +44,17 @@ impl Case {
     /// reads), and the codes.
     pub fn picture(&self, seed: u64) -> Result<(Array2<f64>, Vec<u16>)> {
         let (w, h) = self.size;
-        let mut edge = SlantedEdge::centred(w, h, self.angle_deg, self.blur);
-        (edge.dark, edge.bright) = self.levels;
-        let clean = edge.picture(w, h)?;
+        let picture = |blur: EdgeBlur| -> Result<Array2<f64>> {
+            let mut edge = SlantedEdge::centred(w, h, self.angle_deg, blur);
+            (edge.dark, edge.bright) = self.levels;
+            edge.picture(w, h)
+        };
+        // Every pixel is exact for each blur, so the blend of the two pictures is exact for the
+        // blended LSF.
+        let clean = match self.flare {
+            None => picture(self.blur)?,
+            Some((tail, share)) => picture(self.blur)? * (1.0 - share) + picture(tail)? * share,
+        };
         let mut rng = Rng(0x5EED_0000 + seed * 7919 + (self.noise * 1e6) as u64);
         let max = ((1u32 << self.bits) - 1) as f64;
         let codes: Vec<u16> = clean
@@ -57,12 +68,18 @@ impl Case {
 
     /// The true SFR at `f` cycles per pixel along the normal.
     pub fn truth(&self, f: f64) -> f64 {
-        self.blur.truth(f, self.angle_deg)
+        let core = self.blur.truth(f, self.angle_deg);
+        match self.flare {
+            None => core,
+            Some((tail, share)) => (1.0 - share) * core + share * tail.truth(f, self.angle_deg),
+        }
     }
 }
 
 /// The report's cases: three blurs (uniform motion, Gaussian, acceleration) at two angles, noisy
-/// at two levels on a 0.5-contrast edge in 16 bits, then clean in 16 and 8 bits.
+/// at two levels on a 0.5-contrast edge in 16 bits, then clean in 16 and 8 bits; then two edges
+/// with a faint flare tail (3 % of the step through a Gaussian of σ 12 px, about what sfrmat5's
+/// captured edges show), noisy as those are and clean.
 pub fn cases() -> Vec<Case> {
     let blurs = [
         ("box 3 px", EdgeBlur::BSpline { order: 1, width: 3.0 }),
@@ -86,8 +103,32 @@ pub fn cases() -> Vec<Case> {
                     noise,
                     bits,
                     size: (100, 128),
+                    flare: None,
                 });
             }
+        }
+    }
+    let tail = EdgeBlur::Gaussian { sigma: 12.0 };
+    for (name, blur, angle) in [
+        ("box 3 px", EdgeBlur::BSpline { order: 1, width: 3.0 }, 5.0),
+        ("Gaussian σ 1 px", EdgeBlur::Gaussian { sigma: 1.0 }, 12.0),
+    ] {
+        for noise in [0.005, 0.0] {
+            let what = if noise > 0.0 {
+                format!("noise σ {noise}")
+            } else {
+                "clean".into()
+            };
+            out.push(Case {
+                label: format!("{name} + 3 % flare (Gaussian σ 12 px), {angle}°, {what}, 16-bit"),
+                blur,
+                angle_deg: angle,
+                levels: (0.25, 0.75),
+                noise,
+                bits: 16,
+                size: (100, 128),
+                flare: Some((tail, 0.03)),
+            });
         }
     }
     out
@@ -364,7 +405,9 @@ pub fn page(rows: &[Row], peers: &Peers, seeds: u64, command: &str) -> String {
         "# Slanted-edge SFR against the ISO 12233 reference (sfrmat5) and MTF Mapper\n\n\
          Written by `{command}`. Every picture is an area-sampled straight edge 100 × 128 px, levels \
          0.25 and 0.75 (contrast 0.5), blurred across by a closed-form LSF (`blurlab::chart`), with \
-         seeded Gaussian noise, stored as a linear grey PNG that all three tools read as it is. The \
+         seeded Gaussian noise, stored as a linear grey PNG that all three tools read as it is; the \
+         flare rows blend two such pictures, 3 % of the step through a Gaussian of σ 12 px (a faint, \
+         broad tail, like a lens's veiling glare on sfrmat5's captured edges below). The \
          figure is the RMS of each tool's curve against the closed form (blur × pixel aperture \
          along the normal) at its own frequencies up to 0.5 cycles per pixel, the mean over {seeds} \
          seeds (clean rows: the same picture each seed), and the ratio's 95 % range from the two means' \

@@ -26,11 +26,14 @@ pub struct RealRow {
     pub largest_gap: f64,
     /// RMS of the same.
     pub rms_gap: f64,
+    /// blurlab's own first-order noise deviation, the mean over its points below 0.5 cycles per
+    /// pixel.
+    pub blurlab_sd: f64,
 }
 
 /// blurlab's curve of a PNG read as code values: the decoder's sRGB curve undone, the Rec. 709
 /// luminance weights sfrmat5 is given, the whole picture as the region.
-fn blurlab_curve(path: &Path) -> Result<(Curve, Option<f64>)> {
+fn blurlab_curve(path: &Path) -> Result<(Curve, Option<f64>, f64)> {
     let mut picture = blurlab::io::read_picture(path)?;
     for mut b in picture.bands.bands_mut() {
         b.mapv_inplace(blurlab::io::linear_to_srgb);
@@ -38,7 +41,9 @@ fn blurlab_curve(path: &Path) -> Result<(Curve, Option<f64>)> {
     let values = picture.luminance();
     let (h, w) = values.dim();
     let sfr = measure(&values, Roi::whole(w, h), SfrOptions::default())?;
-    Ok((sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect(), sfr.mtf50()))
+    let below: Vec<f64> = sfr.points.iter().filter(|p| p.frequency <= 0.5).map(|p| p.noise_sd).collect();
+    let sd = below.iter().sum::<f64>() / below.len().max(1) as f64;
+    Ok((sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect(), sfr.mtf50(), sd))
 }
 
 /// `curve` at `f` (linear interpolation).
@@ -63,7 +68,7 @@ pub fn measure_real(dir: &Path, scratch: &Path) -> Result<Vec<RealRow>> {
     let theirs = sfrmat5_curves(dir, &files, scratch)?;
     let mut rows = vec![];
     for (file, theirs) in files.iter().zip(theirs) {
-        let (ours, ours50) = blurlab_curve(file)?;
+        let (ours, ours50, blurlab_sd) = blurlab_curve(file)?;
         let theirs = theirs?;
         let gaps: Vec<f64> = (0..=50)
             .filter_map(|i| Some(at(&ours, i as f64 / 100.0)? - at(&theirs, i as f64 / 100.0)?))
@@ -74,13 +79,14 @@ pub fn measure_real(dir: &Path, scratch: &Path) -> Result<Vec<RealRow>> {
             sfrmat5_mtf50: mtf50(&theirs),
             largest_gap: gaps.iter().fold(0.0, |m, g| m.max(g.abs())),
             rms_gap: (gaps.iter().map(|g| g * g).sum::<f64>() / gaps.len().max(1) as f64).sqrt(),
+            blurlab_sd,
         });
     }
     Ok(rows)
 }
 
-/// The page's section on the captured edges, with its verdict against the issue's bar (curves
-/// within 0.01, MTF50 within 2 %).
+/// The page's section on the captured edges, with its verdict against each part of the issue's
+/// bar (curves within 0.01, MTF50 within 2 %).
 pub fn section(rows: &[RealRow]) -> String {
     let show = |v: Option<f64>| v.map_or("—".into(), |v| format!("{v:.4}"));
     let mut s = String::from(
@@ -91,23 +97,26 @@ pub fn section(rows: &[RealRow]) -> String {
          other, at 0.01 steps below 0.5 cycles per pixel.\n\n",
     );
     let ratio = |r: &RealRow| Some(r.blurlab_mtf50? / r.sfrmat5_mtf50?);
-    let met = rows
-        .iter()
-        .all(|r| r.largest_gap <= 0.01 && ratio(r).is_some_and(|q| (q - 1.0).abs() <= 0.02));
+    let curves_met = rows.iter().all(|r| r.largest_gap <= 0.01);
+    let mtf50_met = rows.iter().all(|r| ratio(r).is_some_and(|q| (q - 1.0).abs() <= 0.02));
+    let verdict = |met: bool| if met { "met" } else { "**not met**" };
     s.push_str(&format!(
-        "**Verdict:** the bar (curves within 0.01, MTF50 within 2 %) is {}.\n\n\
-         | edge | blurlab MTF50 | sfrmat5 MTF50 | ratio | largest gap | RMS gap |\n|---|---|---|---|---|---|\n",
-        if met { "met" } else { "**not met**" }
+        "**Verdict:** MTF50 within 2 % of sfrmat5's: {}; the curves within 0.01: {} (largest gap {:.4}).          The gap holds both tools' noise: sfrmat5's window spans the region and keeps the noise of every          bin in the flare tail, which blurlab models by a polynomial (THEORY §9.5); blurlab's own          deviation is the last column.\n\n\
+         | edge | blurlab MTF50 | sfrmat5 MTF50 | ratio | largest gap | RMS gap | blurlab's mean noise deviation |\n|---|---|---|---|---|---|---|\n",
+        verdict(mtf50_met),
+        verdict(curves_met),
+        rows.iter().map(|r| r.largest_gap).fold(0.0, f64::max),
     ));
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.4} | {:.4} |\n",
+            "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} |\n",
             r.name,
             show(r.blurlab_mtf50),
             show(r.sfrmat5_mtf50),
             ratio(r).map_or("—".into(), |q| format!("{q:.4}")),
             r.largest_gap,
-            r.rms_gap
+            r.rms_gap,
+            r.blurlab_sd
         ));
     }
     s

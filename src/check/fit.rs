@@ -9,8 +9,9 @@
 //! (THEORY §3.3). `blurlab check` uses the fits to say what a kernel is.
 
 pub use super::family::Family;
-use super::minimise::{cost, invert, levenberg_marquardt, nelder_mead, normal_equations, Residuals};
+use super::minimise::{cost, levenberg_marquardt, nelder_mead, normal_equations, Residuals};
 use crate::error::{Error, Result};
+use crate::numeric::invert;
 use crate::psf::{Model, Options};
 use ndarray::Array2;
 use statrs::distribution::{ContinuousCDF, StudentsT};

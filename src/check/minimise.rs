@@ -1,8 +1,10 @@
 //! The minimisers the kernel fit uses, for a handful of parameters: Nelder–Mead to get near a
-//! minimum from a rough start, Levenberg–Marquardt to finish it in a few Gauss–Newton steps, and
-//! the small dense inverse the normal equations need. Written here: no maintained pure-Rust crate
+//! minimum from a rough start, and Levenberg–Marquardt to finish it in a few Gauss–Newton steps
+//! (with `numeric::invert` for the normal equations). Written here: no maintained pure-Rust crate
 //! on the design card does these without bringing a linear-algebra stack, and the problems have
 //! at most four unknowns.
+
+use crate::numeric::invert;
 
 /// Residuals of a least-squares problem at a parameter vector (`None` outside its domain).
 pub(super) type Residuals<'a> = dyn Fn(&[f64]) -> Option<Vec<f64>> + 'a;
@@ -138,40 +140,6 @@ pub(super) fn levenberg_marquardt(r: &Residuals, start: Vec<f64>, deltas: &[f64]
         }
     }
     p
-}
-
-/// The inverse of a small square matrix by Gauss–Jordan elimination with partial pivoting
-/// (`None` if singular to working precision).
-pub(super) fn invert(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-    let n = a.len();
-    let mut a = a.to_vec();
-    let mut inv: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
-        .collect();
-    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    for c in 0..n {
-        let pivot = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
-        if a[pivot][c].abs() <= 1e-13 * scale || scale == 0.0 {
-            return None;
-        }
-        a.swap(c, pivot);
-        inv.swap(c, pivot);
-        let d = a[c][c];
-        for k in 0..n {
-            a[c][k] /= d;
-            inv[c][k] /= d;
-        }
-        for r in 0..n {
-            if r != c {
-                let m = a[r][c];
-                for k in 0..n {
-                    a[r][k] -= m * a[c][k];
-                    inv[r][k] -= m * inv[c][k];
-                }
-            }
-        }
-    }
-    Some(inv)
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 mod bins;
 mod edge;
 mod find;
+mod plateau;
 mod risk;
 mod roi;
 mod star;
@@ -457,15 +458,24 @@ struct Gain {
 }
 
 /// The coefficients over the cell means of a linear functional with coefficient `a(j)` on bin
-/// `j`: a plateau's bins all hold its one value, so their coefficients add up and go to the
-/// cells through the plateau's own weights.
+/// `j`: a plateau's bins hold its polynomial's values `Σ c_k φ_k(j)`, so their coefficients'
+/// moments `Σ_j a(j) φ_k(j)` go to the cells through each `c_k`'s own weights.
 fn cell_coefficients(bins: &Bins, support: &support::Support, a: impl Fn(usize) -> f64) -> Vec<f64> {
     let mut per_cell = vec![0.0; bins.counts.len()];
-    let mut plateau_total = [0.0; 2];
+    // Per side, `Σ_j a(j) φ(j)` over the plateau's bins, `φ` its polynomial's basis.
+    let mut moments: [Vec<f64>; 2] = [vec![], vec![]];
     for j in 0..bins.mean.len() {
         let a = a(j);
         match support.plateau_of(j) {
-            Some(side) => plateau_total[side] += a,
+            Some(side) => {
+                if let Some(p) = &support.plateaus[side] {
+                    let m = &mut moments[side];
+                    m.resize(p.degree() + 1, 0.0);
+                    for (m, t) in m.iter_mut().zip(p.basis(j)) {
+                        *m += a * t;
+                    }
+                }
+            }
             None => {
                 for &(k, w) in &bins.weights[j] {
                     per_cell[k] += a * w;
@@ -474,8 +484,11 @@ fn cell_coefficients(bins: &Bins, support: &support::Support, a: impl Fn(usize) 
         }
     }
     for (side, p) in support.plateaus.iter().enumerate() {
-        for &(k, w) in p.iter().flat_map(|p| &p.weights) {
-            per_cell[k] += plateau_total[side] * w;
+        let Some(p) = p else { continue };
+        for (moment, weights) in moments[side].iter().zip(p.weights()) {
+            for &(k, w) in weights {
+                per_cell[k] += moment * w;
+            }
         }
     }
     per_cell

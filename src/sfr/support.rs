@@ -1,12 +1,14 @@
 //! The LSF's support, chosen from the data: beyond it on each side the ESF is taken to be its
-//! plateau (the mean of every bin out there), so the LSF is exactly 0 there and only the bins
-//! inside carry noise into the SFR. A detection bounds each side's extent; within it the extent
+//! plateau (the mean of every bin out there, or a flare tail's polynomial: `plateau.rs`), so the
+//! LSF is exactly 0 there (or the tail's smooth derivative) and only the bins inside carry noise
+//! into the SFR. A detection bounds each side's extent; within it the extent
 //! minimises the SFR's estimated squared error below Nyquist, the residual rise of the ESF past
 //! the extent (bias) against the noise each further bin adds (THEORY §9.5). Noise-free, the rise
 //! is what decides: the extent stops only where the ESF is flat to the data's own precision, so
 //! a clean edge is measured as before.
 
 use super::bins::{Bins, OVERSAMPLING};
+use super::plateau::{flat, sloped, tail, tail_degree, Plateau};
 use super::risk::Projection;
 use statrs::distribution::{ContinuousCDF, Normal};
 
@@ -16,34 +18,27 @@ const MIN_EXTENT: usize = OVERSAMPLING;
 /// Fewest bins a plateau is averaged over.
 const MIN_PLATEAU: usize = 2 * OVERSAMPLING;
 
-/// Bins in a window whose LSF mass is tested (1 pixel).
-const WINDOW: usize = OVERSAMPLING;
+/// Bins in the windows whose LSF mass is tested: 1, 2, 4, 8 and 16 pixels. A window's mass is
+/// the difference of the ESF at its two ends, so its noise does not grow with its width while
+/// a broad tail's mass does: the wider windows see tails too faint for the narrow ones.
+const WINDOWS: [usize; 5] = [
+    OVERSAMPLING,
+    2 * OVERSAMPLING,
+    4 * OVERSAMPLING,
+    8 * OVERSAMPLING,
+    16 * OVERSAMPLING,
+];
 
 /// How often noise alone may pass a side's detection: once in 500 sides. The threshold is the
 /// two-sided normal quantile for that rate shared out over every window the side tests
 /// (Bonferroni: the windows overlap, so the true rate is lower). A false detection keeps every
 /// bin out to it, as much as the whole side's noise: at a fixed 3.5 deviations, 3 sides in 40
-/// of a noisy Gaussian edge 100 px wide (~170 windows a side) detected 18–40 px out.
+/// of a noisy Gaussian edge 100 px wide (~170 windows of 1 px a side) detected 18–40 px out.
 const FALSE_DETECTION: f64 = 2e-3;
-
-/// Standard deviations a plateau's fitted slope must exceed for the plateau to count as a tail:
-/// one test a side, on a standard deviation made conservative (`√OVERSAMPLING` larger, as if
-/// only one bin a pixel were independent), so noise alone passes it far less than once in 10⁴.
-const TREND: f64 = 5.0;
 
 /// Bins kept past the last window that holds LSF (½ pixel): what is left past a detected window
 /// is below the detection level, and its moment grows with the distance it is moved.
 const MARGIN: usize = OVERSAMPLING / 2;
-
-/// One side's plateau: the bins it replaces and the weights (over the cell means) of its value.
-pub(super) struct Plateau {
-    /// The bins whose value is the plateau's.
-    pub bins: std::ops::Range<usize>,
-    /// Its value.
-    pub value: f64,
-    /// Its value as `Σ a·v_k` over the cell means.
-    pub weights: Vec<(usize, f64)>,
-}
 
 /// The extents chosen and the plateaus beyond them.
 pub(super) struct Support {
@@ -56,7 +51,9 @@ impl Support {
     pub fn flatten(&self, mean: &[f64]) -> Vec<f64> {
         let mut e = mean.to_vec();
         for p in self.plateaus.iter().flatten() {
-            e[p.bins.clone()].fill(p.value);
+            for j in p.bins.clone() {
+                e[j] = p.at(j);
+            }
         }
         e
     }
@@ -96,20 +93,41 @@ pub(super) fn choose(
     let pilots = sides
         .clone()
         .map(|side| detect(e, &variance, &side).map(|start| (side, start)));
-    let pilot = pilots
-        .clone()
-        .map(|p| p.map(|(side, start)| plateau(bins, range_of(&side, start))));
+    let pilot = pilots.clone().map(|p| {
+        p.and_then(|(side, start)| match start {
+            Extent::Flat(start) => Some(flat(bins, range_of(&side, start))),
+            // The pilot keeps a tail's bins: the SFR's shift from it then holds the polynomial's
+            // misfit (and the tail's noise), which the interval adds, as it does a cut's bias.
+            Extent::Sloped(_) => None,
+        })
+    });
     let pilot = Support { plateaus: pilot };
     let projection = Projection::new(&pilot.flatten(e), f_max, x);
     let chosen = Support {
-        plateaus: pilots.map(|p| {
-            let (side, pilot) = p?;
-            let start = projection.best_start(e, &variance, &side, MIN_EXTENT..pilot + 1);
-            let end = side.len() - 1;
-            (!sloped(e, &variance, &side[start..end])).then(|| plateau(bins, range_of(&side, start)))
+        plateaus: pilots.map(|p| match p? {
+            // The cut by risk weighs a flat plateau's bias; a tail's polynomial keeps the
+            // detection's extent.
+            (side, Extent::Sloped(start)) => tail(bins, &variance, range_of(&side, start)),
+            (side, Extent::Flat(pilot)) => {
+                let start = projection.best_start(e, &variance, &side, MIN_EXTENT..pilot + 1);
+                let range = range_of(&side, start);
+                if sloped(e, &variance, range.clone()) {
+                    tail(bins, &variance, range)
+                } else {
+                    Some(flat(bins, range))
+                }
+            }
         }),
     };
     (chosen, pilot)
+}
+
+/// Where one side's plateau starts (a position along the side), and whether it is flat or a
+/// sloped tail.
+#[derive(Clone, Copy)]
+enum Extent {
+    Flat(usize),
+    Sloped(usize),
 }
 
 #[derive(Clone, Copy)]
@@ -132,25 +150,30 @@ fn range_of(side: &[usize], start: usize) -> std::ops::Range<usize> {
     a.min(b)..a.max(b) + 1
 }
 
-/// The pilot's extent on one side: the position in `side` where its plateau starts, or `None`
-/// to keep every bin (too few to average, or a plateau that still slopes).
+/// The pilot's extent on one side: the position in `side` where its plateau starts, flat or a
+/// sloped tail, or `None` to keep every bin (too few to average).
 ///
-/// The extent ends [`MARGIN`] bins past the last window of [`WINDOW`] bins whose LSF mass
+/// The extent ends [`MARGIN`] bins past the last window whose LSF mass
 /// (`Σ ℓ = (E_{k+W} + E_{k+W−1} − E_k − E_{k−1})/2`, exact from the bins) exceeds its noise's
-/// standard deviation times [`detection_threshold`] of the windows tested. Under-reaching costs
-/// far more than over-reaching: a residual left past the extent moves its mass to the junction,
-/// an error of `2πf·M₁` (its first moment), while each bin kept adds only its noise (THEORY §9.5).
-fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
+/// standard deviation times [`detection_threshold`] of all the windows tested. The widths of
+/// [`WINDOWS`] are tried from the narrowest; a wider window is tested only where it starts at or
+/// past the extent found so far (over the LSF's core every width detects, and a wide window
+/// would only blur where the core ends). Under-reaching costs far more than over-reaching: a
+/// residual left past the extent moves its mass to the junction, an error of `2πf·M₁` (its first
+/// moment), while each bin kept adds only its noise and the cut by risk takes back what the
+/// detection over-reached (THEORY §9.5).
+fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<Extent> {
     let n = e.len();
     // The bins whose windows are tested: all but the end bin.
     let m = side.len().saturating_sub(1);
-    if m < MIN_EXTENT + MIN_PLATEAU + WINDOW {
+    if m < MIN_EXTENT + MIN_PLATEAU + WINDOWS[0] {
         return None;
     }
-    // The window's mass between bins a (nearer) and b (farther) along this side: half the sum
-    // of the two bins past b less the two before a (or the mirror on the left).
-    let mass = |r: usize| -> (f64, f64) {
-        let (near, far) = (side[r], side[r + WINDOW - 1]);
+    // The mass of the window of `width` bins from position r along this side: half the sum
+    // of the two bins past its far end less the two before its near end (or the mirror on the
+    // left).
+    let mass = |r: usize, width: usize| -> (f64, f64) {
+        let (near, far) = (side[r], side[r + width - 1]);
         let (lo, hi) = (near.min(far), near.max(far));
         if lo == 0 || hi + 1 >= n {
             return (0.0, f64::INFINITY);
@@ -159,71 +182,45 @@ fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<usize> {
         let var = (variance[hi + 1] + variance[hi] + variance[lo] + variance[lo - 1]) / 4.0;
         (value.abs(), var.sqrt())
     };
-    let tested = m - MIN_PLATEAU - WINDOW;
+    // Windows of each width: every start that leaves a plateau's worth of bins past it.
+    let starts = |width: usize| 0..(m - MIN_PLATEAU).saturating_sub(width);
+    let tested: usize = WINDOWS.iter().map(|&w| starts(w).len()).sum();
     let threshold = detection_threshold(tested);
-    let last = (0..tested)
-        .filter(|&r| {
-            let (value, sd) = mass(r);
-            value > threshold * sd
-        })
-        .max()
-        .map_or(0, |r| r + WINDOW);
-    let start = (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
-    // A tail too faint for any one window but rising across the whole plateau (a lens's
-    // flare): the LSF is kept to the ROI's end on this side.
-    (!sloped(e, variance, &side[start..m])).then_some(start)
+    let place = |last: usize| (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
+    let mut last = 0;
+    let mut narrow = None;
+    for width in WINDOWS {
+        last = starts(width)
+            .filter(|&r| r >= last || width == WINDOWS[0])
+            .filter(|&r| {
+                let (value, sd) = mass(r, width);
+                value > threshold * sd
+            })
+            .map(|r| r + width)
+            .fold(last, usize::max);
+        // A tail that rises across the whole plateau past the narrow windows' extent, and that
+        // a low-degree polynomial follows (a lens's flare), is that polynomial from there: the
+        // wider windows would only keep its bins, and their noise.
+        let start = place(last);
+        if narrow.is_none() && sloped(e, variance, range_of(side, start)) {
+            if tail_degree(e, variance, range_of(side, start)).is_some() {
+                return Some(Extent::Sloped(start));
+            }
+            narrow = Some(start);
+        }
+    }
+    let start = place(last);
+    Some(if sloped(e, variance, range_of(side, start)) {
+        Extent::Sloped(start)
+    } else {
+        Extent::Flat(start)
+    })
 }
 
 /// Standard deviations a window's mass must exceed when `tested` windows are tested on a side:
-/// the two-sided normal quantile (statrs) of the rate [`FALSE_DETECTION`] shared over them, 4.4
-/// for the ~170 windows of each side of a region 100 px wide.
+/// the two-sided normal quantile (statrs) of the rate [`FALSE_DETECTION`] shared over them, 4.7
+/// for the ~710 windows (of all widths) of each side of a region 100 px wide.
 fn detection_threshold(tested: usize) -> f64 {
     let tail = FALSE_DETECTION / (2.0 * tested.max(1) as f64);
     Normal::new(0.0, 1.0).map_or(f64::INFINITY, |n| n.inverse_cdf(1.0 - tail))
-}
-
-/// Whether the ESF over `bins` rises or falls: its weighted least-squares slope against the bin
-/// index exceeds [`TREND`] standard deviations (each bin weighted by its noise's inverse
-/// variance; the slope's deviation taken `√OVERSAMPLING` larger, for the correlation of the bins
-/// a pixel's samples share). A flat plateau holds no LSF, a sloped one does.
-fn sloped(e: &[f64], variance: &[f64], bins: &[usize]) -> bool {
-    let w: Vec<f64> = bins.iter().map(|&j| 1.0 / variance[j].max(f64::MIN_POSITIVE)).collect();
-    let total: f64 = w.iter().sum();
-    if !(total.is_finite() && total > 0.0) {
-        return false;
-    }
-    let mean_x = bins.iter().zip(&w).map(|(&j, w)| j as f64 * w).sum::<f64>() / total;
-    let mean_e = bins.iter().zip(&w).map(|(&j, w)| e[j] * w).sum::<f64>() / total;
-    let sxx: f64 = bins.iter().zip(&w).map(|(&j, w)| w * (j as f64 - mean_x).powi(2)).sum();
-    let sxe: f64 = bins
-        .iter()
-        .zip(&w)
-        .map(|(&j, w)| w * (j as f64 - mean_x) * (e[j] - mean_e))
-        .sum();
-    if sxx <= 0.0 {
-        return false;
-    }
-    let slope = sxe / sxx;
-    let sd = (OVERSAMPLING as f64 / sxx).sqrt();
-    slope.abs() > TREND * sd
-}
-
-/// The plateau over `range`: the mean of its bins, as weights over the cell means.
-fn plateau(bins: &Bins, range: std::ops::Range<usize>) -> Plateau {
-    let count = range.len() as f64;
-    let mut weights: Vec<(usize, f64)> = vec![];
-    for j in range.clone() {
-        for &(k, a) in &bins.weights[j] {
-            match weights.iter_mut().rev().find(|w| w.0 == k) {
-                Some(w) => w.1 += a / count,
-                None => weights.push((k, a / count)),
-            }
-        }
-    }
-    let value = range.clone().map(|j| bins.mean[j]).sum::<f64>() / count;
-    Plateau {
-        bins: range,
-        value,
-        weights,
-    }
 }
