@@ -443,3 +443,30 @@ fn a_kill_at_any_instant_leaves_the_old_folder_or_the_new_one() {
         "the kills missed the write: {olds} old, {news} new"
     );
 }
+
+/// One path named by two output flags, or a file output naming an existing folder, is bad
+/// input: exit 2 before any work (a reference render's progress never starts), the second flag
+/// and the path named, and nothing written.
+#[test]
+fn outputs_named_twice_or_naming_a_folder_are_refused_before_any_work() {
+    let dir = temp_dir("outputs-checked");
+    assert_eq!(run(&dir, &["chart", "--out", "c.png", "--size", "32"]).0, 0);
+    std::fs::create_dir_all(dir.join("folder.png")).unwrap();
+    let before = files(&dir);
+    let cases: &[(&[&str], &str)] = &[
+        (&["render", "fig7", "--out", "o.exr", "--layers", "./o.exr", "--reference", "64"], "`layers` = ./o.exr"),
+        (&["render", "fig7", "--out", "folder.png", "--reference", "64"], "`out` = folder.png"),
+        (&["mtf", "uniform:length=3", "--out", "m.png", "--csv", "m.png"], "`csv` = m.png"),
+        (&["sfr", "c.png", "--roi", "0,0,32,32", "--csv", "s.csv", "--esf", "s.csv"], "`esf` = s.csv"),
+        (&["psf", "uniform:length=3", "--out", "folder.png"], "`out` = folder.png"),
+        (&["blur", "c.png", "--motion", "uniform:length=3", "--out", "folder.png"], "`out` = folder.png"),
+    ];
+    for (args, named) in cases {
+        let (code, err) = run(&dir, args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(named), "{args:?}: {err}");
+        assert!(!err.contains("reference:"), "{args:?} did work first: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert_eq!(files(&dir), before, "{args:?} wrote something");
+    }
+}

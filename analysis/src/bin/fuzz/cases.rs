@@ -2,7 +2,8 @@
 //! reproducible alone (`fuzz --replay I` rebuilds case I from the run's seed), and the families
 //! cover what a hostile user can reach: the spec grammar through `psf` and `mtf`, built-in scene
 //! files with numbers, keys and types changed through `render`, pictures through `blur`, files
-//! cut or with flipped bytes, and argument soup over every subcommand's flags.
+//! cut or with flipped bytes, argument soup over every subcommand's flags, and paths that are not
+//! what they seem.
 
 use crate::leaves::{leaf_mut, numeric_leaves};
 use crate::parts::{motion, Assets, Built, Rng};
@@ -34,28 +35,33 @@ pub enum Family {
     Corrupt,
     /// Random flags and values over every subcommand.
     Soup,
+    /// Inputs that are pipes or folders, outputs that are folders or given twice, kernels whose
+    /// `.npy` header lies.
+    Paths,
 }
 
 impl Family {
     /// All families, in order.
-    pub const ALL: [Family; 6] = [
+    pub const ALL: [Family; 7] = [
         Family::Psf,
         Family::Mtf,
         Family::Scene,
         Family::Blur,
         Family::Corrupt,
         Family::Soup,
+        Family::Paths,
     ];
 
     /// Share of the cases, in percent.
     fn weight(self) -> u32 {
         match self {
-            Family::Psf => 34,
+            Family::Psf => 30,
             Family::Mtf => 14,
             Family::Scene => 18,
             Family::Blur => 12,
             Family::Corrupt => 10,
             Family::Soup => 12,
+            Family::Paths => 4,
         }
     }
 
@@ -68,6 +74,7 @@ impl Family {
             Family::Blur => "blur",
             Family::Corrupt => "corrupted files",
             Family::Soup => "argument soup",
+            Family::Paths => "odd paths",
         }
     }
 }
@@ -84,6 +91,7 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
         Family::Blur => blur_case(&mut r, assets),
         Family::Corrupt => corrupt_case(&mut r, assets),
         Family::Soup => crate::soup::soup_case(&mut r, assets),
+        Family::Paths => crate::paths::paths_case(&mut r, assets),
     };
     Case { family, args, files }
 }

@@ -17,6 +17,7 @@ mod check;
 mod leaves;
 mod options;
 mod parts;
+mod paths;
 mod report;
 mod soup;
 
@@ -104,9 +105,28 @@ fn prepare(dir: &Path, case: &cases::Case) -> std::io::Result<()> {
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir)?;
     for (name, bytes) in &case.files {
-        std::fs::write(dir.join(name), bytes)?;
+        let path = dir.join(name);
+        if bytes == parts::FIFO {
+            make_fifo(&path)?;
+        } else if bytes == parts::FOLDER {
+            std::fs::create_dir_all(&path)?;
+        } else {
+            std::fs::write(path, bytes)?;
+        }
     }
     Ok(())
+}
+
+/// A named pipe at `path` (`mkfifo`; std has no call for it).
+fn make_fifo(path: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let name = std::ffi::CString::new(path.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
+    // SAFETY: `name` is a valid NUL-terminated path for the call's duration.
+    if unsafe { libc::mkfifo(name.as_ptr(), 0o600) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 /// Runs every case on `jobs` workers, with a watchdog for time-outs; returns the records in

@@ -131,3 +131,9 @@ pub fn motion(r: &mut Rng) -> String {
 
 /// A case's arguments and the files it needs in its folder.
 pub type Built = (Vec<String>, Vec<(String, Vec<u8>)>);
+
+/// An input file with these bytes is made a named pipe instead (nothing ever writes to it).
+pub const FIFO: &[u8] = b"\0blurlab-fuzz: a named pipe\0";
+
+/// An input file with these bytes is made an empty folder instead.
+pub const FOLDER: &[u8] = b"\0blurlab-fuzz: a folder\0";

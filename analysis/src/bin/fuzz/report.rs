@@ -142,7 +142,9 @@ fn header(s: &mut String, o: &Options, source: &str, records: &[Record], elapsed
          with layers or a PNG with samples, sometimes with a reference); **blur** (8- and 16-bit PNG, a 768 px \
          PNG, EXR and EXR of extreme texels, generated motions and shutters, every engine and boundary); \
          **corrupted files** (scene files, PNGs, EXRs and textures cut short, with flipped or inserted \
-         bytes); **argument soup** (every subcommand's flags with awkward values).\n"
+         bytes); **argument soup** (every subcommand's flags with awkward values); **odd paths** (an input \
+         that is a named pipe or a folder, an output that is an existing folder, in a missing folder or given \
+         twice, a kernel `.npy` whose header lies about its shape, dtype, order or length).\n"
     );
 }
 

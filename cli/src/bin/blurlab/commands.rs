@@ -179,13 +179,6 @@ pub fn mtf(
         }
         (_, Err(e)) => return Err(e),
     }
-    if csv.is_some_and(|c| c == out) {
-        return Err(Error::invalid(
-            "csv",
-            out.display(),
-            "a file other than --out (the chart and the CSV are two files)",
-        ));
-    }
     let (_, rows) = blurlab::spectrum::mtf_section(&model, &opts, angle, points)?;
     let chart = validation::mtf_chart(&model.describe(), &rows, angle);
     let mut set = vec![(

@@ -7,6 +7,7 @@ mod args;
 mod blur;
 mod commands;
 mod measure;
+mod outputs;
 mod render;
 mod sfr;
 mod sfr_edges;
@@ -276,6 +277,39 @@ fn main() -> ExitCode {
     code
 }
 
+/// The file outputs of `command`, as `(flag, path)`. Folder outputs (`demo`, `validate`,
+/// `scenes --write`, `blur --spectra`, a `render --out` without an image extension) are left
+/// out: a folder may exist.
+fn file_outputs(command: &Command) -> Vec<(&'static str, &std::path::Path)> {
+    let mut out: Vec<(&'static str, Option<&std::path::Path>)> = vec![];
+    match command {
+        Command::Psf { out: o, .. } | Command::Chart { out: o, .. } => out.push(("out", Some(o))),
+        Command::Mtf { out: o, csv, .. } => out.extend([("out", Some(o.as_path())), ("csv", csv.as_deref())]),
+        Command::Blur(a) => out.push(("out", Some(&a.out))),
+        Command::Sfr(a) => out.extend([
+            ("csv", a.csv.as_deref()),
+            ("esf", a.esf.as_deref()),
+            ("out", a.out.as_deref()),
+        ]),
+        Command::Check(a) => out.push(("map", a.map.as_deref())),
+        Command::Calibrate { out: o } => out.push(("out", o.as_deref())),
+        Command::Render(a) => {
+            let image = a.out.as_deref().filter(|p| {
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"))
+            });
+            out.extend([
+                ("out", image),
+                ("samples", a.samples.as_deref()),
+                ("layers", a.layers.as_deref()),
+            ]);
+        }
+        _ => {}
+    }
+    out.into_iter().filter_map(|(flag, p)| Some((flag, p?))).collect()
+}
+
 fn run() -> ExitCode {
     install_panic_hook();
     install_signal_handler();
@@ -310,6 +344,10 @@ fn run() -> ExitCode {
                 return ExitCode::from(2);
             }
         }
+    }
+    if let Err(e) = outputs::check(&file_outputs(&cli.command)) {
+        blurlab::errln!("error: {e}");
+        return ExitCode::from(2);
     }
     let result = match cli.command {
         Command::Demo { out, small } => commands::demo(&out, small),
