@@ -41,9 +41,18 @@ fn blurlab_curve(path: &Path) -> Result<(Curve, Option<f64>, f64)> {
     let values = picture.luminance();
     let (h, w) = values.dim();
     let sfr = measure(&values, Roi::whole(w, h), SfrOptions::default())?;
-    let below: Vec<f64> = sfr.points.iter().filter(|p| p.frequency <= 0.5).map(|p| p.noise_sd).collect();
+    let below: Vec<f64> = sfr
+        .points
+        .iter()
+        .filter(|p| p.frequency <= 0.5)
+        .map(|p| p.noise_sd)
+        .collect();
     let sd = below.iter().sum::<f64>() / below.len().max(1) as f64;
-    Ok((sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect(), sfr.mtf50(), sd))
+    Ok((
+        sfr.points.iter().map(|p| (p.frequency, p.sfr)).collect(),
+        sfr.mtf50(),
+        sd,
+    ))
 }
 
 /// `curve` at `f` (linear interpolation).
@@ -101,7 +110,10 @@ pub fn section(rows: &[RealRow]) -> String {
     let mtf50_met = rows.iter().all(|r| ratio(r).is_some_and(|q| (q - 1.0).abs() <= 0.02));
     let verdict = |met: bool| if met { "met" } else { "**not met**" };
     s.push_str(&format!(
-        "**Verdict:** MTF50 within 2 % of sfrmat5's: {}; the curves within 0.01: {} (largest gap {:.4}).          The gap holds both tools' noise: sfrmat5's window spans the region and keeps the noise of every          bin in the flare tail, which blurlab models by a polynomial (THEORY §9.5); blurlab's own          deviation is the last column.\n\n\
+        "**Verdict:** MTF50 within 2 % of sfrmat5's: {}; the curves within 0.01: {} (largest gap {:.4}). \
+         The gap holds both tools' noise: sfrmat5's window spans the region and keeps the noise of every \
+         bin in the flare tail, which blurlab models by a polynomial (THEORY §9.5); blurlab's own \
+         deviation is the last column.\n\n\
          | edge | blurlab MTF50 | sfrmat5 MTF50 | ratio | largest gap | RMS gap | blurlab's mean noise deviation |\n|---|---|---|---|---|---|---|\n",
         verdict(mtf50_met),
         verdict(curves_met),
