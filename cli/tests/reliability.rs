@@ -454,12 +454,39 @@ fn outputs_named_twice_or_naming_a_folder_are_refused_before_any_work() {
     std::fs::create_dir_all(dir.join("folder.png")).unwrap();
     let before = files(&dir);
     let cases: &[(&[&str], &str)] = &[
-        (&["render", "fig7", "--out", "o.exr", "--layers", "./o.exr", "--reference", "64"], "`layers` = ./o.exr"),
-        (&["render", "fig7", "--out", "folder.png", "--reference", "64"], "`out` = folder.png"),
-        (&["mtf", "uniform:length=3", "--out", "m.png", "--csv", "m.png"], "`csv` = m.png"),
-        (&["sfr", "c.png", "--roi", "0,0,32,32", "--csv", "s.csv", "--esf", "s.csv"], "`esf` = s.csv"),
-        (&["psf", "uniform:length=3", "--out", "folder.png"], "`out` = folder.png"),
-        (&["blur", "c.png", "--motion", "uniform:length=3", "--out", "folder.png"], "`out` = folder.png"),
+        (
+            &[
+                "render",
+                "fig7",
+                "--out",
+                "o.exr",
+                "--layers",
+                "./o.exr",
+                "--reference",
+                "64",
+            ],
+            "`layers` = ./o.exr",
+        ),
+        (
+            &["render", "fig7", "--out", "folder.png", "--reference", "64"],
+            "`out` = folder.png",
+        ),
+        (
+            &["mtf", "uniform:length=3", "--out", "m.png", "--csv", "m.png"],
+            "`csv` = m.png",
+        ),
+        (
+            &["sfr", "c.png", "--roi", "0,0,32,32", "--csv", "s.csv", "--esf", "s.csv"],
+            "`esf` = s.csv",
+        ),
+        (
+            &["psf", "uniform:length=3", "--out", "folder.png"],
+            "`out` = folder.png",
+        ),
+        (
+            &["blur", "c.png", "--motion", "uniform:length=3", "--out", "folder.png"],
+            "`out` = folder.png",
+        ),
     ];
     for (args, named) in cases {
         let (code, err) = run(&dir, args);
@@ -468,5 +495,45 @@ fn outputs_named_twice_or_naming_a_folder_are_refused_before_any_work() {
         assert!(!err.contains("reference:"), "{args:?} did work first: {err}");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert_eq!(files(&dir), before, "{args:?} wrote something");
+    }
+}
+
+/// Concurrent runs writing one output set into one folder (six `psf` at once, two different
+/// kernels, ten rounds): every run succeeds, no temporary is left, and the folder always holds
+/// one run's whole set — the `.npy` and the sidecar that describes it. Before, a run removed the
+/// temporaries of another that was still writing (its rename then failed: 24 of 30 runs in one
+/// trial) and two runs' renames could interleave (a `.npy` beside the other kernel's sidecar).
+#[test]
+fn concurrent_runs_into_one_folder_leave_one_whole_set() {
+    let dir = temp_dir("concurrent");
+    for round in 0..10 {
+        let children: Vec<_> = (0..6)
+            .map(|i| {
+                let radius = if i % 2 == 0 { "200" } else { "150" };
+                common::blurlab_command()
+                    .args(["psf", &format!("disc:radius={radius}"), "--out", "p.npy"])
+                    .current_dir(&dir)
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for child in children {
+            let o = child.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        assert_eq!(files(&dir), ["p.json", "p.npy"], "round {round}");
+        let sidecar: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("p.json")).unwrap()).unwrap();
+        let side = sidecar["shape"][0].as_u64().unwrap();
+        let header = String::from_utf8_lossy(&std::fs::read(dir.join("p.npy")).unwrap()[..128]).to_string();
+        assert!(
+            header.contains(&format!("({side}, {side})")),
+            "round {round}: sidecar {side}, npy {header}"
+        );
     }
 }

@@ -157,7 +157,9 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
         }
         Ok(())
     })();
-    // The renames happen under the registry's lock (see `Pending`).
+    // Another process's set into the same folder is renamed before or after this one, never
+    // interleaved with it; then the renames happen under the registry's lock (see `Pending`).
+    let _folders = lock_folders(files);
     let mut p = pending();
     let result = result.and_then(|()| match (p.closing, files.first()) {
         (true, Some((path, _))) => Err(ending(path)),
@@ -203,6 +205,28 @@ fn write_all_or_none(files: &[(&Path, &[u8])]) -> Result<()> {
     Ok(())
 }
 
+/// Locks (`flock`, exclusive) each folder the set's files go into, in one order, so that two
+/// processes writing sets into one folder rename them one set after the other: without it, two
+/// runs of `psf --out p.npy` at once could leave one's `.npy` beside the other's sidecar (1 of 40
+/// rounds of six such pairs did). The locks are released when the guards are dropped; a folder
+/// that cannot be locked is written unlocked.
+fn lock_folders(files: &[(&Path, &[u8])]) -> Vec<nix::fcntl::Flock<std::fs::File>> {
+    let mut folders: Vec<PathBuf> = files
+        .iter()
+        .map(|(path, _)| match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        })
+        .collect();
+    folders.sort();
+    folders.dedup();
+    folders
+        .iter()
+        .filter_map(|d| std::fs::File::open(d).ok())
+        .filter_map(|f| nix::fcntl::Flock::lock(f, nix::fcntl::FlockArg::LockExclusive).ok())
+        .collect()
+}
+
 /// Refuses a set that names one path twice (the second file would replace the first) or a path
 /// that is a folder, before anything is written.
 fn check_destinations(files: &[(&Path, &[u8])]) -> Result<()> {
@@ -239,7 +263,8 @@ fn keep_old(pending: &mut Pending, tmp: &Path, path: &Path) -> Option<PathBuf> {
 }
 
 /// Writes `bytes` to a temporary file beside `path` (`.<name>.tmp<pid>`, synced), after removing
-/// any `.<name>.tmp*` an interrupted run left there; returns the temporary file's path.
+/// any `.<name>.tmp*` an interrupted run left there (a process no longer running: a concurrent
+/// run's temporaries are left to it); returns the temporary file's path.
 fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -256,8 +281,15 @@ fn write_temp(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     let stale = format!(".{name}.tmp");
     if let Ok(entries) = std::fs::read_dir(&dir) {
         for entry in entries.flatten() {
-            if entry.file_name().to_string_lossy().starts_with(&stale) {
-                let _ = std::fs::remove_file(entry.path());
+            let file_name = entry.file_name().to_string_lossy().to_string();
+            if let Some(rest) = file_name.strip_prefix(&stale) {
+                // `.<name>.tmp<pid>` or `…<pid>old`: a live process's (another run writing the
+                // same output now) is its own, to rename or remove; only a dead one's is stale.
+                let pid: String = rest.chars().take_while(char::is_ascii_digit).collect();
+                let alive = pid != std::process::id().to_string() && Path::new("/proc").join(&pid).exists();
+                if !alive {
+                    let _ = std::fs::remove_file(entry.path());
+                }
             }
         }
     }
@@ -337,6 +369,31 @@ mod tests {
             .map(|e| e.file_name())
             .collect();
         assert_eq!(left, ["whole.bin"], "the finished write is untouched");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A write sweeps the temporaries a dead process left beside its output, and leaves those of
+    /// a live one (another run writing the same output at the same time), which had been removed
+    /// under it, failing its rename.
+    #[test]
+    fn a_concurrent_runs_temporaries_are_left_to_it() {
+        let dir = std::env::temp_dir().join(format!("blurlab-io-concurrent-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        // The parent process is alive for as long as this test runs; no pid is 4294967295.
+        let live = dir.join(format!(".p.npy.tmp{}", std::os::unix::process::parent_id()));
+        let dead = dir.join(".p.npy.tmp4294967295");
+        let dead_old = dir.join(".p.npy.tmp4294967295old");
+        for f in [&live, &dead, &dead_old] {
+            std::fs::write(f, b"x").unwrap();
+        }
+        write_atomic(&dir.join("p.npy"), b"abc").unwrap();
+        assert!(live.exists(), "a live process's temporary was removed");
+        assert!(
+            !dead.exists() && !dead_old.exists(),
+            "a dead process's temporaries were kept"
+        );
+        assert_eq!(std::fs::read(dir.join("p.npy")).unwrap(), b"abc");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

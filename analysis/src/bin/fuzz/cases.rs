@@ -18,6 +18,8 @@ pub struct Case {
     pub args: Vec<String>,
     /// Input files: name and bytes.
     pub files: Vec<(String, Vec<u8>)>,
+    /// A signal sent this many milliseconds after the start (SIGINT or SIGTERM), if any.
+    pub interrupt: Option<(u64, i32)>,
 }
 
 /// The case families, in the report's order.
@@ -93,7 +95,17 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
         Family::Soup => crate::soup::soup_case(&mut r, assets),
         Family::Paths => crate::paths::paths_case(&mut r, assets),
     };
-    Case { family, args, files }
+    // One case in twenty of the families that do work is interrupted at a random instant.
+    let interrupt = (matches!(family, Family::Psf | Family::Scene | Family::Blur) && r.chance(0.05)).then(|| {
+        let signal = if r.chance(0.5) { libc::SIGINT } else { libc::SIGTERM };
+        (r.below(25) as u64, signal)
+    });
+    Case {
+        family,
+        args,
+        files,
+        interrupt,
+    }
 }
 
 fn shutter(r: &mut Rng) -> Option<String> {

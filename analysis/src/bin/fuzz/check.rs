@@ -34,6 +34,16 @@ pub struct Outcome {
     pub unclear_message: bool,
     /// The last line of stderr (for the report).
     pub message: String,
+    /// The signal the harness sent it (its `interrupt`), if it was still running then.
+    pub interrupted: Option<i32>,
+}
+
+/// How a case is bounded: its time limit, and the signal sent to it at an instant, if any.
+pub struct Limits {
+    /// Killed (and counted as a hang) past this.
+    pub time: Duration,
+    /// `(milliseconds after the start, signal)`.
+    pub interrupt: Option<(u64, i32)>,
 }
 
 /// A child's pid and deadline, for the watchdog.
@@ -59,8 +69,10 @@ pub fn watchdog(slots: Vec<Watched>) {
 }
 
 /// Runs `binary` with `args` in `dir` (which holds the case's inputs, named in `inputs`),
-/// under the time `limit`, and judges the result.
-pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit: Duration, slot: &Watched) -> Outcome {
+/// under `limits`, and judges the result. An interrupted run must end with `128 + signal` (or
+/// have finished first) and leave no temporary file; what it finished is judged as output.
+pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits: Limits, slot: &Watched) -> Outcome {
+    let limit = limits.time;
     let logs = dir.with_extension("logs");
     let _ = std::fs::create_dir_all(&logs);
     let (out_path, err_path, peak_path) = (logs.join("stdout"), logs.join("stderr"), logs.join("peak"));
@@ -87,7 +99,21 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
     let start = Instant::now();
     let killed = Arc::new(AtomicBool::new(false));
     *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some((pid, start + limit, killed.clone()));
+    let sent = Arc::new(AtomicBool::new(false));
+    if let Some((ms, signal)) = limits.interrupt {
+        let (slot, sent) = (slot.clone(), sent.clone());
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(ms));
+            let guard = slot.lock().unwrap_or_else(|p| p.into_inner());
+            if guard.as_ref().is_some_and(|g| g.0 == pid) {
+                // SAFETY: as the watchdog's: the pid is an unreaped child (its slot still holds it).
+                unsafe { libc::kill(pid, signal) };
+                sent.store(true, Ordering::SeqCst);
+            }
+        });
+    }
     let (wait_status, max_rss) = wait_for(pid, slot);
+    let interrupted = limits.interrupt.map(|(_, s)| s).filter(|_| sent.load(Ordering::SeqCst));
     let seconds = start.elapsed().as_secs_f64();
     drop(child);
     // The child's own peak (VmHWM at exit); a child that never reached its exit (a signal) has
@@ -99,6 +125,7 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
         seconds,
         peak_bytes: own_peak.unwrap_or(max_rss),
         peak_is_own: own_peak.is_some(),
+        interrupted,
         ..Outcome::default()
     };
     if libc::WIFEXITED(wait_status) {
@@ -106,7 +133,9 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
     } else if libc::WIFSIGNALED(wait_status) {
         if killed.load(Ordering::SeqCst) {
             o.hung = true;
-        } else {
+        } else if interrupted != Some(libc::WTERMSIG(wait_status)) {
+            // Ended by the harness's own signal before blurlab installed its handler (the first
+            // millisecond): the default action, judged below by what it left.
             o.signal = Some(libc::WTERMSIG(wait_status));
         }
     }
@@ -135,6 +164,19 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limit:
             }
         }
         _ => {}
+    }
+    if interrupted.is_some() {
+        let temporaries: Vec<String> = outputs(dir, inputs)
+            .into_iter()
+            .filter(|rel| {
+                Path::new(rel)
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.') && n.to_string_lossy().contains(".tmp"))
+            })
+            .collect();
+        if !temporaries.is_empty() {
+            o.left_files = Some(temporaries.join(", "));
+        }
     }
     o
 }

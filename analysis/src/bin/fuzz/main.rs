@@ -178,7 +178,11 @@ fn run_case(o: &Options, binary: &Path, assets: &Assets, index: u64, dir: &Path,
     }
     let inputs: Vec<String> = case.files.iter().map(|f| f.0.clone()).collect();
     let args = command_line(o, index, &case);
-    let outcome = check::run(binary, &args, dir, &inputs, Duration::from_secs(o.timeout), slot);
+    let limits = check::Limits {
+        time: Duration::from_secs(o.timeout),
+        interrupt: case.interrupt,
+    };
+    let outcome = check::run(binary, &args, dir, &inputs, limits, slot);
     Record {
         index,
         family: case.family,

@@ -22,16 +22,23 @@ const TARGETS: [Target; 8] = [
     ("non-finite numbers in an output or on stdout (exit 0)", |r| {
         r.outcome.non_finite.is_some()
     }),
-    ("files left behind by a failed run (exit 1 or 2)", |r| {
-        r.outcome.left_files.is_some()
-    }),
+    (
+        "files left behind by a failed run (exit 1 or 2), or temporaries by an interrupted one",
+        |r| r.outcome.left_files.is_some(),
+    ),
     ("failures whose stderr does not end in one `error: …` line", |r| {
         r.outcome.unclear_message
     }),
     ("accepted runs whose peak memory passed their budget", over_budget),
-    ("exit statuses other than 0, 1, 2 (and not a panic)", |r| {
-        r.outcome.status.is_some_and(|s| s > 2) && !r.outcome.panicked
-    }),
+    (
+        "exit statuses other than 0, 1, 2 (and not a panic, or 128 + the signal the harness sent)",
+        |r| {
+            r.outcome
+                .status
+                .is_some_and(|s| s > 2 && r.outcome.interrupted.map(|i| 128 + i) != Some(s))
+                && !r.outcome.panicked
+        },
+    ),
 ];
 
 fn over_budget(r: &Record) -> bool {
@@ -144,7 +151,15 @@ fn header(s: &mut String, o: &Options, source: &str, records: &[Record], elapsed
          **corrupted files** (scene files, PNGs, EXRs and textures cut short, with flipped or inserted \
          bytes); **argument soup** (every subcommand's flags with awkward values); **odd paths** (an input \
          that is a named pipe or a folder, an output that is an existing folder, in a missing folder or given \
-         twice, a kernel `.npy` whose header lies about its shape, dtype, order or length).\n"
+         twice, a kernel `.npy` whose header lies about its shape, dtype, order or length). One case in twenty of \
+         psf, scenes and blur is sent SIGINT or SIGTERM 0–25 ms after it starts: it must end with 128 + the \
+         signal (or have finished first) and leave no temporary file; {} were still running when the \
+         signal came, {} of them ended with 128 + the signal.\n",
+        records.iter().filter(|r| r.outcome.interrupted.is_some()).count(),
+        records
+            .iter()
+            .filter(|r| r.outcome.interrupted.is_some_and(|i| r.outcome.status == Some(128 + i)))
+            .count(),
     );
 }
 
