@@ -188,7 +188,7 @@ fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<Extent> {
     let threshold = detection_threshold(tested);
     let place = |last: usize| (last + MARGIN).max(MIN_EXTENT).min(m - MIN_PLATEAU);
     let mut last = 0;
-    let mut narrow = None;
+    let mut tried_tail = false;
     for width in WINDOWS {
         last = starts(width)
             .filter(|&r| r >= last || width == WINDOWS[0])
@@ -198,15 +198,16 @@ fn detect(e: &[f64], variance: &[f64], side: &[usize]) -> Option<Extent> {
             })
             .map(|r| r + width)
             .fold(last, usize::max);
-        // A tail that rises across the whole plateau past the narrow windows' extent, and that
-        // a low-degree polynomial follows (a lens's flare), is that polynomial from there: the
-        // wider windows would only keep its bins, and their noise.
+        // A tail that rises across the whole plateau past the narrowest extent that shows it,
+        // and that a low-degree polynomial follows (a lens's flare), is that polynomial from
+        // there: the wider windows would only keep its bins, and their noise. One try: a tail
+        // no polynomial follows is left to the wider windows.
         let start = place(last);
-        if narrow.is_none() && sloped(e, variance, range_of(side, start)) {
+        if !tried_tail && sloped(e, variance, range_of(side, start)) {
             if tail_degree(e, variance, range_of(side, start)).is_some() {
                 return Some(Extent::Sloped(start));
             }
-            narrow = Some(start);
+            tried_tail = true;
         }
     }
     let start = place(last);
