@@ -114,7 +114,7 @@ pub fn markdown(o: &Options, source: &str, records: &[Record], elapsed: Duration
     header(&mut s, o, source, records, elapsed, jobs);
     targets(&mut s, records);
     families(&mut s, records);
-    memory(&mut s, records);
+    memory(&mut s, o, records);
     findings(&mut s, o, records);
     refusals(&mut s, records);
     s
@@ -208,7 +208,7 @@ fn families(s: &mut String, records: &[Record]) {
     let _ = writeln!(s);
 }
 
-fn memory(s: &mut String, records: &[Record]) {
+fn memory(s: &mut String, o: &Options, records: &[Record]) {
     let _ = writeln!(s, "## Memory: measured peaks against the budget\n");
     let _ = writeln!(
         s,
@@ -242,17 +242,28 @@ fn memory(s: &mut String, records: &[Record]) {
     let mut by_peak: Vec<&Record> = records.iter().collect();
     by_peak.sort_by_key(|r| std::cmp::Reverse(r.outcome.peak_bytes));
     let _ = writeln!(s, "\nThe five largest peaks:\n");
-    for r in by_peak.iter().take(5) {
+    list(s, &by_peak);
+    // The longest runs: what comes nearest the time limit (a hang is a run past it).
+    let mut by_time: Vec<&Record> = records.iter().collect();
+    by_time.sort_by(|a, b| b.outcome.seconds.total_cmp(&a.outcome.seconds));
+    let _ = writeln!(s, "\nThe five longest runs (the limit is {} s):\n", o.timeout);
+    list(s, &by_time);
+    let _ = writeln!(s);
+}
+
+/// The first five of `records` as list items: peak, time, exit and command.
+fn list(s: &mut String, records: &[&Record]) {
+    for r in records.iter().take(5) {
         let _ = writeln!(
             s,
-            "- {:.1} MiB, {:.2} s, exit {}: `{}`",
+            "- {:.1} MiB, {:.2} s, exit {}: `{}` (case {})",
             mib(r.outcome.peak_bytes),
             r.outcome.seconds,
             r.outcome.status.map(|c| c.to_string()).unwrap_or_else(|| "none".into()),
-            shell_words(&r.args)
+            shell_words(&r.args),
+            r.index
         );
     }
-    let _ = writeln!(s);
 }
 
 fn findings(s: &mut String, o: &Options, records: &[Record]) {
