@@ -90,48 +90,48 @@ pub fn cases() -> Vec<Case> {
     for (name, blur) in blurs {
         for angle in [5.0, 12.0] {
             for (noise, bits) in [(0.004, 16), (0.01, 16), (0.0, 16), (0.0, 8)] {
-                let what = if noise > 0.0 {
-                    format!("noise σ {noise}")
-                } else {
-                    "clean".into()
-                };
-                out.push(Case {
-                    label: format!("{name}, {angle}°, {what}, {bits}-bit"),
-                    blur,
-                    angle_deg: angle,
-                    levels: (0.25, 0.75),
-                    noise,
-                    bits,
-                    size: (100, 128),
-                    flare: None,
-                });
+                out.push(case(name, blur, angle, (noise, bits), None));
             }
         }
     }
-    let tail = EdgeBlur::Gaussian { sigma: 12.0 };
+    let flare = Some((EdgeBlur::Gaussian { sigma: 12.0 }, 0.03));
     for (name, blur, angle) in [
-        ("box 3 px", EdgeBlur::BSpline { order: 1, width: 3.0 }, 5.0),
-        ("Gaussian σ 1 px", EdgeBlur::Gaussian { sigma: 1.0 }, 12.0),
+        (
+            "box 3 px + 3 % flare (Gaussian σ 12 px)",
+            EdgeBlur::BSpline { order: 1, width: 3.0 },
+            5.0,
+        ),
+        (
+            "Gaussian σ 1 px + 3 % flare (Gaussian σ 12 px)",
+            EdgeBlur::Gaussian { sigma: 1.0 },
+            12.0,
+        ),
     ] {
         for noise in [0.005, 0.0] {
-            let what = if noise > 0.0 {
-                format!("noise σ {noise}")
-            } else {
-                "clean".into()
-            };
-            out.push(Case {
-                label: format!("{name} + 3 % flare (Gaussian σ 12 px), {angle}°, {what}, 16-bit"),
-                blur,
-                angle_deg: angle,
-                levels: (0.25, 0.75),
-                noise,
-                bits: 16,
-                size: (100, 128),
-                flare: Some((tail, 0.03)),
-            });
+            out.push(case(name, blur, angle, (noise, 16), flare));
         }
     }
     out
+}
+
+/// One case of the report's picture (100 × 128 px, levels 0.25 and 0.75), labelled by its blur,
+/// angle, noise and bits.
+fn case(name: &str, blur: EdgeBlur, angle: f64, (noise, bits): (f64, u8), flare: Option<(EdgeBlur, f64)>) -> Case {
+    let what = if noise > 0.0 {
+        format!("noise σ {noise}")
+    } else {
+        "clean".into()
+    };
+    Case {
+        label: format!("{name}, {angle}°, {what}, {bits}-bit"),
+        blur,
+        angle_deg: angle,
+        levels: (0.25, 0.75),
+        noise,
+        bits,
+        size: (100, 128),
+        flare,
+    }
 }
 
 /// A measured curve: `(frequency along the normal, SFR)`.
