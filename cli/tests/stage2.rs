@@ -68,7 +68,8 @@ fn merge_rule_3_times_past_the_exposure_scale_the_moving_layers_down_together() 
 fn merge_losses_never_remove_more_light_than_is_left() {
     let s = layer(0.5, 1.0, 5.0);
     let mut a = layer(0.0, 0.0, f64::INFINITY);
-    a.loss = grey(one(0.4));
+    // Losses are fractions of the stationary light: 0.8 of the 0.5 there is 0.4.
+    a.loss = grey(one(0.8));
     a.gain = grey(one(0.05));
     let b = a.clone();
     // Two shadows each taking 0.4 of the 0.5 there: capped at 0.5; the gains still add.
@@ -349,8 +350,39 @@ fn a_windowed_layer_merges_like_the_full_frame_one() {
     };
     let (a, b) = (merge(&s, &[full]), merge(&s, &[window]));
     assert_eq!(a, b);
-    assert!((a.rgb[0][[0, 1]] - (0.5 * 0.4 + 0.3 + 0.1)).abs() < 1e-15);
+    // The gain shows on the stationary surface for the half of the exposure it is not hidden.
+    assert!((a.rgb[0][[0, 1]] - (0.5 * 0.4 + 0.3 + 0.5 * 0.1)).abs() < 1e-15);
     assert_eq!(a.rgb[0][[0, 0]], 0.2);
+}
+
+#[test]
+fn a_reflection_does_not_show_through_the_object_in_front_of_its_mirror() {
+    // An object covering a pixel for the whole exposure hides the mirror behind it, and with it
+    // the mirror's gain (its own reflection, say); where it covers a quarter of the exposure the
+    // mirror shows three quarters of the gain. Losses (fractions of the stationary light) are
+    // not weighted, only capped.
+    let row = |v: [f64; 2]| Array2::from_shape_vec((1, 2), v.to_vec()).unwrap();
+    let mirror = Blurred {
+        origin: (0, 0),
+        rgb: grey(row([0.5, 0.5])),
+        time: row([1.0; 2]),
+        depth: row([9.0; 2]),
+        gain: grey(row([0.0; 2])),
+        loss: grey(row([0.0; 2])),
+    };
+    let object = Blurred {
+        origin: (0, 0),
+        rgb: grey(row([0.8, 0.2])),
+        time: row([1.0, 0.25]),
+        depth: row([3.0; 2]),
+        gain: grey(row([0.3, 0.2])),
+        // A fifth of the mirror's 0.5: 0.1.
+        loss: grey(row([0.2, 0.2])),
+    };
+    let m = merge(&mirror, &[object]);
+    assert_eq!(m.rgb[0][[0, 0]], 0.8);
+    let expected = 0.75 * 0.5 + 0.2 + 0.75 * 0.2 - 0.1;
+    assert!((m.rgb[0][[0, 1]] - expected).abs() < 1e-15, "{}", m.rgb[0][[0, 1]]);
 }
 
 #[test]

@@ -10,10 +10,16 @@
 //!
 //! Going past the paper, for reflections, refractions and shadows of moving objects on
 //! stationary surfaces: every layer's `gain` (its light seen in still mirrors and glass) is added
-//! and its `loss` (the stationary light its reflections hide and its shadows remove) subtracted,
-//! with no depth test (the surface showing them is stationary). As with rule 3, losses that add
-//! up past the stationary light left at the pixel (`(1 − Σ α_i)` of it) are scaled down together
-//! — two shadows cannot remove the same light twice — so the result is never negative.
+//! and its `loss` (the fraction of the stationary light its reflections hide and its shadows
+//! remove, times the stationary light where the blurred fraction lands) subtracted,
+//! with no depth test (the surface showing them is stationary). The gain is weighted by the
+//! stationary share `1 − Σ α_i`: a mirror shows a reflection only while no moving layer hides
+//! the mirror (unweighted, an object in front of a mirror showed its own reflection through
+//! itself). Losses are not weighted — a shadow lies beside the object casting it, so the times
+//! the object covers a pixel and its shadow falls there are exclusive, not independent — but,
+//! as with rule 3, losses that add up past the stationary light left at the pixel
+//! (`(1 − Σ α_i)` of it) are capped together — two shadows cannot remove the same light twice —
+//! so the result is never negative.
 //!
 //! A blurred layer's depth `z_i` is its coverage-weighted mean depth: the blurred product
 //! `coverage · depth` divided by the blurred coverage — the mean depth of the object over the
@@ -39,7 +45,7 @@ pub struct Blurred {
     pub depth: Array2<f64>,
     /// Light added to stationary surfaces (see the module docs).
     pub gain: Bands,
-    /// Stationary light removed (see the module docs).
+    /// Fraction of the stationary light removed, moved with the layer (see the module docs).
     pub loss: Bands,
 }
 
@@ -118,8 +124,10 @@ pub fn merge(stationary: &Blurred, moving: &[Blurred]) -> Merged {
                 if *a > 0.0 {
                     out[k][[fy, fx]] += scale[[fy, fx]] * l.rgb[k][[y, x]];
                 }
-                out[k][[fy, fx]] += l.gain[k][[y, x]].max(0.0);
-                loss[k][[fy, fx]] += l.loss[k][[y, x]].max(0.0);
+                // The stationary surface shows the light it gains (and loses) only while no
+                // moving layer hides it: for the `keep` share of the exposure.
+                out[k][[fy, fx]] += keep[[fy, fx]] * l.gain[k][[y, x]].max(0.0);
+                loss[k][[fy, fx]] += l.loss[k][[y, x]].max(0.0) * stationary.rgb[k][[fy, fx]].max(0.0);
             }
         }
     }

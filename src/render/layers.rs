@@ -28,12 +28,17 @@ pub struct Layer {
     pub depth: Array2<f64>,
     /// Light the object adds to stationary surfaces that show it indirectly (its reflections in
     /// a still mirror, its image through still glass). Blurred with the object's PSF and added
-    /// after the merge, with no depth test: the surface showing it is stationary. Zero for the
+    /// after the merge, with no depth test (the surface showing it is stationary), weighted by
+    /// the share of the exposure that surface is not hidden (`blur::merge`). Zero for the
     /// stationary layer.
     pub gain: Bands,
-    /// Stationary light the object takes away: what a mirror showed where the object's
-    /// reflection now is, and the light its shadows remove. Blurred like `gain` and subtracted
-    /// after the merge (see `blur::merge`). Zero for the stationary layer.
+    /// The fraction (per channel, 0 … 1) of the stationary layer's light the object takes away
+    /// at each pixel: what a mirror showed where the object's reflection now is, and the light
+    /// its shadows remove. A fraction, not the light itself, because what moves is the shadow
+    /// or the reflection, not the surface under it: blurred like `gain`, it is multiplied by
+    /// the stationary light where it lands and subtracted after the merge (see `blur::merge`),
+    /// so a shadow crossing a checkerboard darkens each square by its own colour. Zero for the
+    /// stationary layer.
     pub loss: Bands,
 }
 
@@ -133,7 +138,24 @@ pub fn layers(samples: &[Sample], moving: &[bool], width: usize, height: usize) 
             *d = if w > 0.0 { *d / w } else { f64::INFINITY };
         });
     }
+    losses_as_fractions(&mut out);
     Ok(out)
+}
+
+/// Each moving layer's loss divided by the stationary light at its pixel. The stationary layer
+/// holds every light a loss was taken from (a moving shadow's light is given back to it, a
+/// hidden sample is its own), so the fraction lies in `[0, 1]` up to rounding.
+fn losses_as_fractions(layers: &mut [Layer]) {
+    let Some((stationary, moving)) = layers.split_first_mut() else {
+        return;
+    };
+    for l in moving {
+        for k in 0..3 {
+            ndarray::Zip::from(l.loss.band_mut(k))
+                .and(&stationary.rgb[k])
+                .for_each(|f, &s| *f = if s > 0.0 { (*f / s).min(1.0) } else { 0.0 });
+        }
+    }
 }
 
 /// The layers as one multi-layer OpenEXR file (f32): one EXR layer per [`Layer`], named

@@ -334,9 +334,10 @@ impl<'a> Renderer<'a> {
             acc = add(acc, scale(*rgb, 1.0 - covered));
             covered += (1.0 - covered) * c.min(1.0);
         }
+        // Losses are fractions of the stationary light where they land (`render::Layer::loss`).
         let mut rest = [0, 1, 2].map(|k| stationary.rgb[k][s]);
         for (n, l) in layers.iter().enumerate().skip(1) {
-            rest = [0, 1, 2].map(|k| rest[k] + sum(n, &|q| l.gain[k][q] - l.loss[k][q]));
+            rest = [0, 1, 2].map(|k| rest[k] + sum(n, &|q| l.gain[k][q] - l.loss[k][q] * stationary.rgb[k][s]));
         }
         Some(add(acc, scale(rest.map(|v| v.max(0.0)), 1.0 - covered)))
     }
