@@ -117,8 +117,8 @@ pub fn intersect(shape: &Shape, ray: &Ray) -> Option<Hit> {
             (t > T_MIN).then_some(Hit { t, normal: n })
         }
         // A mesh not loaded (a scene built in code without `Scene::load_assets`) has no surface.
-        Shape::Mesh { mesh, .. } => mesh
-            .as_ref()?
+        Shape::Mesh { .. } | Shape::DisplacedSphere { .. } => shape
+            .mesh()?
             .intersect(ray.origin, ray.dir, T_MIN)
             .map(|(t, normal)| Hit { t, normal }),
     }

@@ -17,6 +17,16 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../scenes/fig8.toml"),
     ),
     (
+        "heavy",
+        "production-like shading: a 327 680-triangle rock, 32 lights, a die, still glass and mirror, depth 4",
+        include_str!("../../scenes/heavy.toml"),
+    ),
+    (
+        "heavy-pan",
+        "the heavy scene with the camera panning (everything in the frame moves)",
+        include_str!("../../scenes/heavy-pan.toml"),
+    ),
+    (
         "disc",
         "a flat uniformly lit disc moving uniformly over black (closed-form blur)",
         include_str!("../../scenes/disc.toml"),

@@ -14,6 +14,7 @@ mod locate;
 pub mod mesh;
 pub mod motion;
 pub mod object;
+pub mod procedural;
 pub mod texture;
 mod validate;
 
@@ -144,6 +145,21 @@ impl Scene {
                     return Err(Error::invalid(field, p.display(), "an existing OBJ file"));
                 }
                 *mesh = Some(Arc::new(Mesh::load_obj(&p, scale.unwrap_or(1.0), &field)?));
+            }
+            if let Shape::DisplacedSphere {
+                centre,
+                radius,
+                relief,
+                subdivisions,
+                mesh,
+            } = &mut o.shape
+            {
+                *mesh = Some(Arc::new(procedural::displaced_sphere(
+                    *centre,
+                    *radius,
+                    *relief,
+                    *subdivisions,
+                )));
             }
             if let Some(name) = &o.material.texture {
                 let field = format!("objects[{i}].material.texture");

@@ -127,9 +127,37 @@ pub enum Shape {
         #[serde(skip)]
         mesh: Option<Arc<Mesh>>,
     },
+    /// A rock: an icosphere of `20 · 4^subdivisions` flat triangles, displaced radially by a
+    /// fixed relief (`super::procedural`) — production-sized geometry made in place.
+    DisplacedSphere {
+        /// Centre.
+        centre: [f64; 3],
+        /// Radius before displacement (> 0).
+        radius: f64,
+        /// Largest radial displacement as a fraction of the radius (in `[0, 1)`, default 0.15).
+        #[serde(default = "default_relief")]
+        relief: f64,
+        /// Subdivision level, 0 … 8 (80 triangles at 1, 1 310 720 at 8).
+        subdivisions: u32,
+        /// The generated mesh with its BVH (filled in by [`super::Scene::load_assets`]).
+        #[serde(skip)]
+        mesh: Option<Arc<Mesh>>,
+    },
+}
+
+fn default_relief() -> f64 {
+    0.15
 }
 
 impl Shape {
+    /// The triangle mesh behind a mesh or a displaced sphere, once loaded.
+    pub fn mesh(&self) -> Option<&Mesh> {
+        match self {
+            Shape::Mesh { mesh, .. } | Shape::DisplacedSphere { mesh, .. } => mesh.as_deref(),
+            _ => None,
+        }
+    }
+
     /// The point whose image path stands for the object's motion (centre or centroid); `None`
     /// for unbounded planes.
     pub fn reference_point(&self) -> Option<[f64; 3]> {
@@ -137,7 +165,8 @@ impl Shape {
             Shape::Sphere { centre, .. } | Shape::Disc { centre, .. } => Some(*centre),
             Shape::Box { min, max } => Some([0, 1, 2].map(|k| 0.5 * (min[k] + max[k]))),
             Shape::Triangle { vertices: v } => Some([0, 1, 2].map(|k| (v[0][k] + v[1][k] + v[2][k]) / 3.0)),
-            Shape::Mesh { mesh, .. } => mesh.as_ref().map(|m| {
+            Shape::DisplacedSphere { centre, .. } => Some(*centre),
+            Shape::Mesh { .. } => self.mesh().map(|m| {
                 let (lo, hi) = m.bounds();
                 [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
             }),
@@ -183,7 +212,7 @@ impl Shape {
                 .map(|c| [0, 1, 2].map(|k| if c >> k & 1 == 1 { max[k] } else { min[k] }))
                 .collect(),
             Shape::Triangle { vertices } => vertices.to_vec(),
-            Shape::Mesh { mesh, .. } => mesh.as_ref().map_or(vec![], |m| {
+            Shape::Mesh { .. } | Shape::DisplacedSphere { .. } => self.mesh().map_or(vec![], |m| {
                 let (lo, hi) = m.bounds();
                 Shape::Box { min: lo, max: hi }.outline_points()
             }),

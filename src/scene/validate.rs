@@ -251,6 +251,27 @@ fn validate_object(i: usize, o: &Object) -> Result<()> {
         Shape::Mesh { scale, .. } => {
             crate::error::positive(&f("shape.scale"), scale.unwrap_or(1.0))?;
         }
+        Shape::DisplacedSphere {
+            centre,
+            radius,
+            relief,
+            subdivisions,
+            ..
+        } => {
+            finite3(&f("shape.centre"), *centre)?;
+            radius_within(&f("shape.radius"), *radius)?;
+            if !(0.0..1.0).contains(relief) {
+                return Err(Error::invalid(f("shape.relief"), relief, "a relief in [0, 1)"));
+            }
+            let most = super::procedural::MAX_SUBDIVISIONS;
+            if *subdivisions > most {
+                return Err(Error::invalid(
+                    f("shape.subdivisions"),
+                    subdivisions,
+                    format!("a subdivision level of at most {most} (20 · 4^{most} triangles)"),
+                ));
+            }
+        }
         Shape::Triangle { vertices } => {
             for (k, v) in vertices.iter().enumerate() {
                 finite3(&f(&format!("shape.vertices[{k}]")), *v)?;
