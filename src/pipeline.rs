@@ -50,6 +50,10 @@ pub struct Summary {
     pub threads: usize,
     /// Stage 1 (instantaneous render and samples) plus stage 2 (blur and merge).
     pub seconds_paper: f64,
+    /// Stage 1 alone (tracing and shading the typed samples).
+    pub seconds_stage1: f64,
+    /// Stage 2 alone (layers, PSFs, convolutions, merge).
+    pub seconds_stage2: f64,
     /// The reference (if any).
     pub seconds_reference: Option<f64>,
     /// Reference time samples.
@@ -165,9 +169,34 @@ pub struct Images {
 /// The paper's method on a scene: the border stage 2 needs, stage 1's one pass (typed samples
 /// and the instantaneous image they add up to), and stage 2.
 pub fn stages(scene: &Scene, settings: &Settings) -> Result<Processed> {
+    stages_timed(scene, settings).map(|(p, _)| p)
+}
+
+/// Wall-clock seconds of the paper's two stages, apart: what a scene's shading costs (stage 1)
+/// against what its blur costs (stage 2), the split that decides whether the method pays.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StageSeconds {
+    /// Stage 1: the border's size and the one pass of typed samples (tracing and shading).
+    pub stage1: f64,
+    /// Stage 2: layers, PSFs, convolutions and the merge.
+    pub stage2: f64,
+}
+
+/// [`stages`] with each stage's wall-clock time.
+pub fn stages_timed(scene: &Scene, settings: &Settings) -> Result<(Processed, StageSeconds)> {
+    let start = std::time::Instant::now();
     let margin = overscan(scene, settings)?;
     let first = Renderer::with_margin(scene, margin).first_pass()?;
-    process(scene, &first, settings)
+    let stage1 = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let p = process(scene, &first, settings)?;
+    Ok((
+        p,
+        StageSeconds {
+            stage1,
+            stage2: start.elapsed().as_secs_f64(),
+        },
+    ))
 }
 
 /// Runs the scene without writing anything; progress lines, where the program turned them on,
@@ -185,7 +214,7 @@ fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, S
         Renderer::new(scene).check_reference(n)?;
     }
     let start = std::time::Instant::now();
-    let p = stages(scene, &opts.settings)?;
+    let (p, split) = stages_timed(scene, &opts.settings)?;
     crate::progress::check_interrupt()?;
     let seconds_paper = start.elapsed().as_secs_f64();
     let hybrid = opts.hybrid.map(|h| hybrid(scene, &p, &h)).transpose()?;
@@ -205,6 +234,8 @@ fn compute_named(scene: &Scene, name: &str, opts: &Options) -> Result<(Images, S
         height: scene.camera.height,
         threads: rayon::current_num_threads(),
         seconds_paper,
+        seconds_stage1: split.stage1,
+        seconds_stage2: split.stage2,
         seconds_reference: reference.as_ref().map(|r| r.1),
         reference_samples: opts.reference,
         rmse_blurred: reference.as_ref().map(|r| rmse(&blurred, &r.0)),

@@ -217,11 +217,13 @@ fn print_hybrid(summary: &Summary) {
 
 fn print_summary(name: &str, summary: &Summary, reference: Option<u32>) {
     blurlab::outln!(
-        "{name}: {}×{} on {} threads; paper's method {:.2} s",
+        "{name}: {}×{} on {} threads; paper's method {:.2} s (stage 1 {:.2} s, stage 2 {:.2} s)",
         summary.width,
         summary.height,
         summary.threads,
-        summary.seconds_paper
+        summary.seconds_paper,
+        summary.seconds_stage1,
+        summary.seconds_stage2
     );
     // Columns as wide as their longest entry (an object's name, `sphere 1 in mirror`, had pushed
     // its row out of line).
