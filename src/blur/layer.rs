@@ -34,6 +34,7 @@ pub fn blur_layer(
         psf_size: (1, 1),
         engines: vec![],
         travel: 0.0,
+        multiply_adds: 0.0,
         paths: vec![],
     };
     let (fh, fw) = layer.coverage.dim();
@@ -226,7 +227,14 @@ fn convolve_jobs(
             ..job.rect
         };
         let crop = landing(local_rect, kernel, (w, h));
-        let local = crop_bands(&bands, job, local_rect, crop);
+        // Only the bands with content in the job's rectangle are convolved (an object's own
+        // layer rarely has gain, a mirror image never has colour): a zero band's result is zero.
+        let live = live_bands(&bands, job, local_rect);
+        if live.is_empty() {
+            continue;
+        }
+        report.multiply_adds += (local_rect.w * local_rect.h) as f64 * kernel.nonzeros() as f64 * live.len() as f64;
+        let local = crop_bands(&bands, &live, job, local_rect, crop);
         let roi = Rect {
             x0: local_rect.x0 - crop.x0,
             y0: local_rect.y0 - crop.y0,
@@ -237,7 +245,7 @@ fn convolve_jobs(
         let at = [win.x0 + crop.x0, win.y0 + crop.y0];
         let clip = job.lines.map(|l| band_clip(l, at, (crop.w, crop.h)));
         let problem = Problem::clipped(&local, kernel.clone(), Boundary::Zero, Some(roi), clip)?;
-        let plan = Planner::new(settings.costs).plan(&problem, settings.relative_error);
+        let plan = plan_as_all_bands(&problem, bands.len(), settings);
         let mut out = problem.assemble(plan.run(&problem)?);
         if let Some(l) = job.lines {
             keep_lines(&mut out, l, at);
@@ -258,9 +266,13 @@ fn convolve_jobs(
                 &mut slices[k].1
             }
         };
-        for (mut a, o) in target.bands_mut().zip(&out) {
-            let mut window = a.slice_mut(ndarray::s![crop.y0..crop.y0 + crop.h, crop.x0..crop.x0 + crop.w]);
-            window += o;
+        let mut target: Vec<_> = target.bands_mut().collect();
+        for (&k, o) in live.iter().zip(&out) {
+            // A depth slice keeps R, G, B and coverage only.
+            if let Some(a) = target.get_mut(k) {
+                let mut window = a.slice_mut(ndarray::s![crop.y0..crop.y0 + crop.h, crop.x0..crop.x0 + crop.w]);
+                window += o;
+            }
         }
     }
     if !slices.is_empty() {
@@ -333,23 +345,58 @@ fn keep_lines(out: &mut Bands, lines: super::regions::Lines, at: [usize; 2]) {
     }
 }
 
-/// The job's pixels of every band (its mask's, if any) in a `crop`-sized array, at `rect`'s place.
-fn crop_bands(bands: &Bands, job: &Job, rect: Rect, crop: Rect) -> Bands {
-    bands.map(|b| {
-        let mut l = Array2::zeros((crop.h, crop.w));
-        for y in rect.y0..rect.y0 + rect.h {
-            for x in rect.x0..rect.x0 + rect.w {
-                if job
-                    .mask
-                    .as_ref()
-                    .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
-                {
-                    l[[y - crop.y0, x - crop.x0]] = b[[y, x]];
+/// The bands (indices) with a non-zero pixel of the job in `rect`.
+fn live_bands(bands: &Bands, job: &Job, rect: Rect) -> Vec<usize> {
+    let inside = |x: usize, y: usize| {
+        job.mask
+            .as_ref()
+            .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
+    };
+    (0..bands.len())
+        .filter(|&k| {
+            let b = &bands[k];
+            (rect.y0..rect.y0 + rect.h).any(|y| (rect.x0..rect.x0 + rect.w).any(|x| b[[y, x]] != 0.0 && inside(x, y)))
+        })
+        .collect()
+}
+
+/// The plan the planner makes for `problem` as if it had `bands` bands: the layer's plan does
+/// not depend on which of its bands are zero in a job, so neither do its results' bits (each
+/// band is convolved on its own, and the source norms are maxima over the bands, which zero
+/// bands do not change).
+fn plan_as_all_bands(problem: &Problem, bands: usize, settings: &Settings) -> crate::convolve::planner::Plan {
+    let shape = crate::convolve::planner::Shape {
+        out: (problem.out.w, problem.out.h),
+        bands,
+        source: problem.norms,
+    };
+    let facts = crate::convolve::planner::KernelFacts::with_stride(&problem.kernel, problem.stride().cloned());
+    Planner::new(settings.costs).plan_shape(shape, &facts, settings.relative_error)
+}
+
+/// The job's pixels of the `live` bands (its mask's, if any) in `crop`-sized arrays, at
+/// `rect`'s place.
+fn crop_bands(bands: &Bands, live: &[usize], job: &Job, rect: Rect, crop: Rect) -> Bands {
+    Bands::of(
+        live.iter()
+            .map(|&k| &bands[k])
+            .map(|b| {
+                let mut l = Array2::zeros((crop.h, crop.w));
+                for y in rect.y0..rect.y0 + rect.h {
+                    for x in rect.x0..rect.x0 + rect.w {
+                        if job
+                            .mask
+                            .as_ref()
+                            .is_none_or(|m| m[(y - rect.y0) * rect.w + (x - rect.x0)])
+                        {
+                            l[[y - crop.y0, x - crop.x0]] = b[[y, x]];
+                        }
+                    }
                 }
-            }
-        }
-        l
-    })
+                l
+            })
+            .collect(),
+    )
 }
 
 /// A layer's bands inside `win`, in the order they are convolved: R, G, B, coverage,

@@ -76,30 +76,35 @@ pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<
         reports.push(report);
     }
     let merged = merge(&blurred[0], &blurred[1..]);
-    // Back to the frame asked for.
+    // Back to the frame asked for. What this function owns is cut in place (the frame is a view
+    // into the same buffer, strided by the margin's width): copying every layer's eleven planes
+    // into fresh memory had been most of stage 2's time on a large frame (0.9 s of 1.7 s on
+    // `heavy` at 640 × 480, nearly all page faults).
     let (fw, fh) = (scene.camera.width as usize, scene.camera.height as usize);
     let crop = |a: &Array2<f64>| {
         a.slice(ndarray::s![margin..margin + fh, margin..margin + fw])
             .to_owned()
     };
+    let cut = |a: Array2<f64>| a.slice_move(ndarray::s![margin..margin + fh, margin..margin + fw]);
+    let cut_bands = |b: Bands| Bands::of(b.into_planes().into_iter().map(cut).collect());
     Ok(Processed {
         instantaneous: first.instantaneous.map(crop),
         layers: layers
-            .iter()
+            .into_iter()
             .map(|l| Layer {
                 object: l.object,
                 mirror: l.mirror,
-                rgb: l.rgb.map(crop),
-                coverage: crop(&l.coverage),
-                depth: crop(&l.depth),
-                gain: l.gain.map(crop),
-                loss: l.loss.map(crop),
+                rgb: cut_bands(l.rgb),
+                coverage: cut(l.coverage),
+                depth: cut(l.depth),
+                gain: cut_bands(l.gain),
+                loss: cut_bands(l.loss),
             })
             .collect(),
         blurred: blurred.iter().map(|b| b.crop(margin, margin, fw, fh)).collect(),
         merged: Merged {
-            rgb: merged.rgb.map(crop),
-            time: crop(&merged.time),
+            rgb: cut_bands(merged.rgb),
+            time: cut(merged.time),
         },
         reports,
         margin,

@@ -62,6 +62,10 @@ pub struct LayerReport {
     pub engines: Vec<crate::convolve::EngineKind>,
     /// Path length of the reference point, pixels.
     pub travel: f64,
+    /// Multiply-adds the layer's blur needs at least: for every job, its output cells times its
+    /// kernel's non-zeros times the bands with content — the arithmetic floor of stage 2's
+    /// convolutions, against which its time is judged.
+    pub multiply_adds: f64,
     /// A split moving layer's regions, each with the path stage 2 moved it along (frame pixels),
     /// for the error prediction's model; empty for a layer blurred whole, depth-sliced or under a
     /// travelling curtain.

@@ -153,7 +153,13 @@ fn losses_as_fractions(layers: &mut [Layer]) {
         for k in 0..3 {
             ndarray::Zip::from(l.loss.band_mut(k))
                 .and(&stationary.rgb[k])
-                .for_each(|f, &s| *f = if s > 0.0 { (*f / s).min(1.0) } else { 0.0 });
+                // Zeros are left unwritten: most of a layer's frame is empty, and writing its
+                // pages would fault every one of them in.
+                .for_each(|f, &s| {
+                    if *f != 0.0 {
+                        *f = if s > 0.0 { (*f / s).min(1.0) } else { 0.0 };
+                    }
+                });
         }
     }
 }
