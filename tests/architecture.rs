@@ -61,7 +61,8 @@ const LAB: &[(&str, u32)] = &[
     ("roofline", 2),
     ("convolution", 2),
     ("speed_vs_error", 2),
-    ("report", 3),
+    ("shading_cost", 3),
+    ("report", 4),
 ];
 
 /// The Python module (`python/src/lib.rs`): how a call runs, arrays across the boundary, then

@@ -9,7 +9,8 @@
 //!   and memory bandwidth beside each spatial engine's achieved rate.
 //! - [`speed_vs_error`] with [`speed_measure`]: the paper's method, the hybrid, accumulation
 //!   ([`accumulate`]), a velocity-buffer blur ([`vector_blur`]) and distribution ray tracing
-//!   against a high-sample reference and, for the `disc` scene, its [`closed_form`].
+//!   against a high-sample reference and, for the `disc` scene, its [`closed_form`];
+//!   [`shading_cost`]: the same on the heavy scenes, with their shading cost swept.
 //! - [`sfr_peers`]: the slanted-edge SFR against sfrmat5 and MTF Mapper on the same pictures.
 //! - [`sfr_real`]: sfrmat5's captured edges measured by both, and the page that holds them all.
 //! - [`stats`]: confidence intervals for figures that come from random samples.
@@ -28,6 +29,7 @@ pub mod peers_data;
 pub mod planner_grid;
 pub mod roofline;
 
+pub mod shading_cost;
 pub mod speed_measure;
 pub mod speed_vs_error;
 

@@ -32,6 +32,11 @@ pub const PARTS: &[(&str, &str, &str)] = &[
         "the paper's method, the hybrid at four tolerances, accumulation of K instants, a velocity-buffer blur and distribution ray tracing at 160 px and 640 × 480: time, error, error by region, the predicted error's recall, precision and rank correlation, time ratios at equal error",
     ),
     (
+        "shading-cost",
+        "shading-cost.md",
+        "the heavy scenes (a 409 600-triangle BVH, 32 lights, depth 4) at 640 × 480 and a sweep of their lights, triangles and depth: stage 1 and stage 2 apart, the paper's method against DRT and accumulation at equal RMSE with 95 % intervals, the crossover",
+    ),
+    (
         "convolution",
         "convolution.md",
         "the convolution engines: crossovers, growth with image size, the oblique-line target, the planner against the measured fastest in sample and on a held-out grid, speed against error",
@@ -107,6 +112,8 @@ pub fn run(out: &Path, only: &[String], costs: &Costs) -> Result<bool> {
             "speed-vs-error" => {
                 crate::speed_vs_error::run(out, &crate::speed_vs_error::SIZES, costs).map(|_| "regenerated".into())
             }
+            "shading-cost" => crate::shading_cost::run(out, crate::shading_cost::FULL, crate::shading_cost::SWEEP)
+                .map(|_| "regenerated".into()),
             "convolution" => crate::convolution::report(out).map(|_| "regenerated".into()),
             "roofline" => crate::roofline::report(out).map(|_| "regenerated".into()),
             "fuzz" => Ok(run_fuzz(&out.join("fuzz.md"))),
@@ -197,7 +204,7 @@ fn write_index(out: &Path, status: &[(&str, String)]) -> Result<()> {
         let _ = writeln!(md, "| [{name}]({file}) | {what} | {last} |");
     }
     md += "\nThe standalone programs: `cargo run --release -p blurlab-lab --bin convolution`, `cargo run --release -p \
-           blurlab-lab --bin speed-vs-error`, `analysis/peers`, `cargo run --release -p blurlab-lab --bin fuzz`, \
+           blurlab-lab --bin speed-vs-error`, `cargo run --release -p blurlab-lab --bin shading-cost`, `analysis/peers`, `cargo run --release -p blurlab-lab --bin fuzz`, \
            `cargo run --release -- demo --out reports/figures`, `cargo run --release -- validate`, `cargo run --release -- \
            validate --rendered`.\n";
     io::write_atomic(&out.join("README.md"), md.as_bytes())?;
