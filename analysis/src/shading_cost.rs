@@ -172,6 +172,13 @@ impl Measured {
     fn paper(&self) -> Vec<f64> {
         self.stages.iter().map(|(a, b)| a + b).collect()
     }
+
+    /// The median seconds of stage 1 and of stage 2 over the repeats.
+    fn stage_medians(&self) -> (f64, f64) {
+        let s1: Vec<f64> = self.stages.iter().map(|s| s.0).collect();
+        let s2: Vec<f64> = self.stages.iter().map(|s| s.1).collect();
+        (median(&s1), median(&s2))
+    }
 }
 
 fn seconds<T>(f: impl FnOnce() -> Result<T>) -> Result<(f64, T)> {
@@ -387,27 +394,26 @@ fn n_cell(a: &AtError) -> String {
 
 /// Stage 2's median time over its floor at `rate` multiply-adds a second.
 fn floor_cell(m: &Measured, rate: f64) -> String {
-    let s2: Vec<f64> = m.stages.iter().map(|s| s.1).collect();
+    let s2 = m.stage_medians().1;
     let floor = m.multiply_adds / rate;
     format!(
         "{:.0}× ({:.2e} multiply-adds, {:.1} ms)",
-        median(&s2) / floor,
+        s2 / floor,
         m.multiply_adds,
         floor * 1e3
     )
 }
 
 fn heavy_row(name: &str, m: &Measured, rate: f64) -> String {
-    let s1: Vec<f64> = m.stages.iter().map(|s| s.0).collect();
-    let s2: Vec<f64> = m.stages.iter().map(|s| s.1).collect();
+    let (s1, s2) = m.stage_medians();
     format!(
         "| {name} | {}×{} | {} | {:.2} s | {:.2} s | {:.2} s | {} | {:.5} | {} | {} | {} | {} | {:.2} s, {:.5} |\n",
         m.size.0,
         m.size.1,
         m.triangles,
         median(&m.instant),
-        median(&s1),
-        median(&s2),
+        s1,
+        s2,
         floor_cell(m, rate),
         m.e_paper,
         n_cell(&m.drt),
@@ -439,8 +445,7 @@ fn curves_line(name: &str, m: &Measured) -> String {
 /// stage 2)`.
 fn heavy_verdict(name: &str, m: &Measured) -> String {
     let (instant, paper) = (median(&m.instant), median(&m.paper()));
-    let s1: Vec<f64> = m.stages.iter().map(|s| s.0).collect();
-    let s2: Vec<f64> = m.stages.iter().map(|s| s.1).collect();
+    let (s1, s2) = m.stage_medians();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let mut why = vec![];
     for (what, count, a, target) in [("DRT", "N", &m.drt, 10.0), ("accumulation", "K", &m.accumulation, 5.0)] {
@@ -455,8 +460,8 @@ fn heavy_verdict(name: &str, m: &Measured) -> String {
                  {} is the paper's RMSE, not the shading",
                 m.e_paper,
                 paper / instant,
-                median(&s1),
-                median(&s2),
+                s1,
+                s2,
                 paper / instant,
                 n * instant / paper,
                 if n < target { format!("under {target}×") } else { "short".into() }
@@ -475,16 +480,15 @@ fn plan_most(a: &AtError) -> u32 {
 }
 
 fn sweep_row(axis: &str, m: &Measured, rate: f64) -> String {
-    let s1: Vec<f64> = m.stages.iter().map(|s| s.0).collect();
-    let s2: Vec<f64> = m.stages.iter().map(|s| s.1).collect();
+    let (s1, s2) = m.stage_medians();
     format!(
         "| {axis} | {} | {} | {} | {:.3} s | {:.3} s | {:.3} s | {} | {:.5} | {} | {} | {} | {} |\n",
         m.shading.0,
         m.triangles,
         m.shading.1,
         median(&m.instant),
-        median(&s1),
-        median(&s2),
+        s1,
+        s2,
         floor_cell(m, rate),
         m.e_paper,
         n_cell(&m.drt),
@@ -504,12 +508,8 @@ fn crossover(points: &[(&str, Measured)]) -> String {
     );
     let base = points.iter().find(|(a, _)| *a == "base");
     if let Some((_, b)) = base {
-        let (t2, paper, instant) = (
-            median(&b.stages.iter().map(|s| s.1).collect::<Vec<_>>()),
-            median(&b.paper()),
-            median(&b.instant),
-        );
-        let s1 = median(&b.stages.iter().map(|s| s.0).collect::<Vec<_>>());
+        let (t2, paper, instant) = (b.stage_medians().1, median(&b.paper()), median(&b.instant));
+        let s1 = b.stage_medians().0;
         let c1 = s1 / instant;
         if let Some(n) = b.drt.n {
             let _ = writeln!(
