@@ -7,7 +7,8 @@ use crate::psf::{self, Model, Options, Psf};
 use crate::transfer::{grid::GridTransfer, Transfer};
 
 /// Most cell visits an MTF section may make (each of its frequencies is an exact DTFT over every
-/// cell): a few seconds of work.
+/// cell): measured at 1.8 ns a visit on a 2-core EPYC, counting the closed-form grid's own section
+/// beside the PSF's, so 14 s at the cap (`mtf still disc:radius=112 --points 75000`, 13.8 s).
 pub const MAX_SECTION_WORK: f64 = 4e9;
 
 /// One frequency of an MTF section. The analytic values are `None` where the model has no

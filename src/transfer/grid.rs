@@ -12,7 +12,7 @@
 //!   Gauss–Legendre quadrature in the angle, independent of `psf`'s overlap formula) and the
 //!   Gaussian (products of `erf` cell integrals).
 
-use super::dtft::{cell_frequency, dtft, dtft_on_grid};
+use super::dtft::{cell_frequency, dtft, dtft_on_grid, phasor_error};
 use super::{Envelope, Factor, Transfer};
 use crate::numeric::{cospi, sinc, sinpi, CompensatedSum};
 use ndarray::Array2;
@@ -408,6 +408,8 @@ pub enum GridTransfer {
         weights: crate::psf::Psf,
         /// L1 bound on the closed form's own rounding (`8ε` per cell).
         rounding: f64,
+        /// `Σ|w|`, what each term's phasor error is relative to.
+        mass: f64,
     },
     /// Truncated alias sum with its tail bound.
     Alias {
@@ -472,8 +474,10 @@ impl GridTransfer {
             .flatten()
         {
             let n = w.len() as f64;
+            let weights = crate::psf::Psf::new(w, psf.origin(), psf.pitch(), 0.0);
             return Ok(Some(GridTransfer::Exact {
-                weights: crate::psf::Psf::new(w, psf.origin(), psf.pitch(), 0.0),
+                mass: weights.weights().iter().map(|w| w.abs()).sum(),
+                weights,
                 rounding: 8.0 * f64::EPSILON * n,
             }));
         }
@@ -495,9 +499,15 @@ impl GridTransfer {
     /// truncation and the closed form's rounding (not the comparison's FFT rounding).
     pub fn eval(&self, u: f64, v: f64) -> (Complex64, f64) {
         match self {
-            GridTransfer::Exact { weights, rounding } => {
+            GridTransfer::Exact {
+                weights,
+                rounding,
+                mass,
+            } => {
+                // The sum's rounding (2nε of the weights' mass, at most 1) and each term's phasor's.
                 let n = weights.weights().len() as f64;
-                (dtft(weights, u, v), rounding + 2.0 * n * f64::EPSILON)
+                let phasor = phasor_error(u, v, weights.pitch(), weights.weights().dim());
+                (dtft(weights, u, v), rounding + 2.0 * n * f64::EPSILON + phasor * mass)
             }
             GridTransfer::Alias {
                 transfer,
@@ -521,7 +531,7 @@ impl GridTransfer {
     /// twiddles for the closed-form method).
     pub fn eval_on_grid(&self, kx: usize, nx: usize, ky: usize, ny: usize, pitch: f64) -> (Complex64, f64) {
         match self {
-            GridTransfer::Exact { weights, rounding } => {
+            GridTransfer::Exact { weights, rounding, .. } => {
                 let n = weights.weights().len() as f64;
                 (
                     dtft_on_grid(weights.weights(), kx, nx, ky, ny),
