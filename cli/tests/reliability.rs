@@ -537,3 +537,60 @@ fn concurrent_runs_into_one_folder_leave_one_whole_set() {
         );
     }
 }
+
+/// Three renders of different sizes into one folder that does not exist yet, at once (ten
+/// rounds): every run succeeds, and the folder is one run's whole set — both pictures the size
+/// its summary gives. Before, the runs that found the folder absent staged a new one and then
+/// could not rename it onto the first's ("Directory not empty": 20 of 20 rounds had a failure).
+#[test]
+fn concurrent_renders_into_a_new_folder_leave_one_whole_set() {
+    let dir = temp_dir("concurrent-render");
+    let disc = blurlab::scene::BUILTIN.iter().find(|s| s.0 == "disc").unwrap().2;
+    let sizes = [(24, 16), (40, 24), (56, 40)];
+    for (k, (w, h)) in sizes.iter().enumerate() {
+        let scene = disc.replacen("width = 160", &format!("width = {w}"), 1).replacen(
+            "height = 120",
+            &format!("height = {h}"),
+            1,
+        );
+        std::fs::write(dir.join(format!("s{k}.toml")), scene).unwrap();
+    }
+    let png_size = |path: &std::path::Path| {
+        let b = std::fs::read(path).unwrap();
+        let be = |at: usize| u32::from_be_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]) as u64;
+        (be(16), be(20))
+    };
+    for round in 0..10 {
+        let _ = std::fs::remove_dir_all(dir.join("o"));
+        let children: Vec<_> = (0..sizes.len())
+            .map(|k| {
+                common::blurlab_command()
+                    .args(["render", &format!("s{k}.toml"), "--out", "o"])
+                    .current_dir(&dir)
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for child in children {
+            let o = child.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("o/summary.json")).unwrap()).unwrap();
+        let size = (summary["width"].as_u64().unwrap(), summary["height"].as_u64().unwrap());
+        for name in ["instantaneous.png", "blurred.png"] {
+            assert_eq!(png_size(&dir.join("o").join(name)), size, "round {round}: {name}");
+        }
+        let hidden: Vec<String> = files(&dir)
+            .into_iter()
+            .filter(|f| f.starts_with('.') || f.contains("/."))
+            .collect();
+        assert!(hidden.is_empty(), "round {round}: left {hidden:?}");
+    }
+}

@@ -37,6 +37,11 @@ pub fn replace_folder(dir: &Path, files: &[(String, Vec<u8>)], owned: &[&str]) -
     }
     let (parent, name) = split(dir)?;
     std::fs::create_dir_all(&parent).map_err(|e| io_err(&parent, e))?;
+    // Another process replacing the same folder does it before or after this one: unlocked, a
+    // second run found the folder absent, staged, and then could not rename onto the first's
+    // (three renders into one new folder at once: 20 of 20 rounds had a run fail with "Directory
+    // not empty"), and its carried-over files could be a stale view.
+    let _parent_lock = super::lock_folder(&parent);
     sweep(&parent, &name, dir, owned);
     let existed = dir.exists();
     if existed && !cfg!(target_os = "linux") {

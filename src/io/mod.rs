@@ -220,11 +220,14 @@ fn lock_folders(files: &[(&Path, &[u8])]) -> Vec<nix::fcntl::Flock<std::fs::File
         .collect();
     folders.sort();
     folders.dedup();
-    folders
-        .iter()
-        .filter_map(|d| std::fs::File::open(d).ok())
-        .filter_map(|f| nix::fcntl::Flock::lock(f, nix::fcntl::FlockArg::LockExclusive).ok())
-        .collect()
+    folders.iter().filter_map(|d| lock_folder(d)).collect()
+}
+
+/// An exclusive `flock` on the folder `dir`, held until the guard is dropped; `None` where the
+/// folder cannot be opened or locked (the write then goes unlocked).
+pub(crate) fn lock_folder(dir: &Path) -> Option<nix::fcntl::Flock<std::fs::File>> {
+    let f = std::fs::File::open(dir).ok()?;
+    nix::fcntl::Flock::lock(f, nix::fcntl::FlockArg::LockExclusive).ok()
 }
 
 /// Refuses a set that names one path twice (the second file would replace the first) or a path
