@@ -1,6 +1,8 @@
 //! The procedural rock (`displaced-sphere`): refused outside its domain naming the field, and
 //! without relief the sphere it approximates, up to its facets.
 
+mod common;
+
 use blurlab::render::Renderer;
 use blurlab::scene::Scene;
 use std::path::Path;
@@ -78,4 +80,24 @@ fn a_displaced_sphere_without_relief_covers_the_sphere_up_to_its_facets() {
     }
     assert!(hit > 100, "the sphere covers {hit} pixels");
     eprintln!("{differ} of {hit} pixels differ");
+}
+
+/// A rock is sized against the memory budget before it is built: at 32 MiB a level-7 rock
+/// (327 680 triangles, ~60 MiB to build) is refused naming its field, with nothing written; at
+/// 256 MiB it renders. Before, a 19 × 7 px render of `heavy` under 32 MiB peaked at 61 MiB.
+#[test]
+fn a_rock_past_the_memory_budget_is_refused_before_it_is_built() {
+    let dir = common::temp_dir("rock-budget");
+    let plain = "{ colour = [0.8, 0.6, 0.4], ambient = 0.2, diffuse = 0.8, specular = 0.0, exponent = 1, reflection = 0.0, transmission = 0.0, ior = 1.0 }";
+    let rock = r#"{ kind = "displaced-sphere", centre = [0.0, 1.0, 0.0], radius = 1.0, subdivisions = 7 }"#;
+    std::fs::write(dir.join("s.toml"), scene(rock, plain)).unwrap();
+    let (code, err) = common::run_in(&dir, &["--max-memory", "32MiB", "render", "s.toml", "--out", "o.png"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("objects[0].shape.subdivisions") && err.contains("memory budget"),
+        "{err}"
+    );
+    assert!(!dir.join("o.png").exists());
+    let (code, err) = common::run_in(&dir, &["--max-memory", "256MiB", "render", "s.toml", "--out", "o.png"]);
+    assert_eq!(code, 0, "{err}");
 }

@@ -21,11 +21,20 @@ pub const LEAF: usize = 4;
 pub const MAX_TRIANGLES: usize = 10_000_000;
 
 /// A triangle mesh in its object frame, with its BVH.
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 pub struct Mesh {
     /// Triangles (vertex positions), reordered so that every BVH leaf is a contiguous range.
     pub triangles: Vec<[V; 3]>,
     nodes: Vec<Node>,
+    /// The mesh's bytes, held against the memory budget while any copy of it lives, so that
+    /// the render's own predictions count the geometry.
+    _held: std::sync::Arc<crate::budget::Held>,
+}
+
+impl PartialEq for Mesh {
+    fn eq(&self, other: &Mesh) -> bool {
+        self.triangles == other.triangles && self.nodes == other.nodes
+    }
 }
 
 impl std::fmt::Debug for Mesh {
@@ -86,7 +95,13 @@ impl Mesh {
             });
             Self::split(&mut triangles, &mut nodes, 0);
         }
-        Mesh { triangles, nodes }
+        let bytes =
+            triangles.capacity() * std::mem::size_of::<[V; 3]>() + nodes.capacity() * std::mem::size_of::<Node>();
+        Mesh {
+            triangles,
+            nodes,
+            _held: std::sync::Arc::new(crate::budget::hold(bytes as f64)),
+        }
     }
 
     /// Fills node `i` (whose `first..first+count` range is set) and splits it recursively.

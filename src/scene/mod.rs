@@ -154,6 +154,10 @@ impl Scene {
                 mesh,
             } = &mut o.shape
             {
+                let bytes = procedural::triangle_count((*subdivisions).min(procedural::MAX_SUBDIVISIONS)) as f64
+                    * procedural::BUILD_BYTES_PER_TRIANGLE;
+                // Meshes built before this one are held against the budget (`Mesh::new`).
+                crate::budget::check(&format!("objects[{i}].shape.subdivisions"), *subdivisions, bytes)?;
                 *mesh = Some(Arc::new(procedural::displaced_sphere(
                     *centre,
                     *radius,

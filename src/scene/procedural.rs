@@ -11,8 +11,14 @@ use std::collections::HashMap;
 
 type V = [f64; 3];
 
-/// Largest subdivision level: `20 · 4⁸` = 1 310 720 triangles (~130 MB with the BVH).
+/// Largest subdivision level: `20 · 4⁸` = 1 310 720 triangles (218 MB measured at its peak while
+/// built).
 pub const MAX_SUBDIVISIONS: u32 = 8;
+
+/// Memory a displaced sphere needs per triangle while it is built (vertices, faces, the
+/// subdivision's edge map and the BVH), a bound on the measured peaks: a render of one sphere
+/// at 8 × 6 px peaked 166–177 bytes a triangle above the baseline at s = 6, 7 and 8.
+pub const BUILD_BYTES_PER_TRIANGLE: f64 = 200.0;
 
 /// Triangles of an icosphere subdivided `s` times.
 pub fn triangle_count(s: u32) -> usize {
