@@ -20,6 +20,13 @@ pub struct Case {
     pub files: Vec<(String, Vec<u8>)>,
     /// A signal sent this many milliseconds after the start (SIGINT or SIGTERM), if any.
     pub interrupt: Option<(u64, i32)>,
+    /// The largest file the case may write, bytes: a disk that is full past it.
+    pub file_limit: Option<u64>,
+    /// Its stdout is `/dev/full`.
+    pub stdout_full: bool,
+    /// Further command lines (after `blurlab --max-memory …`) run at the same time in the same
+    /// folder; empty for a lone run.
+    pub together: Vec<Vec<String>>,
 }
 
 /// The case families, in the report's order.
@@ -40,11 +47,15 @@ pub enum Family {
     /// Inputs that are pipes or folders, outputs that are folders or given twice, kernels whose
     /// `.npy` header lies.
     Paths,
+    /// Valid commands on a full disk (a file-size limit) or with stdout on `/dev/full`.
+    FullDisk,
+    /// Valid commands run two to four at once into one set of outputs.
+    Concurrent,
 }
 
 impl Family {
     /// All families, in order.
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 9] = [
         Family::Psf,
         Family::Mtf,
         Family::Scene,
@@ -52,18 +63,22 @@ impl Family {
         Family::Corrupt,
         Family::Soup,
         Family::Paths,
+        Family::FullDisk,
+        Family::Concurrent,
     ];
 
     /// Share of the cases, in percent.
     fn weight(self) -> u32 {
         match self {
-            Family::Psf => 30,
+            Family::Psf => 26,
             Family::Mtf => 14,
             Family::Scene => 18,
             Family::Blur => 12,
             Family::Corrupt => 10,
             Family::Soup => 12,
             Family::Paths => 4,
+            Family::FullDisk => 3,
+            Family::Concurrent => 1,
         }
     }
 
@@ -77,6 +92,8 @@ impl Family {
             Family::Corrupt => "corrupted files",
             Family::Soup => "argument soup",
             Family::Paths => "odd paths",
+            Family::FullDisk => "full disk",
+            Family::Concurrent => "concurrent runs",
         }
     }
 }
@@ -86,6 +103,15 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
     let mut r = Rng::for_case(seed, index);
     let weights: Vec<u32> = Family::ALL.iter().map(|f| f.weight()).collect();
     let family = Family::ALL[r.weighted(&weights)];
+    let mut case = Case {
+        family,
+        args: vec![],
+        files: vec![],
+        interrupt: None,
+        file_limit: None,
+        stdout_full: false,
+        together: vec![],
+    };
     let (args, files) = match family {
         Family::Psf => psf_case(&mut r),
         Family::Mtf => mtf_case(&mut r),
@@ -94,18 +120,25 @@ pub fn generate(seed: u64, index: u64, assets: &Assets) -> Case {
         Family::Corrupt => corrupt_case(&mut r, assets),
         Family::Soup => crate::soup::soup_case(&mut r, assets),
         Family::Paths => crate::paths::paths_case(&mut r, assets),
+        Family::FullDisk => {
+            let d = crate::disk::full_disk_case(&mut r, assets);
+            (case.file_limit, case.stdout_full) = (d.file_limit, d.stdout_full);
+            (d.args, d.files)
+        }
+        Family::Concurrent => {
+            let (mut lines, files) = crate::disk::together_case(&mut r, assets);
+            let first = lines.remove(0);
+            case.together = lines;
+            (first, files)
+        }
     };
     // One case in twenty of the families that do work is interrupted at a random instant.
     let interrupt = (matches!(family, Family::Psf | Family::Scene | Family::Blur) && r.chance(0.05)).then(|| {
         let signal = if r.chance(0.5) { libc::SIGINT } else { libc::SIGTERM };
         (r.below(25) as u64, signal)
     });
-    Case {
-        family,
-        args,
-        files,
-        interrupt,
-    }
+    (case.args, case.files, case.interrupt) = (args, files, interrupt);
+    case
 }
 
 fn shutter(r: &mut Rng) -> Option<String> {

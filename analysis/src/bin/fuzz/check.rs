@@ -36,6 +36,10 @@ pub struct Outcome {
     pub message: String,
     /// The signal the harness sent it (its `interrupt`), if it was still running then.
     pub interrupted: Option<i32>,
+    /// Its outputs are not one whole set: a failed run changed an input (an older set), an
+    /// accepted one left a file cut at the disk's limit or reported success with stdout full,
+    /// or concurrent runs left a mix: what.
+    pub broken_set: Option<String>,
 }
 
 /// How a case is bounded: its time limit, and the signal sent to it at an instant, if any.
@@ -44,6 +48,10 @@ pub struct Limits {
     pub time: Duration,
     /// `(milliseconds after the start, signal)`.
     pub interrupt: Option<(u64, i32)>,
+    /// The largest file it may write, bytes (a full disk), if limited.
+    pub file_limit: Option<u64>,
+    /// Its stdout is `/dev/full`.
+    pub stdout_full: bool,
 }
 
 /// A child's pid and deadline, for the watchdog.
@@ -68,34 +76,140 @@ pub fn watchdog(slots: Vec<Watched>) {
     });
 }
 
-/// Runs `binary` with `args` in `dir` (which holds the case's inputs, named in `inputs`),
-/// under `limits`, and judges the result. An interrupted run must end with `128 + signal` (or
-/// have finished first) and leave no temporary file; what it finished is judged as output.
-pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits: Limits, slot: &Watched) -> Outcome {
-    let limit = limits.time;
-    let logs = dir.with_extension("logs");
-    let _ = std::fs::create_dir_all(&logs);
-    let (out_path, err_path, peak_path) = (logs.join("stdout"), logs.join("stderr"), logs.join("peak"));
-    let _ = std::fs::remove_file(&peak_path);
+/// The log files of one child: its stdout, stderr and peak-memory report.
+pub struct Logs {
+    pub folder: PathBuf,
+    pub stdout: PathBuf,
+    pub stderr: PathBuf,
+    pub peak: PathBuf,
+}
+
+impl Logs {
+    /// Logs in `folder` (created, its peak report removed).
+    pub fn in_folder(folder: PathBuf) -> Logs {
+        let _ = std::fs::create_dir_all(&folder);
+        let logs = Logs {
+            stdout: folder.join("stdout"),
+            stderr: folder.join("stderr"),
+            peak: folder.join("peak"),
+            folder,
+        };
+        let _ = std::fs::remove_file(&logs.peak);
+        logs
+    }
+}
+
+/// A started child and the threads that copy its piped output into the logs (joined by
+/// [`Started::finish`]).
+pub struct Started {
+    pub child: std::process::Child,
+    copies: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl Started {
+    /// Waits for the copies of its output (call once the child has been reaped).
+    pub fn finish(self) {
+        for c in self.copies {
+            let _ = c.join();
+        }
+    }
+}
+
+/// Starts `binary` with `args` in `dir`, its output to `logs`, under the file-size limit and
+/// stdout of `limits`. Under a file-size limit the child's stdout and stderr are pipes that this
+/// process copies into the logs: the limit holds for every file the child writes, so a log file
+/// would be cut too and the message judged lost.
+pub fn spawn(binary: &Path, args: &[String], dir: &Path, logs: &Logs, limits: &Limits) -> Started {
+    use std::os::unix::process::CommandExt;
+    let piped = limits.file_limit.is_some();
+    let log = |path: &Path| -> std::io::Result<Stdio> {
+        Ok(if piped {
+            Stdio::piped()
+        } else {
+            std::fs::File::create(path)?.into()
+        })
+    };
     let spawned = (|| {
-        Command::new(binary)
+        let stdout: Stdio = if limits.stdout_full {
+            std::fs::OpenOptions::new().write(true).open("/dev/full")?.into()
+        } else {
+            log(&logs.stdout)?
+        };
+        let mut command = Command::new(binary);
+        command
             .args(args)
             .current_dir(dir)
-            .env("HOME", &logs)
-            .env("XDG_CONFIG_HOME", &logs)
+            .env("HOME", &logs.folder)
+            .env("XDG_CONFIG_HOME", &logs.folder)
             .env_remove("BLURLAB_CALIBRATION")
             .env("RAYON_NUM_THREADS", "1")
-            .env("BLURLAB_PEAK_FILE", &peak_path)
+            .env("BLURLAB_PEAK_FILE", &logs.peak)
             .stdin(Stdio::null())
-            .stdout(std::fs::File::create(&out_path)?)
-            .stderr(std::fs::File::create(&err_path)?)
-            .spawn()
+            .stdout(stdout)
+            .stderr(log(&logs.stderr)?);
+        if let Some(bytes) = limits.file_limit {
+            // SAFETY: runs in the child between fork and exec, calling only setrlimit(2) and
+            // signal(2), which are async-signal-safe.
+            unsafe {
+                command.pre_exec(move || {
+                    let limit = libc::rlimit {
+                        rlim_cur: bytes as libc::rlim_t,
+                        rlim_max: bytes as libc::rlim_t,
+                    };
+                    libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+                    if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+        }
+        command.spawn()
     })();
-    let child = match spawned {
+    let mut child = match spawned {
         Ok(c) => c,
         Err(e) => panic!("cannot start {}: {e}", binary.display()),
     };
-    let pid = child.id() as i32;
+    let copy = |from: Option<Box<dyn std::io::Read + Send>>, to: PathBuf| {
+        from.map(|mut from| {
+            std::thread::spawn(move || {
+                if let Ok(mut file) = std::fs::File::create(to) {
+                    let _ = std::io::copy(&mut from, &mut file);
+                }
+            })
+        })
+    };
+    let out = child
+        .stdout
+        .take()
+        .map(|p| Box::new(p) as Box<dyn std::io::Read + Send>);
+    let err = child
+        .stderr
+        .take()
+        .map(|p| Box::new(p) as Box<dyn std::io::Read + Send>);
+    let copies = [copy(out, logs.stdout.clone()), copy(err, logs.stderr.clone())]
+        .into_iter()
+        .flatten()
+        .collect();
+    Started { child, copies }
+}
+
+/// Runs `binary` with `args` in `dir` (which holds the case's input `files`), under `limits`,
+/// and judges the result. An interrupted run must end with `128 + signal` (or have finished
+/// first) and leave no temporary file; what it finished is judged as output.
+pub fn run(
+    binary: &Path,
+    args: &[String],
+    dir: &Path,
+    files: &[(String, Vec<u8>)],
+    limits: Limits,
+    slot: &Watched,
+) -> Outcome {
+    let limit = limits.time;
+    let logs = Logs::in_folder(dir.with_extension("logs"));
+    let (out_path, err_path, peak_path) = (logs.stdout.clone(), logs.stderr.clone(), logs.peak.clone());
+    let started = spawn(binary, args, dir, &logs, &limits);
+    let pid = started.child.id() as i32;
     let start = Instant::now();
     let killed = Arc::new(AtomicBool::new(false));
     *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some((pid, start + limit, killed.clone()));
@@ -115,7 +229,7 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits
     let (wait_status, max_rss) = wait_for(pid, slot);
     let interrupted = limits.interrupt.map(|(_, s)| s).filter(|_| sent.load(Ordering::SeqCst));
     let seconds = start.elapsed().as_secs_f64();
-    drop(child);
+    started.finish();
     // The child's own peak (VmHWM at exit); a child that never reached its exit (a signal) has
     // only ru_maxrss, which also counts this harness's memory at the spawn.
     let own_peak = std::fs::read_to_string(&peak_path)
@@ -128,19 +242,42 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits
         interrupted,
         ..Outcome::default()
     };
+    exit_of(&mut o, wait_status, killed.load(Ordering::SeqCst));
+    judge(&mut o, args, dir, files, &limits, (&err_path, &out_path));
+    o
+}
+
+/// Records how a child ended from its wait status: an exit status, the watchdog's kill (a
+/// hang), or another signal than the harness's own interrupt.
+pub fn exit_of(o: &mut Outcome, wait_status: i32, killed: bool) {
     if libc::WIFEXITED(wait_status) {
         o.status = Some(libc::WEXITSTATUS(wait_status));
     } else if libc::WIFSIGNALED(wait_status) {
-        if killed.load(Ordering::SeqCst) {
+        if killed {
             o.hung = true;
-        } else if interrupted != Some(libc::WTERMSIG(wait_status)) {
+        } else if o.interrupted != Some(libc::WTERMSIG(wait_status)) {
             // Ended by the harness's own signal before blurlab installed its handler (the first
             // millisecond): the default action, judged below by what it left.
             o.signal = Some(libc::WTERMSIG(wait_status));
         }
     }
-    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+}
+
+/// Judges a finished run's exit, messages and files (in `dir`, inputs `files`), from its
+/// `(stderr, stdout)` logs.
+pub fn judge(
+    o: &mut Outcome,
+    args: &[String],
+    dir: &Path,
+    files: &[(String, Vec<u8>)],
+    limits: &Limits,
+    (err_path, out_path): (&Path, &Path),
+) {
+    let inputs: Vec<String> = files.iter().map(|f| f.0.clone()).collect();
+    let inputs = &inputs[..];
+    let interrupted = o.interrupted;
+    let stderr = std::fs::read_to_string(err_path).unwrap_or_default();
+    let stdout = std::fs::read_to_string(out_path).unwrap_or_default();
     o.message = stderr.lines().last().unwrap_or("").chars().take(300).collect();
     o.panicked = o.status == Some(101) || stderr.contains("panicked");
     // `check` and `validate` end with status 1 for a verdict ("not the model", a failing row):
@@ -159,11 +296,19 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits
                 o.message = line.chars().take(300).collect();
             }
             let left = outputs(dir, inputs);
-            if !left.is_empty() {
+            // With stdout full, the report of a whole set is what failed: the set may stay.
+            let reporting = limits.stdout_full && o.message.contains("cannot write stdout");
+            if !left.is_empty() && !reporting {
                 o.left_files = Some(left.join(", "));
+            }
+            if !reporting {
+                o.broken_set = changed_input(dir, files);
             }
         }
         _ => {}
+    }
+    if o.status == Some(0) {
+        o.broken_set = full_disk_success(dir, inputs, limits);
     }
     if interrupted.is_some() {
         let temporaries: Vec<String> = outputs(dir, inputs)
@@ -178,7 +323,28 @@ pub fn run(binary: &Path, args: &[String], dir: &Path, inputs: &[String], limits
             o.left_files = Some(temporaries.join(", "));
         }
     }
-    o
+}
+
+/// The first input file (an older output set among them) a failed run changed.
+fn changed_input(dir: &Path, files: &[(String, Vec<u8>)]) -> Option<String> {
+    files
+        .iter()
+        .filter(|(_, bytes)| bytes != crate::parts::FIFO && bytes != crate::parts::FOLDER)
+        .find(|(name, bytes)| std::fs::read(dir.join(name)).ok().as_ref() != Some(bytes))
+        .map(|(name, _)| format!("a failed run changed or removed {name}"))
+}
+
+/// What is wrong with a run that exited 0 on a full disk: a file as long as the file-size
+/// limit (a write cut there), or success reported with stdout on `/dev/full`.
+fn full_disk_success(dir: &Path, inputs: &[String], limits: &Limits) -> Option<String> {
+    if limits.stdout_full {
+        return Some("exit 0 though stdout is /dev/full".into());
+    }
+    let limit = limits.file_limit?;
+    outputs(dir, inputs).into_iter().find_map(|rel| {
+        let len = std::fs::metadata(dir.join(&rel)).map(|m| m.len()).unwrap_or(0);
+        (len >= limit).then(|| format!("{rel} is {len} bytes, cut at the disk's limit of {limit}"))
+    })
 }
 
 /// Reaps `pid` with `wait4`, returning its wait status and peak resident bytes, and clears the
@@ -300,6 +466,7 @@ const OPTIONAL: &[&str] = &[
     "acceleration",
     "phase",
     "start",
+    "motion",
     "length",
     "open",
     "close",

@@ -14,12 +14,14 @@
 
 mod cases;
 mod check;
+mod disk;
 mod leaves;
 mod options;
 mod parts;
 mod paths;
 mod report;
 mod soup;
+mod together;
 
 use clap::Parser;
 use options::{Options, Record, BUDGETS};
@@ -80,9 +82,14 @@ fn budget_of(seed: u64, index: u64) -> (&'static str, u64) {
 
 /// The full argument list of case `index`: the budget first, then the case's own.
 fn command_line(o: &Options, index: u64, case: &cases::Case) -> Vec<String> {
-    let mut args = vec!["--max-memory".to_string(), budget_of(o.seed, index).0.to_string()];
-    args.extend(case.args.iter().cloned());
-    args
+    with_budget(o, index, &case.args)
+}
+
+/// `args` after `--max-memory` and case `index`'s budget.
+fn with_budget(o: &Options, index: u64, args: &[String]) -> Vec<String> {
+    let mut line = vec!["--max-memory".to_string(), budget_of(o.seed, index).0.to_string()];
+    line.extend(args.iter().cloned());
+    line
 }
 
 fn replay(o: &Options, index: u64, assets: &Assets) -> Result<(), String> {
@@ -92,11 +99,30 @@ fn replay(o: &Options, index: u64, assets: &Assets) -> Result<(), String> {
         .clone()
         .unwrap_or_else(|| std::env::temp_dir().join(format!("blurlab-fuzz-case-{index}")));
     prepare(&into, &case).map_err(|e| format!("{}: {e}", into.display()))?;
-    let quoted: Vec<String> = command_line(o, index, &case)
-        .iter()
-        .map(|a| format!("'{}'", a.replace('\'', "'\\''")))
-        .collect();
-    blurlab::outln!("cd {} && blurlab {}", into.display(), quoted.join(" "));
+    let quote = |args: &[String]| -> String {
+        let quoted: Vec<String> = args.iter().map(|a| format!("'{}'", a.replace('\'', "'\\''"))).collect();
+        format!("blurlab {}", quoted.join(" "))
+    };
+    // The conditions the case ran under, as a shell gives them.
+    let mut under = String::new();
+    if let Some(bytes) = case.file_limit {
+        under.push_str(&format!("trap '' XFSZ; ulimit -f {:.3}; ", bytes as f64 / 1024.0));
+    }
+    let redirect = if case.stdout_full { " > /dev/full" } else { "" };
+    let mut lines = vec![quote(&command_line(o, index, &case))];
+    lines.extend(case.together.iter().map(|args| quote(&with_budget(o, index, args))));
+    let joined = if lines.len() > 1 {
+        format!("{} & wait", lines.join(" & "))
+    } else {
+        lines.join("")
+    };
+    blurlab::outln!("cd {} && ({under}{joined}{redirect})", into.display());
+    if case.file_limit.is_some_and(|b| b % 1024 != 0) {
+        blurlab::outln!(
+            "(the case's limit is {} bytes; ulimit counts whole KiB)",
+            case.file_limit.unwrap_or(0)
+        );
+    }
     Ok(())
 }
 
@@ -106,6 +132,9 @@ fn prepare(dir: &Path, case: &cases::Case) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     for (name, bytes) in &case.files {
         let path = dir.join(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
         if bytes == parts::FIFO {
             make_fifo(&path)?;
         } else if bytes == parts::FOLDER {
@@ -176,13 +205,21 @@ fn run_case(o: &Options, binary: &Path, assets: &Assets, index: u64, dir: &Path,
     if let Err(e) = prepare(dir, &case) {
         panic!("cannot prepare {}: {e}", dir.display());
     }
-    let inputs: Vec<String> = case.files.iter().map(|f| f.0.clone()).collect();
     let args = command_line(o, index, &case);
-    let limits = check::Limits {
-        time: Duration::from_secs(o.timeout),
-        interrupt: case.interrupt,
+    let time = Duration::from_secs(o.timeout);
+    let outcome = if case.together.is_empty() {
+        let limits = check::Limits {
+            time,
+            interrupt: case.interrupt,
+            file_limit: case.file_limit,
+            stdout_full: case.stdout_full,
+        };
+        check::run(binary, &args, dir, &case.files, limits, slot)
+    } else {
+        let mut lines = vec![args.clone()];
+        lines.extend(case.together.iter().map(|a| with_budget(o, index, a)));
+        together::run(binary, &lines, dir, &case.files, time)
     };
-    let outcome = check::run(binary, &args, dir, &inputs, limits, slot);
     Record {
         index,
         family: case.family,

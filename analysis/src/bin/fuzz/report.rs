@@ -13,7 +13,7 @@ use std::time::Duration;
 type Target = (&'static str, fn(&Record) -> bool);
 
 /// What the report counts as a finding.
-const TARGETS: [Target; 8] = [
+const TARGETS: [Target; 9] = [
     ("panics (status 101, or `panicked` on stderr)", |r| r.outcome.panicked),
     ("aborts (ended by a signal: allocation failure, segfault, …)", |r| {
         r.outcome.signal.is_some()
@@ -30,6 +30,10 @@ const TARGETS: [Target; 8] = [
         r.outcome.unclear_message
     }),
     ("accepted runs whose peak memory passed their budget", over_budget),
+    (
+        "output sets not whole: a failed run that changed its inputs or an older set, an accepted one with a file cut at the disk's limit or stdout full, concurrent runs that failed or left a mix",
+        |r| r.outcome.broken_set.is_some(),
+    ),
     (
         "exit statuses other than 0, 1, 2 (and not a panic, or 128 + the signal the harness sent)",
         |r| {
@@ -151,7 +155,12 @@ fn header(s: &mut String, o: &Options, source: &str, records: &[Record], elapsed
          **corrupted files** (scene files, PNGs, EXRs and textures cut short, with flipped or inserted \
          bytes); **argument soup** (every subcommand's flags with awkward values); **odd paths** (an input \
          that is a named pipe or a folder, an output that is an existing folder, in a missing folder or given \
-         twice, a kernel `.npy` whose header lies about its shape, dtype, order or length). One case in twenty of \
+         twice, a kernel `.npy` whose header lies about its shape, dtype, order or length); **full disk** (valid \
+         `psf`, `mtf`, `render` (sometimes over an older set), `blur` and `chart` runs under a file-size limit of 0 \
+         bytes to 4 MiB with `SIGXFSZ` ignored, so a write past it fails as on a full disk, or with stdout on \
+         `/dev/full`: a failure must leave nothing of its set and any older set as it was, a success every \
+         file whole); **concurrent runs** (two to four `psf` or `render` runs of different sizes at once into \
+         one output: all must succeed, leave no temporary, and leave one run's whole set). One case in twenty of \
          psf, scenes and blur is sent SIGINT or SIGTERM 0–25 ms after it starts: it must end with 128 + the \
          signal (or have finished first) and leave no temporary file; {} were still running when the \
          signal came, {} of them ended with 128 + the signal.\n",
@@ -287,6 +296,7 @@ fn findings(s: &mut String, o: &Options, records: &[Record]) {
             .non_finite
             .clone()
             .or_else(|| r.outcome.left_files.clone())
+            .or_else(|| r.outcome.broken_set.clone())
             .unwrap_or_else(|| r.outcome.message.clone());
         // A case killed at the time limit wrote nothing to say: no empty "— " after its command.
         let detail = match detail.trim() {
