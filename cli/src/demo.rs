@@ -48,6 +48,14 @@ pub fn write_spectra(dir: &Path, picture: &io::Picture, psf: &blurlab::psf::Psf,
     io::write_set(&files.into_iter().map(|(n, b)| (dir.join(n), b)).collect::<Vec<_>>())
 }
 
+/// Memory [`spectra_files`] needs for a `w × h` picture and a `kw × kh` kernel, beyond the
+/// pictures it is given: per cell of the transform grid, the luminance (8 bytes), a complex
+/// spectrum and its FFT's scratch (32), the three magnitudes and the blurred one (32), the
+/// centred copy a panel draws (8), and the panel's raster and encoding (about 16): 96 bytes.
+pub fn spectra_bytes((w, h): (usize, usize), (kw, kh): (usize, usize)) -> f64 {
+    (w.max(kw) * h.max(kh)) as f64 * 96.0
+}
+
 /// Figure 4's panels as `(file name, PNG bytes)`: see [`write_spectra`]. `kernel` is the PSF's
 /// weights on the pixel grid (`[row, column]`). |G| equals |F·H| where the blur was periodic
 /// (`Boundary::Wrap`); another boundary adds its edges' spectrum (a cross on both axes).

@@ -68,10 +68,16 @@ pub fn process(scene: &Scene, first: &FirstPass, settings: &Settings) -> Result<
     let moving: Vec<bool> = scene.objects.iter().map(|o| o.moves()).collect();
     let (w, h) = camera.size();
     let layers = layers(&first.samples, &moving, w, h)?;
+    // Every layer's eleven planes, and each blurred one as it is made, are held against the
+    // budget, so the convolutions' own predictions count them: without, a 59 × 572 rolling-shutter
+    // render of 414 bands peaked 0.6 % above its largest prediction (found by the fuzzer).
+    let planes = |n: usize| (n * 11 * w * h) as f64 * 8.0;
+    let mut held = vec![crate::budget::hold(planes(layers.len()))];
     let mut reports = vec![];
     let mut blurred = vec![];
     for l in &layers {
         let (b, report) = layer::blur_layer(&camera, scene, l, settings)?;
+        held.push(crate::budget::hold(planes(1)));
         blurred.push(b);
         reports.push(report);
     }

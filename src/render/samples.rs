@@ -36,6 +36,10 @@ const CSV_LINE_BYTES: usize = 200;
 /// Bytes per rendered pixel each layer holds through both stages (see `first_pass`).
 const LAYER_BYTES_PER_PIXEL: f64 = 160.0;
 
+/// Bytes per rendered pixel the frame holds once, whatever the layers: the instantaneous image
+/// (three f64 planes) and the merge's colour and time band (four).
+const FRAME_BYTES_PER_PIXEL: f64 = 56.0;
+
 /// One node of a pixel's shading tree.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
@@ -115,11 +119,13 @@ impl<'a> Renderer<'a> {
         // split at mirrors and glass, up to 2^max-depth); each layer holds twelve f64 bands over
         // the frame and its margin (colour, gain, loss, coverage, depth and its weights) and
         // stage 2 up to eight more for its blurred copy: 160 bytes a pixel a layer (measured:
-        // fig7's 12 layers peak at 152 MiB; with its motion margin the prediction is 229 MiB).
+        // fig7's 12 layers peak at 152 MiB; with its motion margin the prediction is 229 MiB),
+        // and the frame's own planes once (the instantaneous image and the merge: without them a
+        // 59 × 572 rolling-shutter render peaked 0.8 % above its prediction).
         // The floor is checked now; the samples as rows finish.
         let layers = moving.iter().filter(|m| **m).count() + 1;
         let pixels = (width * height) as f64;
-        let bands = pixels * layers as f64 * LAYER_BYTES_PER_PIXEL;
+        let bands = pixels * (layers as f64 * LAYER_BYTES_PER_PIXEL + FRAME_BYTES_PER_PIXEL);
         let what = || {
             format!(
                 "{width}×{height} pixels rendered (the frame and a margin of {} for motion), {n}² samples each",

@@ -106,6 +106,12 @@ pub fn blur(a: &BlurArgs) -> Result<ExitCode> {
     let (kw, kh) = kernel.size();
     let padded = ((w + kw) * (h + kh)) as f64 * picture.bands.len() as f64;
     blurlab::budget::check("input", format!("{} ({w}×{h})", a.input.display()), padded * 8.0 * 4.0)?;
+    if let Some(dir) = &a.spectra {
+        // The picture and the blurred one live on while the spectra are made.
+        let pictures = 2.0 * (w * h * picture.bands.len()) as f64 * 8.0;
+        let spectra = blurlab_cli::demo::spectra_bytes((w, h), (kw, kh));
+        blurlab::budget::check("spectra", dir.display(), pictures + spectra)?;
+    }
     stages.lap("PSF and kernel");
     if a.compare {
         compare(a, &picture, &kernel, &costs)?;
