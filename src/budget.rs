@@ -69,6 +69,15 @@ pub fn hold(bytes: f64) -> Held {
     Held(b)
 }
 
+/// The largest prediction [`check`] has accepted in this process, bytes (0: none yet).
+static LARGEST: AtomicU64 = AtomicU64::new(0);
+
+/// The largest memory this process's work was predicted to need: the largest total [`check`]
+/// accepted, and [`BASELINE`] at least. A harness holds the measured peak against it.
+pub fn largest_prediction() -> f64 {
+    (LARGEST.load(Ordering::Relaxed) as f64).max(BASELINE)
+}
+
 /// Refuses work predicted to need `bytes` (as f64, so an overflowing product still compares) when
 /// that plus [`BASELINE`] and what live results [`hold`] exceeds the budget, naming `field` and
 /// `value`.
@@ -76,6 +85,7 @@ pub fn check(field: &str, value: impl std::fmt::Display, bytes: f64) -> Result<(
     let budget = memory_budget();
     let total = bytes + BASELINE + HELD.load(Ordering::Relaxed) as f64;
     if total.is_finite() && total <= budget as f64 {
+        LARGEST.fetch_max(total as u64, Ordering::Relaxed);
         return Ok(());
     }
     Err(Error::invalid(

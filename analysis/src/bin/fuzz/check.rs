@@ -26,6 +26,9 @@ pub struct Outcome {
     pub peak_bytes: u64,
     /// Whether `peak_bytes` is the child's own report (else `ru_maxrss`, an upper bound).
     pub peak_is_own: bool,
+    /// The largest memory the child's work was predicted to need (the budget's largest accepted
+    /// prediction, the baseline at least), bytes, where it reported it.
+    pub predicted: Option<u64>,
     /// Non-finite numbers in what it wrote: where, if any.
     pub non_finite: Option<String>,
     /// A failed run that left files behind: which.
@@ -232,19 +235,26 @@ pub fn run(
     started.finish();
     // The child's own peak (VmHWM at exit); a child that never reached its exit (a signal) has
     // only ru_maxrss, which also counts this harness's memory at the spawn.
-    let own_peak = std::fs::read_to_string(&peak_path)
-        .ok()
-        .and_then(|t| t.trim().parse::<u64>().ok());
+    let (own_peak, predicted) = read_peak(&peak_path);
     let mut o = Outcome {
         seconds,
         peak_bytes: own_peak.unwrap_or(max_rss),
         peak_is_own: own_peak.is_some(),
+        predicted,
         interrupted,
         ..Outcome::default()
     };
     exit_of(&mut o, wait_status, killed.load(Ordering::SeqCst));
     judge(&mut o, args, dir, files, &limits, (&err_path, &out_path));
     o
+}
+
+/// The child's own peak-memory report: its peak (`VmHWM`) and the largest memory its work was
+/// predicted to need, bytes, where it wrote them.
+pub fn read_peak(path: &Path) -> (Option<u64>, Option<u64>) {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut numbers = text.split_whitespace().map(|t| t.parse::<u64>().ok());
+    (numbers.next().flatten(), numbers.next().flatten())
 }
 
 /// Records how a child ended from its wait status: an exit status, the watchdog's kill (a

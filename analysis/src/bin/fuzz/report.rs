@@ -13,7 +13,7 @@ use std::time::Duration;
 type Target = (&'static str, fn(&Record) -> bool);
 
 /// What the report counts as a finding.
-const TARGETS: [Target; 9] = [
+const TARGETS: [Target; 10] = [
     ("panics (status 101, or `panicked` on stderr)", |r| r.outcome.panicked),
     ("aborts (ended by a signal: allocation failure, segfault, …)", |r| {
         r.outcome.signal.is_some()
@@ -30,6 +30,7 @@ const TARGETS: [Target; 9] = [
         r.outcome.unclear_message
     }),
     ("accepted runs whose peak memory passed their budget", over_budget),
+    ("accepted runs whose peak memory passed their own largest prediction", over_prediction),
     (
         "output sets not whole: a failed run that changed its inputs or an older set, an accepted one with a file cut at the disk's limit or stdout full, concurrent runs that failed or left a mix",
         |r| r.outcome.broken_set.is_some(),
@@ -47,6 +48,10 @@ const TARGETS: [Target; 9] = [
 
 fn over_budget(r: &Record) -> bool {
     r.outcome.status == Some(0) && r.outcome.peak_bytes > r.budget
+}
+
+fn over_prediction(r: &Record) -> bool {
+    r.outcome.status == Some(0) && r.outcome.predicted.is_some_and(|p| r.outcome.peak_bytes > p)
 }
 
 fn is_finding(r: &Record) -> bool {
@@ -224,13 +229,15 @@ fn memory(s: &mut String, o: &Options, records: &[Record]) {
         "Peak resident memory is the child's own high-water mark (`VmHWM`, which `blurlab` writes at \
          exit when `BLURLAB_PEAK_FILE` is set; {} of {} cases reported it, the rest ended before \
          writing it and have `ru_maxrss`, which also counts the harness). A run the budget accepts \
-         must stay under it; a refusal (exit 2) that names the budget is the prediction at work.\n",
+         must stay under it, and under the largest prediction its work made (the budget's largest \
+         accepted check, which `blurlab` writes beside the peak; 16 MiB, the baseline, at least); a \
+         refusal (exit 2) that names the budget is the prediction at work.\n",
         records.iter().filter(|r| r.outcome.peak_is_own).count(),
         records.len()
     );
     let _ = writeln!(
         s,
-        "| budget | accepted runs | largest peak (MiB) | largest peak / budget | refusals naming the budget |\n|---|---:|---:|---:|---:|"
+        "| budget | accepted runs | largest peak (MiB) | largest peak / budget | largest peak / own prediction | refusals naming the budget |\n|---|---:|---:|---:|---:|---:|"
     );
     for (name, bytes) in BUDGETS {
         let rows: Vec<&Record> = records.iter().filter(|r| r.budget == bytes).collect();
@@ -240,12 +247,39 @@ fn memory(s: &mut String, o: &Options, records: &[Record]) {
             .iter()
             .filter(|r| r.outcome.status == Some(2) && r.outcome.message.contains("memory budget"))
             .count();
+        let worst = accepted
+            .iter()
+            .filter_map(|r| Some(r.outcome.peak_bytes as f64 / r.outcome.predicted? as f64))
+            .fold(f64::NAN, f64::max);
         let _ = writeln!(
             s,
-            "| {name} | {} | {:.1} | {:.3} | {refused} |",
+            "| {name} | {} | {:.1} | {:.3} | {worst:.3} | {refused} |",
             accepted.len(),
             mib(peak),
             peak as f64 / bytes as f64
+        );
+    }
+    // The accepted runs nearest (or past) their own prediction.
+    let ratio = |r: &Record| {
+        r.outcome
+            .predicted
+            .filter(|_| r.outcome.status == Some(0))
+            .map_or(0.0, |p| r.outcome.peak_bytes as f64 / p as f64)
+    };
+    let mut by_ratio: Vec<&Record> = records.iter().filter(|r| ratio(r) > 0.0).collect();
+    by_ratio.sort_by(|a, b| ratio(b).total_cmp(&ratio(a)));
+    let _ = writeln!(
+        s,
+        "\nThe five accepted runs with the largest peak against their own prediction:\n"
+    );
+    for r in by_ratio.iter().take(5) {
+        let _ = writeln!(
+            s,
+            "- {:.3} of {:.1} MiB predicted: `{}` (case {})",
+            ratio(r),
+            mib(r.outcome.predicted.unwrap_or(0)),
+            shell_words(&r.args),
+            r.index
         );
     }
     let mut by_peak: Vec<&Record> = records.iter().collect();

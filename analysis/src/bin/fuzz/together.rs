@@ -32,13 +32,12 @@ pub fn run(binary: &Path, lines: &[Vec<String>], dir: &Path, files: &[(String, V
         .into_iter()
         .zip(lines.iter().zip(&logs))
         .map(|((wait_status, rss, seconds, killed), (args, logs))| {
-            let own = std::fs::read_to_string(&logs.peak)
-                .ok()
-                .and_then(|t| t.trim().parse::<u64>().ok());
+            let (own, predicted) = crate::check::read_peak(&logs.peak);
             let mut o = Outcome {
                 seconds,
                 peak_bytes: own.unwrap_or(rss),
                 peak_is_own: own.is_some(),
+                predicted,
                 ..Outcome::default()
             };
             exit_of(&mut o, wait_status, killed);

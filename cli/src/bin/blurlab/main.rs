@@ -267,7 +267,8 @@ fn install_signal_handler() {
 }
 
 /// With `BLURLAB_PEAK_FILE=PATH`, writes the process's peak resident memory in bytes (`VmHWM`
-/// from `/proc/self/status`) to PATH when it ends, so a harness can hold the memory budget's
+/// from `/proc/self/status`) to PATH when it ends, then the largest memory its work was predicted
+/// to need ([`blurlab::budget::largest_prediction`]), so a harness can hold the budget's
 /// predictions against what the process used: the kernel's `ru_maxrss` for a child also counts
 /// its parent's memory at the moment it was spawned (Linux keeps the larger of the two across
 /// `exec`), so it cannot be measured from outside.
@@ -281,7 +282,8 @@ fn report_peak() {
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok());
     if let Some(kib) = kib {
-        let _ = std::fs::write(path, format!("{}\n", kib * 1024));
+        let predicted = blurlab::budget::largest_prediction() as u64;
+        let _ = std::fs::write(path, format!("{} {predicted}\n", kib * 1024));
     }
 }
 
