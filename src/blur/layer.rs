@@ -99,6 +99,11 @@ pub fn blur_layer(
     let Some(win) = win else {
         return Ok((unblurred(layer, frame), report));
     };
+    // The kernels live through the convolutions: held, so each convolution's own check counts
+    // them (a 28 × 17 frame under six 1877² defocus kernels had peaked at 1.31× its largest
+    // prediction).
+    let kernel_bytes: usize = kernels.iter().map(|k| k.size().0 * k.size().1 * 8).sum();
+    let _kernels_held = crate::budget::hold(kernel_bytes as f64);
     let acc = convolve_jobs(layer, &jobs, &kernels, win, settings, &mut report)?;
     let stationary_depth = layer.object.is_none().then(|| cut(&layer.depth, win));
     Ok((blurred_of(acc, win, stationary_depth), report))

@@ -304,11 +304,15 @@ fn render_image(a: &RenderArgs) -> Result<ExitCode> {
         }
         None => None,
     };
-    let typed = if a.samples.is_some() || a.layers.is_some() {
-        Some(renderer.samples()?)
+    // The whole first pass is kept (not only its samples), so its memory stays held against
+    // the budget while the CSV and the layers are made from it: taking the samples alone had
+    // let a 86 × 89 `heavy` with `--samples` peak at 1.19× its largest prediction.
+    let first = if a.samples.is_some() || a.layers.is_some() {
+        Some(renderer.first_pass()?)
     } else {
         None
     };
+    let typed = first.as_ref().map(|f| &f.samples);
     // Every file of the run is encoded first and written as a set.
     let mut set = vec![(out.clone(), still)];
     let mut notes = vec![format!(
