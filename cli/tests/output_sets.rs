@@ -6,6 +6,34 @@ mod common;
 use common::{files, temp_dir};
 use std::process::Stdio;
 
+fn words(v: &[&str]) -> Vec<String> {
+    v.iter().map(|a| a.to_string()).collect()
+}
+
+/// Starts every command line in `dir` at once and asserts that each succeeds.
+fn all_succeed_at_once(dir: &std::path::Path, lines: &[Vec<String>], round: usize) {
+    let children: Vec<_> = lines
+        .iter()
+        .map(|args| {
+            common::blurlab_command()
+                .args(args)
+                .current_dir(dir)
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for child in children {
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "round {round}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
 /// Concurrent runs writing one output set into one folder (six `psf` at once, two different
 /// kernels, ten rounds): every run succeeds, no temporary is left, and the folder always holds
 /// one run's whole set — the `.npy` and the sidecar that describes it. Before, a run removed the
@@ -15,26 +43,13 @@ use std::process::Stdio;
 fn concurrent_runs_into_one_folder_leave_one_whole_set() {
     let dir = temp_dir("concurrent");
     for round in 0..10 {
-        let children: Vec<_> = (0..6)
+        let lines: Vec<Vec<String>> = (0..6)
             .map(|i| {
                 let radius = if i % 2 == 0 { "200" } else { "150" };
-                common::blurlab_command()
-                    .args(["psf", &format!("disc:radius={radius}"), "--out", "p.npy"])
-                    .current_dir(&dir)
-                    .stdout(Stdio::null())
-                    .stderr(Stdio::piped())
-                    .spawn()
-                    .unwrap()
+                words(&["psf", &format!("disc:radius={radius}"), "--out", "p.npy"])
             })
             .collect();
-        for child in children {
-            let o = child.wait_with_output().unwrap();
-            assert!(
-                o.status.success(),
-                "round {round}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
+        all_succeed_at_once(&dir, &lines, round);
         assert_eq!(files(&dir), ["p.json", "p.npy"], "round {round}");
         let sidecar: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("p.json")).unwrap()).unwrap();
         let side = sidecar["shape"][0].as_u64().unwrap();
@@ -70,25 +85,10 @@ fn concurrent_renders_into_a_new_folder_leave_one_whole_set() {
     };
     for round in 0..10 {
         let _ = std::fs::remove_dir_all(dir.join("o"));
-        let children: Vec<_> = (0..sizes.len())
-            .map(|k| {
-                common::blurlab_command()
-                    .args(["render", &format!("s{k}.toml"), "--out", "o"])
-                    .current_dir(&dir)
-                    .stdout(Stdio::null())
-                    .stderr(Stdio::piped())
-                    .spawn()
-                    .unwrap()
-            })
+        let lines: Vec<Vec<String>> = (0..sizes.len())
+            .map(|k| words(&["render", &format!("s{k}.toml"), "--out", "o"]))
             .collect();
-        for child in children {
-            let o = child.wait_with_output().unwrap();
-            assert!(
-                o.status.success(),
-                "round {round}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
+        all_succeed_at_once(&dir, &lines, round);
         let summary: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.join("o/summary.json")).unwrap()).unwrap();
         let size = (summary["width"].as_u64().unwrap(), summary["height"].as_u64().unwrap());

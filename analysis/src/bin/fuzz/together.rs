@@ -81,7 +81,8 @@ fn wait_all(children: &[crate::check::Started], deadline: Instant) -> Vec<(i32, 
 }
 
 /// One outcome for the runs together: the first failing run's (or the first's), with the
-/// largest peak and time; a failure or a mixed set is a broken set, a temporary a left file.
+/// largest peak and time; a failure or a mixed set is a broken set, a temporary (or a staged
+/// folder) a left file.
 fn merge(outcomes: Vec<Outcome>, dir: &Path, files: &[(String, Vec<u8>)]) -> Outcome {
     let count = outcomes.len();
     let failing = outcomes.iter().position(|o| o.status != Some(0)).unwrap_or(0);
@@ -104,7 +105,7 @@ fn merge(outcomes: Vec<Outcome>, dir: &Path, files: &[(String, Vec<u8>)]) -> Out
     let temporaries: Vec<String> = outputs(dir, &inputs)
         .into_iter()
         .filter(|rel| rel.contains("/.") || rel.starts_with('.'))
-        .filter(|rel| rel.contains(".tmp"))
+        .filter(|rel| rel.contains(".tmp") || rel.contains(".swap-"))
         .collect();
     if !temporaries.is_empty() {
         o.left_files = Some(temporaries.join(", "));
