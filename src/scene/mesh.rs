@@ -16,6 +16,9 @@ type V = [f64; 3];
 /// Largest number of triangles in a BVH leaf.
 pub const LEAF: usize = 4;
 
+/// The traversal's stack: more than the deepest tree of [`MAX_TRIANGLES`] needs.
+const STACK: usize = 64;
+
 /// Largest accepted mesh (triangles): well past "a few thousand", far below what would exhaust
 /// memory (each triangle costs ~100 bytes with its BVH share).
 pub const MAX_TRIANGLES: usize = 10_000_000;
@@ -208,19 +211,22 @@ impl Mesh {
     pub fn intersect(&self, origin: V, dir: V, t_min: f64) -> Option<(f64, V)> {
         let inv = dir.map(|d| 1.0 / d);
         let mut best: Option<(f64, usize)> = None;
-        let mut stack = Vec::with_capacity(64);
-        if !self.nodes.is_empty() {
-            stack.push(0usize);
-        }
-        while let Some(i) = stack.pop() {
-            let n = &self.nodes[i];
+        // A fixed stack, not a `Vec` per ray: the median split halves every node, so the tree is
+        // at most ⌈log₂ n⌉ + 1 deep and the stack never holds more than one node a level plus
+        // one (26 for `MAX_TRIANGLES`).
+        let mut stack = [0usize; STACK];
+        let mut len = usize::from(!self.nodes.is_empty());
+        while len > 0 {
+            len -= 1;
+            let n = &self.nodes[stack[len]];
             let limit = best.map_or(f64::INFINITY, |b| b.0);
             if !slab(n.lo, n.hi, origin, inv, t_min, limit) {
                 continue;
             }
             if n.count == 0 {
-                stack.push(n.first);
-                stack.push(n.first + 1);
+                stack[len] = n.first;
+                stack[len + 1] = n.first + 1;
+                len += 2;
             } else {
                 for k in n.first..n.first + n.count {
                     if let Some(t) = triangle_t(&self.triangles[k], origin, dir) {
