@@ -404,22 +404,32 @@ fn floor_cell(m: &Measured, rate: f64) -> String {
     )
 }
 
+/// The cells every table shares after the times: stage 2 against its floor, the paper's RMSE,
+/// and DRT's and accumulation's N (or K) and ratio at that RMSE.
+fn method_cells(m: &Measured, rate: f64) -> String {
+    let paper = median(&m.paper());
+    format!(
+        "{} | {:.5} | {} | {} | {} | {}",
+        floor_cell(m, rate),
+        m.e_paper,
+        n_cell(&m.drt),
+        ratio_cell(&m.drt, paper),
+        n_cell(&m.accumulation),
+        ratio_cell(&m.accumulation, paper),
+    )
+}
+
 fn heavy_row(name: &str, m: &Measured, rate: f64) -> String {
     let (s1, s2) = m.stage_medians();
     format!(
-        "| {name} | {}×{} | {} | {:.2} s | {:.2} s | {:.2} s | {} | {:.5} | {} | {} | {} | {} | {:.2} s, {:.5} |\n",
+        "| {name} | {}×{} | {} | {:.2} s | {:.2} s | {:.2} s | {} | {:.2} s, {:.5} |\n",
         m.size.0,
         m.size.1,
         m.triangles,
         median(&m.instant),
         s1,
         s2,
-        floor_cell(m, rate),
-        m.e_paper,
-        n_cell(&m.drt),
-        ratio_cell(&m.drt, median(&m.paper())),
-        n_cell(&m.accumulation),
-        ratio_cell(&m.accumulation, median(&m.paper())),
+        method_cells(m, rate),
         m.vector.0,
         m.vector.1
     )
@@ -482,19 +492,14 @@ fn plan_most(a: &AtError) -> u32 {
 fn sweep_row(axis: &str, m: &Measured, rate: f64) -> String {
     let (s1, s2) = m.stage_medians();
     format!(
-        "| {axis} | {} | {} | {} | {:.3} s | {:.3} s | {:.3} s | {} | {:.5} | {} | {} | {} | {} |\n",
+        "| {axis} | {} | {} | {} | {:.3} s | {:.3} s | {:.3} s | {} |\n",
         m.shading.0,
         m.triangles,
         m.shading.1,
         median(&m.instant),
         s1,
         s2,
-        floor_cell(m, rate),
-        m.e_paper,
-        n_cell(&m.drt),
-        ratio_cell(&m.drt, median(&m.paper())),
-        n_cell(&m.accumulation),
-        ratio_cell(&m.accumulation, median(&m.paper())),
+        method_cells(m, rate),
     )
 }
 
